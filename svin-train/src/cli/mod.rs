@@ -1,0 +1,9 @@
+//! One module per subcommand; each defines its clap `Args` and a `run`.
+
+pub mod bench;
+pub mod eval;
+pub mod export;
+pub mod gen;
+pub mod plan;
+pub mod render;
+pub mod train;

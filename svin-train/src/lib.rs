@@ -1,0 +1,6 @@
+//! svin-train: datasets, expert planners, differentiable SVIN/VIN training,
+//! metrics, figures and quantized export for Rover SVIN.
+
+pub mod cli;
+pub mod data;
+pub mod model;
