@@ -3,5 +3,6 @@
 
 pub mod cli;
 pub mod data;
+pub mod io;
 pub mod model;
 pub mod planner;

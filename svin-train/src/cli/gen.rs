@@ -1,10 +1,159 @@
-//! `svin-train gen`.
+//! `svin-train gen`: seeded dataset generation and VIN `.npz` import.
+
+use crate::data::{gridworld, terrain, Dataset};
+use anyhow::{bail, Context};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Which generator to run.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// 32x32 random rectangular obstacles with a border (the paper's grid world).
+    Gridworld,
+    /// 64x64 Mars-like terrain tiles: orbital image + elevation, hidden traversal-time cost.
+    Terrain,
+}
 
 /// Options of `svin-train gen`.
+///
+/// Every item (map or tile) draws from its own ChaCha8 stream seeded by
+/// (seed, item index), so the same seed writes the same bytes whatever the
+/// number of threads. The file is written to a temporary file and renamed.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+#[command(after_help = "Examples:\n  \
+    svin-train gen gridworld --seed 1 --out data/grid.svds            # 1000 maps x 50 demos\n  \
+    svin-train gen terrain --seed 1 --tiles 500 --out data/t500.svds  # small terrain set\n  \
+    svin-train gen --import-npz gridworld_8x8.npz --out data/vin8.svds")]
+pub struct Args {
+    /// Generator: `gridworld` or `terrain` (omit with --import-npz).
+    #[arg(value_enum, required_unless_present = "import_npz")]
+    pub kind: Option<Kind>,
+    /// Seed of the whole dataset.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output dataset file (`.svds`).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Grid world: number of maps [default: 1000].
+    #[arg(long)]
+    pub maps: Option<usize>,
+    /// Terrain: number of tiles [default: 9000].
+    #[arg(long)]
+    pub tiles: Option<usize>,
+    /// Demonstrations (start, goal pairs) per map or tile [default: 50 grid world, 6 terrain].
+    #[arg(long)]
+    pub demos_per_map: Option<usize>,
+    /// Grid side in cells [default: 32 grid world, 64 terrain].
+    #[arg(long)]
+    pub size: Option<usize>,
+    /// Share of maps/tiles held out for the test split.
+    #[arg(long, default_value_t = 0.1)]
+    pub test_fraction: f64,
+    /// Terrain: omit the elevation layer (the learner then sees only the image).
+    #[arg(long)]
+    pub no_elevation: bool,
+    /// Use the paper's plain kernel l_a = 1 for every action instead of sqrt(2) diagonals.
+    #[arg(long)]
+    pub unit_steps: bool,
+    /// Import a VIN grid-world `.npz` (arr_0..arr_7) instead of generating.
+    #[arg(long, conflicts_with = "kind")]
+    pub import_npz: Option<PathBuf>,
+}
+
+fn bar(len: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template(&format!(
+            "{what} {{bar:40.cyan/blue}} {{pos}}/{{len}} [{{elapsed_precise}} elapsed, ETA {{eta}}]"
+        ))
+        .expect("valid template"),
+    );
+    pb
+}
+
+fn summary(ds: &Dataset) -> String {
+    format!(
+        "{} maps {}x{}, {} train demos ({} labels), {} test demos ({} labels)",
+        ds.maps.len(),
+        ds.meta.height,
+        ds.meta.width,
+        ds.train.len(),
+        Dataset::label_count(&ds.train),
+        ds.test.len(),
+        Dataset::label_count(&ds.test)
+    )
+}
 
 /// Runs `svin-train gen`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`gen` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    if !(0.0..1.0).contains(&args.test_fraction) {
+        bail!(
+            "--test-fraction must be in [0, 1), got {}",
+            args.test_fraction
+        );
+    }
+    let steps = if args.unit_steps {
+        [1.0f32; 9]
+    } else {
+        crate::data::DEFAULT_STEP_WEIGHTS
+    };
+    let ds = if let Some(npz) = &args.import_npz {
+        crate::io::vin::import_npz(npz)?
+    } else {
+        match args.kind.context("give a generator kind or --import-npz")? {
+            Kind::Gridworld => {
+                if args.tiles.is_some() || args.no_elevation {
+                    bail!("--tiles and --no-elevation are terrain options; use --maps for the grid world");
+                }
+                let p = gridworld::GridParams {
+                    maps: args.maps.unwrap_or(1000),
+                    demos_per_map: args.demos_per_map.unwrap_or(50),
+                    size: args.size.unwrap_or(32),
+                    test_fraction: args.test_fraction,
+                    step_weights: steps,
+                    ..Default::default()
+                };
+                if p.size < 8 || p.maps == 0 || p.demos_per_map == 0 {
+                    bail!("need --size >= 8, --maps >= 1 and --demos-per-map >= 1");
+                }
+                let pb = bar(p.maps as u64, "grid world");
+                let ds = gridworld::generate(&p, args.seed, &|| pb.inc(1));
+                pb.finish_and_clear();
+                ds
+            }
+            Kind::Terrain => {
+                if args.maps.is_some() {
+                    bail!("--maps is a grid-world option; use --tiles for terrain");
+                }
+                let p = terrain::TerrainDatasetParams {
+                    tiles: args.tiles.unwrap_or(9000),
+                    demos_per_tile: args.demos_per_map.unwrap_or(6),
+                    size: args.size.unwrap_or(64),
+                    test_fraction: args.test_fraction,
+                    elevation_layer: !args.no_elevation,
+                    step_weights: steps,
+                    ..Default::default()
+                };
+                if p.size < 16 || p.tiles == 0 || p.demos_per_tile == 0 {
+                    bail!("need --size >= 16, --tiles >= 1 and --demos-per-map >= 1");
+                }
+                let pb = bar(p.tiles as u64, "terrain");
+                let ds = terrain::generate_dataset(&p, args.seed, &|| pb.inc(1));
+                pb.finish_and_clear();
+                ds
+            }
+        }
+    };
+    crate::io::save_dataset(&ds, &args.out)?;
+    let bytes = std::fs::metadata(&args.out).map(|m| m.len()).unwrap_or(0);
+    eprintln!(
+        "wrote {}: {}; {:.1} MB in {:.1} s",
+        args.out.display(),
+        summary(&ds),
+        bytes as f64 / 1e6,
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
 }

@@ -73,3 +73,206 @@ pub struct Dataset {
     /// Held-out demonstrations (on maps no training demo uses).
     pub test: Vec<Demo>,
 }
+
+pub mod gridworld;
+pub mod terrain;
+
+use crate::planner;
+use svin_core::ACTIONS;
+
+/// The default per-action step weights l_a of DESIGN.md section 3: 1 for stay
+/// and straight moves, sqrt(2) for diagonals.
+pub const DEFAULT_STEP_WEIGHTS: [f32; 9] = [
+    1.0,
+    1.0,
+    std::f32::consts::SQRT_2,
+    1.0,
+    std::f32::consts::SQRT_2,
+    1.0,
+    std::f32::consts::SQRT_2,
+    1.0,
+    std::f32::consts::SQRT_2,
+];
+
+/// The action index (0..9) that moves from `from` to `to`, if they are one
+/// action apart (0 = stay when they are equal).
+pub fn action_between(from: (u16, u16), to: (u16, u16)) -> Option<usize> {
+    let dr = to.0 as i32 - from.0 as i32;
+    let dc = to.1 as i32 - from.1 as i32;
+    ACTIONS
+        .iter()
+        .position(|&(r, c)| r as i32 == dr && c as i32 == dc)
+}
+
+impl Demo {
+    /// The demonstrated (state, action) pairs: the action to the next path
+    /// state, and "stay" (0) at the goal. A path of n states gives n labels.
+    pub fn labels(&self) -> Vec<((u16, u16), usize)> {
+        let mut out: Vec<_> = self
+            .path
+            .windows(2)
+            .map(|p| (p[0], action_between(p[0], p[1]).unwrap_or(0)))
+            .collect();
+        if let Some(&last) = self.path.last() {
+            out.push((last, 0));
+        }
+        out
+    }
+
+    /// The path as `usize` cells, the form [`crate::planner`] takes.
+    pub fn path_usize(&self) -> Vec<(usize, usize)> {
+        self.path
+            .iter()
+            .map(|&(r, c)| (r as usize, c as usize))
+            .collect()
+    }
+
+    /// The start cell (first path state).
+    pub fn start(&self) -> (u16, u16) {
+        self.path[0]
+    }
+}
+
+impl Map {
+    /// Layer `ch` as a `row * W + col` slice.
+    pub fn layer(&self, ch: usize, h: usize, w: usize) -> &[f32] {
+        &self.layers[ch * h * w..(ch + 1) * h * w]
+    }
+}
+
+impl Dataset {
+    /// Number of map input layers (the goal layer not counted).
+    pub fn channels(&self) -> usize {
+        self.meta.map_channels.len()
+    }
+
+    /// The cost-to-go of the expert toward `demo`'s goal on its map (see
+    /// [`planner::cost_to_go`]), for tie-aware metrics and cost ratios.
+    pub fn cost_to_go(&self, demo: &Demo) -> Vec<f64> {
+        let m = &self.maps[demo.map];
+        planner::cost_to_go(
+            &m.cost,
+            self.meta.height,
+            self.meta.width,
+            (demo.goal.0 as usize, demo.goal.1 as usize),
+            &self.meta.step_weights,
+        )
+    }
+
+    /// Number of labelled states in a split (each path state, goal included).
+    pub fn label_count(demos: &[Demo]) -> usize {
+        demos.iter().map(|d| d.path.len()).sum()
+    }
+
+    /// Checks every invariant a consumer relies on: shapes consistent, input
+    /// layers finite, costs positive (or +inf), paths inside the grid, on
+    /// passable cells, one action per step, ending at the goal, and train and
+    /// test on disjoint maps. The message names the first problem found.
+    pub fn validate(&self) -> Result<(), String> {
+        let (h, w) = (self.meta.height, self.meta.width);
+        if h == 0 || w == 0 || h > u16::MAX as usize || w > u16::MAX as usize {
+            return Err(format!("grid size {h}x{w} is out of range"));
+        }
+        let c = self.channels();
+        if c == 0 {
+            return Err("no map channels".into());
+        }
+        if let Some(a) = self
+            .meta
+            .step_weights
+            .iter()
+            .position(|l| !l.is_finite() || *l < 0.0)
+        {
+            return Err(format!("step weight l_{a} is not finite and >= 0"));
+        }
+        for (i, m) in self.maps.iter().enumerate() {
+            if m.layers.len() != c * h * w {
+                return Err(format!(
+                    "map {i}: {} layer values, expected {c}x{h}x{w} = {}",
+                    m.layers.len(),
+                    c * h * w
+                ));
+            }
+            if m.cost.len() != h * w {
+                return Err(format!(
+                    "map {i}: {} cost values, expected {h}x{w} = {}",
+                    m.cost.len(),
+                    h * w
+                ));
+            }
+            if let Some(k) = m.layers.iter().position(|v| !v.is_finite()) {
+                let (ch, rc) = (k / (h * w), k % (h * w));
+                return Err(format!(
+                    "map {i}: layer {ch} is not finite at (row {}, col {})",
+                    rc / w,
+                    rc % w
+                ));
+            }
+            if let Some(k) = m.cost.iter().position(|v| v.is_nan() || *v <= 0.0) {
+                return Err(format!(
+                    "map {i}: cost {} at (row {}, col {}) is not > 0",
+                    m.cost[k],
+                    k / w,
+                    k % w
+                ));
+            }
+        }
+        let mut split_of = vec![0u8; self.maps.len()];
+        for (name, bit, demos) in [("train", 1u8, &self.train), ("test", 2u8, &self.test)] {
+            for (j, d) in demos.iter().enumerate() {
+                let at = || format!("{name} demo {j}");
+                if d.map >= self.maps.len() {
+                    return Err(format!(
+                        "{}: map {} does not exist ({} maps)",
+                        at(),
+                        d.map,
+                        self.maps.len()
+                    ));
+                }
+                split_of[d.map] |= bit;
+                if split_of[d.map] == 3 {
+                    return Err(format!("{}: map {} is used by both splits", at(), d.map));
+                }
+                let Some(&last) = d.path.last() else {
+                    return Err(format!("{}: empty path", at()));
+                };
+                if last != d.goal {
+                    return Err(format!(
+                        "{}: path ends at {:?}, not at the goal {:?}",
+                        at(),
+                        last,
+                        d.goal
+                    ));
+                }
+                let cost = &self.maps[d.map].cost;
+                for (k, &(r, cc)) in d.path.iter().enumerate() {
+                    if r as usize >= h || cc as usize >= w {
+                        return Err(format!(
+                            "{}: state {k} ({r}, {cc}) is outside the {h}x{w} grid",
+                            at()
+                        ));
+                    }
+                    if !cost[r as usize * w + cc as usize].is_finite() {
+                        return Err(format!(
+                            "{}: state {k} ({r}, {cc}) is on an impassable cell",
+                            at()
+                        ));
+                    }
+                    if k > 0 {
+                        match action_between(d.path[k - 1], (r, cc)) {
+                            Some(a) if a != 0 => {}
+                            _ => {
+                                return Err(format!(
+                                    "{}: states {} and {k} are not one move apart",
+                                    at(),
+                                    k - 1
+                                ))
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}

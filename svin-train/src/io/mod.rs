@@ -1,0 +1,86 @@
+//! Files: atomic writes, the dataset file format, `.npy` maps and the VIN
+//! `.npz` interchange format.
+
+pub mod dataset_file;
+pub mod npy;
+pub mod vin;
+
+use anyhow::Context;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+pub use dataset_file::{load_dataset, read_dataset_bytes, save_dataset, write_dataset_bytes};
+
+/// Writes `path` atomically: `write` fills a buffered temporary file in the
+/// same folder, which is flushed, synced and then renamed over `path`. An
+/// interrupted or failed run leaves no partial file at `path` (the temporary
+/// file is removed on error). Errors name `path` and the cause, in one line.
+///
+/// ```
+/// # let dir = std::env::temp_dir();
+/// let p = dir.join(format!("svin-atomic-doc-{}.txt", std::process::id()));
+/// svin_train::io::atomic_write(&p, |w| {
+///     use std::io::Write;
+///     w.write_all(b"hello")?;
+///     Ok(())
+/// })
+/// .unwrap();
+/// assert_eq!(std::fs::read(&p).unwrap(), b"hello");
+/// # std::fs::remove_file(&p).unwrap();
+/// ```
+pub fn atomic_write<F>(path: &Path, write: F) -> anyhow::Result<()>
+where
+    F: FnOnce(&mut BufWriter<File>) -> anyhow::Result<()>,
+{
+    let tmp = temp_path(path);
+    let result = (|| -> anyhow::Result<()> {
+        let file = File::create(&tmp).with_context(|| {
+            format!(
+                "cannot create a temporary file in {}",
+                parent_of(path).display()
+            )
+        })?;
+        let mut w = BufWriter::with_capacity(1 << 20, file);
+        write(&mut w)?;
+        w.flush()?;
+        let file = w.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        drop(file);
+        std::fs::rename(&tmp, path)
+            .with_context(|| format!("cannot rename {} over it", tmp.display()))?;
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("writing {}", path.display()))
+}
+
+/// Like [`atomic_write`] for a byte buffer already in memory.
+pub fn atomic_write_bytes(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    atomic_write(path, |w| {
+        w.write_all(bytes)?;
+        Ok(())
+    })
+}
+
+fn parent_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    parent_of(path).join(format!(".{name}.tmp{}", std::process::id()))
+}
+
+/// Reads a whole file, with an error naming it.
+pub fn read_file(path: &Path) -> anyhow::Result<Vec<u8>> {
+    std::fs::read(path).with_context(|| format!("reading {}", path.display()))
+}
