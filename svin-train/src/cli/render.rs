@@ -1,10 +1,173 @@
-//! `svin-train render`.
+//! `svin-train render`: figures as PNG.
+
+use crate::figures::{self, Colormap};
+use anyhow::{bail, Context};
+use std::path::PathBuf;
 
 /// Options of `svin-train render`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    #[command(subcommand)]
+    what: What,
+}
+
+#[derive(clap::Subcommand, Debug)]
+enum What {
+    /// Training curves of one or more runs on one axes (paper Fig. 8).
+    ///
+    /// Example: render curves --log svin.jsonl --label SVIN --log vin.jsonl --label VIN
+    /// --metric accuracy --out fig8.png
+    Curves {
+        /// Metrics log (JSON lines); repeat for several runs.
+        #[arg(long = "log", required = true)]
+        logs: Vec<PathBuf>,
+        /// Legend label per --log, in the same order (default: file stem).
+        #[arg(long = "label")]
+        labels: Vec<String>,
+        /// Metric key: loss, accuracy, tie_aware_accuracy, rollout_success, cost_ratio, ...
+        #[arg(long, default_value = "accuracy")]
+        metric: String,
+        /// Records of this split only.
+        #[arg(long, default_value = "test")]
+        split: String,
+        /// Epochs on the x axis instead of steps.
+        #[arg(long)]
+        by_epoch: bool,
+        /// Figure title (default: the metric).
+        #[arg(long)]
+        title: Option<String>,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// One map of a dataset: its layers, hidden cost and demonstrations.
+    Dataset {
+        /// Dataset file (.svds, or a VIN .npz).
+        #[arg(long)]
+        dataset: PathBuf,
+        /// Map index.
+        #[arg(long, default_value_t = 0)]
+        index: usize,
+        /// Output folder (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// A generated terrain world: image, elevation, classes, rocks, slope, cost.
+    World {
+        /// Seed (the world is item 0 of this seed's stream).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// World side (cells).
+        #[arg(long, default_value_t = 256)]
+        size: usize,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// A heat map with a colour bar of any 2-D .npy field (reward, value, cost, ...).
+    Heatmap {
+        /// H x W .npy file (float or integer).
+        #[arg(long)]
+        npy: PathBuf,
+        /// Colour map.
+        #[arg(long, value_enum, default_value = "viridis")]
+        cmap: Cmap,
+        /// Title (default: the file name).
+        #[arg(long)]
+        title: Option<String>,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum Cmap {
+    Viridis,
+    Gray,
+    Inferno,
+    Earth,
+}
 
 /// Runs `svin-train render`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`render` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.what {
+        What::Curves {
+            logs,
+            labels,
+            metric,
+            split,
+            by_epoch,
+            title,
+            out,
+        } => {
+            if !labels.is_empty() && labels.len() != logs.len() {
+                bail!(
+                    "{} --label for {} --log; give one per log or none",
+                    labels.len(),
+                    logs.len()
+                );
+            }
+            let mut runs = Vec::new();
+            for (i, log) in logs.iter().enumerate() {
+                let label = labels.get(i).cloned().unwrap_or_else(|| {
+                    log.file_stem()
+                        .map(|s| s.to_string_lossy().into_owned())
+                        .unwrap_or_default()
+                });
+                runs.push((label, figures::read_metrics_log(log)?));
+            }
+            let title = title.unwrap_or_else(|| format!("{split} {metric}"));
+            figures::render_curves(&out, &runs, &metric, &split, by_epoch, &title)?;
+            eprintln!("wrote {}", out.display());
+        }
+        What::Dataset {
+            dataset,
+            index,
+            out,
+        } => {
+            let ds = crate::io::load_dataset(&dataset)?;
+            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            for f in figures::render_dataset_map(&ds, index, &out)
+                .with_context(|| format!("rendering map {index} of {}", dataset.display()))?
+            {
+                eprintln!("wrote {}", f.display());
+            }
+        }
+        What::World { seed, size, out } => {
+            if !(8..=4096).contains(&size) {
+                bail!("--size must be in 8..=4096, got {size}");
+            }
+            let mut rng = crate::data::gridworld::item_rng(seed, 0);
+            let p = crate::data::terrain::TerrainParams::default();
+            let world = crate::data::terrain::generate_world(size, size, &p, &mut rng);
+            figures::render_world(
+                &out,
+                &world,
+                &format!("terrain world, seed {seed}, {size}x{size}"),
+            )?;
+            eprintln!("wrote {}", out.display());
+        }
+        What::Heatmap {
+            npy,
+            cmap,
+            title,
+            out,
+        } => {
+            let (h, w, v) = crate::io::npy::read_map_allow_nonfinite(&npy)?;
+            if v.iter().any(|x| x.is_nan()) {
+                bail!("{}: contains NaN", npy.display());
+            }
+            let cmap = match cmap {
+                Cmap::Viridis => Colormap::Viridis,
+                Cmap::Gray => Colormap::Gray,
+                Cmap::Inferno => Colormap::Inferno,
+                Cmap::Earth => Colormap::Earth,
+            };
+            let title = title.unwrap_or_else(|| npy.display().to_string());
+            figures::render_heatmap(&out, &title, &v, h, w, cmap)?;
+            eprintln!("wrote {}", out.display());
+        }
+    }
+    Ok(())
 }

@@ -38,7 +38,7 @@ impl Default for GridParams {
             size: 32,
             maps: 1000,
             demos_per_map: 50,
-            obstacles: (10, 40),
+            obstacles: (20, 50),
             max_obstacle_side: 4,
             test_fraction: 0.1,
             step_weights: DEFAULT_STEP_WEIGHTS,

@@ -91,12 +91,12 @@ impl Default for TerrainParams {
             cell_m: 1.0,
             relief_m: 5.0,
             relief_scale: 48.0,
-            craters_per_10k: 14.0,
+            craters_per_10k: 18.0,
             crater_radius: (2.0, 14.0),
             max_slope_deg: 25.0,
             max_sand_slope_deg: 15.0,
             max_rocks: 0.25,
-            ripple_wavelength: 3.0,
+            ripple_wavelength: 4.0,
         }
     }
 }
@@ -328,7 +328,7 @@ pub fn generate_world(h: usize, w: usize, p: &TerrainParams, rng: &mut impl Rng)
         let rock = n_rock.fbm(x, y, 20.0, 4) + ejecta[i];
         class[i] = if bed > 0.32 {
             TerrainClass::Bedrock
-        } else if sand > 0.28 && slope_deg[i] < p.max_sand_slope_deg {
+        } else if sand > 0.2 && slope_deg[i] < p.max_sand_slope_deg {
             TerrainClass::SandRipples
         } else if rock > 0.18 {
             TerrainClass::RockyGround
@@ -337,7 +337,7 @@ pub fn generate_world(h: usize, w: usize, p: &TerrainParams, rng: &mut impl Rng)
         };
         let base = match class[i] {
             TerrainClass::SmoothRegolith => 0.02,
-            TerrainClass::RockyGround => 0.10 + 0.25 * (rock - 0.18).max(0.0),
+            TerrainClass::RockyGround => 0.08 + 0.7 * (rock - 0.18).max(0.0),
             TerrainClass::SandRipples => 0.005,
             TerrainClass::Bedrock => 0.04,
         };
@@ -368,10 +368,12 @@ pub fn generate_world(h: usize, w: usize, p: &TerrainParams, rng: &mut impl Rng)
             TerrainClass::SmoothRegolith => (0.50, 0.03 * n_tex.fbm(x, y, 5.0, 2)),
             TerrainClass::RockyGround => (0.44, 0.04 * n_tex.fbm(x, y, 3.0, 2)),
             TerrainClass::SandRipples => {
-                let theta = ripple_dir + 0.4 * n_ripple.fbm(x, y, 40.0, 2);
-                let phase = (x * theta.cos() + y * theta.sin()) / p.ripple_wavelength;
-                let wobble = 1.5 * n_ripple.fbm(x + 77.0, y, 12.0, 2);
-                (0.30, 0.11 * (std::f32::consts::TAU * phase + wobble).sin())
+                // Straight crests across the world, bent by a smooth warp
+                // (local coordinates keep the phase precise in f32).
+                let (lx, ly) = ((i % w) as f32, (i / w) as f32);
+                let phase = (lx * ripple_dir.cos() + ly * ripple_dir.sin()) / p.ripple_wavelength;
+                let wobble = 2.0 * n_ripple.fbm(x, y, 24.0, 2);
+                (0.27, 0.15 * (std::f32::consts::TAU * phase + wobble).sin())
             }
             TerrainClass::Bedrock => {
                 let cracks = (n_tex.fbm(x, y, 7.0, 3).abs() < 0.06) as u8 as f32;
@@ -380,7 +382,7 @@ pub fn generate_world(h: usize, w: usize, p: &TerrainParams, rng: &mut impl Rng)
         };
         // Rocks: bright lit faces or dark shadows on a share of the cells
         // that grows with the rock abundance.
-        let rock_px = if unit(hv) < rocks[i] * 2.5 {
+        let rock_px = if unit(hv) < (rocks[i] - 0.03).max(0.0) * 2.5 {
             if (hv & 1) == 0 {
                 0.22
             } else {
@@ -389,7 +391,7 @@ pub fn generate_world(h: usize, w: usize, p: &TerrainParams, rng: &mut impl Rng)
         } else {
             0.0
         };
-        let v = (albedo + tex + rock_px) * (0.2 + 1.15 * shade);
+        let v = (albedo + tex + rock_px) * (0.1 + 1.5 * shade);
         image[i] = quantize_unit(v);
     }
 
