@@ -100,6 +100,8 @@ pub fn optimal_actions(
         return 0;
     }
     let mut set = 0u16;
+    // `a` is an action index into ACTIONS (via `step`) and step_weights alike.
+    #[allow(clippy::needless_range_loop)]
     for a in 1..9 {
         if let Some((r, c)) = step(h, w, cell.0, cell.1, a) {
             let via = step_weights[a] as f64 * cost[s] as f64 + ctg[r * w + c];

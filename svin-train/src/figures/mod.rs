@@ -137,6 +137,10 @@ impl PathKind {
     }
 }
 
+/// A field to draw: values (`row * W + col`), colour map and range (None =
+/// data min..max over the finite values).
+pub type FieldSpec<'a> = (&'a [f32], Colormap, Option<(f32, f32)>);
+
 /// One panel of a figure: a field with its colour bar, and overlays.
 #[derive(Debug, Clone, Default)]
 pub struct Panel<'a> {
@@ -144,7 +148,7 @@ pub struct Panel<'a> {
     pub title: String,
     /// Field (`row * W + col`), colour map and range (None = data min..max
     /// over the finite values). Non-finite cells are drawn in [`NON_FINITE`].
-    pub field: Option<(&'a [f32], Colormap, Option<(f32, f32)>)>,
+    pub field: Option<FieldSpec<'a>>,
     /// Policy actions per cell (`row * W + col`, 0..9) drawn as arrows,
     /// subsampled to at most ~32 per side.
     pub policy: Option<&'a [u8]>,

@@ -1,0 +1,188 @@
+//! `svin-train gen` and `render`: same seed -> identical bytes whatever the
+//! thread count; clear one-line errors; figures are written as PNG.
+
+use std::path::Path;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_svin-train"))
+}
+
+fn gen(args: &[&str], out: &Path, threads: &str) {
+    let st = bin()
+        .arg("gen")
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .env("RAYON_NUM_THREADS", threads)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+}
+
+#[test]
+fn same_seed_same_bytes_any_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, args) in [
+        (
+            "grid",
+            vec![
+                "gridworld",
+                "--seed",
+                "9",
+                "--maps",
+                "12",
+                "--demos-per-map",
+                "7",
+            ],
+        ),
+        (
+            "terrain",
+            vec![
+                "terrain",
+                "--seed",
+                "9",
+                "--tiles",
+                "5",
+                "--size",
+                "32",
+                "--demos-per-map",
+                "2",
+            ],
+        ),
+    ] {
+        let a = dir.path().join(format!("{name}1.svds"));
+        let b = dir.path().join(format!("{name}2.svds"));
+        let c = dir.path().join(format!("{name}3.svds"));
+        gen(&args, &a, "1");
+        gen(&args, &b, "2");
+        let mut other = args.clone();
+        other[2] = "10";
+        gen(&other, &c, "2");
+        let (ba, bb, bc) = (
+            std::fs::read(&a).unwrap(),
+            std::fs::read(&b).unwrap(),
+            std::fs::read(&c).unwrap(),
+        );
+        assert_eq!(ba, bb, "{name}: bytes differ between 1 and 2 threads");
+        assert_ne!(ba, bc, "{name}: seed has no effect");
+        svin_train::io::load_dataset(&a).unwrap();
+    }
+}
+
+#[test]
+fn cli_errors_are_one_line_and_nonzero() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.svds");
+    std::fs::write(&bad, b"SVINDSET\x01\0\0\0garbage").unwrap();
+    let out = bin()
+        .args(["render", "dataset", "--dataset"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.path().join("o"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("bad.svds"), "{err}");
+
+    let out = bin()
+        .args([
+            "gen",
+            "gridworld",
+            "--maps",
+            "2",
+            "--out",
+            "/nonexistent-svin-dir/x.svds",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("x.svds") && err.trim_end().lines().count() == 1,
+        "{err}"
+    );
+}
+
+#[test]
+fn render_dataset_and_curves_write_pngs() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("g.svds");
+    gen(
+        &["gridworld", "--maps", "3", "--demos-per-map", "4"],
+        &ds,
+        "2",
+    );
+    let out = dir.path().join("fig");
+    let st = bin()
+        .args(["render", "dataset", "--index", "2", "--dataset"])
+        .arg(&ds)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let img = image::open(out.join("map2.png")).unwrap();
+    assert!(img.width() > 600 && img.height() > 300);
+
+    let log_a = dir.path().join("a.jsonl");
+    let log_b = dir.path().join("b.jsonl");
+    let rec = |step: u64, acc: f64| {
+        format!("{{\"step\":{step},\"epoch\":{},\"split\":\"test\",\"loss\":1.0,\"accuracy\":{acc},\"tie_aware_accuracy\":{acc},\"rollout_success\":0.5,\"cost_ratio\":1.1,\"wall_s\":1.0}}\n", step as f64 / 10.0)
+    };
+    std::fs::write(
+        &log_a,
+        (0..10)
+            .map(|i| rec(i * 100, 0.3 + 0.05 * i as f64))
+            .collect::<String>(),
+    )
+    .unwrap();
+    std::fs::write(
+        &log_b,
+        (0..10)
+            .map(|i| rec(i * 100, 0.3 + 0.03 * i as f64))
+            .collect::<String>(),
+    )
+    .unwrap();
+    let png = dir.path().join("fig8.png");
+    let st = bin()
+        .args([
+            "render", "curves", "--metric", "accuracy", "--label", "SVIN", "--label", "VIN",
+            "--log",
+        ])
+        .arg(&log_a)
+        .arg("--log")
+        .arg(&log_b)
+        .arg("--out")
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    assert_eq!(image::open(&png).unwrap().width(), 900);
+
+    // A malformed log line is named.
+    std::fs::write(&log_b, "{\"step\":1}\nnot json\n").unwrap();
+    let st = bin()
+        .args(["render", "curves", "--log"])
+        .arg(&log_b)
+        .arg("--out")
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(!st.status.success());
+    assert!(String::from_utf8_lossy(&st.stderr).contains("b.jsonl line 2"));
+}

@@ -1,0 +1,100 @@
+//! Grid-world generator: borders, valid and optimal demonstrations, split.
+
+use svin_train::data::gridworld::{generate, GridParams};
+use svin_train::data::Dataset;
+use svin_train::planner;
+
+fn small() -> (GridParams, Dataset) {
+    let p = GridParams {
+        maps: 10,
+        demos_per_map: 20,
+        ..Default::default()
+    };
+    let ds = generate(&p, 7, &|| {});
+    (p, ds)
+}
+
+#[test]
+fn maps_have_borders_and_consistent_layers() {
+    let (p, ds) = small();
+    let n = p.size;
+    assert_eq!(ds.maps.len(), 10);
+    for (i, m) in ds.maps.iter().enumerate() {
+        for k in 0..n {
+            for &cell in &[k, (n - 1) * n + k, k * n, k * n + n - 1] {
+                assert_eq!(m.layers[cell], 1.0, "map {i}: border cell {cell} is free");
+                assert!(
+                    m.cost[cell].is_infinite(),
+                    "map {i}: border cell {cell} passable"
+                );
+            }
+        }
+        for (l, c) in m.layers.iter().zip(&m.cost) {
+            assert_eq!(*l == 1.0, c.is_infinite());
+            assert!(*l == 0.0 || *l == 1.0);
+        }
+        let obstacles = m.layers.iter().filter(|&&v| v == 1.0).count();
+        assert!(obstacles > 4 * (n - 1), "map {i} has no interior obstacles");
+    }
+    ds.validate().unwrap();
+}
+
+#[test]
+fn demos_are_free_connected_distinct_and_optimal() {
+    let (p, ds) = small();
+    assert_eq!(ds.train.len() + ds.test.len(), 10 * 20);
+    for d in ds.train.iter().chain(&ds.test) {
+        let m = &ds.maps[d.map];
+        let start = d.path[0];
+        assert_ne!(start, d.goal);
+        assert!(m.cost[start.0 as usize * p.size + start.1 as usize].is_finite());
+        assert!(m.cost[d.goal.0 as usize * p.size + d.goal.1 as usize].is_finite());
+        let ctg = ds.cost_to_go(d);
+        let s = ctg[start.0 as usize * p.size + start.1 as usize];
+        assert!(s.is_finite(), "start not connected to goal");
+        let pc = planner::path_cost(&m.cost, p.size, &d.path_usize(), &p.step_weights);
+        assert!(
+            (pc - s).abs() <= 1e-9 * s.max(1.0),
+            "path cost {pc} != cost to go {s}"
+        );
+        // Every step is optimal, and the goal contributes a stay label.
+        let labels = d.labels();
+        assert_eq!(labels.len(), d.path.len());
+        assert_eq!(labels.last().unwrap().1, 0);
+        for &((r, c), a) in &labels[..labels.len() - 1] {
+            let set = planner::optimal_actions(
+                &m.cost,
+                &ctg,
+                p.size,
+                p.size,
+                (r as usize, c as usize),
+                &p.step_weights,
+            );
+            assert!(set & (1 << a) != 0, "non-optimal action {a} at ({r}, {c})");
+        }
+    }
+}
+
+#[test]
+fn split_is_by_map_90_10() {
+    let (_, ds) = small();
+    let train_maps: std::collections::BTreeSet<usize> = ds.train.iter().map(|d| d.map).collect();
+    let test_maps: std::collections::BTreeSet<usize> = ds.test.iter().map(|d| d.map).collect();
+    assert_eq!(train_maps.len(), 9);
+    assert_eq!(test_maps.len(), 1);
+    assert!(train_maps.is_disjoint(&test_maps));
+}
+
+#[test]
+fn same_seed_same_maps_other_seed_differs() {
+    let p = GridParams {
+        maps: 3,
+        demos_per_map: 5,
+        ..Default::default()
+    };
+    let a = generate(&p, 1, &|| {});
+    let b = generate(&p, 1, &|| {});
+    let c = generate(&p, 2, &|| {});
+    assert_eq!(a, b);
+    assert_ne!(a.maps, c.maps);
+}
