@@ -42,7 +42,7 @@ pub struct Args {
     #[arg(long)]
     pub tiles: Option<usize>,
     /// Demonstrations (start, goal pairs) per map or tile [default: 50 grid world, 6 terrain].
-    #[arg(long)]
+    #[arg(long, alias = "demos-per-tile")]
     pub demos_per_map: Option<usize>,
     /// Grid side in cells [default: 32 grid world, 64 terrain].
     #[arg(long)]

@@ -52,6 +52,22 @@ enum What {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The expert's own plan for one demonstration, in the plan-figure layout:
+    /// reward = -cost, value = -cost-to-go, policy = lowest optimal action.
+    Expert {
+        /// Dataset file (.svds, or a VIN .npz).
+        #[arg(long)]
+        dataset: PathBuf,
+        /// Demonstration index within the split.
+        #[arg(long, default_value_t = 0)]
+        demo: usize,
+        /// Split: train or test.
+        #[arg(long, default_value = "test")]
+        split: String,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// A generated terrain world: image, elevation, classes, rocks, slope, cost.
     World {
         /// Seed (the world is item 0 of this seed's stream).
@@ -133,6 +149,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             {
                 eprintln!("wrote {}", f.display());
             }
+        }
+        What::Expert {
+            dataset,
+            demo,
+            split,
+            out,
+        } => {
+            let ds = crate::io::load_dataset(&dataset)?;
+            let demos = match split.as_str() {
+                "train" => &ds.train,
+                "test" => &ds.test,
+                s => bail!("--split must be train or test, got {s:?}"),
+            };
+            let d = demos.get(demo).with_context(|| {
+                format!(
+                    "{}: {split} demo {demo} does not exist ({} demos)",
+                    dataset.display(),
+                    demos.len()
+                )
+            })?;
+            figures::render_expert_figure(&out, &ds, d, &format!("{split} demo {demo}"))?;
+            eprintln!("wrote {}", out.display());
         }
         What::World { seed, size, out } => {
             if !(8..=4096).contains(&size) {

@@ -143,6 +143,26 @@ fn unit(hv: u64) -> f32 {
     (hv >> 40) as f32 / (1u64 << 24) as f32
 }
 
+/// Unit vectors at multiples of 22.5 degrees.
+const GRADIENTS: [(f32, f32); 16] = [
+    (1.0, 0.0),
+    (0.923_879_5, 0.382_683_43),
+    (0.707_106_77, 0.707_106_77),
+    (0.382_683_43, 0.923_879_5),
+    (0.0, 1.0),
+    (-0.382_683_43, 0.923_879_5),
+    (-0.707_106_77, 0.707_106_77),
+    (-0.923_879_5, 0.382_683_43),
+    (-1.0, 0.0),
+    (-0.923_879_5, -0.382_683_43),
+    (-0.707_106_77, -0.707_106_77),
+    (-0.382_683_43, -0.923_879_5),
+    (0.0, -1.0),
+    (0.382_683_43, -0.923_879_5),
+    (0.707_106_77, -0.707_106_77),
+    (0.923_879_5, -0.382_683_43),
+];
+
 /// Seeded 2-D gradient noise (Perlin-style, hashed lattice gradients,
 /// quintic fade), about -1..1, and its fractal sum.
 #[derive(Debug, Clone, Copy)]
@@ -157,8 +177,9 @@ impl Noise {
     }
 
     fn grad(&self, ix: i64, iy: i64, dx: f32, dy: f32) -> f32 {
-        let a = unit(hash2(self.seed, ix, iy)) * std::f32::consts::TAU;
-        a.cos() * dx + a.sin() * dy
+        // One of 16 evenly spaced unit gradients (a table: no sin/cos).
+        let (gx, gy) = GRADIENTS[(hash2(self.seed, ix, iy) >> 60) as usize];
+        gx * dx + gy * dy
     }
 
     /// Noise at (x, y) in lattice units.

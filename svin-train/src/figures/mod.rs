@@ -722,3 +722,50 @@ pub fn render_world(
     ];
     render_panels(out, &title, h, w, &panels, 3)
 }
+
+/// The plan figure of the expert itself for one demonstration: reward =
+/// -cost (impassable cells non-finite), value = -cost-to-go, policy = the
+/// lowest-index optimal action, with the demonstrated path. What a perfect
+/// learner would reproduce; also a check of the data.
+pub fn render_expert_figure(
+    out: &Path,
+    ds: &crate::data::Dataset,
+    demo: &crate::data::Demo,
+    what: &str,
+) -> anyhow::Result<()> {
+    let (h, w) = (ds.meta.height, ds.meta.width);
+    let m = ds
+        .maps
+        .get(demo.map)
+        .with_context(|| format!("demo refers to missing map {}", demo.map))?;
+    let ctg = ds.cost_to_go(demo);
+    let reward: Vec<f32> = m.cost.iter().map(|&c| -c).collect();
+    let value: Vec<f32> = ctg.iter().map(|&v| -(v as f32)).collect();
+    let policy: Vec<u8> = (0..h * w)
+        .map(|s| {
+            let set = crate::planner::optimal_actions(
+                &m.cost,
+                &ctg,
+                h,
+                w,
+                (s / w, s % w),
+                &ds.meta.step_weights,
+            );
+            (0..9).find(|a| set & (1 << a) != 0).unwrap_or(0) as u8
+        })
+        .collect();
+    let f = PlanFigure {
+        title: format!("{:?} {what} (map {}): expert plan", ds.meta.kind, demo.map),
+        height: h,
+        width: w,
+        layers: &m.layers,
+        channels: &ds.meta.map_channels,
+        cost: None,
+        reward: Some(&reward),
+        value: Some(&value),
+        policy: Some(&policy),
+        paths: vec![(PathKind::Demonstrated, &demo.path[..])],
+        goal: Some(demo.goal),
+    };
+    render_plan_figure(out, &f)
+}
