@@ -149,8 +149,9 @@ pub struct Panel<'a> {
     /// Field (`row * W + col`), colour map and range (None = data min..max
     /// over the finite values). Non-finite cells are drawn in [`NON_FINITE`].
     pub field: Option<FieldSpec<'a>>,
-    /// Policy actions per cell (`row * W + col`, 0..9) drawn as arrows,
-    /// subsampled to at most ~32 per side.
+    /// Policy actions per cell (`row * W + col`, 0..9) drawn as arrows
+    /// (stay as a dot; values >= 9 mean "no action" and draw nothing),
+    /// subsampled to at most ~32 per side, black or white for contrast.
     pub policy: Option<&'a [u8]>,
     /// Paths to overlay.
     pub paths: Vec<(PathKind, &'a [(u16, u16)])>,
@@ -276,9 +277,30 @@ fn draw_panel(area: &Area, h: usize, w: usize, p: &Panel) -> anyhow::Result<()> 
         for r in (stride / 2..h).step_by(stride) {
             for c in (stride / 2..w).step_by(stride) {
                 let a = pol[r * w + c] as usize;
+                if a >= 9 {
+                    continue;
+                }
                 let (cx, cy) = center(r as u16, c as u16);
-                let arrow = RGBColor(255, 255, 255);
-                if a == 0 || a >= 9 {
+                // Black on light cells, white on dark ones.
+                let arrow = match p.field {
+                    Some((data, cmap, range)) => {
+                        let (lo, hi) = range.unwrap_or_else(|| finite_range(data));
+                        let v = data[r * w + c];
+                        let bg = if v.is_finite() {
+                            cmap.color((v - lo) / if hi > lo { hi - lo } else { 1.0 })
+                        } else {
+                            NON_FINITE
+                        };
+                        let lum = 0.299 * bg.0 as f32 + 0.587 * bg.1 as f32 + 0.114 * bg.2 as f32;
+                        if lum > 140.0 {
+                            BLACK
+                        } else {
+                            WHITE
+                        }
+                    }
+                    None => BLACK,
+                };
+                if a == 0 {
                     area.draw(&Circle::new((cx, cy), 2, arrow.filled()))
                         .map_err(e)?;
                     continue;
@@ -725,7 +747,8 @@ pub fn render_world(
 
 /// The plan figure of the expert itself for one demonstration: reward =
 /// -cost (impassable cells non-finite), value = -cost-to-go, policy = the
-/// lowest-index optimal action, with the demonstrated path. What a perfect
+/// lowest-index optimal action (none drawn where the goal is unreachable),
+/// with the demonstrated path. What a perfect
 /// learner would reproduce; also a check of the data.
 pub fn render_expert_figure(
     out: &Path,
@@ -751,7 +774,7 @@ pub fn render_expert_figure(
                 (s / w, s % w),
                 &ds.meta.step_weights,
             );
-            (0..9).find(|a| set & (1 << a) != 0).unwrap_or(0) as u8
+            (0..9).find(|a| set & (1 << a) != 0).unwrap_or(255) as u8
         })
         .collect();
     let f = PlanFigure {
