@@ -186,3 +186,26 @@ fn render_dataset_and_curves_write_pngs() {
     assert!(!st.status.success());
     assert!(String::from_utf8_lossy(&st.stderr).contains("b.jsonl line 2"));
 }
+
+#[test]
+fn gen_world_writes_npy_inputs_and_cost() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("w");
+    let st = bin()
+        .args(["gen", "world", "--seed", "2", "--size", "40", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let (c, h, w, layers) = svin_train::io::npy::read_layers(&out.join("layers.npy")).unwrap();
+    assert_eq!((c, h, w), (2, 40, 40));
+    assert!(layers[..1600].iter().all(|v| (0.0..=1.0).contains(v)));
+    let (_, _, cost) =
+        svin_train::io::npy::read_map_allow_nonfinite(&out.join("cost.npy")).unwrap();
+    assert!(cost.iter().all(|&c| c >= 1.0));
+    assert!(out.join("world.png").exists());
+}

@@ -13,6 +13,11 @@ pub enum Kind {
     Gridworld,
     /// 64x64 Mars-like terrain tiles: orbital image + elevation, hidden traversal-time cost.
     Terrain,
+    /// One large terrain world (default 256x256) as .npy files in the --out folder:
+    /// layers.npy (2 x H x W: image, elevation rel. mean / 10 m, the model inputs),
+    /// cost.npy (inf = impassable), image.npy, elevation_m.npy, class.npy, rocks.npy,
+    /// slope_deg.npy, and world.png.
+    World,
 }
 
 /// Options of `svin-train gen`.
@@ -26,13 +31,13 @@ pub enum Kind {
     svin-train gen terrain --seed 1 --tiles 500 --out data/t500.svds  # small terrain set\n  \
     svin-train gen --import-npz gridworld_8x8.npz --out data/vin8.svds")]
 pub struct Args {
-    /// Generator: `gridworld` or `terrain` (omit with --import-npz).
+    /// Generator: `gridworld`, `terrain` or `world` (omit with --import-npz).
     #[arg(value_enum, required_unless_present = "import_npz")]
     pub kind: Option<Kind>,
     /// Seed of the whole dataset.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Output dataset file (`.svds`).
+    /// Output dataset file (`.svds`), or folder for `world`.
     #[arg(long)]
     pub out: PathBuf,
     /// Grid world: number of maps [default: 1000].
@@ -44,7 +49,7 @@ pub struct Args {
     /// Demonstrations (start, goal pairs) per map or tile [default: 50 grid world, 6 terrain].
     #[arg(long, alias = "demos-per-tile")]
     pub demos_per_map: Option<usize>,
-    /// Grid side in cells [default: 32 grid world, 64 terrain].
+    /// Grid side in cells [default: 32 grid world, 64 terrain, 256 world].
     #[arg(long)]
     pub size: Option<usize>,
     /// Share of maps/tiles held out for the test split.
@@ -99,6 +104,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         crate::data::DEFAULT_STEP_WEIGHTS
     };
+    if args.kind == Some(Kind::World) {
+        return gen_world(&args);
+    }
     let ds = if let Some(npz) = &args.import_npz {
         crate::io::vin::import_npz(npz)?
     } else {
@@ -123,6 +131,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 pb.finish_and_clear();
                 ds
             }
+            Kind::World => unreachable!("handled above"),
             Kind::Terrain => {
                 if args.maps.is_some() {
                     bail!("--maps is a grid-world option; use --tiles for terrain");
@@ -155,5 +164,35 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bytes as f64 / 1e6,
         t0.elapsed().as_secs_f64()
     );
+    Ok(())
+}
+
+fn gen_world(args: &Args) -> anyhow::Result<()> {
+    use crate::io::npy::{write_layers_f32, write_map_f32, write_map_u8};
+    use svin_core::model::MapChannel;
+    let size = args.size.unwrap_or(256);
+    if !(16..=8192).contains(&size) {
+        bail!("--size must be in 16..=8192 for a world, got {size}");
+    }
+    let dir = &args.out;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut rng = gridworld::item_rng(args.seed, 0);
+    let w = terrain::generate_world(size, size, &terrain::TerrainParams::default(), &mut rng);
+    let chans = [MapChannel::OrbitalImage, MapChannel::Elevation];
+    let layers = terrain::tile_layers(&w, 0, 0, size, size, &chans);
+    write_layers_f32(&dir.join("layers.npy"), 2, size, size, &layers)?;
+    write_map_f32(&dir.join("cost.npy"), size, size, &w.cost)?;
+    write_map_f32(&dir.join("image.npy"), size, size, &w.image)?;
+    write_map_f32(&dir.join("elevation_m.npy"), size, size, &w.elevation)?;
+    write_map_f32(&dir.join("rocks.npy"), size, size, &w.rocks)?;
+    write_map_f32(&dir.join("slope_deg.npy"), size, size, &w.slope_deg)?;
+    let class: Vec<u8> = w.class.iter().map(|&c| c as u8).collect();
+    write_map_u8(&dir.join("class.npy"), size, size, &class)?;
+    crate::figures::render_world(
+        &dir.join("world.png"),
+        &w,
+        &format!("terrain world, seed {}, {size}x{size}", args.seed),
+    )?;
+    eprintln!("wrote {}: layers.npy, cost.npy, image.npy, elevation_m.npy, rocks.npy, slope_deg.npy, class.npy, world.png", dir.display());
     Ok(())
 }

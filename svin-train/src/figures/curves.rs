@@ -136,6 +136,13 @@ pub fn render_curves(
             .configure_mesh()
             .x_desc(if by_epoch { "epoch" } else { "training step" })
             .y_desc(format!("{split} {metric}"))
+            .x_label_formatter(&|x| {
+                if by_epoch {
+                    format!("{x:.1}")
+                } else {
+                    format!("{x:.0}")
+                }
+            })
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 15))
             .draw()
