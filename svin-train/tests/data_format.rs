@@ -189,3 +189,31 @@ fn unwritable_folder_is_a_clear_error() {
     let msg = format!("{:#}", save_dataset(&ds, path).unwrap_err());
     assert!(msg.contains("x.svds"), "{msg}");
 }
+
+#[test]
+fn random_corruption_never_panics() {
+    use rand::{Rng, SeedableRng};
+    let b = bytes(&grid());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    for _ in 0..300 {
+        let mut c = b.clone();
+        let cut = rng.random_range(0..=c.len());
+        c.truncate(cut);
+        for _ in 0..rng.random_range(0..4) {
+            if !c.is_empty() {
+                let i = rng.random_range(0..c.len());
+                c[i] = rng.random();
+            }
+        }
+        if c != b {
+            assert!(read_dataset_bytes(&c).is_err());
+        }
+    }
+    // Random header bytes after a valid prefix.
+    for _ in 0..300 {
+        let mut c = b[..20].to_vec();
+        let n = rng.random_range(0..200);
+        c.extend((0..n).map(|_| rng.random::<u8>()));
+        assert!(read_dataset_bytes(&c).is_err());
+    }
+}

@@ -238,6 +238,17 @@ pub fn traversal_cost(class: TerrainClass, rocks: f32, slope_deg: f32, p: &Terra
 }
 
 /// Generates an `h` x `w` world. Deterministic in the state of `rng`.
+///
+/// ```
+/// use svin_core::model::MapChannel;
+/// use svin_train::data::gridworld::item_rng;
+/// use svin_train::data::terrain::{generate_world, tile_map, TerrainParams};
+/// let mut rng = item_rng(42, 0); // world 0 of seed 42
+/// let world = generate_world(96, 96, &TerrainParams::default(), &mut rng);
+/// let tile = tile_map(&world, 16, 16, 64, &[MapChannel::OrbitalImage, MapChannel::Elevation]);
+/// assert_eq!(tile.layers.len(), 2 * 64 * 64);
+/// assert_eq!(tile.cost[0], world.cost[16 * 96 + 16]);
+/// ```
 pub fn generate_world(h: usize, w: usize, p: &TerrainParams, rng: &mut impl Rng) -> TerrainWorld {
     let n = h * w;
     let seeds: [u64; 10] = std::array::from_fn(|_| rng.random());

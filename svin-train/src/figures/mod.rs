@@ -511,6 +511,31 @@ pub struct PlanFigure<'a> {
 /// The paper-style plan figure (Fig. 1/6/7): each map layer (the first with
 /// the paths), the hidden cost, the reward, the value with the paths, and the
 /// policy as a vector field over the first layer.
+///
+/// ```
+/// use svin_core::model::MapChannel;
+/// use svin_train::figures::{render_plan_figure, PathKind, PlanFigure};
+/// let (h, w) = (8, 8);
+/// let obstacles = vec![0.0f32; h * w];
+/// let value: Vec<f32> = (0..h * w).map(|i| -((i % w) as f32)).collect();
+/// let policy = vec![7u8; h * w]; // all west
+/// let path = [(4u16, 6u16), (4, 5), (4, 4)];
+/// let out = std::env::temp_dir().join(format!("svin-plan-doc-{}.png", std::process::id()));
+/// render_plan_figure(&out, &PlanFigure {
+///     title: "example".into(),
+///     height: h,
+///     width: w,
+///     layers: &obstacles,
+///     channels: &[MapChannel::Obstacle],
+///     value: Some(&value),
+///     policy: Some(&policy),
+///     paths: vec![(PathKind::RolledOut, &path[..])],
+///     goal: Some((4, 4)),
+///     ..Default::default()
+/// })
+/// .unwrap();
+/// # std::fs::remove_file(&out).unwrap();
+/// ```
 pub fn render_plan_figure(out: &Path, f: &PlanFigure) -> anyhow::Result<()> {
     let (h, w) = (f.height, f.width);
     let n = h * w;

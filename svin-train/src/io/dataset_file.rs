@@ -272,6 +272,12 @@ pub fn read_dataset_bytes(bytes: &[u8]) -> anyhow::Result<Dataset> {
     };
     let (h, w) = (header.meta.height, header.meta.width);
     let c = header.meta.map_channels.len();
+    if !(1..=u16::MAX as usize).contains(&h) || !(1..=u16::MAX as usize).contains(&w) {
+        bail!("bad grid size {h}x{w} in the header");
+    }
+    if !(1..=64).contains(&c) {
+        bail!("bad number of map channels {c} in the header");
+    }
     if header.layer_encodings.len() != c {
         bail!(
             "header lists {} layer encodings for {c} map channels",
