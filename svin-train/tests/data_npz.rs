@@ -217,3 +217,28 @@ fn npy_maps_round_trip() {
         vec![0.0, 4.0, 8.0]
     );
 }
+
+#[test]
+fn export_then_import_gives_the_same_paths() {
+    let p = svin_train::data::gridworld::GridParams {
+        maps: 5,
+        demos_per_map: 8,
+        size: 16,
+        ..Default::default()
+    };
+    let ds = svin_train::data::gridworld::generate(&p, 4, &|| {});
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ours.npz");
+    svin_train::io::vin::export_npz(&ds, &path).unwrap();
+    let back = import_npz(&path).unwrap();
+    let paths = |d: &[svin_train::data::Demo]| {
+        d.iter()
+            .map(|d| (d.goal, d.path.clone()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(paths(&back.train), paths(&ds.train));
+    assert_eq!(paths(&back.test), paths(&ds.test));
+    for (a, b) in back.train.iter().zip(&ds.train) {
+        assert_eq!(back.maps[a.map], ds.maps[b.map]);
+    }
+}

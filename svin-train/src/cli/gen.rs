@@ -64,6 +64,9 @@ pub struct Args {
     /// Import a VIN grid-world `.npz` (arr_0..arr_7) instead of generating.
     #[arg(long, conflicts_with = "kind")]
     pub import_npz: Option<PathBuf>,
+    /// Also write the grid-world dataset in VIN's .npz layout (for VIN reference code).
+    #[arg(long)]
+    pub export_npz: Option<PathBuf>,
 }
 
 fn bar(len: u64, what: &str) -> ProgressBar {
@@ -156,6 +159,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     };
     crate::io::save_dataset(&ds, &args.out)?;
+    if let Some(npz) = &args.export_npz {
+        crate::io::vin::export_npz(&ds, npz)?;
+        eprintln!("wrote {}", npz.display());
+    }
     let bytes = std::fs::metadata(&args.out).map(|m| m.len()).unwrap_or(0);
     eprintln!(
         "wrote {}: {}; {:.1} MB in {:.1} s",

@@ -264,3 +264,63 @@ fn next_of(s: (u16, u16), a: usize) -> Option<(u16, u16)> {
     (r >= 0 && c >= 0 && r <= u16::MAX as i32 && c <= u16::MAX as i32)
         .then_some((r as u16, c as u16))
 }
+
+/// Writes a grid-world dataset (one [`MapChannel::Obstacle`] layer) in VIN's
+/// `.npz` layout (compressed, atomically), the inverse of [`import_npz`]:
+/// one entry per path state before the goal, `X` as u8 (obstacle 1, goal
+/// 10; VIN's loaders cast it to float), `S1`, `S2`, `labels` as N x 1 i64.
+/// Our goal "stay" labels have no VIN counterpart and are dropped. Memory:
+/// the whole `X` (2 H W bytes per entry) is built in memory.
+pub fn export_npz(ds: &Dataset, path: &Path) -> anyhow::Result<()> {
+    use ndarray::{Array2, Array4};
+    if ds.meta.map_channels != [MapChannel::Obstacle] {
+        bail!(
+            "writing {}: VIN .npz holds grid worlds (one obstacle layer), this dataset has {:?}",
+            path.display(),
+            ds.meta.map_channels
+        );
+    }
+    let (h, w) = (ds.meta.height, ds.meta.width);
+    let hw = h * w;
+    let split = |demos: &[Demo]| -> anyhow::Result<(Array4<u8>, [Array2<i64>; 3])> {
+        let n: usize = demos.iter().map(|d| d.path.len() - 1).sum();
+        let mut x = Vec::with_capacity(n * 2 * hw);
+        let (mut s1, mut s2, mut lab) = (Vec::new(), Vec::new(), Vec::new());
+        for d in demos {
+            let m = &ds.maps[d.map];
+            let mut goal = vec![0u8; hw];
+            goal[d.goal.0 as usize * w + d.goal.1 as usize] = 10;
+            let obs: Vec<u8> = m.layers[..hw].iter().map(|&v| (v > 0.5) as u8).collect();
+            for p in d.path.windows(2) {
+                let a = crate::data::action_between(p[0], p[1])
+                    .and_then(ours_to_vin)
+                    .context("path step is not a move")?;
+                x.extend_from_slice(&obs);
+                x.extend_from_slice(&goal);
+                s1.push(p[0].0 as i64);
+                s2.push(p[0].1 as i64);
+                lab.push(a as i64);
+            }
+        }
+        let col = |v: Vec<i64>| Array2::from_shape_vec((n, 1), v).expect("n entries");
+        Ok((
+            Array4::from_shape_vec((n, 2, h, w), x).expect("n entries"),
+            [col(s1), col(s2), col(lab)],
+        ))
+    };
+    let (xtr, [s1tr, s2tr, ltr]) = split(&ds.train)?;
+    let (xte, [s1te, s2te, lte]) = split(&ds.test)?;
+    super::atomic_write(path, |wr| {
+        let mut npz = ndarray_npy::NpzWriter::new_compressed(wr);
+        npz.add_array("arr_0", &xtr)?;
+        npz.add_array("arr_1", &s1tr)?;
+        npz.add_array("arr_2", &s2tr)?;
+        npz.add_array("arr_3", &ltr)?;
+        npz.add_array("arr_4", &xte)?;
+        npz.add_array("arr_5", &s1te)?;
+        npz.add_array("arr_6", &s2te)?;
+        npz.add_array("arr_7", &lte)?;
+        npz.finish()?;
+        Ok(())
+    })
+}
