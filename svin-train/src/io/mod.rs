@@ -77,7 +77,10 @@ fn temp_path(path: &Path) -> PathBuf {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
-    parent_of(path).join(format!(".{name}.tmp{}", std::process::id()))
+    // Process id + a counter: concurrent writers never share a temporary file.
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    parent_of(path).join(format!(".{name}.tmp{}-{k}", std::process::id()))
 }
 
 /// Reads a whole file, with an error naming it.
