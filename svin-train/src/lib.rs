@@ -4,4 +4,8 @@
 pub mod cli;
 pub mod data;
 pub mod model;
+pub mod metrics;
+pub mod nn;
 pub mod planner;
+pub mod train;
+pub mod vi;

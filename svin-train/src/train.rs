@@ -1,0 +1,604 @@
+//! Training: the Eq. 7 loss, per-sample forward/backward through the reward
+//! net and the fused VI, Adam, and resumable checkpoints.
+//!
+//! Loss (paper Eq. 7): at every demonstrated state s with label a*,
+//! `-log softmax(Q_k(s, .))[a*]`, the softmax over the valid actions of s
+//! only and *without* beta (beta only shapes the soft VI update; with the
+//! paper's beta = 1 the two readings agree). The batch loss is the mean over
+//! all labelled states of the batch.
+//!
+//! Determinism: every sample of a batch is processed by one thread into its
+//! own gradient vector; the vectors are summed in sample order, so the
+//! result does not depend on the thread count. Batch composition is a
+//! function of (seed, step) only: global item `i = step * batch + j` is
+//! item `i mod n` of epoch `i / n`'s permutation, drawn from ChaCha8(seed)
+//! on stream `epoch + 1` (stream 0 initializes the weights).
+
+use crate::data::{Dataset, Demo};
+use crate::model::FloatModel;
+use crate::nn::presets::{new_model, NetPreset, PlanSettings};
+use crate::nn::{make_input, Net, NetWorkspace};
+use crate::vi::{ViParams, ViTape};
+use anyhow::{bail, ensure, Context, Result};
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::path::Path;
+use svin_core::model::UpdateRule;
+use svin_core::ACTIONS;
+
+/// A labelled state: (cell index `row * W + col`, demonstrated action).
+pub type Label = (u32, u8);
+
+/// Everything fixed about a model during training.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// Architecture.
+    pub net: Net,
+    /// Value-iteration settings.
+    pub vi: ViParams,
+}
+
+impl Setup {
+    /// Architecture and VI settings of a float model, validated.
+    pub fn from_model(m: &FloatModel, h: usize, w: usize) -> Result<Self> {
+        let net = Net::from_model(m)?;
+        let vi = vi_params(m, h, w);
+        vi.validate()?;
+        Ok(Setup { net, vi })
+    }
+}
+
+/// The model's VI settings on an `h x w` grid.
+pub fn vi_params(m: &FloatModel, h: usize, w: usize) -> ViParams {
+    ViParams {
+        h,
+        w,
+        k: m.iterations,
+        gamma: m.gamma,
+        beta: m.beta,
+        l: m.step_weights,
+        hard: m.update == UpdateRule::Hard,
+    }
+}
+
+/// Labels of a demonstration: the action to the next state at each state,
+/// "stay" (0) at the goal. Errors if the path is not a valid action chain.
+pub fn demo_labels(demo: &Demo, h: usize, w: usize) -> Result<Vec<Label>> {
+    ensure!(!demo.path.is_empty(), "empty path");
+    ensure!(
+        demo.path.last() == Some(&demo.goal),
+        "path does not end at the goal"
+    );
+    let mut out = Vec::with_capacity(demo.path.len());
+    for (i, &(r, c)) in demo.path.iter().enumerate() {
+        let (r, c) = (r as usize, c as usize);
+        ensure!(r < h && c < w, "path cell ({r}, {c}) is off the {h}x{w} grid");
+        let a = match demo.path.get(i + 1) {
+            None => 0,
+            Some(&(nr, nc)) => {
+                let d = (nr as isize - r as isize, nc as isize - c as isize);
+                ACTIONS
+                    .iter()
+                    .position(|&(dr, dc)| (dr as isize, dc as isize) == d)
+                    .filter(|&a| a != 0)
+                    .with_context(|| format!("path step {i} is not one move"))?
+            }
+        };
+        out.push(((r * w + c) as u32, a as u8));
+    }
+    Ok(out)
+}
+
+/// Checks a dataset's shapes and returns the labels of `demos`.
+pub fn prepare(data: &Dataset, demos: &[Demo]) -> Result<Vec<Vec<Label>>> {
+    let (h, w) = (data.meta.height, data.meta.width);
+    ensure!(h >= 1 && w >= 1, "dataset grid is empty");
+    let nl = data.meta.map_channels.len() * h * w;
+    for (i, m) in data.maps.iter().enumerate() {
+        ensure!(
+            m.layers.len() == nl && m.cost.len() == h * w,
+            "map {i} has the wrong size"
+        );
+        ensure!(
+            m.layers.iter().all(|v| v.is_finite()),
+            "map {i} has a non-finite input value"
+        );
+    }
+    demos
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            ensure!(d.map < data.maps.len(), "demo {i} refers to a missing map");
+            demo_labels(d, h, w).with_context(|| format!("demo {i}"))
+        })
+        .collect()
+}
+
+/// One training sample: map layers, goal and labelled states.
+#[derive(Debug, Clone, Copy)]
+pub struct Sample<'a> {
+    /// Map input layers (`ch * H * W`), goal layer not included.
+    pub layers: &'a [f32],
+    /// Goal cell.
+    pub goal: (usize, usize),
+    /// Labelled states.
+    pub labels: &'a [Label],
+}
+
+/// Softmax cross-entropy of `q` (-inf = invalid) against `label`: (loss, dloss/dq).
+pub fn cross_entropy(q: &[f32; 9], label: usize) -> (f64, [f32; 9]) {
+    let m = q.iter().cloned().fold(f32::NEG_INFINITY, f32::max) as f64;
+    let mut z = 0.0f64;
+    for &v in q {
+        if v > f32::NEG_INFINITY {
+            z += (v as f64 - m).exp();
+        }
+    }
+    let lse = m + z.ln();
+    let mut g = [0.0f32; 9];
+    for a in 0..9 {
+        if q[a] > f32::NEG_INFINITY {
+            g[a] = ((q[a] as f64 - lse).exp()) as f32;
+        }
+    }
+    g[label] -= 1.0;
+    (lse - q[label] as f64, g)
+}
+
+#[derive(Default)]
+struct Workspace {
+    net: NetWorkspace,
+    tape: ViTape,
+    input: Vec<f32>,
+    gr: Vec<f32>,
+    gq: Vec<(usize, [f32; 9])>,
+}
+
+thread_local! {
+    static WS: RefCell<Workspace> = RefCell::new(Workspace::default());
+}
+
+/// Loss sum over the sample's labels and the gradient of `scale * loss sum`
+/// with respect to the flat parameters.
+pub fn sample_loss_grad(
+    setup: &Setup,
+    params: &[f32],
+    s: &Sample,
+    scale: f32,
+) -> (f64, Vec<f32>) {
+    WS.with(|ws| {
+        let ws = &mut *ws.borrow_mut();
+        let p = &setup.vi;
+        make_input(s.layers, p.h, p.w, s.goal, &mut ws.input);
+        let r = setup
+            .net
+            .forward(params, &ws.input, p.h, p.w, &mut ws.net)
+            .to_vec();
+        ws.tape.forward(p, &r);
+        ws.gq.clear();
+        let mut loss = 0.0;
+        for &(cell, a) in s.labels {
+            let (row, col) = (cell as usize / p.w, cell as usize % p.w);
+            let q = ws.tape.q_at(p, &r, row, col);
+            let (l, mut g) = cross_entropy(&q, a as usize);
+            loss += l;
+            g.iter_mut().for_each(|v| *v *= scale);
+            ws.gq.push((cell as usize, g));
+        }
+        ws.gr.resize(p.h * p.w, 0.0);
+        ws.tape.backward(p, &r, &ws.gq, &mut ws.gr);
+        let mut grad = vec![0.0f32; setup.net.n_params];
+        setup
+            .net
+            .backward(params, p.h, p.w, &mut ws.net, &ws.gr, &mut grad);
+        (loss, grad)
+    })
+}
+
+/// Mean loss over all labelled states of the batch and its gradient,
+/// parallel across samples, reduced in sample order.
+pub fn batch_loss_grad(setup: &Setup, params: &[f32], samples: &[Sample]) -> (f64, Vec<f32>) {
+    let n_states: usize = samples.iter().map(|s| s.labels.len()).sum();
+    let scale = 1.0 / n_states.max(1) as f32;
+    let parts: Vec<(f64, Vec<f32>)> = samples
+        .par_iter()
+        .map(|s| sample_loss_grad(setup, params, s, scale))
+        .collect();
+    let mut grad = vec![0.0f32; setup.net.n_params];
+    let mut loss = 0.0;
+    for (l, g) in parts {
+        loss += l;
+        grad.iter_mut().zip(&g).for_each(|(a, b)| *a += b);
+    }
+    (loss / n_states.max(1) as f64, grad)
+}
+
+/// Adam (Kingma & Ba) with bias correction.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct Adam {
+    /// Learning rate.
+    pub lr: f32,
+    /// First-moment decay.
+    pub beta1: f32,
+    /// Second-moment decay.
+    pub beta2: f32,
+    /// Denominator epsilon.
+    pub eps: f32,
+    /// First moments.
+    pub m: Vec<f32>,
+    /// Second moments.
+    pub v: Vec<f32>,
+    /// Updates taken.
+    pub t: u64,
+}
+
+impl Adam {
+    /// Fresh state for `n` parameters with the usual defaults (0.9, 0.999, 1e-8).
+    pub fn new(n: usize, lr: f32) -> Self {
+        Adam {
+            lr,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            m: vec![0.0; n],
+            v: vec![0.0; n],
+            t: 0,
+        }
+    }
+
+    /// One update of `params` with gradient `grad`.
+    pub fn update(&mut self, params: &mut [f32], grad: &[f32]) {
+        self.t += 1;
+        let bc1 = 1.0 - (self.beta1 as f64).powi(self.t.min(i32::MAX as u64) as i32);
+        let bc2 = 1.0 - (self.beta2 as f64).powi(self.t.min(i32::MAX as u64) as i32);
+        let step = (self.lr as f64 / bc1) as f32;
+        let bc2 = bc2 as f32;
+        for i in 0..params.len() {
+            let g = grad[i];
+            self.m[i] = self.beta1 * self.m[i] + (1.0 - self.beta1) * g;
+            self.v[i] = self.beta2 * self.v[i] + (1.0 - self.beta2) * g * g;
+            params[i] -= step * self.m[i] / ((self.v[i] / bc2).sqrt() + self.eps);
+        }
+    }
+}
+
+/// Hyper-parameters of a run (stored in its checkpoint).
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct TrainConfig {
+    /// Architecture.
+    pub net: NetPreset,
+    /// Adam learning rate.
+    pub lr: f32,
+    /// Demonstrations per step.
+    pub batch: usize,
+    /// VI updates k.
+    pub k: usize,
+    /// Discount.
+    pub gamma: f32,
+    /// Soft-update inverse temperature.
+    pub beta: f32,
+    /// Hard-max VIN instead of SVIN.
+    pub hard: bool,
+    /// Seed of initialization and batch order.
+    pub seed: u64,
+}
+
+/// What identifies the dataset a checkpoint was trained on.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct DatasetId {
+    /// Grid height.
+    pub height: usize,
+    /// Grid width.
+    pub width: usize,
+    /// Generator seed.
+    pub seed: u64,
+    /// Number of maps.
+    pub maps: usize,
+    /// Training demonstrations.
+    pub train: usize,
+    /// Held-out demonstrations.
+    pub test: usize,
+}
+
+impl DatasetId {
+    /// The identity of `data`.
+    pub fn of(data: &Dataset) -> Self {
+        DatasetId {
+            height: data.meta.height,
+            width: data.meta.width,
+            seed: data.meta.seed,
+            maps: data.maps.len(),
+            train: data.train.len(),
+            test: data.test.len(),
+        }
+    }
+}
+
+/// Magic at the start of a checkpoint file.
+pub const CHECKPOINT_MAGIC: [u8; 8] = *b"SVINCKP1";
+
+/// A resumable training state. File: [`CHECKPOINT_MAGIC`], then the postcard
+/// encoding of this struct, then a little-endian CRC-32 (ISO-HDLC) of all
+/// bytes before it. Batch order is a function of (seed, step), so this is
+/// the whole RNG state.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct Checkpoint {
+    /// Hyper-parameters.
+    pub config: TrainConfig,
+    /// Dataset identity (resume refuses another dataset).
+    pub dataset: DatasetId,
+    /// The model with the current weights.
+    pub model: FloatModel,
+    /// Optimizer state.
+    pub adam: Adam,
+    /// Steps taken.
+    pub step: u64,
+    /// Wall-clock seconds spent so far (for the metrics log).
+    pub wall_s: f64,
+}
+
+static CKPT_CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+
+impl Checkpoint {
+    /// Encodes the checkpoint file bytes.
+    pub fn to_bytes(&self) -> Result<Vec<u8>> {
+        let mut out = CHECKPOINT_MAGIC.to_vec();
+        out.extend(postcard::to_allocvec(self).context("encoding checkpoint")?);
+        let crc = CKPT_CRC.checksum(&out);
+        out.extend_from_slice(&crc.to_le_bytes());
+        Ok(out)
+    }
+
+    /// Decodes checkpoint file bytes, checking magic and CRC.
+    pub fn from_bytes(b: &[u8]) -> Result<Self> {
+        ensure!(
+            b.len() >= 12 && b[..8] == CHECKPOINT_MAGIC,
+            "not a svin-train checkpoint (bad magic)"
+        );
+        let (body, tail) = b.split_at(b.len() - 4);
+        let crc = u32::from_le_bytes(tail.try_into().expect("4 bytes"));
+        ensure!(
+            CKPT_CRC.checksum(body) == crc,
+            "checkpoint is corrupted (CRC mismatch)"
+        );
+        postcard::from_bytes(&body[8..]).context("checkpoint body does not decode")
+    }
+
+    /// Reads a checkpoint file.
+    pub fn load(path: &Path) -> Result<Self> {
+        let b = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+        Self::from_bytes(&b).with_context(|| format!("reading {}", path.display()))
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let name = path
+        .file_name()
+        .with_context(|| format!("{}: not a file path", path.display()))?;
+    let tmp = path.with_file_name(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("renaming {} to {}", tmp.display(), path.display())
+    })
+}
+
+/// Reads a float model file (JSON of [`FloatModel`]).
+pub fn load_float_model(path: &Path) -> Result<FloatModel> {
+    let b = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let m: FloatModel = serde_json::from_slice(&b)
+        .with_context(|| format!("{}: not a float model JSON file", path.display()))?;
+    Net::from_model(&m).with_context(|| format!("{}: invalid model", path.display()))?;
+    vi_params(&m, m.grid_height, m.grid_width)
+        .validate()
+        .with_context(|| format!("{}: invalid planning settings", path.display()))?;
+    Ok(m)
+}
+
+/// Writes a float model file (pretty JSON, atomically).
+pub fn save_float_model(path: &Path, m: &FloatModel) -> Result<()> {
+    let s = serde_json::to_vec_pretty(m).context("encoding model")?;
+    write_atomic(path, &s)
+}
+
+/// The training state of a run.
+pub struct Trainer {
+    /// Hyper-parameters.
+    pub config: TrainConfig,
+    model: FloatModel,
+    setup: Setup,
+    params: Vec<f32>,
+    adam: Adam,
+    /// Steps taken.
+    pub step: u64,
+    labels: Vec<Vec<Label>>,
+    dataset: DatasetId,
+    perm: Option<(u64, Vec<usize>)>,
+}
+
+impl Trainer {
+    /// A new run on `data` (which it validates).
+    pub fn new(config: TrainConfig, data: &Dataset) -> Result<Self> {
+        ensure!(config.batch >= 1, "batch must be >= 1");
+        ensure!(
+            config.lr.is_finite() && config.lr > 0.0,
+            "learning rate must be positive"
+        );
+        let plan = PlanSettings {
+            gamma: config.gamma,
+            k: config.k,
+            beta: config.beta,
+            step_weights: data.meta.step_weights,
+            update: if config.hard {
+                UpdateRule::Hard
+            } else {
+                UpdateRule::Soft
+            },
+        };
+        let (h, w) = (data.meta.height, data.meta.width);
+        let model = new_model(config.net, h, w, &data.meta.map_channels, &plan, config.seed)?;
+        let adam = Adam::new(Net::from_model(&model)?.n_params, config.lr);
+        Self::assemble(config, model, adam, 0, data)
+    }
+
+    /// Resumes a run from a checkpoint on the same dataset.
+    pub fn resume(ck: Checkpoint, data: &Dataset) -> Result<Self> {
+        ensure!(
+            ck.dataset == DatasetId::of(data),
+            "checkpoint was trained on another dataset ({:?})",
+            ck.dataset
+        );
+        Self::assemble(ck.config, ck.model, ck.adam, ck.step, data)
+    }
+
+    fn assemble(
+        config: TrainConfig,
+        model: FloatModel,
+        adam: Adam,
+        step: u64,
+        data: &Dataset,
+    ) -> Result<Self> {
+        ensure!(!data.train.is_empty(), "dataset has no training demonstrations");
+        let (h, w) = (data.meta.height, data.meta.width);
+        let setup = Setup::from_model(&model, h, w)?;
+        ensure!(
+            model.map_channels == data.meta.map_channels,
+            "model inputs {:?} do not match the dataset's {:?}",
+            model.map_channels,
+            data.meta.map_channels
+        );
+        let params = setup.net.params_of(&model);
+        if adam.m.len() != params.len() || adam.v.len() != params.len() {
+            bail!("optimizer state does not match the model");
+        }
+        let labels = prepare(data, &data.train)?;
+        Ok(Trainer {
+            config,
+            model,
+            setup,
+            params,
+            adam,
+            step,
+            labels,
+            dataset: DatasetId::of(data),
+            perm: None,
+        })
+    }
+
+    /// Epochs done (fractional).
+    pub fn epoch(&self) -> f64 {
+        (self.step as f64 * self.config.batch as f64) / self.labels.len() as f64
+    }
+
+    /// Training demos per epoch.
+    pub fn train_len(&self) -> usize {
+        self.labels.len()
+    }
+
+    fn item(&mut self, i: u64) -> usize {
+        let n = self.labels.len() as u64;
+        let (epoch, pos) = (i / n, (i % n) as usize);
+        if self.perm.as_ref().map(|p| p.0) != Some(epoch) {
+            let mut rng = ChaCha8Rng::seed_from_u64(self.config.seed);
+            rng.set_stream(epoch + 1);
+            let mut p: Vec<usize> = (0..n as usize).collect();
+            p.shuffle(&mut rng);
+            self.perm = Some((epoch, p));
+        }
+        self.perm.as_ref().expect("set above").1[pos]
+    }
+
+    /// Demo indices of the next batch.
+    pub fn next_batch(&mut self) -> Vec<usize> {
+        let b = self.config.batch as u64;
+        (0..b).map(|j| self.item(self.step * b + j)).collect()
+    }
+
+    /// One optimizer step; returns the batch's mean loss before the update.
+    pub fn train_step(&mut self, data: &Dataset) -> f64 {
+        let idx = self.next_batch();
+        let samples: Vec<Sample> = idx
+            .iter()
+            .map(|&i| {
+                let d = &data.train[i];
+                Sample {
+                    layers: &data.maps[d.map].layers,
+                    goal: (d.goal.0 as usize, d.goal.1 as usize),
+                    labels: &self.labels[i],
+                }
+            })
+            .collect();
+        let (loss, grad) = batch_loss_grad(&self.setup, &self.params, &samples);
+        self.adam.update(&mut self.params, &grad);
+        self.step += 1;
+        loss
+    }
+
+    /// The model with the current weights.
+    pub fn model(&self) -> FloatModel {
+        let mut m = self.model.clone();
+        self.setup.net.store(&self.params, &mut m);
+        m
+    }
+
+    /// Current flat parameters.
+    pub fn params(&self) -> &[f32] {
+        &self.params
+    }
+
+    /// A checkpoint of the current state.
+    pub fn checkpoint(&self, wall_s: f64) -> Checkpoint {
+        Checkpoint {
+            config: self.config.clone(),
+            dataset: self.dataset.clone(),
+            model: self.model(),
+            adam: self.adam.clone(),
+            step: self.step,
+            wall_s,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cross_entropy_gradient_sums_to_zero_and_masks() {
+        let q = [0.5, 1.0, f32::NEG_INFINITY, -0.3, 2.0, 0.0, 0.1, 0.2, 0.3];
+        let (l, g) = cross_entropy(&q, 4);
+        assert!(l > 0.0);
+        assert_eq!(g[2], 0.0);
+        assert!(g.iter().sum::<f32>().abs() < 1e-6);
+        assert!(g[4] < 0.0);
+    }
+
+    #[test]
+    fn labels_end_with_stay_and_reject_jumps() {
+        let d = Demo {
+            map: 0,
+            goal: (1, 2),
+            path: vec![(0, 0), (0, 1), (1, 2)],
+        };
+        assert_eq!(demo_labels(&d, 3, 3).unwrap(), vec![(0, 3), (1, 4), (5, 0)]);
+        let bad = Demo {
+            path: vec![(0, 0), (2, 2)],
+            goal: (2, 2),
+            map: 0,
+        };
+        assert!(demo_labels(&bad, 3, 3).is_err());
+    }
+
+    #[test]
+    fn adam_moves_against_gradient() {
+        let mut a = Adam::new(2, 0.1);
+        let mut p = [1.0f32, -1.0];
+        a.update(&mut p, &[1.0, -1.0]);
+        assert!((p[0] - 0.9).abs() < 1e-6 && (p[1] + 0.9).abs() < 1e-6);
+    }
+}
