@@ -1,0 +1,107 @@
+//! End-to-end training tests on tiny synthetic grid worlds: learning
+//! happens, runs are deterministic across thread counts, and a resumed run
+//! equals an uninterrupted one bit for bit.
+
+mod train_support;
+
+use svin_train::metrics::evaluate_float;
+use svin_train::nn::presets::NetPreset;
+use svin_train::train::{Checkpoint, TrainConfig, Trainer};
+use train_support::tiny_gridworld;
+
+fn config(seed: u64) -> TrainConfig {
+    TrainConfig {
+        net: NetPreset::Gridworld,
+        lr: 0.01,
+        batch: 10,
+        k: 16,
+        gamma: 0.98,
+        beta: 1.0,
+        hard: false,
+        seed,
+    }
+}
+
+#[test]
+fn training_reduces_loss_and_beats_chance() {
+    let data = tiny_gridworld(40, 10, 10, 10, 1);
+    let mut t = Trainer::new(config(5), &data).unwrap();
+    let before = evaluate_float(&t.model(), &data, &data.test).unwrap();
+    let mut first = 0.0;
+    let mut last = 0.0;
+    for s in 0..300 {
+        let l = t.train_step(&data);
+        if s < 20 {
+            first += l / 20.0;
+        }
+        if s >= 280 {
+            last += l / 20.0;
+        }
+    }
+    let after = evaluate_float(&t.model(), &data, &data.test).unwrap();
+    println!("before {before:?}\nafter {after:?}\ntrain loss {first:.3} -> {last:.3}");
+    assert!(last < 0.7 * first, "training loss {first} -> {last}");
+    assert!(after.loss < before.loss);
+    // 9 actions: chance is about 0.11-0.2; demand far more.
+    assert!(after.accuracy > 0.6, "test accuracy {}", after.accuracy);
+    assert!(after.rollout_success > 0.5, "rollout success {}", after.rollout_success);
+    assert!(after.cost_ratio >= 1.0 - 1e-9);
+}
+
+#[test]
+fn same_seed_same_bits_any_thread_count() {
+    let data = tiny_gridworld(6, 8, 9, 9, 2);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut c = config(9);
+            c.net = NetPreset::Terrain;
+            let mut t = Trainer::new(c, &data).unwrap();
+            for _ in 0..5 {
+                t.train_step(&data);
+            }
+            t.params().to_vec()
+        })
+    };
+    let a = run(1);
+    let b = run(3);
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+}
+
+#[test]
+fn resumed_run_equals_uninterrupted_run() {
+    let data = tiny_gridworld(6, 8, 9, 9, 3);
+    let mut c = config(4);
+    c.hard = true;
+    let mut full = Trainer::new(c.clone(), &data).unwrap();
+    // batch 10 over ~40 demos: 12 steps cross epoch boundaries.
+    for _ in 0..12 {
+        full.train_step(&data);
+    }
+    let mut first = Trainer::new(c, &data).unwrap();
+    for _ in 0..7 {
+        first.train_step(&data);
+    }
+    let bytes = first.checkpoint(1.5).to_bytes().unwrap();
+    drop(first);
+    let ck = Checkpoint::from_bytes(&bytes).unwrap();
+    assert_eq!(ck.step, 7);
+    let mut resumed = Trainer::resume(ck, &data).unwrap();
+    for _ in 0..5 {
+        resumed.train_step(&data);
+    }
+    assert_eq!(resumed.step, full.step);
+    assert!(resumed
+        .params()
+        .iter()
+        .zip(full.params())
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
+    // Corruption is caught.
+    let mut bad = bytes.clone();
+    bad[40] ^= 1;
+    assert!(Checkpoint::from_bytes(&bad).is_err());
+    assert!(Checkpoint::from_bytes(&bytes[..bytes.len() - 1]).is_err());
+}
