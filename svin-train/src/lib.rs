@@ -3,6 +3,7 @@
 
 pub mod cli;
 pub mod data;
+pub mod io;
 pub mod model;
 pub mod metrics;
 pub mod nn;
