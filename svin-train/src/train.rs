@@ -368,24 +368,16 @@ impl Checkpoint {
         postcard::from_bytes(&body[8..]).context("checkpoint body does not decode")
     }
 
+    /// Writes a checkpoint file atomically.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        crate::io::atomic_write_bytes(path, &self.to_bytes()?)
+    }
+
     /// Reads a checkpoint file.
     pub fn load(path: &Path) -> Result<Self> {
         let b = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
         Self::from_bytes(&b).with_context(|| format!("reading {}", path.display()))
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path
-        .file_name()
-        .with_context(|| format!("{}: not a file path", path.display()))?;
-    let tmp = path.with_file_name(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("renaming {} to {}", tmp.display(), path.display())
-    })
 }
 
 /// Reads a float model file (JSON of [`FloatModel`]).
@@ -403,7 +395,7 @@ pub fn load_float_model(path: &Path) -> Result<FloatModel> {
 /// Writes a float model file (pretty JSON, atomically).
 pub fn save_float_model(path: &Path, m: &FloatModel) -> Result<()> {
     let s = serde_json::to_vec_pretty(m).context("encoding model")?;
-    write_atomic(path, &s)
+    crate::io::atomic_write_bytes(path, &s)
 }
 
 /// The training state of a run.

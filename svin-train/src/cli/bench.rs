@@ -1,10 +1,49 @@
-//! `svin-train bench`.
+//! `svin-train bench`: milliseconds per full training step (see
+//! [`crate::bench`] for the configurations). Build with `--release`.
+
+use crate::bench::{BenchCase, BenchConfig};
+use anyhow::Result;
 
 /// Options of `svin-train bench`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// One JSON object per line: {"config": ..., "ms_per_step": ...}.
+    #[arg(long)]
+    pub json: bool,
+    /// Only this configuration [default: both].
+    #[arg(long, value_enum)]
+    pub config: Option<BenchConfig>,
+    /// Measured steps per configuration.
+    #[arg(long, default_value_t = 10)]
+    pub steps: usize,
+    /// Unmeasured warm-up steps.
+    #[arg(long, default_value_t = 2)]
+    pub warmup: usize,
+}
 
 /// Runs `svin-train bench`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`bench` is not implemented yet")
+pub fn run(args: Args) -> Result<()> {
+    let configs = match args.config {
+        Some(c) => vec![c],
+        None => vec![BenchConfig::Gridworld, BenchConfig::Terrain],
+    };
+    for c in configs {
+        let mut case = BenchCase::new(c);
+        let ms = case.measure(args.warmup, args.steps);
+        if args.json {
+            println!(
+                "{}",
+                serde_json::json!({"config": c.name(), "ms_per_step": ms, "steps": args.steps, "threads": rayon::current_num_threads()})
+            );
+        } else {
+            println!(
+                "{:<10} {:>9.2} ms/step ({} steps, {} threads)",
+                c.name(),
+                ms,
+                args.steps,
+                rayon::current_num_threads()
+            );
+        }
+    }
+    Ok(())
 }

@@ -1,10 +1,110 @@
-//! `svin-train eval`.
+//! `svin-train eval`: metrics of a model file on a dataset split.
+//!
+//! Float models (`model.json` from `train`) run the trainer's own forward
+//! pass and VI. Exported `.svin` files (recognized by their magic) run
+//! svin-core's f32 or Q16.16 backend.
+
+use crate::io::load_dataset;
+use crate::metrics::{evaluate_float, EvalResult};
+use crate::train::load_float_model;
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// Which demonstrations to evaluate.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Split {
+    /// Held-out demonstrations.
+    Test,
+    /// Training demonstrations.
+    Train,
+}
+
+/// Arithmetic used for an exported `.svin` model.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// svin-core's f32 backend.
+    F32,
+    /// svin-core's Q16.16 fixed-point backend.
+    Q16,
+}
 
 /// Options of `svin-train eval`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Model file: float model JSON or exported `.svin`.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Dataset file (ours, or a VIN `.npz`).
+    #[arg(long)]
+    pub dataset: PathBuf,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Split to evaluate.
+    #[arg(long, value_enum, default_value_t = Split::Test)]
+    pub split: Split,
+    /// Evaluate only the first N demos (0 = all).
+    #[arg(long, default_value_t = 0)]
+    pub limit: usize,
+    /// Backend for `.svin` models.
+    #[arg(long, value_enum, default_value_t = Backend::F32)]
+    pub backend: Backend,
+}
+
+#[derive(Serialize)]
+struct Report<'a> {
+    model: String,
+    dataset: String,
+    split: Split,
+    backend: &'a str,
+    #[serde(flatten)]
+    result: &'a EvalResult,
+}
 
 /// Runs `svin-train eval`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`eval` is not implemented yet")
+pub fn run(args: Args) -> Result<()> {
+    let bytes = crate::io::read_file(&args.model)?;
+    let data = load_dataset(&args.dataset)?;
+    let demos = match args.split {
+        Split::Test => &data.test,
+        Split::Train => &data.train,
+    };
+    let demos = if args.limit == 0 {
+        &demos[..]
+    } else {
+        &demos[..args.limit.min(demos.len())]
+    };
+    let (result, backend) = if bytes.starts_with(&svin_core::model::MODEL_MAGIC) {
+        let r = super::eval_svin::evaluate_svin(&bytes, args.backend, &data, demos)
+            .with_context(|| format!("model {}", args.model.display()))?;
+        (r, if args.backend == Backend::F32 { "svin-f32" } else { "svin-q16" })
+    } else {
+        let m = load_float_model(&args.model)?;
+        let r = evaluate_float(&m, &data, demos)
+            .with_context(|| format!("evaluating {} on {}", args.model.display(), args.dataset.display()))?;
+        (r, "float")
+    };
+    if args.json {
+        let rep = Report {
+            model: args.model.display().to_string(),
+            dataset: args.dataset.display().to_string(),
+            split: args.split,
+            backend,
+            result: &result,
+        };
+        println!("{}", serde_json::to_string(&rep)?);
+    } else {
+        println!("model               {}", args.model.display());
+        println!("dataset             {} ({:?} split, {} demos, {} states)", args.dataset.display(), args.split, result.n, result.states);
+        println!("backend             {backend}");
+        println!("loss                {:.4}", result.loss);
+        println!("accuracy            {:.4}", result.accuracy);
+        println!("tie_aware_accuracy  {:.4}", result.tie_aware_accuracy);
+        println!("rollout_success     {:.4}", result.rollout_success);
+        println!("cost_ratio          {:.4}", result.cost_ratio);
+    }
+    Ok(())
 }

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod eval;
+pub mod eval_svin;
 pub mod export;
 pub mod gen;
 pub mod plan;

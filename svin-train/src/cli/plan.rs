@@ -1,10 +1,149 @@
-//! `svin-train plan`.
+//! `svin-train plan`: value iteration on a reward map, or a reward net then
+//! value iteration on a map; writes `value.npy` (float32 H x W) and
+//! `policy.npy` (uint8 H x W greedy actions, DESIGN.md section 3 order)
+//! into `--out`, plus `reward.npy` when a model made the reward.
+
+use crate::io::npy::{read_layers, read_map, write_map_f32, write_map_u8};
+use crate::nn::{make_input, reward_map};
+use crate::train::{load_float_model, vi_params};
+use crate::vi::{greedy_policy, value_iteration, ViParams, DEFAULT_STEP_WEIGHTS};
+use anyhow::{bail, ensure, Context, Result};
+use std::path::PathBuf;
 
 /// Options of `svin-train plan`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+#[command(group = clap::ArgGroup::new("source").required(true).args(["reward", "model"]))]
+pub struct Args {
+    /// H x W reward map (.npy, float32 or float64).
+    #[arg(long, conflicts_with_all = ["model", "map"])]
+    pub reward: Option<PathBuf>,
+    /// Float model file (model.json from `train`).
+    #[arg(long, requires = "map")]
+    pub model: Option<PathBuf>,
+    /// Map layers for --model: C x H x W (or H x W for one layer) .npy.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// Goal cell as ROW,COL.
+    #[arg(long, value_parser = parse_cell)]
+    pub goal: (usize, usize),
+    /// Value-iteration updates [--reward: required; --model: the model's].
+    #[arg(long)]
+    pub k: Option<usize>,
+    /// Discount [--reward: required; --model: the model's].
+    #[arg(long)]
+    pub gamma: Option<f32>,
+    /// Hard max instead of the soft update.
+    #[arg(long)]
+    pub hard: bool,
+    /// Soft-update inverse temperature [default: 1, or the model's].
+    #[arg(long)]
+    pub beta: Option<f32>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+fn parse_cell(s: &str) -> Result<(usize, usize), String> {
+    let (r, c) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected ROW,COL, got {s:?}"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("expected ROW,COL with non-negative integers, got {s:?}"))
+    };
+    Ok((p(r)?, p(c)?))
+}
 
 /// Runs `svin-train plan`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`plan` is not implemented yet")
+pub fn run(args: Args) -> Result<()> {
+    let (p, r, from_model) = if let Some(path) = &args.reward {
+        let (h, w, r) = read_map(path)?;
+        let Some(k) = args.k else {
+            bail!("--k is required with --reward")
+        };
+        let Some(gamma) = args.gamma else {
+            bail!("--gamma is required with --reward")
+        };
+        let p = ViParams {
+            h,
+            w,
+            k,
+            gamma,
+            beta: args.beta.unwrap_or(1.0),
+            l: DEFAULT_STEP_WEIGHTS,
+            hard: args.hard,
+        };
+        (p, r, false)
+    } else {
+        let mpath = args.model.as_ref().expect("clap requires a source");
+        let map = args.map.as_ref().expect("clap requires --map with --model");
+        let m = load_float_model(mpath)?;
+        let (c, h, w, layers) = read_layers(map)?;
+        ensure!(
+            c == m.map_channels.len(),
+            "{}: has {c} layers but model {} reads {} ({:?})",
+            map.display(),
+            mpath.display(),
+            m.map_channels.len(),
+            m.map_channels
+        );
+        ensure!(
+            args.goal.0 < h && args.goal.1 < w,
+            "goal ({}, {}) is outside the {h}x{w} map {}",
+            args.goal.0,
+            args.goal.1,
+            map.display()
+        );
+        let mut input = Vec::new();
+        make_input(&layers, h, w, args.goal, &mut input);
+        let r = reward_map(&m, &input, h, w)
+            .with_context(|| format!("running {}", mpath.display()))?;
+        let mut p = vi_params(&m, h, w);
+        if let Some(k) = args.k {
+            p.k = k;
+        }
+        if let Some(g) = args.gamma {
+            p.gamma = g;
+        }
+        if let Some(b) = args.beta {
+            p.beta = b;
+        }
+        if args.hard {
+            p.hard = true;
+        }
+        (p, r, true)
+    };
+    ensure!(
+        args.goal.0 < p.h && args.goal.1 < p.w,
+        "goal ({}, {}) is outside the {}x{} map",
+        args.goal.0,
+        args.goal.1,
+        p.h,
+        p.w
+    );
+    p.validate()?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating output folder {}", args.out.display()))?;
+    let v = value_iteration(&p, &r);
+    ensure!(
+        v.iter().all(|x| x.is_finite()),
+        "value iteration overflowed (non-finite values); reduce the reward magnitude or k"
+    );
+    let pol = greedy_policy(&p, &r, &v);
+    write_map_f32(&args.out.join("value.npy"), p.h, p.w, &v)?;
+    write_map_u8(&args.out.join("policy.npy"), p.h, p.w, &pol)?;
+    if from_model {
+        write_map_f32(&args.out.join("reward.npy"), p.h, p.w, &r)?;
+    }
+    eprintln!(
+        "planned {}x{} (k {}, gamma {}, {}); wrote {}",
+        p.h,
+        p.w,
+        p.k,
+        p.gamma,
+        if p.hard { "hard" } else { "soft" },
+        args.out.display()
+    );
+    Ok(())
 }

@@ -1,0 +1,127 @@
+//! Training-step benchmark configurations (`svin-train bench`, `benches/`).
+//!
+//! Synthetic random inputs, as DESIGN.md section 8 measured PyTorch on:
+//! (a) grid world 32x32, k = 64, batch 20, the paper's 1x1 net, 2 input
+//! channels (obstacles + goal); (b) "terrain" 64x64, k = 150, batch 20, the
+//! bench CNN, 2 input channels (image + goal). Each sample has 40 labelled
+//! states at random cells with random valid actions. A step is the full
+//! forward, backward and Adam update.
+
+use crate::nn::presets::{init_params, NetPreset};
+use crate::nn::Net;
+use crate::train::{batch_loss_grad, Adam, Label, Sample, Setup};
+use crate::vi::{ViParams, DEFAULT_STEP_WEIGHTS};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::time::Instant;
+
+/// One benchmark configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BenchConfig {
+    /// (a) grid world.
+    Gridworld,
+    /// (b) terrain.
+    Terrain,
+}
+
+impl BenchConfig {
+    /// Name used in the JSON output.
+    pub fn name(self) -> &'static str {
+        match self {
+            BenchConfig::Gridworld => "gridworld",
+            BenchConfig::Terrain => "terrain",
+        }
+    }
+}
+
+/// A ready-to-run benchmark: model, optimizer and a fixed batch.
+pub struct BenchCase {
+    setup: Setup,
+    params: Vec<f32>,
+    adam: Adam,
+    layers: Vec<Vec<f32>>,
+    goals: Vec<(usize, usize)>,
+    labels: Vec<Vec<Label>>,
+}
+
+impl BenchCase {
+    /// Builds a configuration with seeded random inputs.
+    pub fn new(cfg: BenchConfig) -> Self {
+        let (h, k, preset) = match cfg {
+            BenchConfig::Gridworld => (32, 64, NetPreset::Gridworld),
+            BenchConfig::Terrain => (64, 150, NetPreset::Bench),
+        };
+        let w = h;
+        let net = Net::new(&preset.specs(2)).expect("preset is valid");
+        let params = init_params(&net, 1);
+        let adam = Adam::new(net.n_params, 1e-3);
+        let vi = ViParams {
+            h,
+            w,
+            k,
+            gamma: 0.98,
+            beta: 1.0,
+            l: DEFAULT_STEP_WEIGHTS,
+            hard: false,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let (mut layers, mut goals, mut labels) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..20 {
+            layers.push(match cfg {
+                BenchConfig::Gridworld => (0..h * w)
+                    .map(|_| rng.random_bool(0.2) as u8 as f32)
+                    .collect(),
+                BenchConfig::Terrain => (0..h * w).map(|_| rng.random::<f32>()).collect(),
+            });
+            goals.push((rng.random_range(0..h), rng.random_range(0..w)));
+            labels.push(
+                (0..40)
+                    .map(|_| {
+                        let (r, c) = (rng.random_range(0..h), rng.random_range(0..w));
+                        let a = loop {
+                            let a = rng.random_range(0..9usize);
+                            if vi.valid(r, c, a) {
+                                break a;
+                            }
+                        };
+                        ((r * w + c) as u32, a as u8)
+                    })
+                    .collect(),
+            );
+        }
+        BenchCase {
+            setup: Setup { net, vi },
+            params,
+            adam,
+            layers,
+            goals,
+            labels,
+        }
+    }
+
+    /// One full training step; returns the loss.
+    pub fn step(&mut self) -> f64 {
+        let samples: Vec<Sample> = (0..self.layers.len())
+            .map(|i| Sample {
+                layers: &self.layers[i],
+                goal: self.goals[i],
+                labels: &self.labels[i],
+            })
+            .collect();
+        let (loss, grad) = batch_loss_grad(&self.setup, &self.params, &samples);
+        self.adam.update(&mut self.params, &grad);
+        loss
+    }
+
+    /// Mean milliseconds per step over `steps` steps after `warmup` steps.
+    pub fn measure(&mut self, warmup: usize, steps: usize) -> f64 {
+        for _ in 0..warmup {
+            self.step();
+        }
+        let t = Instant::now();
+        for _ in 0..steps.max(1) {
+            self.step();
+        }
+        t.elapsed().as_secs_f64() * 1e3 / steps.max(1) as f64
+    }
+}
