@@ -165,12 +165,7 @@ where
 }
 
 /// Q_k map of a float model on one map and goal.
-pub fn float_q_map(
-    setup: &Setup,
-    params: &[f32],
-    map: &Map,
-    goal: (usize, usize),
-) -> Vec<f32> {
+pub fn float_q_map(setup: &Setup, params: &[f32], map: &Map, goal: (usize, usize)) -> Vec<f32> {
     let p = &setup.vi;
     let mut input = Vec::new();
     make_input(&map.layers, p.h, p.w, goal, &mut input);

@@ -76,7 +76,10 @@ pub fn demo_labels(demo: &Demo, h: usize, w: usize) -> Result<Vec<Label>> {
     let mut out = Vec::with_capacity(demo.path.len());
     for (i, &(r, c)) in demo.path.iter().enumerate() {
         let (r, c) = (r as usize, c as usize);
-        ensure!(r < h && c < w, "path cell ({r}, {c}) is off the {h}x{w} grid");
+        ensure!(
+            r < h && c < w,
+            "path cell ({r}, {c}) is off the {h}x{w} grid"
+        );
         let a = match demo.path.get(i + 1) {
             None => 0,
             Some(&(nr, nc)) => {
@@ -164,12 +167,7 @@ thread_local! {
 
 /// Loss sum over the sample's labels and the gradient of `scale * loss sum`
 /// with respect to the flat parameters.
-pub fn sample_loss_grad(
-    setup: &Setup,
-    params: &[f32],
-    s: &Sample,
-    scale: f32,
-) -> (f64, Vec<f32>) {
+pub fn sample_loss_grad(setup: &Setup, params: &[f32], s: &Sample, scale: f32) -> (f64, Vec<f32>) {
     WS.with(|ws| {
         let ws = &mut *ws.borrow_mut();
         let p = &setup.vi;
@@ -433,7 +431,14 @@ impl Trainer {
             },
         };
         let (h, w) = (data.meta.height, data.meta.width);
-        let model = new_model(config.net, h, w, &data.meta.map_channels, &plan, config.seed)?;
+        let model = new_model(
+            config.net,
+            h,
+            w,
+            &data.meta.map_channels,
+            &plan,
+            config.seed,
+        )?;
         let adam = Adam::new(Net::from_model(&model)?.n_params, config.lr);
         Self::assemble(config, model, adam, 0, data)
     }
@@ -455,7 +460,10 @@ impl Trainer {
         step: u64,
         data: &Dataset,
     ) -> Result<Self> {
-        ensure!(!data.train.is_empty(), "dataset has no training demonstrations");
+        ensure!(
+            !data.train.is_empty(),
+            "dataset has no training demonstrations"
+        );
         let (h, w) = (data.meta.height, data.meta.width);
         let setup = Setup::from_model(&model, h, w)?;
         ensure!(

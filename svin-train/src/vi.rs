@@ -100,7 +100,9 @@ impl ViParams {
             self.beta
         );
         anyhow::ensure!(
-            self.l.iter().all(|v| v.is_finite() && *v >= 0.0 && *v <= 1e3),
+            self.l
+                .iter()
+                .all(|v| v.is_finite() && *v >= 0.0 && *v <= 1e3),
             "step weights must be finite, in [0, 1000]"
         );
         Ok(())
@@ -157,6 +159,7 @@ impl Rows {
 
 /// Q of one row for all 9 actions into `q[a * w + c]`, and its max into `m`.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn row_q(
     w: usize,
     base: usize,
@@ -225,6 +228,7 @@ fn update_body(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32], rows: &mu
 /// One backward update: from `gnext = dL/dV_{n+1}` to `gcur += dL/dV_n` and
 /// `gr += dL/dR` through `V_{n+1} = update(Q_n)`, `Q_n` from `vin = V_n`.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn backward_body(
     p: &ViParams,
     r: &[f32],
@@ -438,16 +442,7 @@ impl ViTape {
             self.gb.fill(0.0);
             let vin = &self.vs[n * ps..(n + 1) * ps];
             let vnext = &self.vs[(n + 1) * ps..(n + 2) * ps];
-            backward_step(
-                p,
-                r,
-                vin,
-                vnext,
-                &self.ga,
-                &mut self.gb,
-                gr,
-                &mut self.rows,
-            );
+            backward_step(p, r, vin, vnext, &self.ga, &mut self.gb, gr, &mut self.rows);
             std::mem::swap(&mut self.ga, &mut self.gb);
         }
     }
@@ -608,7 +603,9 @@ mod tests {
             l: DEFAULT_STEP_WEIGHTS,
             hard: false,
         };
-        let r: Vec<f32> = (0..42).map(|i| ((i * 37 % 11) as f32 - 5.0) * 0.1).collect();
+        let r: Vec<f32> = (0..42)
+            .map(|i| ((i * 37 % 11) as f32 - 5.0) * 0.1)
+            .collect();
         let mut tape = ViTape::default();
         tape.forward(&p, &r);
         assert_eq!(tape.value(&p), value_iteration(&p, &r));

@@ -72,7 +72,11 @@ fn check_vi(hard: bool) {
         cells
             .iter()
             .zip(&coef)
-            .map(|(&s, c)| (0..9).filter_map(|a| q[s][a].map(|v| v * c[a])).sum::<f64>())
+            .map(|(&s, c)| {
+                (0..9)
+                    .filter_map(|a| q[s][a].map(|v| v * c[a]))
+                    .sum::<f64>()
+            })
             .sum()
     };
     let r32: Vec<f32> = r.iter().map(|&x| x as f32).collect();
@@ -140,7 +144,8 @@ fn net_ref(net: &Net, params: &[f64], input: &[f64], h: usize, w: usize) -> Vec<
                                 if sr < 0 || sc < 0 || sr >= h as isize || sc >= w as isize {
                                     continue;
                                 }
-                                let wi = l.w_off + ((o * l.cin + i) * l.kernel + ky) * l.kernel + kx;
+                                let wi =
+                                    l.w_off + ((o * l.cin + i) * l.kernel + ky) * l.kernel + kx;
                                 acc += params[wi] * x[(i * h + sr as usize) * w + sc as usize];
                             }
                         }
@@ -166,8 +171,12 @@ fn reward_net_backward_matches_finite_differences() {
     .unwrap();
     let (h, w) = (5, 7);
     let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let params: Vec<f64> = (0..net.n_params).map(|_| rng.random_range(-0.6..0.6)).collect();
-    let input: Vec<f64> = (0..3 * h * w).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let params: Vec<f64> = (0..net.n_params)
+        .map(|_| rng.random_range(-0.6..0.6))
+        .collect();
+    let input: Vec<f64> = (0..3 * h * w)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
     let c: Vec<f64> = (0..h * w).map(|_| rng.random_range(-1.0..1.0)).collect();
     let loss = |p: &[f64]| -> f64 {
         net_ref(&net, p, &input, h, w)

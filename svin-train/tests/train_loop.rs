@@ -44,7 +44,11 @@ fn training_reduces_loss_and_beats_chance() {
     assert!(after.loss < before.loss);
     // 9 actions: chance is about 0.11-0.2; demand far more.
     assert!(after.accuracy > 0.6, "test accuracy {}", after.accuracy);
-    assert!(after.rollout_success > 0.5, "rollout success {}", after.rollout_success);
+    assert!(
+        after.rollout_success > 0.5,
+        "rollout success {}",
+        after.rollout_success
+    );
     assert!(after.cost_ratio >= 1.0 - 1e-9);
 }
 

@@ -80,11 +80,23 @@ pub fn run(args: Args) -> Result<()> {
     let (result, backend) = if bytes.starts_with(&svin_core::model::MODEL_MAGIC) {
         let r = super::eval_svin::evaluate_svin(&bytes, args.backend, &data, demos)
             .with_context(|| format!("model {}", args.model.display()))?;
-        (r, if args.backend == Backend::F32 { "svin-f32" } else { "svin-q16" })
+        (
+            r,
+            if args.backend == Backend::F32 {
+                "svin-f32"
+            } else {
+                "svin-q16"
+            },
+        )
     } else {
         let m = load_float_model(&args.model)?;
-        let r = evaluate_float(&m, &data, demos)
-            .with_context(|| format!("evaluating {} on {}", args.model.display(), args.dataset.display()))?;
+        let r = evaluate_float(&m, &data, demos).with_context(|| {
+            format!(
+                "evaluating {} on {}",
+                args.model.display(),
+                args.dataset.display()
+            )
+        })?;
         (r, "float")
     };
     if args.json {
@@ -98,7 +110,13 @@ pub fn run(args: Args) -> Result<()> {
         println!("{}", serde_json::to_string(&rep)?);
     } else {
         println!("model               {}", args.model.display());
-        println!("dataset             {} ({:?} split, {} demos, {} states)", args.dataset.display(), args.split, result.n, result.states);
+        println!(
+            "dataset             {} ({:?} split, {} demos, {} states)",
+            args.dataset.display(),
+            args.split,
+            result.n,
+            result.states
+        );
         println!("backend             {backend}");
         println!("loss                {:.4}", result.loss);
         println!("accuracy            {:.4}", result.accuracy);

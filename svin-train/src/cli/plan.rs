@@ -97,8 +97,8 @@ pub fn run(args: Args) -> Result<()> {
         );
         let mut input = Vec::new();
         make_input(&layers, h, w, args.goal, &mut input);
-        let r = reward_map(&m, &input, h, w)
-            .with_context(|| format!("running {}", mpath.display()))?;
+        let r =
+            reward_map(&m, &input, h, w).with_context(|| format!("running {}", mpath.display()))?;
         let mut p = vi_params(&m, h, w);
         if let Some(k) = args.k {
             p.k = k;

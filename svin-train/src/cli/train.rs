@@ -147,7 +147,8 @@ fn run_inner(args: Args) -> Result<()> {
         Some(p) => {
             let ck = Checkpoint::load(p)?;
             let w = ck.wall_s;
-            let t = Trainer::resume(ck, &data).with_context(|| format!("resuming {}", p.display()))?;
+            let t =
+                Trainer::resume(ck, &data).with_context(|| format!("resuming {}", p.display()))?;
             (t, w)
         }
         None => {
@@ -216,8 +217,16 @@ fn run_inner(args: Args) -> Result<()> {
     let mut ema = f64::NAN;
     while trainer.step < total {
         let l = trainer.train_step(&data);
-        ensure!(l.is_finite(), "training diverged at step {} (loss {l})", trainer.step);
-        ema = if ema.is_nan() { l } else { 0.98 * ema + 0.02 * l };
+        ensure!(
+            l.is_finite(),
+            "training diverged at step {} (loss {l})",
+            trainer.step
+        );
+        ema = if ema.is_nan() {
+            l
+        } else {
+            0.98 * ema + 0.02 * l
+        };
         bar.set_message(format!("loss {ema:.4}"));
         bar.inc(1);
         if trainer.step % eval_every == 0 || trainer.step == total {
@@ -225,7 +234,12 @@ fn run_inner(args: Args) -> Result<()> {
             if let Some(last) = lines.iter().rev().find(|l| l.split == "test") {
                 bar.println(format!(
                     "step {} epoch {:.2}: test loss {:.4} acc {:.4} tie-acc {:.4} success {:.4}",
-                    last.step, last.epoch, last.loss, last.accuracy, last.tie_aware_accuracy, last.rollout_success
+                    last.step,
+                    last.epoch,
+                    last.loss,
+                    last.accuracy,
+                    last.tie_aware_accuracy,
+                    last.rollout_success
                 ));
             }
         }
@@ -247,9 +261,14 @@ fn read_metrics(path: &Path, upto: u64) -> Result<Vec<MetricsLine>> {
         Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
     };
     let mut out = Vec::new();
-    for (i, l) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let m: MetricsLine = serde_json::from_str(l)
-            .with_context(|| format!("{}: line {} is not a metrics record", path.display(), i + 1))?;
+    for (i, l) in text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+    {
+        let m: MetricsLine = serde_json::from_str(l).with_context(|| {
+            format!("{}: line {} is not a metrics record", path.display(), i + 1)
+        })?;
         if m.step <= upto {
             out.push(m);
         }

@@ -237,7 +237,17 @@ impl Net {
             let need_input_grad = i > 0;
             ws.g2.resize(l.cin * hw, 0.0);
             if l.kernel == 1 {
-                conv::conv1x1_backward(l.cin, l.cout, hw, wts, x, g, gw, &mut ws.g2, need_input_grad);
+                conv::conv1x1_backward(
+                    l.cin,
+                    l.cout,
+                    hw,
+                    wts,
+                    x,
+                    g,
+                    gw,
+                    &mut ws.g2,
+                    need_input_grad,
+                );
             } else {
                 let kk = l.cin * l.kernel * l.kernel;
                 let col = &ws.cols[i];

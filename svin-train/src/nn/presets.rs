@@ -9,7 +9,9 @@ use svin_core::model::{Activation, MapChannel, UpdateRule};
 use Activation::{Identity, Relu};
 
 /// A named reward-net architecture.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 pub enum NetPreset {
     /// The paper's grid-world net: conv1x1(c->16)+ReLU, conv1x1(16->1).
     Gridworld,

@@ -1,0 +1,203 @@
+//! The `train`, `eval` and `plan` subcommands end to end, and their
+//! one-line errors on bad input.
+
+mod train_support;
+
+use std::path::Path;
+use std::process::Command;
+use train_support::tiny_gridworld;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_svin-train"))
+}
+
+fn run_ok(c: &mut Command) -> String {
+    let o = c.output().unwrap();
+    assert!(
+        o.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// Runs a command that must fail with one error line naming `needle`.
+fn run_err(c: &mut Command, needle: &str) {
+    let o = c.output().unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(needle), "{err:?} does not name {needle:?}");
+}
+
+fn write_npy_f64(path: &Path, h: usize, w: usize, v: &[f64]) {
+    use ndarray_npy::WriteNpyExt;
+    let a = ndarray::Array2::from_shape_vec((h, w), v.to_vec()).unwrap();
+    a.write_npy(std::fs::File::create(path).unwrap()).unwrap();
+}
+
+#[test]
+fn train_eval_plan_and_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("tiny.svds");
+    svin_train::io::save_dataset(&tiny_gridworld(10, 6, 8, 8, 4), &ds).unwrap();
+    let out = dir.path().join("run");
+    let common = |c: &mut Command| {
+        c.args(["train", "--dataset"])
+            .arg(&ds)
+            .arg("--out")
+            .arg(&out);
+        c.args(["--k", "10", "--batch", "5", "--eval-every", "4", "--quiet"]);
+    };
+    let mut c = bin();
+    common(&mut c);
+    run_ok(c.args(["--steps", "8"]));
+    let metrics = std::fs::read_to_string(out.join("metrics.jsonl")).unwrap();
+    // Evaluations at steps 0, 4, 8, two splits each.
+    let lines: Vec<serde_json::Value> = metrics
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 6);
+    for l in &lines {
+        for key in [
+            "step",
+            "epoch",
+            "split",
+            "loss",
+            "accuracy",
+            "tie_aware_accuracy",
+            "rollout_success",
+            "cost_ratio",
+            "wall_s",
+        ] {
+            assert!(l.get(key).is_some(), "missing {key} in {l}");
+        }
+    }
+    assert_eq!(lines[5]["step"], 8);
+    // Resume to 12 steps appends after step 8.
+    let mut c = bin();
+    common(&mut c);
+    c.arg("--resume").arg(out.join("checkpoint"));
+    run_ok(c.args(["--steps", "12"]));
+    let n = std::fs::read_to_string(out.join("metrics.jsonl"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(n, 8);
+
+    let model = out.join("model.json");
+    let js = run_ok(
+        bin()
+            .args(["eval", "--json", "--model"])
+            .arg(&model)
+            .arg("--dataset")
+            .arg(&ds),
+    );
+    assert_eq!(js.trim().lines().count(), 1);
+    let v: serde_json::Value = serde_json::from_str(js.trim()).unwrap();
+    for key in [
+        "accuracy",
+        "tie_aware_accuracy",
+        "rollout_success",
+        "cost_ratio",
+        "loss",
+        "n",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+
+    // plan --reward: value and policy files of the right shape.
+    let r = dir.path().join("r.npy");
+    let mut rv = vec![-1.0f64; 6 * 7];
+    rv[3 * 7 + 5] = 0.0;
+    write_npy_f64(&r, 6, 7, &rv);
+    let pdir = dir.path().join("plan");
+    run_ok(
+        bin()
+            .args(["plan", "--reward"])
+            .arg(&r)
+            .args([
+                "--goal", "3,5", "--k", "20", "--gamma", "1", "--hard", "--out",
+            ])
+            .arg(&pdir),
+    );
+    use ndarray_npy::ReadNpyExt;
+    let v = ndarray::Array2::<f32>::read_npy(std::fs::File::open(pdir.join("value.npy")).unwrap())
+        .unwrap();
+    let p = ndarray::Array2::<u8>::read_npy(std::fs::File::open(pdir.join("policy.npy")).unwrap())
+        .unwrap();
+    assert_eq!(v.shape(), &[6, 7]);
+    assert_eq!(p[[3, 5]], 0);
+    assert_eq!(p[[3, 4]], 3);
+
+    // plan --model on a map.
+    let m = dir.path().join("m.npy");
+    write_npy_f64(&m, 8, 8, &[0.0; 64]);
+    let mdir = dir.path().join("mplan");
+    run_ok(
+        bin()
+            .args(["plan", "--model"])
+            .arg(&model)
+            .arg("--map")
+            .arg(&m)
+            .args(["--goal", "2,2", "--out"])
+            .arg(&mdir),
+    );
+    assert!(mdir.join("value.npy").exists() && mdir.join("reward.npy").exists());
+
+    // Bad inputs: one line naming the file, non-zero exit.
+    let missing = dir.path().join("nope.svds");
+    run_err(
+        bin()
+            .args(["train", "--out"])
+            .arg(&out)
+            .arg("--dataset")
+            .arg(&missing),
+        "nope.svds",
+    );
+    let bad_ck = dir.path().join("bad.ckpt");
+    let mut b = std::fs::read(out.join("checkpoint")).unwrap();
+    let mid = b.len() / 2;
+    b[mid] ^= 0x40;
+    std::fs::write(&bad_ck, b).unwrap();
+    let mut c = bin();
+    common(&mut c);
+    run_err(c.arg("--resume").arg(&bad_ck), "bad.ckpt");
+    run_err(
+        bin()
+            .args(["eval", "--model"])
+            .arg(&ds)
+            .arg("--dataset")
+            .arg(&ds),
+        "tiny.svds",
+    );
+    run_err(
+        bin()
+            .args(["plan", "--reward"])
+            .arg(&r)
+            .args(["--goal", "9,9", "--k", "5", "--gamma", "1", "--out"])
+            .arg(&pdir),
+        "outside",
+    );
+    let nan = dir.path().join("nan.npy");
+    write_npy_f64(&nan, 2, 2, &[0.0, f64::NAN, 0.0, 0.0]);
+    run_err(
+        bin()
+            .args(["plan", "--reward"])
+            .arg(&nan)
+            .args(["--goal", "0,0", "--k", "5", "--gamma", "1", "--out"])
+            .arg(&pdir),
+        "nan.npy",
+    );
+    let ro = dir.path().join("file-not-dir");
+    std::fs::write(&ro, b"x").unwrap();
+    run_err(
+        bin()
+            .args(["plan", "--reward"])
+            .arg(&r)
+            .args(["--goal", "0,0", "--k", "5", "--gamma", "1", "--out"])
+            .arg(&ro),
+        "file-not-dir",
+    );
+}
