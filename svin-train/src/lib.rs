@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod cli;
 pub mod data;
+pub mod figures;
 pub mod io;
 pub mod metrics;
 pub mod model;
