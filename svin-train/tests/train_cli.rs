@@ -145,6 +145,7 @@ fn train_eval_plan_and_errors() {
             .arg(&mdir),
     );
     assert!(mdir.join("value.npy").exists() && mdir.join("reward.npy").exists());
+    assert!(mdir.join("plan.png").exists());
 
     // Bad inputs: one line naming the file, non-zero exit.
     let missing = dir.path().join("nope.svds");

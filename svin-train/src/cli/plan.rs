@@ -1,8 +1,10 @@
 //! `svin-train plan`: value iteration on a reward map, or a reward net then
 //! value iteration on a map; writes `value.npy` (float32 H x W) and
 //! `policy.npy` (uint8 H x W greedy actions, DESIGN.md section 3 order)
-//! into `--out`, plus `reward.npy` when a model made the reward.
+//! into `--out`, plus `reward.npy` and `plan.png` (map, reward, value and
+//! policy panels) when a model made the reward.
 
+use crate::figures::{render_plan_figure, PlanFigure};
 use crate::io::npy::{read_layers, read_map, write_map_f32, write_map_u8};
 use crate::nn::{make_input, reward_map};
 use crate::train::{load_float_model, vi_params};
@@ -57,7 +59,7 @@ fn parse_cell(s: &str) -> Result<(usize, usize), String> {
 
 /// Runs `svin-train plan`.
 pub fn run(args: Args) -> Result<()> {
-    let (p, r, from_model) = if let Some(path) = &args.reward {
+    let (p, r, model_input) = if let Some(path) = &args.reward {
         let (h, w, r) = read_map(path)?;
         let Some(k) = args.k else {
             bail!("--k is required with --reward")
@@ -74,7 +76,7 @@ pub fn run(args: Args) -> Result<()> {
             l: DEFAULT_STEP_WEIGHTS,
             hard: args.hard,
         };
-        (p, r, false)
+        (p, r, None)
     } else {
         let mpath = args.model.as_ref().expect("clap requires a source");
         let map = args.map.as_ref().expect("clap requires --map with --model");
@@ -112,7 +114,7 @@ pub fn run(args: Args) -> Result<()> {
         if args.hard {
             p.hard = true;
         }
-        (p, r, true)
+        (p, r, Some((layers, m.map_channels.clone())))
     };
     ensure!(
         args.goal.0 < p.h && args.goal.1 < p.w,
@@ -133,8 +135,23 @@ pub fn run(args: Args) -> Result<()> {
     let pol = greedy_policy(&p, &r, &v);
     write_map_f32(&args.out.join("value.npy"), p.h, p.w, &v)?;
     write_map_u8(&args.out.join("policy.npy"), p.h, p.w, &pol)?;
-    if from_model {
+    if let Some((layers, channels)) = &model_input {
         write_map_f32(&args.out.join("reward.npy"), p.h, p.w, &r)?;
+        let goal = (args.goal.0 as u16, args.goal.1 as u16);
+        let fig = PlanFigure {
+            title: format!("plan to ({}, {})", args.goal.0, args.goal.1),
+            height: p.h,
+            width: p.w,
+            layers,
+            channels,
+            cost: None,
+            reward: Some(&r),
+            value: Some(&v),
+            policy: Some(&pol),
+            paths: Vec::new(),
+            goal: Some(goal),
+        };
+        render_plan_figure(&args.out.join("plan.png"), &fig)?;
     }
     eprintln!(
         "planned {}x{} (k {}, gamma {}, {}); wrote {}",
