@@ -113,15 +113,42 @@ impl BenchCase {
         loss
     }
 
-    /// Mean milliseconds per step over `steps` steps after `warmup` steps.
-    pub fn measure(&mut self, warmup: usize, steps: usize) -> f64 {
+    /// Mean wall-clock and process-CPU milliseconds per step over `steps`
+    /// steps after `warmup` steps. CPU time (all threads, from
+    /// `/proc/self/stat`, 10 ms ticks; NaN where unavailable) shows what a
+    /// step costs when other processes compete for the cores.
+    pub fn measure(&mut self, warmup: usize, steps: usize) -> (f64, f64) {
         for _ in 0..warmup {
             self.step();
         }
+        let steps = steps.max(1);
+        let c0 = process_cpu_s();
         let t = Instant::now();
-        for _ in 0..steps.max(1) {
+        for _ in 0..steps {
             self.step();
         }
-        t.elapsed().as_secs_f64() * 1e3 / steps.max(1) as f64
+        let wall = t.elapsed().as_secs_f64() * 1e3 / steps as f64;
+        let cpu = (process_cpu_s() - c0) * 1e3 / steps as f64;
+        (wall, cpu)
+    }
+}
+
+/// User + system CPU seconds of this process (Linux; NaN elsewhere).
+pub fn process_cpu_s() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the parenthesized command name; utime and stime are the
+    // 14th and 15th fields overall, in clock ticks (100 per second on Linux).
+    let Some(rest) = s.rfind(')').map(|i| &s[i + 1..]) else {
+        return f64::NAN;
+    };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    match (
+        f.get(11).and_then(|v| v.parse::<f64>().ok()),
+        f.get(12).and_then(|v| v.parse::<f64>().ok()),
+    ) {
+        (Some(u), Some(st)) => (u + st) / 100.0,
+        _ => f64::NAN,
     }
 }

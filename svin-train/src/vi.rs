@@ -306,8 +306,38 @@ fn has_avx2() -> bool {
     std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
 }
 
-/// The same code compiled with AVX2 enabled. Rust never contracts a*b+c into
-/// an FMA, so both versions give the same bits.
+#[cfg(target_arch = "x86_64")]
+fn has_avx512() -> bool {
+    std::is_x86_feature_detected!("avx512f")
+        && std::is_x86_feature_detected!("avx512vl")
+        && std::env::var_os("SVIN_NO_AVX512").is_none()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+unsafe fn update_avx512(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32], rows: &mut Rows) {
+    update_body(p, r, vin, vout, rows)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn backward_avx512(
+    p: &ViParams,
+    r: &[f32],
+    vin: &[f32],
+    vnext: &[f32],
+    gnext: &[f32],
+    gcur: &mut [f32],
+    gr: &mut [f32],
+    rows: &mut Rows,
+) {
+    backward_body(p, r, vin, vnext, gnext, gcur, gr, rows)
+}
+
+/// The same code compiled with AVX2 (or AVX-512) enabled. Rust never
+/// contracts a*b+c into an FMA and the per-cell sums run in the same action
+/// order in every version, so all versions give the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn update_avx2(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32], rows: &mut Rows) {
@@ -332,6 +362,12 @@ unsafe fn backward_avx2(
 
 fn update(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32], rows: &mut Rows) {
     #[cfg(target_arch = "x86_64")]
+    if has_avx512() {
+        // SAFETY: the CPU supports the features the function was compiled for.
+        unsafe { update_avx512(p, r, vin, vout, rows) };
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         // SAFETY: the CPU supports the features the function was compiled for.
         unsafe { update_avx2(p, r, vin, vout, rows) };
@@ -351,6 +387,12 @@ fn backward_step(
     gr: &mut [f32],
     rows: &mut Rows,
 ) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx512() {
+        // SAFETY: the CPU supports the features the function was compiled for.
+        unsafe { backward_avx512(p, r, vin, vnext, gnext, gcur, gr, rows) };
+        return;
+    }
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         // SAFETY: the CPU supports the features the function was compiled for.

@@ -7,7 +7,8 @@ use anyhow::Result;
 /// Options of `svin-train bench`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// One JSON object per line: {"config": ..., "ms_per_step": ...}.
+    /// One JSON object per line: {"config", "ms_per_step" (wall clock),
+    /// "cpu_ms_per_step" (CPU time of all threads), "steps", "threads"}.
     #[arg(long)]
     pub json: bool,
     /// Only this configuration [default: both].
@@ -29,19 +30,21 @@ pub fn run(args: Args) -> Result<()> {
     };
     for c in configs {
         let mut case = BenchCase::new(c);
-        let ms = case.measure(args.warmup, args.steps);
+        let (ms, cpu) = case.measure(args.warmup, args.steps);
+        let threads = rayon::current_num_threads();
         if args.json {
             println!(
                 "{}",
-                serde_json::json!({"config": c.name(), "ms_per_step": ms, "steps": args.steps, "threads": rayon::current_num_threads()})
+                serde_json::json!({"config": c.name(), "ms_per_step": ms, "cpu_ms_per_step": cpu, "steps": args.steps, "threads": threads})
             );
         } else {
             println!(
-                "{:<10} {:>9.2} ms/step ({} steps, {} threads)",
+                "{:<10} {:>9.2} ms/step wall, {:>9.2} ms/step CPU over all threads ({} steps, {} threads)",
                 c.name(),
                 ms,
+                cpu,
                 args.steps,
-                rayon::current_num_threads()
+                threads
             );
         }
     }
