@@ -1,8 +1,160 @@
 //! svin-core: the onboard Soft Value Iteration Network planner.
+//!
+//! `#![no_std]`, no heap, no `unsafe`, no recursion, every loop bounded. A reward network
+//! (int8 convolutions) turns map layers plus a one-hot goal layer into a reward map R; k
+//! Bellman updates (soft = SVIN, or hard = VIN) over a 9-action grid MDP give V_k and Q_k;
+//! the greedy policy and a bounded rollout come from Q_k. Two backends run the same model:
+//! `f32` and Q16.16 (`fixed::types::I16F16`, feature `fixed`), both through [`Scalar`].
+//!
+//! # Use
+//!
+//! ```
+//! use svin_core::model::*;
+//! use svin_core::{Cell, MapInput, Model, PlanOptions, RolloutOutcome, Workspace};
+//!
+//! // A 1x1 net on one obstacle layer: reward = 2*goal - 1*obstacle - 0.5 (identity output).
+//! let file = ModelFile {
+//!     magic: MODEL_MAGIC,
+//!     version: MODEL_FORMAT_VERSION,
+//!     config: ModelConfig {
+//!         grid_height: 4,
+//!         grid_width: 4,
+//!         map_channels: heapless::Vec::from_slice(&[MapChannel::Obstacle]).unwrap(),
+//!         gamma: 1.0,
+//!         iterations: 8,
+//!         beta: 1.0,
+//!         step_weights: [1.0; 9],
+//!         update: UpdateRule::Hard,
+//!         action_model: ActionModel::KingWithStay,
+//!     },
+//!     layers: heapless::Vec::from_slice(&[LayerSpec {
+//!         in_channels: 2,
+//!         out_channels: 1,
+//!         kernel: 1,
+//!         activation: Activation::Identity,
+//!         weights: &[(-2i8) as u8, 4],
+//!         scales: heapless::Vec::from_slice(&[0.5]).unwrap(),
+//!         biases: heapless::Vec::from_slice(&[-0.5]).unwrap(),
+//!     }])
+//!     .unwrap(),
+//! };
+//! let mut buf = [0u8; 256];
+//! let bytes = postcard::to_slice_crc32(&file, &mut buf, MODEL_CRC.digest()).unwrap();
+//! let model = Model::parse(bytes).unwrap();
+//!
+//! // 4x4 grid, no obstacles; workspace for up to 8x8 grids and 8 line rows (a `static` on
+//! // a microcontroller; boxed here only to keep the doc test's stack small).
+//! let map = [0.0f32; 16];
+//! let mut ws: Box<Workspace<f32, 8, 8, 8>> = Box::new(Workspace::new());
+//! let goal = Cell::new(3, 3);
+//! let report = ws.plan(&model, &MapInput::new(4, 4, &map), goal, &PlanOptions::default()).unwrap();
+//! assert_eq!(report.iterations, 8);
+//! assert_eq!(ws.reward(goal).unwrap(), 1.5);
+//!
+//! let mut path: heapless::Vec<Cell, 16> = heapless::Vec::new();
+//! let outcome = ws.rollout(Cell::new(0, 0), 16, &mut path).unwrap();
+//! assert_eq!(outcome, RolloutOutcome::Reached);
+//! assert_eq!(path.as_slice(), &[Cell::new(0, 0), Cell::new(1, 1), Cell::new(2, 2), goal]);
+//! ```
+//!
+//! # Arithmetic contract (DESIGN.md section 5)
+//!
+//! This section is the specification a bit-exact reimplementation follows. "f32 op" means
+//! one IEEE-754 binary32 operation, round to nearest-even, no fused multiply-add, no
+//! reassociation, no flush-to-zero assumptions (all intermediate values of the shipped
+//! models are normal or zero). Q16.16 numbers are `i32` bits b with value b / 65536; the
+//! Q16.16 primitives are the functions of [`arith`] (exact formulas there), and every
+//! Q16.16 operation below saturates (clamps to `[i32::MIN, i32::MAX]`) instead of wrapping,
+//! counting one saturation in [`PlanReport::saturations`] each time it clamps.
+//!
+//! ## Inputs and parameters
+//! - Input channel order: the map layers in [`model::ModelConfig::map_channels`] order, then
+//!   the goal layer (exactly 1 at the goal cell, 0 elsewhere). Map values must be finite.
+//! - f32: used as given. Q16.16: each map value, gamma, beta, every l_a, every bias and the
+//!   early-stop tolerance is converted once by [`arith::f32_to_q16`]: `x * 65536` (exact),
+//!   rounded to nearest with ties to even, saturated. Goal-layer values are exactly 0 and
+//!   65536.
+//! - Q16.16 scales: [`arith::scale_to_q32`], `round_ties_even(scale * 2^32)` as i64 (Q32.32).
+//!
+//! ## Reward network (each layer, each output channel co, each output cell (y, x))
+//! - Weights are int8 (two's complement bytes), layout `[co][ci][ky][kx]`. Stride 1, zero
+//!   "same" padding with p = kernel / 2: taps at input row `y + ky - p`, column `x + kx - p`
+//!   that fall outside the runtime grid are **skipped** (not added as zero products).
+//! - Accumulation order: `acc = 0`; `for ci in 0..in { for ky in 0..k { for kx in 0..k {
+//!   acc = acc + w * x } } }` (ci outermost, kx innermost, increasing).
+//!   - f32: `acc = acc + (w as f32) * x`, two f32 ops per tap, starting from `+0.0`.
+//!   - Q16.16: `acc` is an i64 sum of `w * x_bits` (exact, never overflows).
+//! - Scale and bias, once per output value, after the sum:
+//!   - f32: `y = (acc * scale) + bias` (two f32 ops, [`arith::apply_scale_f32`]).
+//!   - Q16.16: `y = add_q16(apply_scale_q16(acc, scale_q32), bias_q16)`, where
+//!     [`arith::apply_scale_q16`] is `(acc * scale_q32 + 2^31) >> 32` on the exact i128
+//!     product (round to nearest, ties toward +inf), saturated.
+//! - Activation: ReLU is `y if y > 0 else +0` ([`arith::relu_f32`]); Identity keeps y.
+//! - The last layer's single channel is R. The f32 backend refuses (error) an R with inf/NaN.
+//!
+//! ## Value iteration (DESIGN.md section 3)
+//! - Runtime grid h x w. Actions a = 0..9 in [`ACTIONS`] order; an action whose target is
+//!   outside the grid is invalid and skipped everywhere (stay is always valid).
+//! - `V_0 = 0`. Each update n reads V_n and writes V_{n+1} (two buffers, Jacobi), visiting
+//!   cells in row-major order (order does not affect results).
+//! - `Q_n(s, a) = (l_a * R(s)) + (gamma * V_n(s + d_a))`: f32 = mul, mul, add (products
+//!   rounded separately); Q16.16 = `add_q16(mul_q16(l_a, R), mul_q16(gamma, V))`.
+//! - `m` = max over valid actions scanned in increasing a, starting from Q(s, 0), replacing
+//!   only on strictly greater.
+//! - Hard: `V_{n+1}(s) = m`.
+//! - Soft: `se = 0; sq = 0; for valid a increasing { d = Q(s,a) - m; e = exp(beta * d);
+//!   se = se + e; sq = sq + (e * d) }; V_{n+1}(s) = m + (sq / se)`. Q16.16: `d = sub_q16`,
+//!   `beta * d = mul_q16(beta, d)`, `exp = exp_q16`, `se = add_q16`, `e * d = mul_q16(e, d)`,
+//!   `sq = add_q16`, `sq / se = div_q16` (round to nearest, ties toward +inf), final
+//!   `add_q16`. f32: the same sequence of single f32 ops with [`arith::exp_f32`]. `se >= 1`
+//!   because the arg-max action contributes `exp(0) = 1` exactly in both backends.
+//! - Exactly k updates (model `iterations`) unless [`PlanOptions::early_stop_tol`] is set:
+//!   then after update n, if `max_s |V_n(s) - V_{n-1}(s)| <= tol` (backend arithmetic;
+//!   Q16.16 `|.|` saturates) the loop stops; [`PlanReport::iterations`] says how many ran.
+//! - The f32 backend refuses (error) any V or final Q that is inf/NaN.
+//!
+//! ## Outputs
+//! - Q_k from V_k with the Q formula above; greedy action = argmax over valid actions, scan
+//!   in increasing a from a = 0 replacing only on strictly greater (lowest index wins ties;
+//!   stay wins every tie it is part of).
+//! - Rollout: see [`Workspace::rollout`]. "Blocked" means the greedy action at a non-goal
+//!   cell is stay; "Loop" means the next greedy cell is already on the path.
+//!
+//! ## exp
+//! - f32: [`arith::exp_f32`] (Cody-Waite range reduction, Cephes degree-5 polynomial, exact
+//!   2^n). Returns 0 below -86, +inf above 88. Worst relative error against f64 `exp`
+//!   measured by the `exp_f32_error_bound` test: below 2.5e-7 (about 2 ulp) over [-86, 88].
+//! - Q16.16: [`arith::exp_q16`] (integer range reduction with ln 2 in Q56, degree-9 Horner in
+//!   Q30, rounded shift). Returns 0 below -12 (e^-12 < 0.5 LSB) and saturates at and above 11.
+//!   Measured over **every** Q16.16 input in [-12, 11) (test `exp_q16_error_bound`): error
+//!   against the f64 value at most 0.51 LSB (1 LSB = 2^-16) where the result is unsaturated,
+//!   i.e. essentially correctly rounded.
+//!
+//! ## Q16.16 against f32
+//! The two backends differ by rounding; see the README's "Backend error bound" section for the
+//! derived bound and the test `q16_vs_f32_within_bound` that checks it on realistic maps.
+//!
+//! # Memory
+//! All working memory is one [`Workspace`]; see its docs and the README for `size_of` of the
+//! shipped instantiations ([`GridWorldF32`], [`TerrainF32`], [`TerrainQ16`], ...).
 #![no_std]
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
+pub mod arith;
 pub mod model;
+mod plan;
+pub mod scalar;
+
+pub use model::{Model, ModelError};
+pub use plan::{
+    Cell, MapInput, PlanError, PlanOptions, PlanReport, QValues, RolloutOutcome, Stage, Workspace,
+};
+pub use scalar::Scalar;
+
+/// Q16.16 number type of the fixed-point backend (re-exported from the `fixed` crate).
+#[cfg(feature = "fixed")]
+pub use fixed::types::I16F16;
 
 /// Most value-iteration updates a model may ask for.
 pub const MAX_ITERATIONS: u16 = 1024;
@@ -20,3 +172,28 @@ pub const ACTIONS: [(i8, i8); 9] = [
     (0, -1),
     (-1, -1),
 ];
+
+/// Line rows of the shipped grid-world net conv1x1(2->16), conv1x1(16->1): 1*2 + 1*16.
+pub const GRID_WORLD_LINES: usize = 18;
+/// Line rows of the largest shipped terrain net conv5x5(3->16), conv3x3(16->16),
+/// conv3x3(16->8), conv1x1(8->1): 5*3 + 3*16 + 3*16 + 1*8.
+pub const TERRAIN_LINES: usize = 119;
+/// Line rows for the 32-channel bench net of issue 3, conv5x5(3->32), conv3x3(32->32),
+/// conv3x3(32->16), conv1x1(16->1): 15 + 96 + 96 + 16 = 223, rounded up.
+pub const BENCH_LINES: usize = 224;
+
+/// Grid world 32x32, f32.
+pub type GridWorldF32 = Workspace<f32, 32, 32, GRID_WORLD_LINES>;
+/// Terrain 64x64, f32.
+pub type TerrainF32 = Workspace<f32, 64, 64, TERRAIN_LINES>;
+/// 64x64 with line buffers for the 32-channel bench net, f32 (not within the 128 KiB budget).
+pub type BenchF32 = Workspace<f32, 64, 64, BENCH_LINES>;
+/// Grid world 32x32, Q16.16.
+#[cfg(feature = "fixed")]
+pub type GridWorldQ16 = Workspace<I16F16, 32, 32, GRID_WORLD_LINES>;
+/// Terrain 64x64, Q16.16: the flight configuration (pinned at <= 128 KiB by a test).
+#[cfg(feature = "fixed")]
+pub type TerrainQ16 = Workspace<I16F16, 64, 64, TERRAIN_LINES>;
+/// 64x64 with line buffers for the 32-channel bench net, Q16.16.
+#[cfg(feature = "fixed")]
+pub type BenchQ16 = Workspace<I16F16, 64, 64, BENCH_LINES>;
