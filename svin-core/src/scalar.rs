@@ -5,8 +5,6 @@
 //! take a counter and add 1 to it each time they clamp (f32 never counts: it overflows to
 //! infinity instead, which the planner detects and reports as an error).
 
-use crate::arith;
-
 mod sealed {
     pub trait Sealed {}
     impl Sealed for f32 {}
@@ -15,6 +13,7 @@ mod sealed {
 }
 
 /// Adds one saturation to `count` when `hit` (never wraps).
+#[cfg(feature = "fixed")]
 #[inline]
 pub(crate) fn count(count: &mut u32, hit: bool) {
     if hit {
@@ -99,7 +98,7 @@ impl Scalar for f32 {
     }
     #[inline]
     fn exp(self, _sat: &mut u32) -> Self {
-        arith::exp_f32(self)
+        crate::arith::exp_f32(self)
     }
     #[inline]
     fn abs_diff(self, rhs: Self, _sat: &mut u32) -> Self {
@@ -112,7 +111,7 @@ impl Scalar for f32 {
     }
     #[inline]
     fn relu(self) -> Self {
-        arith::relu_f32(self)
+        crate::arith::relu_f32(self)
     }
     #[inline]
     fn is_finite(self) -> bool {
@@ -128,7 +127,7 @@ impl Scalar for f32 {
     }
     #[inline]
     fn finish(acc: f32, scale: f32, bias: f32, _sat: &mut u32) -> f32 {
-        arith::apply_scale_f32(acc, scale, bias)
+        crate::arith::apply_scale_f32(acc, scale, bias)
     }
 }
 
