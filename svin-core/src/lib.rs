@@ -123,12 +123,13 @@
 //! ## exp
 //! - f32: [`arith::exp_f32`] (Cody-Waite range reduction, Cephes degree-5 polynomial, exact
 //!   2^n). Returns 0 below -86, +inf above 88. Worst relative error against f64 `exp`
-//!   measured by the `exp_f32_error_bound` test: below 2.5e-7 (about 2 ulp) over [-86, 88].
+//!   measured by the `exp_f32_error_bound` test: 8.1e-8 (under 1 ulp = 1.19e-7) over [-86, 88].
 //! - Q16.16: [`arith::exp_q16`] (integer range reduction with ln 2 in Q56, degree-9 Horner in
 //!   Q30, rounded shift). Returns 0 below -12 (e^-12 < 0.5 LSB) and saturates at and above 11.
-//!   Measured over **every** Q16.16 input in [-12, 11) (test `exp_q16_error_bound`): error
-//!   against the f64 value at most 0.51 LSB (1 LSB = 2^-16) where the result is unsaturated,
-//!   i.e. essentially correctly rounded.
+//!   Measured over **every** Q16.16 input in [-12, 11) (test `exp_q16_error_bound`), against
+//!   the f64 value: at most 0.500 LSB (1 LSB = 2^-16) for x <= 0, the only arguments the
+//!   planner passes (beta * (Q - m) <= 0), i.e. correctly rounded there; at most 1.81 LSB
+//!   over every unsaturated input (x up to ln 32768 = 10.397).
 //!
 //! ## Q16.16 against f32
 //! The two backends differ by rounding; see the README's "Backend error bound" section for the
