@@ -12,7 +12,11 @@ fn naive<S: Scalar>(layers: &[OwnedLayer], input: &[S], h: usize, w: usize) -> V
     let mut sat = 0u32;
     let mut x = input.to_vec();
     for l in layers {
-        let (cin, cout, k) = (l.in_channels as usize, l.out_channels as usize, l.kernel as usize);
+        let (cin, cout, k) = (
+            l.in_channels as usize,
+            l.out_channels as usize,
+            l.kernel as usize,
+        );
         let p = k / 2;
         let mut y = vec![S::ZERO; cout * h * w];
         for co in 0..cout {
@@ -24,7 +28,10 @@ fn naive<S: Scalar>(layers: &[OwnedLayer], input: &[S], h: usize, w: usize) -> V
                     for ci in 0..cin {
                         for ky in 0..k {
                             for kx in 0..k {
-                                let (yy, xx) = (r as i64 + ky as i64 - p as i64, c as i64 + kx as i64 - p as i64);
+                                let (yy, xx) = (
+                                    r as i64 + ky as i64 - p as i64,
+                                    c as i64 + kx as i64 - p as i64,
+                                );
                                 if yy < 0 || xx < 0 || yy >= h as i64 || xx >= w as i64 {
                                     continue;
                                 }
@@ -34,7 +41,11 @@ fn naive<S: Scalar>(layers: &[OwnedLayer], input: &[S], h: usize, w: usize) -> V
                         }
                     }
                     let v = S::finish(acc, scale, bias, &mut sat);
-                    y[(co * h + r) * w + c] = if l.activation == Activation::Relu { v.relu() } else { v };
+                    y[(co * h + r) * w + c] = if l.activation == Activation::Relu {
+                        v.relu()
+                    } else {
+                        v
+                    };
                 }
             }
         }
@@ -50,25 +61,56 @@ fn check<S: Scalar + PartialEq>(seed: u64, kernels: &[u8], chans: &[u8], h: usiz
     for (i, (&k, &c)) in kernels.iter().zip(chans).enumerate() {
         let last = i + 1 == kernels.len();
         let cout = if last { 1 } else { c };
-        let act = if last { Activation::Identity } else { Activation::Relu };
+        let act = if last {
+            Activation::Identity
+        } else {
+            Activation::Relu
+        };
         layers.push(random_layer(&mut rng, cin, cout, k, act, 1.0 / 300.0));
         cin = cout;
     }
-    let cfg = config(h as u16, w as u16, &[MapChannel::OrbitalImage, MapChannel::Elevation], 1.0, 1, 1.0, DEFAULT_STEP, UpdateRule::Hard);
+    let cfg = config(
+        h as u16,
+        w as u16,
+        &[MapChannel::OrbitalImage, MapChannel::Elevation],
+        1.0,
+        1,
+        1.0,
+        DEFAULT_STEP,
+        UpdateRule::Hard,
+    );
     let bytes = encode_layers(cfg, &layers);
     let model = Model::parse(&bytes).unwrap();
     let map = terrain_map(&mut rng, h, w);
     let goal = Cell::new(rng.below(h) as u16, rng.below(w) as u16);
     let mut ws: Box<Workspace<S, 64, 64, 224>> = Box::new(Workspace::new());
-    ws.plan(&model, &MapInput::new(h, w, &map), goal, &PlanOptions::default()).unwrap();
+    ws.plan(
+        &model,
+        &MapInput::new(h, w, &map),
+        goal,
+        &PlanOptions::default(),
+    )
+    .unwrap();
     let mut got = vec![S::ZERO; h * w];
     ws.copy_reward_map(&mut got).unwrap();
     let mut sat = 0;
     let mut input: Vec<S> = map.iter().map(|&v| S::from_f32(v, &mut sat)).collect();
-    input.extend((0..h * w).map(|i| if i == goal.row as usize * w + goal.col as usize { S::ONE } else { S::ZERO }));
+    input.extend((0..h * w).map(|i| {
+        if i == goal.row as usize * w + goal.col as usize {
+            S::ONE
+        } else {
+            S::ZERO
+        }
+    }));
     let want = naive(&layers, &input, h, w);
     for i in 0..h * w {
-        assert!(got[i] == want[i], "{} seed {seed} kernels {kernels:?} {h}x{w}: cell {i}: {:?} vs {:?}", S::NAME, got[i], want[i]);
+        assert!(
+            got[i] == want[i],
+            "{} seed {seed} kernels {kernels:?} {h}x{w}: cell {i}: {:?} vs {:?}",
+            S::NAME,
+            got[i],
+            want[i]
+        );
     }
 }
 
@@ -98,17 +140,45 @@ fn bench_net_with_32_channels_runs() {
         random_layer(&mut rng, 32, 16, 3, Activation::Relu, 1.0 / 1000.0),
         random_layer(&mut rng, 16, 1, 1, Activation::Identity, 1.0 / 300.0),
     ];
-    let cfg = config(64, 64, &[MapChannel::OrbitalImage, MapChannel::Elevation], 0.99, 4, 1.0, DEFAULT_STEP, UpdateRule::Soft);
+    let cfg = config(
+        64,
+        64,
+        &[MapChannel::OrbitalImage, MapChannel::Elevation],
+        0.99,
+        4,
+        1.0,
+        DEFAULT_STEP,
+        UpdateRule::Soft,
+    );
     let bytes = encode_layers(cfg, &layers);
     let model = Model::parse(&bytes).unwrap();
     assert_eq!(model.line_rows(), 223);
     let map = terrain_map(&mut rng, 64, 64);
     let mut ws: Box<BenchF32> = Box::new(Workspace::new());
-    ws.plan(&model, &MapInput::new(64, 64, &map), Cell::new(3, 60), &PlanOptions::default()).unwrap();
+    ws.plan(
+        &model,
+        &MapInput::new(64, 64, &map),
+        Cell::new(3, 60),
+        &PlanOptions::default(),
+    )
+    .unwrap();
     // The terrain workspace is too small for it, with a specific error.
     let mut small: Box<svin_core::TerrainF32> = Box::new(Workspace::new());
-    let e = small.plan(&model, &MapInput::new(64, 64, &map), Cell::new(3, 60), &PlanOptions::default());
-    assert_eq!(e, Err(svin_core::PlanError::Model(svin_core::ModelError::LineBuffersTooSmall { needed: 223, capacity: 119 })));
+    let e = small.plan(
+        &model,
+        &MapInput::new(64, 64, &map),
+        Cell::new(3, 60),
+        &PlanOptions::default(),
+    );
+    assert_eq!(
+        e,
+        Err(svin_core::PlanError::Model(
+            svin_core::ModelError::LineBuffersTooSmall {
+                needed: 223,
+                capacity: 119
+            }
+        ))
+    );
 }
 
 /// Worst relative error of exp_f32 over a dense sweep of [-86, 88] (every 997th f32 bit

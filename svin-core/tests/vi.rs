@@ -8,11 +8,27 @@ use svin_core::{Cell, MapInput, Model, PlanOptions, RolloutOutcome, Scalar, Work
 type Ws<S> = Workspace<S, 16, 16, 4>;
 
 /// Plans with the direct-reward model (reward = map) and returns V_k row-major as f32.
-fn values<S: Scalar>(r: &[f32], h: usize, w: usize, gamma: f32, k: u16, beta: f32, step: [f32; 9], rule: UpdateRule) -> Vec<f32> {
+fn values<S: Scalar>(
+    r: &[f32],
+    h: usize,
+    w: usize,
+    gamma: f32,
+    k: u16,
+    beta: f32,
+    step: [f32; 9],
+    rule: UpdateRule,
+) -> Vec<f32> {
     let bytes = direct_reward_model(h as u16, w as u16, gamma, k, beta, step, rule);
     let model = Model::parse(&bytes).unwrap();
     let mut ws: Box<Ws<S>> = Box::new(Workspace::new());
-    let rep = ws.plan(&model, &MapInput::new(h, w, r), Cell::new(0, 0), &PlanOptions::default()).unwrap();
+    let rep = ws
+        .plan(
+            &model,
+            &MapInput::new(h, w, r),
+            Cell::new(0, 0),
+            &PlanOptions::default(),
+        )
+        .unwrap();
     assert_eq!(rep.iterations, k);
     let mut out = vec![S::ZERO; h * w];
     ws.copy_value_map(&mut out).unwrap();
@@ -22,7 +38,10 @@ fn values<S: Scalar>(r: &[f32], h: usize, w: usize, gamma: f32, k: u16, beta: f3
 fn assert_close(got: &[f32], want: &[f64], tol: f64, what: &str) {
     assert_eq!(got.len(), want.len());
     for (i, (&g, &w)) in got.iter().zip(want).enumerate() {
-        assert!((g as f64 - w).abs() <= tol, "{what}: cell {i}: got {g}, want {w} (tol {tol})");
+        assert!(
+            (g as f64 - w).abs() <= tol,
+            "{what}: cell {i}: got {g}, want {w} (tol {tol})"
+        );
     }
 }
 
@@ -35,8 +54,18 @@ fn hand_3x3_hard() {
     // V_2(2,2) = max(stay -7.6, N -4.9, NW -4 sqrt2 = -5.657, W -4.9) = -4.9.
     let s2 = std::f64::consts::SQRT_2;
     let want = [-s2, -2.0, -s2, -3.0, 0.0, -1.0, -s2, -1.0, -4.9];
-    assert_close(&values::<f32>(&R3, 3, 3, 0.9, 2, 1.0, DEFAULT_STEP, UpdateRule::Hard), &want, 1e-6, "f32");
-    assert_close(&values::<I16F16>(&R3, 3, 3, 0.9, 2, 1.0, DEFAULT_STEP, UpdateRule::Hard), &want, 1e-4, "q16");
+    assert_close(
+        &values::<f32>(&R3, 3, 3, 0.9, 2, 1.0, DEFAULT_STEP, UpdateRule::Hard),
+        &want,
+        1e-6,
+        "f32",
+    );
+    assert_close(
+        &values::<I16F16>(&R3, 3, 3, 0.9, 2, 1.0, DEFAULT_STEP, UpdateRule::Hard),
+        &want,
+        1e-4,
+        "q16",
+    );
 }
 
 #[test]
@@ -49,12 +78,28 @@ fn hand_3x3_soft() {
     assert!((got[0] as f64 - v1).abs() < 1e-6, "{} vs {v1}", got[0]);
     // k = 2 (values from the same formula applied twice, written out by a script).
     let want = [
-        -1.873727296560498, -2.670726893540401, -1.8282510967097259,
-        -3.6470070236045338, -0.7642417774414664, -1.6600018305074777,
-        -1.7994160461399005, -1.6302750138700972, -5.195413767440272,
+        -1.873727296560498,
+        -2.670726893540401,
+        -1.8282510967097259,
+        -3.6470070236045338,
+        -0.7642417774414664,
+        -1.6600018305074777,
+        -1.7994160461399005,
+        -1.6302750138700972,
+        -5.195413767440272,
     ];
-    assert_close(&values::<f32>(&R3, 3, 3, 0.9, 2, 1.0, DEFAULT_STEP, UpdateRule::Soft), &want, 2e-6, "f32");
-    assert_close(&values::<I16F16>(&R3, 3, 3, 0.9, 2, 1.0, DEFAULT_STEP, UpdateRule::Soft), &want, 2e-4, "q16");
+    assert_close(
+        &values::<f32>(&R3, 3, 3, 0.9, 2, 1.0, DEFAULT_STEP, UpdateRule::Soft),
+        &want,
+        2e-6,
+        "f32",
+    );
+    assert_close(
+        &values::<I16F16>(&R3, 3, 3, 0.9, 2, 1.0, DEFAULT_STEP, UpdateRule::Soft),
+        &want,
+        2e-4,
+        "q16",
+    );
 }
 
 const R4: [f32; 16] = [
@@ -67,20 +112,66 @@ fn hand_4x4_hard_and_soft() {
     // get -1 (one straight step) or -sqrt2 (diagonal) as in a shortest path.
     let s2 = std::f64::consts::SQRT_2;
     let hard = [
-        -3.0, -3.0, -3.0, -3.0, -3.0, -7.0, -5.0 - s2, -2.0, -3.0, -1.0 - s2, -s2, -1.0, -4.0, -2.0,
-        -1.0, 0.0,
+        -3.0,
+        -3.0,
+        -3.0,
+        -3.0,
+        -3.0,
+        -7.0,
+        -5.0 - s2,
+        -2.0,
+        -3.0,
+        -1.0 - s2,
+        -s2,
+        -1.0,
+        -4.0,
+        -2.0,
+        -1.0,
+        0.0,
     ];
-    assert_close(&values::<f32>(&R4, 4, 4, 1.0, 3, 1.0, DEFAULT_STEP, UpdateRule::Hard), &hard, 1e-6, "hard f32");
-    assert_close(&values::<I16F16>(&R4, 4, 4, 1.0, 3, 1.0, DEFAULT_STEP, UpdateRule::Hard), &hard, 1e-4, "hard q16");
+    assert_close(
+        &values::<f32>(&R4, 4, 4, 1.0, 3, 1.0, DEFAULT_STEP, UpdateRule::Hard),
+        &hard,
+        1e-6,
+        "hard f32",
+    );
+    assert_close(
+        &values::<I16F16>(&R4, 4, 4, 1.0, 3, 1.0, DEFAULT_STEP, UpdateRule::Hard),
+        &hard,
+        1e-4,
+        "hard q16",
+    );
     // Soft, beta 2, gamma 1, k 3.
     let soft = [
-        -3.11373473161015, -3.1561602903669765, -3.1561602903669765, -3.11373473161015,
-        -3.2251789386530034, -7.204986741886147, -7.049760038079852, -2.669519575973456,
-        -3.261532732487485, -3.009102406103388, -2.05270727230716, -1.532013683614776,
-        -4.317654428382726, -2.732853054938636, -1.5461797226911589, -0.5282305393860524,
+        -3.11373473161015,
+        -3.1561602903669765,
+        -3.1561602903669765,
+        -3.11373473161015,
+        -3.2251789386530034,
+        -7.204986741886147,
+        -7.049760038079852,
+        -2.669519575973456,
+        -3.261532732487485,
+        -3.009102406103388,
+        -2.05270727230716,
+        -1.532013683614776,
+        -4.317654428382726,
+        -2.732853054938636,
+        -1.5461797226911589,
+        -0.5282305393860524,
     ];
-    assert_close(&values::<f32>(&R4, 4, 4, 1.0, 3, 2.0, DEFAULT_STEP, UpdateRule::Soft), &soft, 5e-6, "soft f32");
-    assert_close(&values::<I16F16>(&R4, 4, 4, 1.0, 3, 2.0, DEFAULT_STEP, UpdateRule::Soft), &soft, 5e-4, "soft q16");
+    assert_close(
+        &values::<f32>(&R4, 4, 4, 1.0, 3, 2.0, DEFAULT_STEP, UpdateRule::Soft),
+        &soft,
+        5e-6,
+        "soft f32",
+    );
+    assert_close(
+        &values::<I16F16>(&R4, 4, 4, 1.0, 3, 2.0, DEFAULT_STEP, UpdateRule::Soft),
+        &soft,
+        5e-4,
+        "soft q16",
+    );
 }
 
 /// Reverse Dijkstra: cost-to-go to `goal` where leaving s by action a costs l_a * cost(s).
@@ -123,7 +214,10 @@ fn hard_vi_is_shortest_path() {
         let mut r: Vec<f32> = cost.iter().map(|&c| -c as f32).collect();
         r[goal] = 0.0;
         let cost32: Vec<f64> = r.iter().map(|&x| -x as f64).collect();
-        let want: Vec<f64> = dijkstra(&cost32, h, w, goal, &DEFAULT_STEP).iter().map(|d| -d).collect();
+        let want: Vec<f64> = dijkstra(&cost32, h, w, goal, &DEFAULT_STEP)
+            .iter()
+            .map(|d| -d)
+            .collect();
         let k = (h * w) as u16; // a shortest path visits each cell at most once
         let got = values::<f32>(&r, h, w, 1.0, k, 1.0, DEFAULT_STEP, UpdateRule::Hard);
         assert_close(&got, &want, 1e-4, &format!("trial {trial} f32"));
@@ -133,14 +227,25 @@ fn hard_vi_is_shortest_path() {
         assert_close(&got, &want, 2e-3, &format!("trial {trial} q16"));
         // Plain kernel (all l_a = 1) too.
         let ones = [1.0f32; 9];
-        let want: Vec<f64> = dijkstra(&cost32, h, w, goal, &ones).iter().map(|d| -d).collect();
+        let want: Vec<f64> = dijkstra(&cost32, h, w, goal, &ones)
+            .iter()
+            .map(|d| -d)
+            .collect();
         let got = values::<f32>(&r, h, w, 1.0, k, 1.0, ones, UpdateRule::Hard);
         assert_close(&got, &want, 1e-4, &format!("trial {trial} ones"));
     }
 }
 
 /// Soft VI in f64, the DESIGN.md section 3 formula.
-pub fn soft_vi_f64(r: &[f64], h: usize, w: usize, gamma: f64, k: usize, beta: f64, step: &[f32; 9]) -> Vec<f64> {
+pub fn soft_vi_f64(
+    r: &[f64],
+    h: usize,
+    w: usize,
+    gamma: f64,
+    k: usize,
+    beta: f64,
+    step: &[f32; 9],
+) -> Vec<f64> {
     let mut v = vec![0.0f64; h * w];
     for _ in 0..k {
         let mut n = vec![0.0f64; h * w];
@@ -150,7 +255,10 @@ pub fn soft_vi_f64(r: &[f64], h: usize, w: usize, gamma: f64, k: usize, beta: f6
                 for (a, &(dr, dc)) in svin_core::ACTIONS.iter().enumerate() {
                     let (nr, nc) = (row as i64 + dr as i64, col as i64 + dc as i64);
                     if nr >= 0 && nc >= 0 && nr < h as i64 && nc < w as i64 {
-                        qs.push(step[a] as f64 * r[row * w + col] + gamma * v[nr as usize * w + nc as usize]);
+                        qs.push(
+                            step[a] as f64 * r[row * w + col]
+                                + gamma * v[nr as usize * w + nc as usize],
+                        );
                     }
                 }
                 let m = qs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
@@ -178,59 +286,141 @@ fn soft_vi_matches_f64() {
         let k = 20 + rng.below(40) as u16;
         let r: Vec<f32> = (0..h * w).map(|_| rng.range(-2.0, 0.5) as f32).collect();
         let r64: Vec<f64> = r.iter().map(|&x| x as f64).collect();
-        let want = soft_vi_f64(&r64, h, w, gamma as f64, k as usize, beta as f64, &DEFAULT_STEP);
+        let want = soft_vi_f64(
+            &r64,
+            h,
+            w,
+            gamma as f64,
+            k as usize,
+            beta as f64,
+            &DEFAULT_STEP,
+        );
         let got = values::<f32>(&r, h, w, gamma, k, beta, DEFAULT_STEP, UpdateRule::Soft);
         let scale = want.iter().fold(1.0f64, |a, &b| a.max(b.abs()));
         // f32 rounding grows about linearly with k: a few ulp of the largest |V| per update.
-        assert_close(&got, &want, 4e-7 * scale * k as f64, &format!("trial {trial}"));
+        assert_close(
+            &got,
+            &want,
+            4e-7 * scale * k as f64,
+            &format!("trial {trial}"),
+        );
     }
 }
 
-fn plan_direct<S: Scalar>(r: &[f32], h: usize, w: usize, goal: Cell, step: [f32; 9], gamma: f32, k: u16, rule: UpdateRule) -> Box<Ws<S>> {
+fn plan_direct<S: Scalar>(
+    r: &[f32],
+    h: usize,
+    w: usize,
+    goal: Cell,
+    step: [f32; 9],
+    gamma: f32,
+    k: u16,
+    rule: UpdateRule,
+) -> Box<Ws<S>> {
     let bytes = direct_reward_model(h as u16, w as u16, gamma, k, 1.0, step, rule);
     let model = Model::parse(&bytes).unwrap();
     let mut ws: Box<Ws<S>> = Box::new(Workspace::new());
-    ws.plan(&model, &MapInput::new(h, w, r), goal, &PlanOptions::default()).unwrap();
+    ws.plan(
+        &model,
+        &MapInput::new(h, w, r),
+        goal,
+        &PlanOptions::default(),
+    )
+    .unwrap();
     ws
 }
 
 #[test]
 fn rollout_outcomes() {
     // Reached: 4x4 costs, goal at (3,3), path along the diagonal.
-    let ws = plan_direct::<f32>(&R4, 4, 4, Cell::new(3, 3), DEFAULT_STEP, 1.0, 16, UpdateRule::Hard);
+    let ws = plan_direct::<f32>(
+        &R4,
+        4,
+        4,
+        Cell::new(3, 3),
+        DEFAULT_STEP,
+        1.0,
+        16,
+        UpdateRule::Hard,
+    );
     let mut path: heapless::Vec<Cell, 32> = heapless::Vec::new();
-    assert_eq!(ws.rollout(Cell::new(0, 0), 32, &mut path).unwrap(), RolloutOutcome::Reached);
+    assert_eq!(
+        ws.rollout(Cell::new(0, 0), 32, &mut path).unwrap(),
+        RolloutOutcome::Reached
+    );
     assert_eq!(path.first(), Some(&Cell::new(0, 0)));
     assert_eq!(path.last(), Some(&Cell::new(3, 3)));
     // Start at the goal: a one-cell path.
-    assert_eq!(ws.rollout(Cell::new(3, 3), 32, &mut path).unwrap(), RolloutOutcome::Reached);
+    assert_eq!(
+        ws.rollout(Cell::new(3, 3), 32, &mut path).unwrap(),
+        RolloutOutcome::Reached
+    );
     assert_eq!(path.as_slice(), &[Cell::new(3, 3)]);
     // MaxLength: the same path cut at 2 cells, and max_len 0 gives an empty path.
-    assert_eq!(ws.rollout(Cell::new(0, 0), 2, &mut path).unwrap(), RolloutOutcome::MaxLength);
+    assert_eq!(
+        ws.rollout(Cell::new(0, 0), 2, &mut path).unwrap(),
+        RolloutOutcome::MaxLength
+    );
     assert_eq!(path.len(), 2);
     let mut tiny: heapless::Vec<Cell, 2> = heapless::Vec::new();
-    assert_eq!(ws.rollout(Cell::new(0, 0), 100, &mut tiny).unwrap(), RolloutOutcome::MaxLength);
+    assert_eq!(
+        ws.rollout(Cell::new(0, 0), 100, &mut tiny).unwrap(),
+        RolloutOutcome::MaxLength
+    );
     assert_eq!(tiny.len(), 2);
-    assert_eq!(ws.rollout(Cell::new(0, 0), 0, &mut path).unwrap(), RolloutOutcome::MaxLength);
+    assert_eq!(
+        ws.rollout(Cell::new(0, 0), 0, &mut path).unwrap(),
+        RolloutOutcome::MaxLength
+    );
     assert!(path.is_empty());
 
     // Loop: 2x2 grid, all rewards +1, l_diag = sqrt2 > 1: every cell's best action is its
     // diagonal (by symmetry all V are equal), so (0,0) -> (1,1) -> (0,0).
     let ones = [1.0f32; 4];
-    let ws = plan_direct::<f32>(&ones, 2, 2, Cell::new(0, 1), DEFAULT_STEP, 0.5, 4, UpdateRule::Hard);
+    let ws = plan_direct::<f32>(
+        &ones,
+        2,
+        2,
+        Cell::new(0, 1),
+        DEFAULT_STEP,
+        0.5,
+        4,
+        UpdateRule::Hard,
+    );
     assert_eq!(ws.greedy_action(Cell::new(0, 0)).unwrap(), 4);
-    assert_eq!(ws.rollout(Cell::new(0, 0), 10, &mut path).unwrap(), RolloutOutcome::Loop);
+    assert_eq!(
+        ws.rollout(Cell::new(0, 0), 10, &mut path).unwrap(),
+        RolloutOutcome::Loop
+    );
     assert_eq!(path.as_slice(), &[Cell::new(0, 0), Cell::new(1, 1)]);
 
     // Blocked: the start cell has the best reward and is not the goal: greedy action is stay.
     let mut r = [-1.0f32; 9];
     r[0] = 1.0;
-    let ws = plan_direct::<f32>(&r, 3, 3, Cell::new(2, 2), DEFAULT_STEP, 0.9, 10, UpdateRule::Hard);
-    assert_eq!(ws.rollout(Cell::new(0, 0), 10, &mut path).unwrap(), RolloutOutcome::Blocked);
+    let ws = plan_direct::<f32>(
+        &r,
+        3,
+        3,
+        Cell::new(2, 2),
+        DEFAULT_STEP,
+        0.9,
+        10,
+        UpdateRule::Hard,
+    );
+    assert_eq!(
+        ws.rollout(Cell::new(0, 0), 10, &mut path).unwrap(),
+        RolloutOutcome::Blocked
+    );
     assert_eq!(path.as_slice(), &[Cell::new(0, 0)]);
     // ... and from elsewhere the path runs into the blocked cell.
-    assert_eq!(ws.rollout(Cell::new(2, 2), 10, &mut path).unwrap(), RolloutOutcome::Reached);
-    assert_eq!(ws.rollout(Cell::new(1, 1), 10, &mut path).unwrap(), RolloutOutcome::Blocked);
+    assert_eq!(
+        ws.rollout(Cell::new(2, 2), 10, &mut path).unwrap(),
+        RolloutOutcome::Reached
+    );
+    assert_eq!(
+        ws.rollout(Cell::new(1, 1), 10, &mut path).unwrap(),
+        RolloutOutcome::Blocked
+    );
     assert_eq!(path.as_slice(), &[Cell::new(1, 1), Cell::new(0, 0)]);
 }
 
@@ -238,13 +428,25 @@ fn rollout_outcomes() {
 fn ties_go_to_lowest_action_and_invalid_actions_are_marked() {
     // All rewards equal: every Q ties, stay (action 0) wins.
     let r = [-1.0f32; 9];
-    let ws = plan_direct::<f32>(&r, 3, 3, Cell::new(2, 2), [1.0; 9], 1.0, 3, UpdateRule::Hard);
+    let ws = plan_direct::<f32>(
+        &r,
+        3,
+        3,
+        Cell::new(2, 2),
+        [1.0; 9],
+        1.0,
+        3,
+        UpdateRule::Hard,
+    );
     let mut pol = [9u8; 9];
     ws.copy_policy_map(&mut pol).unwrap();
     assert_eq!(pol, [0; 9]);
     let q = ws.q_values(Cell::new(0, 0)).unwrap();
     // Corner (0,0): only stay, E, SE, S are on the grid.
-    assert_eq!(q.valid, [true, false, false, true, true, true, false, false, false]);
+    assert_eq!(
+        q.valid,
+        [true, false, false, true, true, true, false, false, false]
+    );
     assert_eq!(q.get(1), None);
     assert_eq!(q.get(3), Some(q.q[3]));
     // Two equal best neighbours: E (3) and S (5) of (0,0) lead to equally good cells; the
@@ -252,7 +454,16 @@ fn ties_go_to_lowest_action_and_invalid_actions_are_marked() {
     let mut r = [-5.0f32; 9];
     r[1] = 0.0;
     r[3] = 0.0;
-    let ws = plan_direct::<f32>(&r, 3, 3, Cell::new(2, 2), [1.0; 9], 1.0, 3, UpdateRule::Hard);
+    let ws = plan_direct::<f32>(
+        &r,
+        3,
+        3,
+        Cell::new(2, 2),
+        [1.0; 9],
+        1.0,
+        3,
+        UpdateRule::Hard,
+    );
     assert_eq!(ws.greedy_action(Cell::new(0, 0)).unwrap(), 3);
     let q = ws.q_values(Cell::new(0, 0)).unwrap();
     assert_eq!(q.q[3], q.q[5]);
@@ -265,13 +476,26 @@ fn early_stop_reports_iterations() {
     let model = Model::parse(&bytes).unwrap();
     let mut ws: Box<Ws<f32>> = Box::new(Workspace::new());
     let map = MapInput::new(4, 4, &R4);
-    let full = ws.plan(&model, &map, Cell::new(3, 3), &PlanOptions::default()).unwrap();
+    let full = ws
+        .plan(&model, &map, Cell::new(3, 3), &PlanOptions::default())
+        .unwrap();
     assert_eq!((full.iterations, full.early_stopped), (500, false));
-    let opts = PlanOptions { early_stop_tol: Some(1e-4) };
+    let opts = PlanOptions {
+        early_stop_tol: Some(1e-4),
+    };
     let rep = ws.plan(&model, &map, Cell::new(3, 3), &opts).unwrap();
     assert!(rep.early_stopped && rep.iterations < 40, "{rep:?}");
     // tol 0 in f32 still stops once V is an exact fixed point, never runs past k.
-    let rep = ws.plan(&model, &map, Cell::new(3, 3), &PlanOptions { early_stop_tol: Some(0.0) }).unwrap();
+    let rep = ws
+        .plan(
+            &model,
+            &map,
+            Cell::new(3, 3),
+            &PlanOptions {
+                early_stop_tol: Some(0.0),
+            },
+        )
+        .unwrap();
     assert!(rep.iterations <= 500);
 }
 

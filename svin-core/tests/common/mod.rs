@@ -126,15 +126,26 @@ pub fn direct_reward_model(
 }
 
 /// Random int8 conv layer.
-pub fn random_layer(rng: &mut Rng, cin: u8, cout: u8, k: u8, act: Activation, wscale: f64) -> OwnedLayer {
+pub fn random_layer(
+    rng: &mut Rng,
+    cin: u8,
+    cout: u8,
+    k: u8,
+    act: Activation,
+    wscale: f64,
+) -> OwnedLayer {
     let n = cout as usize * cin as usize * k as usize * k as usize;
     OwnedLayer {
         in_channels: cin,
         out_channels: cout,
         kernel: k,
         activation: act,
-        weights: (0..n).map(|_| (rng.below(255) as i32 - 127) as i8 as u8).collect(),
-        scales: (0..cout).map(|_| (rng.range(0.3, 1.0) * wscale) as f32).collect(),
+        weights: (0..n)
+            .map(|_| (rng.below(255) as i32 - 127) as i8 as u8)
+            .collect(),
+        scales: (0..cout)
+            .map(|_| (rng.range(0.3, 1.0) * wscale) as f32)
+            .collect(),
         biases: (0..cout).map(|_| rng.range(-0.2, 0.2) as f32).collect(),
     }
 }
@@ -152,12 +163,20 @@ pub fn terrain_layers(rng: &mut Rng) -> Vec<OwnedLayer> {
 
 /// Terrain-like inputs: smooth image in [0, 1] and elevation in about [-2, 2] (units of 10 m).
 pub fn terrain_map(rng: &mut Rng, h: usize, w: usize) -> Vec<f32> {
-    let (a, b, c, d) = (rng.range(0.05, 0.3), rng.range(0.05, 0.3), rng.range(0.0, 6.3), rng.range(0.0, 6.3));
+    let (a, b, c, d) = (
+        rng.range(0.05, 0.3),
+        rng.range(0.05, 0.3),
+        rng.range(0.0, 6.3),
+        rng.range(0.0, 6.3),
+    );
     let mut m = vec![0.0f32; 2 * h * w];
     for r in 0..h {
         for col in 0..w {
-            let img = 0.5 + 0.3 * ((a * r as f64 + c).sin() * (b * col as f64 + d).cos()) + 0.1 * rng.f64();
-            let elev = 1.5 * ((b * r as f64 + d).cos() + (a * col as f64).sin()) * 0.5 + 0.2 * rng.f64();
+            let img = 0.5
+                + 0.3 * ((a * r as f64 + c).sin() * (b * col as f64 + d).cos())
+                + 0.1 * rng.f64();
+            let elev =
+                1.5 * ((b * r as f64 + d).cos() + (a * col as f64).sin()) * 0.5 + 0.2 * rng.f64();
             m[r * w + col] = img as f32;
             m[h * w + r * w + col] = elev as f32;
         }
