@@ -703,8 +703,8 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
                 .ok_or(PlanError::Internal)?;
             for (x, d) in dst.iter_mut().take(w).enumerate() {
                 let mut acc = S::ACC_ZERO;
-                for (ci, wci) in wco.chunks_exact(kk).enumerate() {
-                    for (ky, wrow) in wci.chunks_exact(k).enumerate() {
+                for (ci, wci) in wco.chunks_exact(kk.max(1)).enumerate() {
+                    for (ky, wrow) in wci.chunks_exact(k.max(1)).enumerate() {
                         let yy = (o + ky).wrapping_sub(p);
                         if yy >= h {
                             continue;
