@@ -1,6 +1,7 @@
 //! Model-file hardening (issue 6): every corruption of a model file gets its own error and
 //! nothing panics. Uses realistic terrain and grid-world models built here, plus every shipped
 //! `weights/*.svin` if present.
+#![allow(clippy::too_many_arguments)]
 #[path = "core_common/mod.rs"]
 mod common;
 
@@ -11,7 +12,16 @@ use svin_core::{Cell, MapInput, PlanError, PlanOptions, TerrainQ16, Workspace};
 
 fn terrain_model() -> Vec<u8> {
     let mut rng = Rng(1);
-    let cfg = config(64, 64, &[MapChannel::OrbitalImage, MapChannel::Elevation], 1.0, 150, 1.0, DEFAULT_STEP, UpdateRule::Soft);
+    let cfg = config(
+        64,
+        64,
+        &[MapChannel::OrbitalImage, MapChannel::Elevation],
+        1.0,
+        150,
+        1.0,
+        DEFAULT_STEP,
+        UpdateRule::Soft,
+    );
     encode_layers(cfg, &terrain_layers(&mut rng))
 }
 
@@ -23,7 +33,16 @@ fn grid_world_layers(rng: &mut Rng) -> Vec<OwnedLayer> {
 }
 
 fn grid_world_cfg() -> ModelConfig {
-    config(32, 32, &[MapChannel::Obstacle], 1.0, 64, 1.0, DEFAULT_STEP, UpdateRule::Soft)
+    config(
+        32,
+        32,
+        &[MapChannel::Obstacle],
+        1.0,
+        64,
+        1.0,
+        DEFAULT_STEP,
+        UpdateRule::Soft,
+    )
 }
 
 fn grid_world_model() -> Vec<u8> {
@@ -31,7 +50,10 @@ fn grid_world_model() -> Vec<u8> {
 }
 
 fn models() -> Vec<(String, Vec<u8>)> {
-    let mut v = vec![("terrain".to_string(), terrain_model()), ("grid world".to_string(), grid_world_model())];
+    let mut v = vec![
+        ("terrain".to_string(), terrain_model()),
+        ("grid world".to_string(), grid_world_model()),
+    ];
     if let Ok(dir) = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/weights")) {
         for e in dir.flatten() {
             let p = e.path();
@@ -59,7 +81,10 @@ fn truncated_at_every_offset() {
             if len < MIN_FILE_LEN {
                 assert_eq!(e, ModelError::TooShort { len }, "{name} len {len}");
             } else {
-                assert!(matches!(e, ModelError::BadCrc { .. }), "{name} len {len}: {e:?}");
+                assert!(
+                    matches!(e, ModelError::BadCrc { .. }),
+                    "{name} len {len}: {e:?}"
+                );
             }
         }
     }
@@ -74,10 +99,21 @@ fn every_single_bit_flip() {
                 b[i] ^= 1 << bit;
                 let e = Model::parse(&b).unwrap_err();
                 match i {
-                    0..=3 => assert!(matches!(e, ModelError::BadMagic { .. }), "{name} byte {i}: {e:?}"),
-                    4 => assert_eq!(e, ModelError::UnsupportedVersion { found: MODEL_FORMAT_VERSION ^ (1 << bit) }),
+                    0..=3 => assert!(
+                        matches!(e, ModelError::BadMagic { .. }),
+                        "{name} byte {i}: {e:?}"
+                    ),
+                    4 => assert_eq!(
+                        e,
+                        ModelError::UnsupportedVersion {
+                            found: MODEL_FORMAT_VERSION ^ (1 << bit)
+                        }
+                    ),
                     // CRC-32 detects every single-bit error, in the body and in the trailer.
-                    _ => assert!(matches!(e, ModelError::BadCrc { .. }), "{name} byte {i} bit {bit}: {e:?}"),
+                    _ => assert!(
+                        matches!(e, ModelError::BadCrc { .. }),
+                        "{name} byte {i} bit {bit}: {e:?}"
+                    ),
                 }
                 b[i] ^= 1 << bit;
             }
@@ -89,7 +125,9 @@ fn every_single_bit_flip() {
 /// Encodes any serializable value as a model file body with a correct CRC.
 fn with_crc<T: Serialize>(v: &T) -> Vec<u8> {
     let mut buf = vec![0u8; 1 << 16];
-    let n = postcard::to_slice_crc32(v, &mut buf, MODEL_CRC.digest()).unwrap().len();
+    let n = postcard::to_slice_crc32(v, &mut buf, MODEL_CRC.digest())
+        .unwrap()
+        .len();
     buf.truncate(n);
     buf
 }
@@ -137,11 +175,17 @@ fn header_crc_and_decode_errors() {
     b[0] = b'X';
     let body_len = b.len() - 4;
     let b = raw_with_crc(&b[..body_len]);
-    assert_eq!(Model::parse(&b), Err(ModelError::BadMagic { found: *b"XVIN" }));
+    assert_eq!(
+        Model::parse(&b),
+        Err(ModelError::BadMagic { found: *b"XVIN" })
+    );
     let mut b = good.clone();
     b[4] = 2;
     let b = raw_with_crc(&b[..body_len]);
-    assert_eq!(Model::parse(&b), Err(ModelError::UnsupportedVersion { found: 2 }));
+    assert_eq!(
+        Model::parse(&b),
+        Err(ModelError::UnsupportedVersion { found: 2 })
+    );
     // Bad CRC trailer.
     let mut b = good.clone();
     let n = b.len();
@@ -155,18 +199,39 @@ fn header_crc_and_decode_errors() {
     // Correct CRC, a valid body followed by an extra byte.
     let mut body = good[..body_len].to_vec();
     body.push(0);
-    assert_eq!(Model::parse(&raw_with_crc(&body)), Err(ModelError::TrailingBytes));
+    assert_eq!(
+        Model::parse(&raw_with_crc(&body)),
+        Err(ModelError::TrailingBytes)
+    );
     // More than MAX_LAYERS layers, more than MAX_CHANNELS scales, more than MAX_MAP_CHANNELS
     // map layers: the bounded vectors refuse them while decoding.
     let mut rng = Rng(3);
     let one = random_layer(&mut rng, 2, 2, 1, Activation::Relu, 0.01);
     let layers: Vec<OwnedLayer> = (0..MAX_LAYERS + 1).map(|_| one.clone()).collect();
     let specs: Vec<LayerSpec<'_>> = layers.iter().map(|l| l.spec()).collect();
-    let wide = WideFile { magic: MODEL_MAGIC, version: MODEL_FORMAT_VERSION, config: grid_world_cfg(), layers: specs };
+    let wide = WideFile {
+        magic: MODEL_MAGIC,
+        version: MODEL_FORMAT_VERSION,
+        config: grid_world_cfg(),
+        layers: specs,
+    };
     assert_eq!(Model::parse(&with_crc(&wide)), Err(ModelError::Decode));
     let weights = vec![1u8; 2 * 33];
-    let wl = WideLayer { in_channels: 2, out_channels: 33, kernel: 1, activation: Activation::Relu, weights: &weights, scales: vec![0.1; 33], biases: vec![0.0; 33] };
-    let wide = WideFileLayers { magic: MODEL_MAGIC, version: MODEL_FORMAT_VERSION, config: grid_world_cfg(), layers: vec![wl] };
+    let wl = WideLayer {
+        in_channels: 2,
+        out_channels: 33,
+        kernel: 1,
+        activation: Activation::Relu,
+        weights: &weights,
+        scales: vec![0.1; 33],
+        biases: vec![0.0; 33],
+    };
+    let wide = WideFileLayers {
+        magic: MODEL_MAGIC,
+        version: MODEL_FORMAT_VERSION,
+        config: grid_world_cfg(),
+        layers: vec![wl],
+    };
     assert_eq!(Model::parse(&with_crc(&wide)), Err(ModelError::Decode));
     // Map channels: encode a config by hand with 9 map layers (postcard: varint length, then
     // one varint per enum variant).
@@ -197,20 +262,37 @@ fn semantic_errors() {
     assert_eq!(with(&|c| c.grid_height = 0), Err(ModelError::EmptyGrid));
     assert_eq!(with(&|c| c.grid_width = 0), Err(ModelError::EmptyGrid));
     for g in [0.0, -0.5, 1.0001, f32::NAN, f32::INFINITY] {
-        assert!(matches!(with(&|c| c.gamma = g), Err(ModelError::BadGamma { .. })), "gamma {g}");
+        assert!(
+            matches!(with(&|c| c.gamma = g), Err(ModelError::BadGamma { .. })),
+            "gamma {g}"
+        );
     }
     assert!(with(&|c| c.gamma = 1.0).is_ok());
     assert!(with(&|c| c.gamma = 1e-30).is_ok());
     for k in [0, svin_core::MAX_ITERATIONS + 1, u16::MAX] {
-        assert_eq!(with(&|c| c.iterations = k), Err(ModelError::BadIterations { iterations: k }));
+        assert_eq!(
+            with(&|c| c.iterations = k),
+            Err(ModelError::BadIterations { iterations: k })
+        );
     }
     assert!(with(&|c| c.iterations = svin_core::MAX_ITERATIONS).is_ok());
     for b in [0.0, -1.0, f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
-        assert!(matches!(with(&|c| c.beta = b), Err(ModelError::BadBeta { .. })), "beta {b}");
+        assert!(
+            matches!(with(&|c| c.beta = b), Err(ModelError::BadBeta { .. })),
+            "beta {b}"
+        );
     }
-    for (a, v) in [(0u8, -1.0f32), (4, f32::NAN), (8, f32::INFINITY), (3, -1e-30)] {
+    for (a, v) in [
+        (0u8, -1.0f32),
+        (4, f32::NAN),
+        (8, f32::INFINITY),
+        (3, -1e-30),
+    ] {
         let e = with(&|c| c.step_weights[a as usize] = v).unwrap_err();
-        assert!(matches!(e, ModelError::BadStepWeight { action, .. } if action == a), "{e:?}");
+        assert!(
+            matches!(e, ModelError::BadStepWeight { action, .. } if action == a),
+            "{e:?}"
+        );
     }
     assert!(with(&|c| c.step_weights = [0.0; 9]).is_ok());
 
@@ -221,24 +303,115 @@ fn semantic_errors() {
         f(&mut ls[i]);
         file_with(cfg(), &ls)
     };
-    assert_eq!(layer_with(0, &|l| l.in_channels = 3), Err(ModelError::FirstLayerInputs { expected: 2, found: 3 }));
-    assert_eq!(layer_with(1, &|l| l.in_channels = 15), Err(ModelError::LayerChain { layer: 1, expected: 16, found: 15 }));
-    assert_eq!(layer_with(1, &|l| { l.out_channels = 2; l.weights = vec![0; 32]; l.scales = vec![0.1; 2]; l.biases = vec![0.0; 2] }), Err(ModelError::LastLayerOutputs { found: 2 }));
+    assert_eq!(
+        layer_with(0, &|l| l.in_channels = 3),
+        Err(ModelError::FirstLayerInputs {
+            expected: 2,
+            found: 3
+        })
+    );
+    assert_eq!(
+        layer_with(1, &|l| l.in_channels = 15),
+        Err(ModelError::LayerChain {
+            layer: 1,
+            expected: 16,
+            found: 15
+        })
+    );
+    assert_eq!(
+        layer_with(1, &|l| {
+            l.out_channels = 2;
+            l.weights = vec![0; 32];
+            l.scales = vec![0.1; 2];
+            l.biases = vec![0.0; 2]
+        }),
+        Err(ModelError::LastLayerOutputs { found: 2 })
+    );
     for k in [0u8, 2, 4, 9, 255] {
-        assert_eq!(layer_with(0, &|l| l.kernel = k), Err(ModelError::BadKernel { layer: 0, kernel: k }));
+        assert_eq!(
+            layer_with(0, &|l| l.kernel = k),
+            Err(ModelError::BadKernel {
+                layer: 0,
+                kernel: k
+            })
+        );
     }
-    assert_eq!(layer_with(0, &|l| l.out_channels = 0), Err(ModelError::BadChannelCount { layer: 0, in_channels: 2, out_channels: 0 }));
-    assert_eq!(layer_with(1, &|l| l.in_channels = 33), Err(ModelError::BadChannelCount { layer: 1, in_channels: 33, out_channels: 1 }));
-    assert_eq!(layer_with(0, &|l| { l.weights.pop(); }), Err(ModelError::WeightCount { layer: 0, expected: 32, found: 31 }));
-    assert_eq!(layer_with(1, &|l| l.weights.push(0)), Err(ModelError::WeightCount { layer: 1, expected: 16, found: 17 }));
-    assert_eq!(layer_with(0, &|l| { l.scales.pop(); }), Err(ModelError::ScaleCount { layer: 0, expected: 16, found: 15 }));
-    assert_eq!(layer_with(1, &|l| l.biases.push(0.0)), Err(ModelError::BiasCount { layer: 1, expected: 1, found: 2 }));
+    assert_eq!(
+        layer_with(0, &|l| l.out_channels = 0),
+        Err(ModelError::BadChannelCount {
+            layer: 0,
+            in_channels: 2,
+            out_channels: 0
+        })
+    );
+    assert_eq!(
+        layer_with(1, &|l| l.in_channels = 33),
+        Err(ModelError::BadChannelCount {
+            layer: 1,
+            in_channels: 33,
+            out_channels: 1
+        })
+    );
+    assert_eq!(
+        layer_with(0, &|l| {
+            l.weights.pop();
+        }),
+        Err(ModelError::WeightCount {
+            layer: 0,
+            expected: 32,
+            found: 31
+        })
+    );
+    assert_eq!(
+        layer_with(1, &|l| l.weights.push(0)),
+        Err(ModelError::WeightCount {
+            layer: 1,
+            expected: 16,
+            found: 17
+        })
+    );
+    assert_eq!(
+        layer_with(0, &|l| {
+            l.scales.pop();
+        }),
+        Err(ModelError::ScaleCount {
+            layer: 0,
+            expected: 16,
+            found: 15
+        })
+    );
+    assert_eq!(
+        layer_with(1, &|l| l.biases.push(0.0)),
+        Err(ModelError::BiasCount {
+            layer: 1,
+            expected: 1,
+            found: 2
+        })
+    );
     for v in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
-        assert_eq!(layer_with(0, &|l| l.scales[5] = v), Err(ModelError::NonFiniteScale { layer: 0, channel: 5 }));
-        assert_eq!(layer_with(1, &|l| l.biases[0] = v), Err(ModelError::NonFiniteBias { layer: 1, channel: 0 }));
+        assert_eq!(
+            layer_with(0, &|l| l.scales[5] = v),
+            Err(ModelError::NonFiniteScale {
+                layer: 0,
+                channel: 5
+            })
+        );
+        assert_eq!(
+            layer_with(1, &|l| l.biases[0] = v),
+            Err(ModelError::NonFiniteBias {
+                layer: 1,
+                channel: 0
+            })
+        );
     }
     for v in [0.0, -0.0, -1.0] {
-        assert_eq!(layer_with(0, &|l| l.scales[3] = v), Err(ModelError::NonPositiveScale { layer: 0, channel: 3 }));
+        assert_eq!(
+            layer_with(0, &|l| l.scales[3] = v),
+            Err(ModelError::NonPositiveScale {
+                layer: 0,
+                channel: 3
+            })
+        );
     }
 }
 
@@ -250,22 +423,63 @@ fn capacity_errors() {
     let cap = svin_core::TerrainQ16::CAPACITY;
     assert!(Model::parse_for(&bytes, cap).is_ok());
     assert_eq!(
-        Model::parse_for(&bytes, Capacity { height: 32, width: 64, lines: 200 }),
-        Err(ModelError::GridTooLarge { height: 64, width: 64, cap_height: 32, cap_width: 64 })
+        Model::parse_for(
+            &bytes,
+            Capacity {
+                height: 32,
+                width: 64,
+                lines: 200
+            }
+        ),
+        Err(ModelError::GridTooLarge {
+            height: 64,
+            width: 64,
+            cap_height: 32,
+            cap_width: 64
+        })
     );
     assert_eq!(
-        Model::parse_for(&bytes, Capacity { height: 64, width: 64, lines: 118 }),
-        Err(ModelError::LineBuffersTooSmall { needed: 119, capacity: 118 })
+        Model::parse_for(
+            &bytes,
+            Capacity {
+                height: 64,
+                width: 64,
+                lines: 118
+            }
+        ),
+        Err(ModelError::LineBuffersTooSmall {
+            needed: 119,
+            capacity: 118
+        })
     );
     // Planning with a workspace that is too small: the same errors, wrapped.
     let mut ws: Box<svin_core::GridWorldQ16> = Box::new(Workspace::new());
     let map = vec![0.0f32; 2 * 32 * 32];
-    let e = ws.plan(&m, &MapInput::new(32, 32, &map), Cell::new(0, 0), &PlanOptions::default());
-    assert!(matches!(e, Err(PlanError::Model(ModelError::GridTooLarge { .. }))), "{e:?}");
+    let e = ws.plan(
+        &m,
+        &MapInput::new(32, 32, &map),
+        Cell::new(0, 0),
+        &PlanOptions::default(),
+    );
+    assert!(
+        matches!(e, Err(PlanError::Model(ModelError::GridTooLarge { .. }))),
+        "{e:?}"
+    );
     let mut ws: Box<Workspace<svin_core::I16F16, 64, 64, 100>> = Box::new(Workspace::new());
     let map = vec![0.0f32; 2 * 64 * 64];
-    let e = ws.plan(&m, &MapInput::new(64, 64, &map), Cell::new(0, 0), &PlanOptions::default());
-    assert_eq!(e, Err(PlanError::Model(ModelError::LineBuffersTooSmall { needed: 119, capacity: 100 })));
+    let e = ws.plan(
+        &m,
+        &MapInput::new(64, 64, &map),
+        Cell::new(0, 0),
+        &PlanOptions::default(),
+    );
+    assert_eq!(
+        e,
+        Err(PlanError::Model(ModelError::LineBuffersTooSmall {
+            needed: 119,
+            capacity: 100
+        }))
+    );
     let _: Option<TerrainQ16> = None;
 }
 
@@ -275,28 +489,77 @@ fn every_error_has_a_message() {
         ModelError::TooShort { len: 3 },
         ModelError::BadMagic { found: *b"ABCD" },
         ModelError::UnsupportedVersion { found: 9 },
-        ModelError::BadCrc { stored: 1, computed: 2 },
+        ModelError::BadCrc {
+            stored: 1,
+            computed: 2,
+        },
         ModelError::Decode,
         ModelError::TrailingBytes,
         ModelError::EmptyGrid,
         ModelError::BadGamma { gamma: 2.0 },
         ModelError::BadIterations { iterations: 0 },
         ModelError::BadBeta { beta: 0.0 },
-        ModelError::BadStepWeight { action: 2, value: -1.0 },
+        ModelError::BadStepWeight {
+            action: 2,
+            value: -1.0,
+        },
         ModelError::NoLayers,
-        ModelError::BadChannelCount { layer: 0, in_channels: 0, out_channels: 1 },
-        ModelError::FirstLayerInputs { expected: 2, found: 3 },
-        ModelError::LayerChain { layer: 1, expected: 2, found: 3 },
-        ModelError::BadKernel { layer: 0, kernel: 4 },
+        ModelError::BadChannelCount {
+            layer: 0,
+            in_channels: 0,
+            out_channels: 1,
+        },
+        ModelError::FirstLayerInputs {
+            expected: 2,
+            found: 3,
+        },
+        ModelError::LayerChain {
+            layer: 1,
+            expected: 2,
+            found: 3,
+        },
+        ModelError::BadKernel {
+            layer: 0,
+            kernel: 4,
+        },
         ModelError::LastLayerOutputs { found: 2 },
-        ModelError::WeightCount { layer: 0, expected: 1, found: 2 },
-        ModelError::ScaleCount { layer: 0, expected: 1, found: 2 },
-        ModelError::BiasCount { layer: 0, expected: 1, found: 2 },
-        ModelError::NonFiniteScale { layer: 0, channel: 1 },
-        ModelError::NonPositiveScale { layer: 0, channel: 1 },
-        ModelError::NonFiniteBias { layer: 0, channel: 1 },
-        ModelError::GridTooLarge { height: 1, width: 2, cap_height: 0, cap_width: 0 },
-        ModelError::LineBuffersTooSmall { needed: 2, capacity: 1 },
+        ModelError::WeightCount {
+            layer: 0,
+            expected: 1,
+            found: 2,
+        },
+        ModelError::ScaleCount {
+            layer: 0,
+            expected: 1,
+            found: 2,
+        },
+        ModelError::BiasCount {
+            layer: 0,
+            expected: 1,
+            found: 2,
+        },
+        ModelError::NonFiniteScale {
+            layer: 0,
+            channel: 1,
+        },
+        ModelError::NonPositiveScale {
+            layer: 0,
+            channel: 1,
+        },
+        ModelError::NonFiniteBias {
+            layer: 0,
+            channel: 1,
+        },
+        ModelError::GridTooLarge {
+            height: 1,
+            width: 2,
+            cap_height: 0,
+            cap_width: 0,
+        },
+        ModelError::LineBuffersTooSmall {
+            needed: 2,
+            capacity: 1,
+        },
     ];
     let mut seen = std::collections::HashSet::new();
     for e in errs {

@@ -1,12 +1,15 @@
 //! Property tests of the fuzz targets' properties, run on stable in CI (issue 6): the parser
 //! and plan + rollout never panic on arbitrary bytes, and errors are the typed ones.
+#![allow(clippy::too_many_arguments)]
 #[path = "core_common/mod.rs"]
 mod common;
 
 use common::*;
 use proptest::prelude::*;
 use svin_core::model::*;
-use svin_core::{Cell, MapInput, PlanError, PlanOptions, RolloutOutcome, Scalar, Workspace, I16F16};
+use svin_core::{
+    Cell, MapInput, PlanError, PlanOptions, RolloutOutcome, Scalar, Workspace, I16F16,
+};
 
 fn grid_world() -> Vec<u8> {
     let mut rng = Rng(2);
@@ -14,13 +17,40 @@ fn grid_world() -> Vec<u8> {
         random_layer(&mut rng, 2, 16, 1, Activation::Relu, 0.01),
         random_layer(&mut rng, 16, 1, 3, Activation::Identity, 0.01),
     ];
-    encode_layers(config(12, 12, &[MapChannel::Obstacle], 0.95, 12, 1.0, DEFAULT_STEP, UpdateRule::Soft), &layers)
+    encode_layers(
+        config(
+            12,
+            12,
+            &[MapChannel::Obstacle],
+            0.95,
+            12,
+            1.0,
+            DEFAULT_STEP,
+            UpdateRule::Soft,
+        ),
+        &layers,
+    )
 }
 
 /// Plans and rolls out on whatever the bytes give; checks the results are consistent.
-fn plan_any<S: Scalar>(model: &Model<'_>, h: usize, w: usize, map: &[f32], goal: Cell, start: Cell, tol: Option<f32>) {
+fn plan_any<S: Scalar>(
+    model: &Model<'_>,
+    h: usize,
+    w: usize,
+    map: &[f32],
+    goal: Cell,
+    start: Cell,
+    tol: Option<f32>,
+) {
     let mut ws: Box<Workspace<S, 12, 12, 64>> = Box::new(Workspace::new());
-    match ws.plan(model, &MapInput::new(h, w, map), goal, &PlanOptions { early_stop_tol: tol }) {
+    match ws.plan(
+        model,
+        &MapInput::new(h, w, map),
+        goal,
+        &PlanOptions {
+            early_stop_tol: tol,
+        },
+    ) {
         Ok(rep) => {
             assert!(rep.iterations >= 1 && rep.iterations <= model.config().iterations);
             let mut path: heapless::Vec<Cell, 200> = heapless::Vec::new();
@@ -32,11 +62,16 @@ fn plan_any<S: Scalar>(model: &Model<'_>, h: usize, w: usize, map: &[f32], goal:
                         assert_eq!(path.last(), Some(&goal));
                     }
                     for p in path.windows(2) {
-                        let (dr, dc) = (p[1].row as i32 - p[0].row as i32, p[1].col as i32 - p[0].col as i32);
+                        let (dr, dc) = (
+                            p[1].row as i32 - p[0].row as i32,
+                            p[1].col as i32 - p[0].col as i32,
+                        );
                         assert!(dr.abs() <= 1 && dc.abs() <= 1 && (dr, dc) != (0, 0));
                     }
                 }
-                Err(PlanError::CellOutOfBounds(_)) => assert!(start.row as usize >= h || start.col as usize >= w),
+                Err(PlanError::CellOutOfBounds(_)) => {
+                    assert!(start.row as usize >= h || start.col as usize >= w)
+                }
                 Err(e) => panic!("rollout: {e:?}"),
             }
         }

@@ -61,7 +61,12 @@ fn bench_backend<S: Scalar>(c: &mut Criterion, name: &str) {
     g.bench_function(name, |b| {
         b.iter(|| {
             let rep = ws
-                .plan(&model, &MapInput::new(H, W, black_box(&map)), Cell::new(60, 60), &PlanOptions::default())
+                .plan(
+                    &model,
+                    &MapInput::new(H, W, black_box(&map)),
+                    Cell::new(60, 60),
+                    &PlanOptions::default(),
+                )
                 .unwrap();
             black_box(rep)
         })

@@ -28,7 +28,7 @@ const P1: f32 = 1.398_199_9e-3;
 const P2: f32 = 8.333_452e-3;
 const P3: f32 = 4.166_579_6e-2;
 const P4: f32 = 1.666_666_5e-1;
-const P5: f32 = 5.000_000_1e-1;
+const P5: f32 = 0.5; // Cephes 5.0000001201e-1, which rounds to exactly 0.5 in f32
 
 /// e^x in f32: the f32 backend's exp (crate docs, "exp").
 ///
@@ -294,7 +294,7 @@ mod tests {
         assert_eq!(s, 1 << 30);
         assert_eq!(apply_scale_q16(4 * i64::from(Q16_ONE), s), (Q16_ONE, false));
         assert_eq!(apply_scale_q16(i64::MAX, s), (i32::MAX, true));
-        assert_eq!(scale_to_q32(1e-12).1, true);
+        assert!(scale_to_q32(1e-12).1);
         assert_eq!(scale_to_q32(f32::MAX), (i64::MAX, true));
     }
 

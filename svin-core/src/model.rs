@@ -380,7 +380,7 @@ impl<'a> Model<'a> {
         // postcard checks the CRC again after decoding; with the whole-buffer CRC already
         // correct, a CRC failure there (or left-over bytes) means the body ended early.
         let file: ModelFile<'a> = match postcard::take_from_bytes_crc32(bytes, MODEL_CRC.digest()) {
-            Ok((file, rest)) if rest.is_empty() => file,
+            Ok((file, [])) => file,
             Ok(_) | Err(postcard::Error::DeserializeBadCrc) => {
                 return Err(ModelError::TrailingBytes)
             }

@@ -1,6 +1,7 @@
 //! Q16.16 against f32 on realistic reward maps, within the error bound derived in the README
 //! ("Backend error bound"): a per-layer bound e_R for the reward net, then a per-cell running
 //! bound e_n(s) through value iteration.
+#![allow(clippy::too_many_arguments)]
 mod common;
 
 use common::*;

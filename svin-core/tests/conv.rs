@@ -1,5 +1,6 @@
 //! The streaming (line-buffer) reward net equals a plain whole-map convolution, bit for bit,
 //! in both backends; and the exp approximations meet their documented error bounds.
+#![allow(clippy::too_many_arguments)]
 mod common;
 
 use common::*;

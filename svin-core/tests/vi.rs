@@ -1,4 +1,5 @@
 //! Value iteration, policy and rollout against hand-computed values and independent oracles.
+#![allow(clippy::too_many_arguments)]
 mod common;
 
 use common::*;

@@ -1,5 +1,5 @@
 //! Shared helpers for svin-core's integration tests: model builders and a seeded RNG.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::too_many_arguments)]
 
 use svin_core::model::*;
 
