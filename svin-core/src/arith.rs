@@ -6,7 +6,7 @@
 //! no native byte order, no float intrinsics).
 //!
 //! Q16.16 functions work on raw `i32` bits (value = bits / 65536) so they are available without
-//! the `fixed` feature; the `fixed` backend wraps them for [`fixed::types::I16F16`]. Each Q16.16
+//! the `fixed` feature; the `fixed` backend wraps them for `fixed::types::I16F16`. Each Q16.16
 //! function returns `(result, saturated)`: `saturated` is true when the exact result did not fit
 //! and was clamped (the planner counts these).
 

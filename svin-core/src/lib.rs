@@ -136,8 +136,16 @@
 //! derived bound and the test `q16_vs_f32_within_bound` that checks it on realistic maps.
 //!
 //! # Memory
-//! All working memory is one [`Workspace`]; see its docs and the README for `size_of` of the
-//! shipped instantiations ([`GridWorldF32`], [`TerrainF32`], [`TerrainQ16`], ...).
+//! All working memory is one [`Workspace`] (`size_of = 4 * W * (LINES + 3 * H) + W * H + 72`
+//! bytes), measured by the test `workspace_sizes`:
+//!
+//! | type | grid | line rows | size_of |
+//! |---|---|---|---|
+//! | [`GridWorldF32`], `GridWorldQ16` | 32x32 | 18 | 15 688 B |
+//! | [`TerrainF32`], `TerrainQ16` | 64x64 | 119 | 83 784 B (pinned <= 128 KiB for Q16.16) |
+//! | [`BenchF32`], `BenchQ16` | 64x64 | 224 | 110 664 B |
+//!
+//! [`Model`] itself is 2 456 bytes (it holds the scales and biases, the weights stay borrowed).
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]

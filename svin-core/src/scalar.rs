@@ -1,6 +1,6 @@
 //! The backend trait: every algorithm in the crate is written once over [`Scalar`].
 //!
-//! Two implementations: `f32` (always) and [`fixed::types::I16F16`] (feature `fixed`). Each
+//! Two implementations: `f32` (always) and `fixed::types::I16F16` (feature `fixed`). Each
 //! method is a thin wrapper over a primitive in [`crate::arith`]; operations that can saturate
 //! take a counter and add 1 to it each time they clamp (f32 never counts: it overflows to
 //! infinity instead, which the planner detects and reports as an error).

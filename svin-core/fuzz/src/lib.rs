@@ -2,7 +2,13 @@
 use svin_core::model::*;
 
 /// A small valid model (conv3x3(2->4)+ReLU, conv1x1(4->1)) encoded into `buf`.
-pub fn builtin_model(buf: &mut [u8], gamma: f32, iterations: u16, beta: f32, rule: UpdateRule) -> Option<&[u8]> {
+pub fn builtin_model(
+    buf: &mut [u8],
+    gamma: f32,
+    iterations: u16,
+    beta: f32,
+    rule: UpdateRule,
+) -> Option<&[u8]> {
     const W0: [u8; 72] = {
         let mut w = [0u8; 72];
         let mut i = 0;
@@ -22,7 +28,9 @@ pub fn builtin_model(buf: &mut [u8], gamma: f32, iterations: u16, beta: f32, rul
             gamma,
             iterations,
             beta,
-            step_weights: [1.0, 1.0, 1.4142135, 1.0, 1.4142135, 1.0, 1.4142135, 1.0, 1.4142135],
+            step_weights: [
+                1.0, 1.0, 1.4142135, 1.0, 1.4142135, 1.0, 1.4142135, 1.0, 1.4142135,
+            ],
             update: rule,
             action_model: ActionModel::KingWithStay,
         },
@@ -48,5 +56,7 @@ pub fn builtin_model(buf: &mut [u8], gamma: f32, iterations: u16, beta: f32, rul
         ])
         .ok()?,
     };
-    postcard::to_slice_crc32(&file, buf, MODEL_CRC.digest()).ok().map(|b| &*b)
+    postcard::to_slice_crc32(&file, buf, MODEL_CRC.digest())
+        .ok()
+        .map(|b| &*b)
 }

@@ -3,7 +3,9 @@ use svin_core::model::UpdateRule;
 
 fn main() {
     let mut buf = [0u8; 1024];
-    let model = svin_core_fuzz::builtin_model(&mut buf, 0.95, 20, 1.0, UpdateRule::Soft).unwrap().to_vec();
+    let model = svin_core_fuzz::builtin_model(&mut buf, 0.95, 20, 1.0, UpdateRule::Soft)
+        .unwrap()
+        .to_vec();
     std::fs::create_dir_all("corpus/parse").unwrap();
     std::fs::create_dir_all("corpus/plan").unwrap();
     // parse: the full model (with CRC), and the body alone (the target appends a CRC).
