@@ -54,10 +54,27 @@ struct DemoStats {
     ratio: f64,
 }
 
-/// Greedy rollout over a Q map (`q[cell * 9 + a]`) from `start`; `None` on
+/// A planner's output on one map and goal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanOut {
+    /// Q_k for every cell, `q[cell * 9 + a]`, -inf for off-grid actions.
+    pub q: Vec<f32>,
+    /// Greedy action per cell (the planner's own argmax, ties to the lowest index).
+    pub policy: Vec<u8>,
+}
+
+impl PlanOut {
+    /// Output with the policy taken as the argmax of `q`.
+    pub fn from_q(q: Vec<f32>) -> Self {
+        let policy = q.chunks_exact(9).map(|c| argmax9(c) as u8).collect();
+        PlanOut { q, policy }
+    }
+}
+
+/// Greedy rollout of a policy (`policy[cell]`) from `start`; `None` on
 /// failure (see the module docs).
 pub fn rollout(
-    q: &[f32],
+    policy: &[u8],
     cost: &[f32],
     h: usize,
     w: usize,
@@ -70,7 +87,7 @@ pub fn rollout(
     seen[cur.0 * w + cur.1] = true;
     while cur != goal {
         let s = cur.0 * w + cur.1;
-        let a = argmax9(&q[s * 9..s * 9 + 9]);
+        let a = policy[s] as usize;
         if a == 0 {
             return None;
         }
@@ -86,7 +103,8 @@ pub fn rollout(
     Some(path)
 }
 
-fn demo_stats(data: &Dataset, demo: &Demo, q: &[f32]) -> Result<DemoStats> {
+fn demo_stats(data: &Dataset, demo: &Demo, out: &PlanOut) -> Result<DemoStats> {
+    let q = &out.q;
     let (h, w) = (data.meta.height, data.meta.width);
     let map = &data.maps[demo.map];
     let l = &data.meta.step_weights;
@@ -98,7 +116,7 @@ fn demo_stats(data: &Dataset, demo: &Demo, q: &[f32]) -> Result<DemoStats> {
         let cell = cell as usize;
         let qs: [f32; 9] = q[cell * 9..cell * 9 + 9].try_into().expect("9 actions");
         let (lv, _) = cross_entropy(&qs, a as usize);
-        let best = argmax9(&qs);
+        let best = out.policy[cell] as usize;
         st.states += 1;
         st.loss += lv;
         st.correct += (best == a as usize) as usize;
@@ -106,7 +124,7 @@ fn demo_stats(data: &Dataset, demo: &Demo, q: &[f32]) -> Result<DemoStats> {
         st.tie_correct += (opt & (1 << best) != 0) as usize;
     }
     let start = (demo.path[0].0 as usize, demo.path[0].1 as usize);
-    if let Some(path) = rollout(q, &map.cost, h, w, start, goal) {
+    if let Some(path) = rollout(&out.policy, &map.cost, h, w, start, goal) {
         let demo_path: Vec<(usize, usize)> = demo
             .path
             .iter()
@@ -120,11 +138,10 @@ fn demo_stats(data: &Dataset, demo: &Demo, q: &[f32]) -> Result<DemoStats> {
     Ok(st)
 }
 
-/// Evaluates any planner given as `q_fn(map, goal) -> Q_k map`
-/// (`q[cell * 9 + a]`, -inf for off-grid actions) on `demos` of `data`.
+/// Evaluates any planner given as `q_fn(map, goal) -> PlanOut` on `demos` of `data`.
 pub fn evaluate_with<F>(data: &Dataset, demos: &[Demo], q_fn: F) -> Result<EvalResult>
 where
-    F: Fn(&Map, (usize, usize)) -> Result<Vec<f32>> + Sync,
+    F: Fn(&Map, (usize, usize)) -> Result<PlanOut> + Sync,
 {
     prepare(data, demos)?;
     let stats: Vec<DemoStats> = demos
@@ -190,6 +207,6 @@ pub fn evaluate_float(model: &FloatModel, data: &Dataset, demos: &[Demo]) -> Res
     let setup = Setup::from_model(model, h, w)?;
     let params = setup.net.params_of(model);
     evaluate_with(data, demos, |map, goal| {
-        Ok(float_q_map(&setup, &params, map, goal))
+        Ok(PlanOut::from_q(float_q_map(&setup, &params, map, goal)))
     })
 }
