@@ -438,7 +438,8 @@ impl ViTape {
             let (done, rest) = self.vs.split_at_mut((n + 1) * ps);
             let vin = &done[n * ps..];
             let vout = &mut rest[..ps];
-            init_padded(p, vout);
+            // The update writes every interior cell; only the border needs setting.
+            set_border(p, vout);
             update(p, r, vin, vout, &mut self.rows);
         }
     }
@@ -487,6 +488,17 @@ impl ViTape {
             backward_step(p, r, vin, vnext, &self.ga, &mut self.gb, gr, &mut self.rows);
             std::mem::swap(&mut self.ga, &mut self.gb);
         }
+    }
+}
+
+/// Sets the border of a padded map to `NEG` (interior untouched).
+fn set_border(p: &ViParams, v: &mut [f32]) {
+    let pw = p.pw();
+    v[..pw].fill(NEG);
+    v[(p.h + 1) * pw..(p.h + 2) * pw].fill(NEG);
+    for row in 1..=p.h {
+        v[row * pw] = NEG;
+        v[row * pw + pw - 1] = NEG;
     }
 }
 

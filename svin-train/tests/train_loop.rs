@@ -109,3 +109,19 @@ fn resumed_run_equals_uninterrupted_run() {
     assert!(Checkpoint::from_bytes(&bad).is_err());
     assert!(Checkpoint::from_bytes(&bytes[..bytes.len() - 1]).is_err());
 }
+
+#[test]
+fn model_json_round_trips_exactly() {
+    let data = tiny_gridworld(4, 5, 8, 8, 6);
+    let mut c = config(1);
+    c.net = NetPreset::Terrain;
+    let mut t = Trainer::new(c, &data).unwrap();
+    for _ in 0..3 {
+        t.train_step(&data);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("model.json");
+    let m = t.model();
+    svin_train::train::save_float_model(&p, &m).unwrap();
+    assert_eq!(svin_train::train::load_float_model(&p).unwrap(), m);
+}
