@@ -1,9 +1,14 @@
 //! svin-train: datasets, expert planners, differentiable SVIN/VIN training,
 //! metrics, figures and quantized export for Rover SVIN.
 
+pub mod bench;
 pub mod cli;
 pub mod data;
 pub mod figures;
 pub mod io;
+pub mod metrics;
 pub mod model;
+pub mod nn;
 pub mod planner;
+pub mod train;
+pub mod vi;
