@@ -2,6 +2,7 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+pub mod golden;
 pub mod model;
 
 /// Most value-iteration updates a model may ask for.
