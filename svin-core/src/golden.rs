@@ -46,6 +46,8 @@ pub const GOLDEN_MAGIC: [u8; 4] = *b"SVGV";
 pub const GOLDEN_FORMAT_VERSION: u8 = 1;
 /// Most cases one golden file may hold.
 pub const MAX_GOLDEN_CASES: usize = 32;
+/// Largest `max_rollout` a golden case may ask for (the [`Runner`] path capacity).
+pub const MAX_GOLDEN_PATH: usize = 512;
 
 /// Arithmetic backend a case was computed with.
 #[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,7 +82,7 @@ impl Backend {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Outcome {
     /// The path ends at the goal.
-    ReachedGoal,
+    Reached,
     /// The greedy policy revisited a cell: the path would cycle.
     Loop,
     /// The greedy action at the last cell is "stay" away from the goal.
@@ -93,7 +95,7 @@ impl Outcome {
     /// Byte used for this outcome in the digest.
     pub const fn code(self) -> u8 {
         match self {
-            Outcome::ReachedGoal => 0,
+            Outcome::Reached => 0,
             Outcome::Loop => 1,
             Outcome::Blocked => 2,
             Outcome::MaxLength => 3,
@@ -121,7 +123,8 @@ pub struct GoldenCase<'a> {
     pub goal: (u16, u16),
     /// Rollout start cell (row, col).
     pub start: (u16, u16),
-    /// Maximum rollout length passed to the rollout.
+    /// Maximum rollout length (most cells in the path, start included) passed
+    /// to the rollout; at most [`MAX_GOLDEN_PATH`].
     pub max_rollout: u16,
     /// Expected reward map, `H*W` 32-bit little-endian.
     #[serde(borrow)]
@@ -207,11 +210,12 @@ impl<'a> GoldenFile<'a> {
         if bytes.len() < 9 {
             return Err(GoldenError::TooShort);
         }
-        if bytes[0..4] != GOLDEN_MAGIC {
+        if bytes.get(0..4) != Some(&GOLDEN_MAGIC[..]) {
             return Err(GoldenError::BadMagic);
         }
-        if bytes[4] != GOLDEN_FORMAT_VERSION {
-            return Err(GoldenError::UnsupportedVersion(bytes[4]));
+        let version = bytes.get(4).copied().unwrap_or(0);
+        if version != GOLDEN_FORMAT_VERSION {
+            return Err(GoldenError::UnsupportedVersion(version));
         }
         let file: GoldenFile<'a> =
             postcard::from_bytes_crc32(bytes, crate::model::MODEL_CRC.digest())
@@ -227,16 +231,18 @@ impl<'a> GoldenFile<'a> {
 /// (0 when shorter than 4 bytes).
 pub fn file_crc(bytes: &[u8]) -> u32 {
     match bytes.len().checked_sub(4) {
-        Some(at) => u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]),
+        Some(at) => le32(bytes.get(at..).unwrap_or(&[]), 0),
         None => 0,
     }
 }
 
 fn le32(bytes: &[u8], index: usize) -> u32 {
-    let at = index * 4;
-    match bytes.get(at..at + 4) {
-        Some(b) => u32::from_le_bytes([b[0], b[1], b[2], b[3]]),
-        None => 0,
+    let word = index
+        .checked_mul(4)
+        .and_then(|at| bytes.get(at..)?.get(..4));
+    match word {
+        Some(&[a, b, c, d]) => u32::from_le_bytes([a, b, c, d]),
+        _ => 0,
     }
 }
 
@@ -262,7 +268,9 @@ impl GoldenCase<'_> {
             && self.reward.len() == cells * 4
             && self.value.len() == cells * 4
             && self.policy.len() == cells
-            && self.path.len() % 4 == 0;
+            && self.path.len() % 4 == 0
+            && usize::from(self.max_rollout) <= MAX_GOLDEN_PATH
+            && self.path_len() <= usize::from(self.max_rollout);
         if !ok {
             return Err(GoldenError::BadLength(i));
         }
@@ -576,4 +584,243 @@ pub fn compare(expected: &impl PlanOutputs, actual: &impl PlanOutputs) -> Result
         return fail(OutputName::Saturations, 0, None, e, a);
     }
     Ok(())
+}
+
+impl From<crate::RolloutOutcome> for Outcome {
+    fn from(o: crate::RolloutOutcome) -> Self {
+        match o {
+            crate::RolloutOutcome::Reached => Outcome::Reached,
+            crate::RolloutOutcome::Loop => Outcome::Loop,
+            crate::RolloutOutcome::Blocked => Outcome::Blocked,
+            crate::RolloutOutcome::MaxLength => Outcome::MaxLength,
+        }
+    }
+}
+
+#[cfg(feature = "fixed")]
+pub use runner::{GoldenRunner, RunError, Runner, RunOutputs};
+
+#[cfg(feature = "fixed")]
+mod runner {
+    use core::fmt;
+
+    use super::{Backend, GoldenCase, Outcome, PlanOutputs, MAX_GOLDEN_PATH};
+    use crate::{Cell, MapInput, Model, PlanError, PlanOptions, Scalar, Workspace, I16F16};
+
+    /// Raw 32 bits of a backend number, as golden files store them.
+    trait Bits: Scalar {
+        fn bits(self) -> u32;
+    }
+    impl Bits for f32 {
+        fn bits(self) -> u32 {
+            self.to_bits()
+        }
+    }
+    impl Bits for I16F16 {
+        fn bits(self) -> u32 {
+            self.to_bits() as u32
+        }
+    }
+
+    /// Why a golden case could not be run.
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+    pub enum RunError {
+        /// The case has a different number of map layers than the model.
+        MapChannels {
+            /// Model's map layers.
+            model: usize,
+            /// Case's map layers.
+            case: usize,
+        },
+        /// The case's maps do not fit the runner's map buffer (values needed).
+        MapsTooLarge(usize),
+        /// `max_rollout` above [`MAX_GOLDEN_PATH`].
+        PathTooLong(u16),
+        /// The planner refused the input.
+        Plan(PlanError),
+    }
+
+    impl fmt::Display for RunError {
+        fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            match self {
+                RunError::MapChannels { model, case } => {
+                    write!(f, "case has {case} map layers, the model {model}")
+                }
+                RunError::MapsTooLarge(n) => {
+                    write!(f, "case maps hold {n} values, more than the runner buffer")
+                }
+                RunError::PathTooLong(n) => {
+                    write!(f, "max_rollout {n} above {MAX_GOLDEN_PATH}")
+                }
+                RunError::Plan(e) => write!(f, "plan failed: {e}"),
+            }
+        }
+    }
+
+    impl From<PlanError> for RunError {
+        fn from(e: PlanError) -> Self {
+            RunError::Plan(e)
+        }
+    }
+
+    /// Everything needed to run golden cases on both backends: one workspace
+    /// per backend, a decoded-map buffer of `M` values and the rollout path.
+    /// `const fn new()`, so the firmware keeps it in a `static`.
+    pub struct Runner<const H: usize, const W: usize, const L: usize, const M: usize> {
+        f32_ws: Workspace<f32, H, W, L>,
+        q16_ws: Workspace<I16F16, H, W, L>,
+        maps: [f32; M],
+        path: heapless::Vec<Cell, MAX_GOLDEN_PATH>,
+    }
+
+    /// Runner for every shipped model: 64x64 grids, the terrain net's line
+    /// buffers, up to 4 map layers.
+    pub type GoldenRunner = Runner<64, 64, { crate::TERRAIN_LINES }, { 4 * 64 * 64 }>;
+
+    impl<const H: usize, const W: usize, const L: usize, const M: usize> Default
+        for Runner<H, W, L, M>
+    {
+        fn default() -> Self {
+            Self::new()
+        }
+    }
+
+    enum Ws<'r, const H: usize, const W: usize, const L: usize> {
+        F32(&'r Workspace<f32, H, W, L>),
+        Q16(&'r Workspace<I16F16, H, W, L>),
+    }
+
+    /// Outputs of one golden case run, read from the runner's workspace.
+    pub struct RunOutputs<'r, const H: usize, const W: usize, const L: usize> {
+        ws: Ws<'r, H, W, L>,
+        dims: (u16, u16),
+        path: &'r [Cell],
+        outcome: Outcome,
+        saturations: u32,
+    }
+
+    fn plan_and_roll<S: Scalar, const H: usize, const W: usize, const L: usize>(
+        ws: &mut Workspace<S, H, W, L>,
+        model: &Model<'_>,
+        map: &MapInput<'_>,
+        case: &GoldenCase<'_>,
+        path: &mut heapless::Vec<Cell, MAX_GOLDEN_PATH>,
+    ) -> Result<(u32, Outcome), RunError> {
+        let goal = Cell::new(case.goal.0, case.goal.1);
+        let report = ws.plan(model, map, goal, &PlanOptions::default())?;
+        let start = Cell::new(case.start.0, case.start.1);
+        let outcome = ws.rollout(start, usize::from(case.max_rollout), path)?;
+        Ok((report.saturations, outcome.into()))
+    }
+
+    impl<const H: usize, const W: usize, const L: usize, const M: usize> Runner<H, W, L, M> {
+        /// Zeroed workspaces and buffers.
+        pub const fn new() -> Self {
+            Self {
+                f32_ws: Workspace::new(),
+                q16_ws: Workspace::new(),
+                maps: [0.0; M],
+                path: heapless::Vec::new(),
+            }
+        }
+
+        /// Plans the case on its backend (reward net, k updates, policy map)
+        /// and rolls out from its start, exactly as the golden file's
+        /// producer did: default [`PlanOptions`] (no early stop).
+        pub fn run<'r>(
+            &'r mut self,
+            model: &Model<'_>,
+            case: &GoldenCase<'_>,
+        ) -> Result<RunOutputs<'r, H, W, L>, RunError> {
+            if usize::from(case.map_channels) != model.map_channels() {
+                return Err(RunError::MapChannels {
+                    model: model.map_channels(),
+                    case: usize::from(case.map_channels),
+                });
+            }
+            if usize::from(case.max_rollout) > MAX_GOLDEN_PATH {
+                return Err(RunError::PathTooLong(case.max_rollout));
+            }
+            let n = case.maps.len() / 4;
+            let maps = self.maps.get_mut(..n).ok_or(RunError::MapsTooLarge(n))?;
+            for (dst, src) in maps.iter_mut().zip(case.maps.chunks_exact(4)) {
+                if let [a, b, c, d] = *src {
+                    *dst = f32::from_le_bytes([a, b, c, d]);
+                }
+            }
+            let map = MapInput::new(usize::from(case.height), usize::from(case.width), maps);
+            let (saturations, outcome, ws) = match case.backend {
+                Backend::F32 => {
+                    let (s, o) =
+                        plan_and_roll(&mut self.f32_ws, model, &map, case, &mut self.path)?;
+                    (s, o, Ws::F32(&self.f32_ws))
+                }
+                Backend::Q16 => {
+                    let (s, o) =
+                        plan_and_roll(&mut self.q16_ws, model, &map, case, &mut self.path)?;
+                    (s, o, Ws::Q16(&self.q16_ws))
+                }
+            };
+            Ok(RunOutputs {
+                ws,
+                dims: (case.height, case.width),
+                path: &self.path,
+                outcome,
+                saturations,
+            })
+        }
+    }
+
+    impl<const H: usize, const W: usize, const L: usize> RunOutputs<'_, H, W, L> {
+        fn cell(&self, index: usize) -> Cell {
+            let w = usize::from(self.dims.1).max(1);
+            Cell::new((index / w) as u16, (index % w) as u16)
+        }
+    }
+
+    impl<const H: usize, const W: usize, const L: usize> PlanOutputs for RunOutputs<'_, H, W, L> {
+        fn backend(&self) -> Backend {
+            match self.ws {
+                Ws::F32(_) => Backend::F32,
+                Ws::Q16(_) => Backend::Q16,
+            }
+        }
+        fn dims(&self) -> (u16, u16) {
+            self.dims
+        }
+        fn reward_bits(&self, cell: usize) -> u32 {
+            let c = self.cell(cell);
+            match self.ws {
+                Ws::F32(ws) => ws.reward(c).map_or(0, Bits::bits),
+                Ws::Q16(ws) => ws.reward(c).map_or(0, Bits::bits),
+            }
+        }
+        fn value_bits(&self, cell: usize) -> u32 {
+            let c = self.cell(cell);
+            match self.ws {
+                Ws::F32(ws) => ws.value(c).map_or(0, Bits::bits),
+                Ws::Q16(ws) => ws.value(c).map_or(0, Bits::bits),
+            }
+        }
+        fn action(&self, cell: usize) -> u8 {
+            let c = self.cell(cell);
+            match self.ws {
+                Ws::F32(ws) => ws.greedy_action(c).unwrap_or(u8::MAX),
+                Ws::Q16(ws) => ws.greedy_action(c).unwrap_or(u8::MAX),
+            }
+        }
+        fn path_len(&self) -> usize {
+            self.path.len()
+        }
+        fn path_cell(&self, i: usize) -> (u16, u16) {
+            self.path.get(i).map_or((u16::MAX, u16::MAX), |c| (c.row, c.col))
+        }
+        fn outcome(&self) -> Outcome {
+            self.outcome
+        }
+        fn saturations(&self) -> u32 {
+            self.saturations
+        }
+    }
 }

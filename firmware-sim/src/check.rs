@@ -1,0 +1,37 @@
+//! `firmware-sim check`: svin-core on this host against every golden case.
+
+use anyhow::Result;
+
+use crate::common::host;
+use crate::data::{self, Source};
+
+/// Arguments of `firmware-sim check`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub source: Source,
+    /// Print one line per case, not only failures.
+    #[arg(long, short)]
+    pub verbose: bool,
+}
+
+/// Runs the check; `Ok(false)` on any mismatch.
+pub fn run(args: Args) -> Result<bool> {
+    let entries = data::entries(&args.source)?;
+    let (results, errors) = host::check_all(&entries);
+    if args.verbose {
+        for r in &results {
+            println!(
+                "case {} {} {} digest {} {}",
+                r.model,
+                r.index,
+                r.backend.name(),
+                r.digest.map_or_else(|| "-".into(), |d| format!("{d:016x}")),
+                if r.result.is_ok() { "ok" } else { "MISMATCH" }
+            );
+        }
+    }
+    let (ok, text) = host::report(&results, &errors);
+    print!("{text}");
+    Ok(ok)
+}

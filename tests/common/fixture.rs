@@ -1,0 +1,351 @@
+//! Self-made fixture models and golden cases that exercise the parity
+//! machinery before the shipped `weights/golden/*` exist.
+//!
+//! The model files are built here from a seed with svin-core's model types.
+//! Their "expected" outputs are svin-core's own host run: they prove nothing
+//! about correctness against the reference, only that every target (x86-64,
+//! Cortex-M4F under QEMU, big-endian PowerPC) produces the same bits as the
+//! host that wrote them. Shipped golden files come from svin-train's
+//! independent reference implementation instead.
+//!
+//! Shared source: included by `tests/parity_*.rs` and by firmware-sim's
+//! `fixture` module (`#[path]`), so both build exactly the same fixture.
+
+#![allow(dead_code)]
+
+use std::path::Path;
+
+use svin_core::golden::{self, Backend, GoldenCase, GoldenFile, PlanOutputs};
+use svin_core::model::{
+    ActionModel, Activation, LayerSpec, MapChannel, ModelConfig, ModelFile, UpdateRule,
+    MODEL_CRC, MODEL_FORMAT_VERSION, MODEL_MAGIC,
+};
+
+/// Seed of every fixture (same seed, same bytes).
+pub const SEED: u64 = 0x5EED_F1C7;
+
+/// splitmix64: tiny, deterministic, no dependency.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+    pub fn below(&mut self, n: u32) -> u32 {
+        (self.next_u64() % u64::from(n)) as u32
+    }
+}
+
+/// One layer's parameters, owned.
+pub struct OwnedLayer {
+    pub in_channels: u8,
+    pub out_channels: u8,
+    pub kernel: u8,
+    pub activation: Activation,
+    pub weights: Vec<u8>,
+    pub scales: Vec<f32>,
+    pub biases: Vec<f32>,
+}
+
+/// One case's inputs.
+pub struct CaseInput {
+    pub name: String,
+    pub height: u16,
+    pub width: u16,
+    pub maps: Vec<f32>,
+    pub goal: (u16, u16),
+    pub start: (u16, u16),
+    pub max_rollout: u16,
+}
+
+/// A fixture model: its file bytes and the inputs of its cases.
+pub struct FixtureModel {
+    pub name: &'static str,
+    pub file: Vec<u8>,
+    pub inputs: Vec<CaseInput>,
+}
+
+fn layer(rng: &mut Rng, cin: u8, cout: u8, kernel: u8, activation: Activation) -> OwnedLayer {
+    let n = usize::from(cin) * usize::from(cout) * usize::from(kernel) * usize::from(kernel);
+    OwnedLayer {
+        in_channels: cin,
+        out_channels: cout,
+        kernel,
+        activation,
+        weights: (0..n).map(|_| (rng.below(255) as i32 - 127) as i8 as u8).collect(),
+        scales: (0..cout).map(|_| 0.002 + 0.01 * rng.unit()).collect(),
+        biases: (0..cout).map(|_| rng.unit() - 0.6).collect(),
+    }
+}
+
+fn encode_model(config: ModelConfig, layers: &[OwnedLayer]) -> Vec<u8> {
+    let file = ModelFile {
+        magic: MODEL_MAGIC,
+        version: MODEL_FORMAT_VERSION,
+        config,
+        layers: layers
+            .iter()
+            .map(|l| LayerSpec {
+                in_channels: l.in_channels,
+                out_channels: l.out_channels,
+                kernel: l.kernel,
+                activation: l.activation,
+                weights: &l.weights,
+                scales: l.scales.iter().copied().collect(),
+                biases: l.biases.iter().copied().collect(),
+            })
+            .collect(),
+    };
+    postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).expect("encode fixture model")
+}
+
+fn maps(rng: &mut Rng, channels: &[MapChannel], h: u16, w: u16, scale: f32) -> Vec<f32> {
+    let cells = usize::from(h) * usize::from(w);
+    let mut out = Vec::with_capacity(channels.len() * cells);
+    for ch in channels {
+        for _ in 0..cells {
+            out.push(match ch {
+                MapChannel::Obstacle => f32::from(u8::from(rng.unit() < 0.2)),
+                MapChannel::OrbitalImage => rng.unit(),
+                MapChannel::Elevation => (rng.unit() - 0.5) * 4.0,
+            } * scale);
+        }
+    }
+    out
+}
+
+fn inputs(rng: &mut Rng, channels: &[MapChannel], h: u16, w: u16) -> Vec<CaseInput> {
+    let mut v = Vec::new();
+    let mut case = |rng: &mut Rng, name: &str, goal, start, scale| {
+        v.push(CaseInput {
+            name: name.to_string(),
+            height: h,
+            width: w,
+            maps: maps(rng, channels, h, w, scale),
+            goal,
+            start,
+            max_rollout: h + w,
+        });
+    };
+    case(rng, "interior-goal", (h / 2, w / 2 + 1), (0, 0), 1.0);
+    case(rng, "corner-goal", (0, 0), (h - 1, w - 1), 1.0);
+    case(rng, "far-corner-goal", (h - 1, w - 1), (1, 2), 1.0);
+    case(rng, "edge-goal", (h - 1, w / 3), (0, w - 1), 1.0);
+    // Map values large enough to drive the Q16.16 reward past its range.
+    case(rng, "q16-saturation", (2, 3), (h - 2, w - 2), 20000.0);
+    v
+}
+
+/// The fixture models: a soft SVIN with a 3x3 + 1x1 net and two map layers,
+/// and a hard VIN with a 5x5 + 1x1 net, on non-square grids (so H/W mix-ups
+/// show).
+pub fn models() -> Vec<FixtureModel> {
+    let mut rng = Rng::new(SEED);
+    let diag = core::f32::consts::SQRT_2;
+    let soft_channels = [MapChannel::Obstacle, MapChannel::Elevation];
+    let soft = {
+        let config = ModelConfig {
+            grid_height: 12,
+            grid_width: 10,
+            map_channels: soft_channels.iter().copied().collect(),
+            gamma: 0.95,
+            iterations: 24,
+            beta: 1.0,
+            step_weights: [1.0, 1.0, diag, 1.0, diag, 1.0, diag, 1.0, diag],
+            update: UpdateRule::Soft,
+            action_model: ActionModel::KingWithStay,
+        };
+        let layers = [
+            layer(&mut rng, 3, 4, 3, Activation::Relu),
+            layer(&mut rng, 4, 1, 1, Activation::Identity),
+        ];
+        FixtureModel {
+            name: "fixture-soft",
+            file: encode_model(config, &layers),
+            inputs: inputs(&mut rng, &soft_channels, 12, 10),
+        }
+    };
+    let hard_channels = [MapChannel::Obstacle];
+    let hard = {
+        let config = ModelConfig {
+            grid_height: 9,
+            grid_width: 14,
+            map_channels: hard_channels.iter().copied().collect(),
+            gamma: 1.0,
+            iterations: 30,
+            beta: 1.0,
+            step_weights: [1.0; 9],
+            update: UpdateRule::Hard,
+            action_model: ActionModel::KingWithStay,
+        };
+        let layers = [
+            layer(&mut rng, 2, 3, 5, Activation::Relu),
+            layer(&mut rng, 3, 1, 1, Activation::Identity),
+        ];
+        FixtureModel {
+            name: "fixture-hard",
+            file: encode_model(config, &layers),
+            inputs: inputs(&mut rng, &hard_channels, 9, 14),
+        }
+    };
+    vec![soft, hard]
+}
+
+/// Owned outputs of one run, in golden byte layout.
+pub struct OwnedOutputs {
+    pub reward: Vec<u8>,
+    pub value: Vec<u8>,
+    pub policy: Vec<u8>,
+    pub path: Vec<u8>,
+    pub outcome: golden::Outcome,
+    pub saturations: u32,
+}
+
+/// Copies any [`PlanOutputs`] into golden byte layout.
+pub fn to_owned_outputs(out: &impl PlanOutputs) -> OwnedOutputs {
+    let (h, w) = out.dims();
+    let cells = usize::from(h) * usize::from(w);
+    let mut path = Vec::new();
+    for i in 0..out.path_len() {
+        let (r, c) = out.path_cell(i);
+        path.extend_from_slice(&r.to_le_bytes());
+        path.extend_from_slice(&c.to_le_bytes());
+    }
+    OwnedOutputs {
+        reward: (0..cells).flat_map(|i| out.reward_bits(i).to_le_bytes()).collect(),
+        value: (0..cells).flat_map(|i| out.value_bits(i).to_le_bytes()).collect(),
+        policy: (0..cells).map(|i| out.action(i)).collect(),
+        path,
+        outcome: out.outcome(),
+        saturations: out.saturations(),
+    }
+}
+
+/// Little-endian f32 bytes of a map.
+pub fn le_f32(values: &[f32]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_bits().to_le_bytes()).collect()
+}
+
+/// Encodes a golden file from inputs and the outputs of each (input, backend).
+pub fn encode_golden(
+    model: &str,
+    model_file: &[u8],
+    cases: &[(&CaseInput, Backend, &OwnedOutputs)],
+    map_channels: u8,
+) -> Vec<u8> {
+    let maps: Vec<Vec<u8>> = cases.iter().map(|(i, _, _)| le_f32(&i.maps)).collect();
+    let mut golden_cases = heapless::Vec::new();
+    for ((input, backend, out), maps) in cases.iter().zip(&maps) {
+        let mut case = GoldenCase {
+            name: &input.name,
+            backend: *backend,
+            height: input.height,
+            width: input.width,
+            map_channels,
+            maps,
+            goal: input.goal,
+            start: input.start,
+            max_rollout: input.max_rollout,
+            reward: &out.reward,
+            value: &out.value,
+            policy: &out.policy,
+            path: &out.path,
+            outcome: out.outcome,
+            saturations: out.saturations,
+            digest: 0,
+        };
+        case.digest = golden::digest(&case);
+        if golden_cases.push(case).is_err() {
+            panic!("more than {} golden cases", golden::MAX_GOLDEN_CASES);
+        }
+    }
+    let file = GoldenFile {
+        magic: golden::GOLDEN_MAGIC,
+        version: golden::GOLDEN_FORMAT_VERSION,
+        model,
+        model_crc: golden::file_crc(model_file),
+        cases: golden_cases,
+    };
+    postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).expect("encode golden file")
+}
+
+/// Runs the host svin-core on every (input, backend) of a fixture model and
+/// encodes the golden file (host expectations: cross-target agreement only).
+pub fn golden_for(m: &FixtureModel) -> Vec<u8> {
+    let model = svin_core::Model::parse(&m.file).expect("fixture model parses");
+    let mut runner = Box::new(golden::GoldenRunner::new());
+    let mut runs = Vec::new();
+    for input in &m.inputs {
+        let cells = usize::from(input.height) * usize::from(input.width);
+        let map_channels = (input.maps.len() / cells) as u8;
+        let maps = le_f32(&input.maps);
+        for backend in [Backend::F32, Backend::Q16] {
+            let case = GoldenCase {
+                name: &input.name,
+                backend,
+                height: input.height,
+                width: input.width,
+                map_channels,
+                maps: &maps,
+                goal: input.goal,
+                start: input.start,
+                max_rollout: input.max_rollout,
+                reward: &[],
+                value: &[],
+                policy: &[],
+                path: &[],
+                outcome: golden::Outcome::MaxLength,
+                saturations: 0,
+                digest: 0,
+            };
+            let out = runner
+                .run(&model, &case)
+                .unwrap_or_else(|e| panic!("{} {}: {e}", m.name, input.name));
+            runs.push((input, backend, to_owned_outputs(&out), map_channels));
+        }
+    }
+    let map_channels = runs.first().map_or(0, |r| r.3);
+    let cases: Vec<_> = runs.iter().map(|(i, b, o, _)| (*i, *b, o)).collect();
+    encode_golden(m.name, &m.file, &cases, map_channels)
+}
+
+/// The fixture as in-memory entries.
+pub fn entries() -> Vec<super::host::Entry> {
+    models()
+        .into_iter()
+        .map(|m| super::host::Entry {
+            name: m.name.to_string(),
+            origin: format!("fixture {}", m.name),
+            golden: golden_for(&m),
+            model: m.file,
+        })
+        .collect()
+}
+
+/// Writes the fixture as `<dir>/<model>.svin` and `<dir>/golden/<model>.golden`
+/// (each through a temporary file and a rename).
+pub fn write_dir(dir: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir.join("golden"))?;
+    for e in entries() {
+        for (path, bytes) in [
+            (dir.join(format!("{}.svin", e.name)), &e.model),
+            (dir.join("golden").join(format!("{}.golden", e.name)), &e.golden),
+        ] {
+            let tmp = path.with_extension("tmp");
+            std::fs::write(&tmp, bytes)?;
+            std::fs::rename(&tmp, &path)?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,157 @@
+//! Host side of the golden-vector checks: find golden files, run svin-core on
+//! every case, compare bit for bit and report. Shared (by `#[path]`) between
+//! the root `tests/parity_*.rs` and `firmware-sim check|qemu`; depends only on
+//! svin-core and std so it also runs on big-endian PowerPC.
+
+#![allow(dead_code)]
+
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use svin_core::golden::{self, Backend, CaseMismatch, GoldenFile};
+
+/// One model and its golden file, loaded.
+pub struct Entry {
+    /// Model name (file stem).
+    pub name: String,
+    /// Where the golden file came from (for messages).
+    pub origin: String,
+    /// Model file bytes.
+    pub model: Vec<u8>,
+    /// Golden file bytes.
+    pub golden: Vec<u8>,
+}
+
+/// Outcome of one case on the host.
+pub struct CaseResult {
+    pub model: String,
+    pub index: usize,
+    pub name: String,
+    pub backend: Backend,
+    /// Digest of the host's outputs (None when the run itself failed).
+    pub digest: Option<u64>,
+    /// Ok, or a one-line description of the first difference or error.
+    pub result: Result<(), String>,
+}
+
+/// Loads every `golden/<model>.golden` of `dir` with its `<model>.svin`.
+/// An absent `golden/` folder gives an empty list.
+pub fn discover(dir: &Path) -> Result<Vec<Entry>, String> {
+    let golden_dir = dir.join("golden");
+    let Ok(rd) = fs::read_dir(&golden_dir) else {
+        return Ok(Vec::new());
+    };
+    let mut paths: Vec<PathBuf> = rd
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "golden"))
+        .collect();
+    paths.sort();
+    let mut out = Vec::new();
+    for path in paths {
+        let name = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .ok_or_else(|| format!("{}: file name is not UTF-8", path.display()))?
+            .to_string();
+        let model_path = dir.join(format!("{name}.svin"));
+        let golden = fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let model = fs::read(&model_path).map_err(|e| format!("{}: {e}", model_path.display()))?;
+        out.push(Entry {
+            name,
+            origin: path.display().to_string(),
+            model,
+            golden,
+        });
+    }
+    Ok(out)
+}
+
+/// Runs every case of `entry` on the host and compares it with the file.
+/// Errors that stop the whole file (unparsable model or golden file, wrong
+/// model) come back as `Err` with a one-line message.
+pub fn check_entry(entry: &Entry) -> Result<Vec<CaseResult>, String> {
+    let file = GoldenFile::parse(&entry.golden).map_err(|e| format!("{}: {e}", entry.origin))?;
+    if file.model != entry.name {
+        return Err(format!(
+            "{}: golden file is for model {:?}, not {:?}",
+            entry.origin, file.model, entry.name
+        ));
+    }
+    if file.model_crc != golden::file_crc(&entry.model) {
+        return Err(format!(
+            "{}: model CRC 0x{:08x} differs from the golden file's 0x{:08x} (golden file is stale)",
+            entry.origin,
+            golden::file_crc(&entry.model),
+            file.model_crc
+        ));
+    }
+    let mut runner = Box::new(golden::GoldenRunner::new());
+    let model = svin_core::Model::parse(&entry.model)
+        .map_err(|e| format!("{}.svin: {e}", entry.name))?;
+    let mut results = Vec::new();
+    for (index, case) in file.cases.iter().enumerate() {
+        let mut res = CaseResult {
+            model: entry.name.clone(),
+            index,
+            name: case.name.to_string(),
+            backend: case.backend,
+            digest: None,
+            result: Ok(()),
+        };
+        match runner.run(&model, case) {
+            Ok(out) => {
+                res.digest = Some(golden::digest(&out));
+                if let Err(mismatch) = golden::compare(case, &out) {
+                    res.result = Err(CaseMismatch {
+                        model: &entry.name,
+                        case: index,
+                        case_name: case.name,
+                        mismatch,
+                    }
+                    .to_string());
+                }
+            }
+            Err(e) => {
+                res.result = Err(format!(
+                    "model {} case {index} ({}): run failed: {e}",
+                    entry.name, case.name
+                ))
+            }
+        }
+        results.push(res);
+    }
+    Ok(results)
+}
+
+/// Checks a list of entries; returns (results, file-level errors).
+pub fn check_all(entries: &[Entry]) -> (Vec<CaseResult>, Vec<String>) {
+    let mut results = Vec::new();
+    let mut errors = Vec::new();
+    for entry in entries {
+        match check_entry(entry) {
+            Ok(r) => results.extend(r),
+            Err(e) => errors.push(e),
+        }
+    }
+    (results, errors)
+}
+
+/// `N/N golden cases match` plus one line per failure.
+pub fn report(results: &[CaseResult], errors: &[String]) -> (bool, String) {
+    let mut s = String::new();
+    let matched = results.iter().filter(|r| r.result.is_ok()).count();
+    for r in results {
+        if let Err(e) = &r.result {
+            let _ = writeln!(s, "MISMATCH {e}");
+        }
+    }
+    for e in errors {
+        let _ = writeln!(s, "ERROR {e}");
+    }
+    let _ = writeln!(s, "{matched}/{} golden cases match", results.len());
+    (
+        errors.is_empty() && !results.is_empty() && matched == results.len(),
+        s,
+    )
+}

@@ -1,0 +1,40 @@
+//! Cortex-M4F parity: the firmware under QEMU `mps2-an386` runs every golden
+//! case (shipped ones when `weights/golden/` has them, else the self-made
+//! fixture) on both backends, compares on the target, and every digest it
+//! prints must equal this host's own run. Skipped, with a message, only when
+//! `qemu-system-arm` is missing (`scripts/test-all.sh` installs it).
+
+mod common;
+
+use std::path::Path;
+use std::time::Duration;
+
+use common::{fixture, host, qemu};
+
+#[test]
+fn firmware_under_qemu_matches_host_digests() {
+    if !qemu::qemu_available() {
+        eprintln!("SKIPPED: qemu-system-arm not installed (scripts/test-all.sh installs it)");
+        return;
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let weights = root.join("weights");
+    let shipped = host::discover(&weights).expect("reading weights/");
+    let data_dir = if shipped.is_empty() {
+        let dir = qemu::firmware_dir(root).join("target").join("fixture-test");
+        fixture::write_dir(&dir).expect("writing fixture");
+        dir
+    } else {
+        weights
+    };
+    let entries = host::discover(&data_dir).expect("reading data folder");
+    let elf = qemu::build(root, &data_dir).expect("firmware build");
+    let (code, output) = qemu::run_qemu(&elf, Duration::from_secs(1800)).expect("qemu run");
+    let fw = qemu::parse_output(&output).expect("firmware output");
+    let cmp = qemu::compare(&entries, &fw, code);
+    for l in &cmp.lines {
+        eprintln!("{l}");
+    }
+    eprintln!("{}/{} golden cases match", cmp.matched, cmp.total);
+    assert!(cmp.ok, "firmware output:\n{output}");
+}
