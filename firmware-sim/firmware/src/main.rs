@@ -6,11 +6,13 @@
 //!
 //! ```text
 //! calibration ticks_small <t1> ticks_large <t2> instructions <n>
-//! model <name> cases <n> model_bytes <b> golden_bytes <b>
+//! model <name> model_bytes <b> golden_bytes <b>
+//! cases <name> <n>
 //! case <i> <backend> digest <hex> ok|MISMATCH
 //! measure <model> <i> <backend> ticks <t> stack_bytes <s> saturations <n>
+//! error <text>                         (a file or case that could not run)
 //! mismatch <text>                      (after a MISMATCH line)
-//! stack_high_water <bytes>
+//! stack_high_water <bytes>             (from reset: top of RAM - deepest SP)
 //! summary <matched>/<total>
 //! ```
 //!
@@ -36,6 +38,9 @@ include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 /// Word painted over free stack before it is used.
 const PAINT: u32 = 0x5AFE_C0DE;
 
+/// Bytes below the stack pointer that [`paint`] leaves alone (its own frame).
+const PAINT_GAP: usize = 64;
+
 /// SysTick wraps (each 2^24 ticks).
 static WRAPS: AtomicU32 = AtomicU32::new(0);
 
@@ -45,43 +50,53 @@ fn SysTick() {
 }
 
 extern "C" {
+    /// Initial stack pointer: top of RAM (cortex-m-rt's link.x).
+    static mut _stack_start: u32;
     /// End of static RAM (.bss/.uninit), the lowest address the stack may use
     /// (cortex-m-rt's link.x).
     static mut __sheap: u32;
 }
 
 fn stack_bottom() -> usize {
-    // SAFETY: only the symbol's address is taken, never its value.
-    unsafe { core::ptr::addr_of_mut!(__sheap) as usize }
+    // Only the symbol's address is taken, never its value.
+    core::ptr::addr_of_mut!(__sheap) as usize
 }
 
-/// Paints from the stack bottom up to 256 bytes below the current stack
-/// pointer (so this function's own frame is never overwritten), at most
-/// `limit` bytes. Returns the painted range [lo, hi).
+/// Paints the free stack from its bottom up to [`PAINT_GAP`] bytes below the
+/// stack pointer, at most `limit` bytes. Returns the painted range [lo, hi).
+///
+/// The gap matters: the compiler may read SP before this function pushes its
+/// own frame (shrink-wrapping), so painting right up to SP would overwrite
+/// the saved return address.
 #[inline(never)]
 fn paint(limit: usize) -> (usize, usize) {
-    let sp = cortex_m::register::msp::read() as usize;
-    let hi = (sp - 256) & !3;
+    let hi = (cortex_m::register::msp::read() as usize).saturating_sub(PAINT_GAP) & !3;
     let lo = stack_bottom().max(hi.saturating_sub(limit));
     let mut p = lo;
     while p < hi {
-        // SAFETY: [lo, hi) lies between the end of static data and the live
-        // stack, which nothing else uses; word-aligned.
+        // SAFETY: [lo, hi) lies between the end of static data and this
+        // function's frame, below every live frame; word-aligned.
         unsafe { core::ptr::write_volatile(p as *mut u32, PAINT) };
         p += 4;
     }
     (lo, hi)
 }
 
-/// Bytes of [lo, hi) that were overwritten since [`paint`], counted from the
-/// lowest word that no longer holds the paint up to `hi`.
-fn used_since_paint((lo, hi): (usize, usize)) -> usize {
+/// Lowest address of [lo, hi) that no longer holds the paint (`hi` when all
+/// of it does): the deepest the stack has reached since [`paint`].
+fn deepest((lo, hi): (usize, usize)) -> usize {
     let mut p = lo;
     // SAFETY: as in `paint`.
     while p < hi && unsafe { core::ptr::read_volatile(p as *const u32) } == PAINT {
         p += 4;
     }
-    hi - p
+    p
+}
+
+/// Current stack pointer.
+#[inline(always)]
+fn sp() -> usize {
+    cortex_m::register::msp::read() as usize
 }
 
 /// Monotonic SysTick count (ticks since start).
@@ -122,6 +137,15 @@ impl Out {
     }
 }
 
+/// A panic is a failed run: report it and exit non-zero (QEMU exits 1).
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
+    if let Ok(mut err) = hio::hstderr() {
+        let _ = writeln!(err, "panic {info}");
+    }
+    exit(false)
+}
+
 fn exit(ok: bool) -> ! {
     debug::exit(if ok {
         debug::EXIT_SUCCESS
@@ -136,6 +160,7 @@ fn exit(ok: bool) -> ! {
 fn main() -> ! {
     // Paint the whole free stack once for the overall high-water mark.
     let whole = paint(usize::MAX);
+    let stack_top = core::ptr::addr_of_mut!(_stack_start) as usize;
     let Ok(stdout) = hio::hstdout() else { exit(false) };
     let mut out = Out(stdout);
 
@@ -148,6 +173,9 @@ fn main() -> ! {
     cp.SYST.clear_current();
     cp.SYST.enable_interrupt();
     cp.SYST.enable_counter();
+    // The first reload after enabling may or may not count as a wrap; start
+    // measuring only once the counter runs from its reload value.
+    spin(1000);
 
     // Calibration: the difference of two spins is exactly 2 * (large - small)
     // instructions; call overhead cancels.
@@ -178,7 +206,7 @@ fn main() -> ! {
         total += t;
         matched += m;
     }
-    out.line(format_args!("stack_high_water {}", used_since_paint(whole)));
+    out.line(format_args!("stack_high_water {}", stack_top - deepest(whole)));
     out.line(format_args!("summary {matched}/{total}"));
     exit(total > 0 && matched == total)
 }

@@ -1,0 +1,87 @@
+//! Runs one embedded golden file on the target and prints its records.
+
+use svin_core::golden::{self, CaseMismatch, GoldenFile, GoldenRunner};
+use svin_core::Model;
+
+use crate::{deepest, paint, sp, ticks, Out};
+
+/// Both backends' workspaces, the map buffer and the path, in static RAM.
+static mut RUNNER: GoldenRunner = GoldenRunner::new();
+
+/// The runner, borrowed once per golden file from `main`'s single thread.
+fn runner() -> &'static mut GoldenRunner {
+    // SAFETY: single-threaded firmware; `run_file` is the only user and the
+    // previous borrow ends before the next call (no interrupt touches it).
+    unsafe { &mut *core::ptr::addr_of_mut!(RUNNER) }
+}
+
+/// How far below the current stack pointer to paint before each plan.
+const PLAN_PAINT: usize = 256 * 1024;
+
+/// Runs every case of one golden file; returns (cases, matched).
+pub fn run_file(out: &mut Out, name: &str, model_bytes: &[u8], golden_bytes: &[u8]) -> (usize, usize) {
+    let file = match GoldenFile::parse(golden_bytes) {
+        Ok(f) => f,
+        Err(e) => {
+            out.line(format_args!("error {name}: golden file: {e}"));
+            return (1, 0);
+        }
+    };
+    out.line(format_args!("cases {name} {}", file.cases.len()));
+    if file.model != name || file.model_crc != golden::file_crc(model_bytes) {
+        out.line(format_args!("error {name}: golden file is for another model or a stale one"));
+        return (file.cases.len().max(1), 0);
+    }
+    let model = match Model::parse(model_bytes) {
+        Ok(m) => m,
+        Err(e) => {
+            out.line(format_args!("error {name}: model: {e}"));
+            return (file.cases.len().max(1), 0);
+        }
+    };
+    let runner = runner();
+    let mut matched = 0;
+    for (i, case) in file.cases.iter().enumerate() {
+        let backend = case.backend.name();
+        // Stack of the run itself: from this frame's stack pointer down to
+        // the deepest word the run (and any SysTick exception) overwrote.
+        let painted = paint(PLAN_PAINT);
+        let base = sp();
+        let t0 = ticks();
+        let result = runner.run(&model, case);
+        let t1 = ticks();
+        let stack = base.saturating_sub(deepest(painted));
+        match result {
+            Ok(outputs) => {
+                let digest = golden::digest(&outputs);
+                let verdict = golden::compare(case, &outputs);
+                out.line(format_args!(
+                    "case {i} {backend} digest {digest:016x} {}",
+                    if verdict.is_ok() { "ok" } else { "MISMATCH" }
+                ));
+                out.line(format_args!(
+                    "measure {name} {i} {backend} ticks {} stack_bytes {stack} saturations {}",
+                    t1 - t0,
+                    golden::PlanOutputs::saturations(&outputs)
+                ));
+                match verdict {
+                    Ok(()) => matched += 1,
+                    Err(mismatch) => out.line(format_args!(
+                        "mismatch {}",
+                        CaseMismatch {
+                            model: name,
+                            case: i,
+                            case_name: case.name,
+                            mismatch,
+                        }
+                    )),
+                }
+            }
+            Err(e) => {
+                out.line(format_args!("case {i} {backend} digest 0000000000000000 MISMATCH"));
+                out.line(format_args!("error {name} case {i} ({}): {e}", case.name));
+            }
+        }
+    }
+    (file.cases.len(), matched)
+}
