@@ -545,7 +545,9 @@ pub fn compare(expected: &impl PlanOutputs, actual: &impl PlanOutputs) -> Result
         return fail(OutputName::Shape, 0, None, pack(h, w), pack(ah, aw));
     }
     let cells = usize::from(h) * usize::from(w);
-    let rc = |i: usize| Some(((i / usize::from(w)) as u16, (i % usize::from(w)) as u16));
+    // w >= 1 whenever there is a cell to report; max(1) keeps this total.
+    let wd = usize::from(w).max(1);
+    let rc = |i: usize| Some(((i / wd) as u16, (i % wd) as u16));
     for i in 0..cells {
         let (e, a) = (expected.reward_bits(i), actual.reward_bits(i));
         if e != a {
