@@ -9,12 +9,30 @@ cd "$(dirname "$0")/.."
 step() { printf '\n==> %s\n' "$*"; }
 
 step "set-up: Rust targets"
-for target in thumbv7em-none-eabihf; do
+for target in thumbv7em-none-eabihf powerpc-unknown-linux-gnu; do
     rustup target list --installed | grep -qx "$target" || rustup target add "$target"
 done
 
+step "set-up: Debian packages (QEMU for Cortex-M4F and PowerPC, PowerPC linker)"
+# command -> package; apt-get update runs once, only when something is missing.
+missing=()
+command -v qemu-system-arm >/dev/null || missing+=(qemu-system-arm)
+command -v powerpc-linux-gnu-gcc >/dev/null || missing+=(gcc-powerpc-linux-gnu)
+command -v qemu-ppc >/dev/null || missing+=(qemu-user)
+if ((${#missing[@]})); then
+    echo "installing: ${missing[*]}"
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
+fi
+qemu-system-arm --version | head -n 1
+qemu-ppc --version | head -n 1
+
 step "format"
 cargo fmt --all -- --check
+# Crates outside the workspace (built for thumbv7em-none-eabihf on their own).
+for krate in firmware-sim/firmware firmware-sim/nopanic; do
+    cargo fmt --manifest-path "$krate/Cargo.toml" -- --check
+done
 
 step "clippy"
 cargo clippy --workspace --all-targets -- -D warnings
@@ -27,5 +45,35 @@ for features in "" "fixed" "defmt" "fixed,defmt"; do
     echo "features: [${features}]"
     cargo build -p svin-core --release --target thumbv7em-none-eabihf --no-default-features ${features:+--features "$features"}
 done
+
+# --- Parity on emulated targets, the no-panic proof (issues 4 and 6) ---
+# The self-made fixture (until weights/golden/* ships) is written by x86-64;
+# the other targets check their own bits against it.
+fixture="$PWD/firmware-sim/firmware/target/fixture"
+cargo run --release -q -p firmware-sim -- fixture --out "$fixture"
+
+step "parity: host svin-core against the golden files"
+cargo run --release -q -p firmware-sim -- check
+
+step "parity: Cortex-M4F firmware under QEMU mps2-an386 (flash, RAM, stack, cost)"
+cargo run --release -q -p firmware-sim -- qemu
+
+step "firmware crate lints (thumbv7em-none-eabihf)"
+[[ -d weights/golden ]] && ls weights/golden/*.golden >/dev/null 2>&1 || export SVIN_FW_DATA="$fixture"
+(cd firmware-sim/firmware && cargo clippy --release -- -D warnings)
+(cd firmware-sim/nopanic && cargo clippy --release --features locate -- -D warnings)
+unset SVIN_FW_DATA
+
+step "no-panic proof: svin-core parse/plan/rollout link with an undefined panic handler"
+(cd firmware-sim/nopanic && cargo build --release) || {
+    echo "no-panic build failed: a panic path remains; list it with scripts/nopanic-locate.sh (see NOPANIC.md)" >&2
+    exit 1
+}
+
+step "big-endian PowerPC (qemu-ppc): svin-core tests"
+cargo test --release --target powerpc-unknown-linux-gnu -p svin-core
+
+step "big-endian PowerPC (qemu-ppc): golden parity, x86-64-written fixture and shipped files"
+SVIN_GOLDEN_DIRS="$fixture" cargo test --release --target powerpc-unknown-linux-gnu -p rover-svin --test parity_golden
 
 step "all tests passed"

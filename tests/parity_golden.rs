@@ -70,7 +70,11 @@ fn fixture_runs_and_is_deterministic() {
             .iter()
             .find(|c| c.name == "q16-saturation" && c.backend == Backend::Q16)
             .expect("saturation case");
-        assert!(sat.saturations > 0, "{}: saturation case did not saturate", x.name);
+        assert!(
+            sat.saturations > 0,
+            "{}: saturation case did not saturate",
+            x.name
+        );
         assert!(file.cases.iter().any(|c| c.backend == Backend::F32));
     }
     check(&a);
@@ -112,11 +116,19 @@ fn a_changed_bit_is_reported_with_model_case_output_and_cell() {
     let mut runner = Box::new(GoldenRunner::new());
     let idx = 1;
     let case = &file.cases[idx];
-    assert!(case.path_len() >= 2, "fixture case 1 needs a path of 2+ cells");
+    assert!(
+        case.path_len() >= 2,
+        "fixture case 1 needs a path of 2+ cells"
+    );
     let out = runner.run(&model, case).unwrap();
     assert_eq!(golden::compare(case, &out), Ok(()));
     assert_eq!(golden::digest(&out), case.digest);
-    for output in [OutputName::Reward, OutputName::Value, OutputName::Policy, OutputName::Path] {
+    for output in [
+        OutputName::Reward,
+        OutputName::Value,
+        OutputName::Policy,
+        OutputName::Path,
+    ] {
         let mut buf = Vec::new();
         let bad = mutated(case, &mut buf, output);
         let m = golden::compare(&bad, &out).expect_err("a flipped bit must be found");
@@ -153,14 +165,21 @@ fn corrupt_golden_files_are_refused_with_their_error() {
     assert!(GoldenFile::parse(bytes).is_ok());
     assert_eq!(GoldenFile::parse(&bytes[..8]), Err(GoldenError::TooShort));
     for cut in [9, bytes.len() / 2, bytes.len() - 1] {
-        assert_eq!(GoldenFile::parse(&bytes[..cut]), Err(GoldenError::Corrupt), "cut {cut}");
+        assert_eq!(
+            GoldenFile::parse(&bytes[..cut]),
+            Err(GoldenError::Corrupt),
+            "cut {cut}"
+        );
     }
     let mut b = bytes.clone();
     b[0] = b'X';
     assert_eq!(GoldenFile::parse(&b), Err(GoldenError::BadMagic));
     let mut b = bytes.clone();
     b[4] = 9;
-    assert_eq!(GoldenFile::parse(&b), Err(GoldenError::UnsupportedVersion(9)));
+    assert_eq!(
+        GoldenFile::parse(&b),
+        Err(GoldenError::UnsupportedVersion(9))
+    );
     let mut b = bytes.clone();
     let mid = b.len() / 2;
     b[mid] ^= 0x10;
@@ -187,7 +206,9 @@ fn golden_for_another_model_is_refused() {
     let mut entries = fixture::entries();
     let other = entries[1].model.clone();
     entries[0].model = other;
-    let err = host::check_entry(&entries[0]).err().expect("wrong model must fail");
+    let err = host::check_entry(&entries[0])
+        .err()
+        .expect("wrong model must fail");
     assert!(err.contains("model CRC"), "{err}");
 }
 

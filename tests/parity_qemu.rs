@@ -21,7 +21,7 @@ fn firmware_under_qemu_matches_host_digests() {
     let weights = root.join("weights");
     let shipped = host::discover(&weights).expect("reading weights/");
     let data_dir = if shipped.is_empty() {
-        let dir = qemu::firmware_dir(root).join("target").join("fixture-test");
+        let dir = qemu::firmware_dir(root).join("target").join("fixture");
         fixture::write_dir(&dir).expect("writing fixture");
         dir
     } else {

@@ -40,10 +40,17 @@ fn main() {
     let mut src = String::from("/// Embedded (model name, model file, golden file).\n");
     src.push_str("pub static EMBEDDED: &[(&str, &[u8], &[u8])] = &[\n");
     for golden in &goldens {
-        let stem = golden.file_stem().and_then(|s| s.to_str()).expect("utf-8 golden file name");
+        let stem = golden
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .expect("utf-8 golden file name");
         let model = data.join(format!("{stem}.svin"));
         if !model.is_file() {
-            panic!("{}: no model file {} beside it", golden.display(), model.display());
+            panic!(
+                "{}: no model file {} beside it",
+                golden.display(),
+                model.display()
+            );
         }
         let golden = golden.canonicalize().expect("canonicalize golden");
         let model = model.canonicalize().expect("canonicalize model");

@@ -39,7 +39,9 @@ fn main() -> ExitCode {
         Some(Command::Qemu(args)) => qemu::run(args),
         Some(Command::Fixture(args)) => data::write_fixture(args),
         None => {
-            eprintln!("firmware-sim: the replanning simulator is not implemented yet; see `--help`");
+            eprintln!(
+                "firmware-sim: the replanning simulator is not implemented yet; see `--help`"
+            );
             Ok(false)
         }
     };

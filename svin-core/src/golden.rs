@@ -268,7 +268,7 @@ impl GoldenCase<'_> {
             && self.reward.len() == cells * 4
             && self.value.len() == cells * 4
             && self.policy.len() == cells
-            && self.path.len() % 4 == 0
+            && self.path.len().is_multiple_of(4)
             && usize::from(self.max_rollout) <= MAX_GOLDEN_PATH
             && self.path_len() <= usize::from(self.max_rollout);
         if !ok {
@@ -600,7 +600,7 @@ impl From<crate::RolloutOutcome> for Outcome {
 }
 
 #[cfg(feature = "fixed")]
-pub use runner::{GoldenRunner, RunError, Runner, RunOutputs};
+pub use runner::{GoldenRunner, RunError, RunOutputs, Runner};
 
 #[cfg(feature = "fixed")]
 mod runner {
@@ -816,7 +816,9 @@ mod runner {
             self.path.len()
         }
         fn path_cell(&self, i: usize) -> (u16, u16) {
-            self.path.get(i).map_or((u16::MAX, u16::MAX), |c| (c.row, c.col))
+            self.path
+                .get(i)
+                .map_or((u16::MAX, u16::MAX), |c| (c.row, c.col))
         }
         fn outcome(&self) -> Outcome {
             self.outcome

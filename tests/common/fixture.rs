@@ -17,8 +17,8 @@ use std::path::Path;
 
 use svin_core::golden::{self, Backend, GoldenCase, GoldenFile, PlanOutputs};
 use svin_core::model::{
-    ActionModel, Activation, LayerSpec, MapChannel, ModelConfig, ModelFile, UpdateRule,
-    MODEL_CRC, MODEL_FORMAT_VERSION, MODEL_MAGIC,
+    ActionModel, Activation, LayerSpec, MapChannel, ModelConfig, ModelFile, UpdateRule, MODEL_CRC,
+    MODEL_FORMAT_VERSION, MODEL_MAGIC,
 };
 
 /// Seed of every fixture (same seed, same bytes).
@@ -83,7 +83,9 @@ fn layer(rng: &mut Rng, cin: u8, cout: u8, kernel: u8, activation: Activation) -
         out_channels: cout,
         kernel,
         activation,
-        weights: (0..n).map(|_| (rng.below(255) as i32 - 127) as i8 as u8).collect(),
+        weights: (0..n)
+            .map(|_| (rng.below(255) as i32 - 127) as i8 as u8)
+            .collect(),
         scales: (0..cout).map(|_| 0.002 + 0.01 * rng.unit()).collect(),
         biases: (0..cout).map(|_| rng.unit() - 0.6).collect(),
     }
@@ -115,11 +117,13 @@ fn maps(rng: &mut Rng, channels: &[MapChannel], h: u16, w: u16, scale: f32) -> V
     let mut out = Vec::with_capacity(channels.len() * cells);
     for ch in channels {
         for _ in 0..cells {
-            out.push(match ch {
-                MapChannel::Obstacle => f32::from(u8::from(rng.unit() < 0.2)),
-                MapChannel::OrbitalImage => rng.unit(),
-                MapChannel::Elevation => (rng.unit() - 0.5) * 4.0,
-            } * scale);
+            out.push(
+                match ch {
+                    MapChannel::Obstacle => f32::from(u8::from(rng.unit() < 0.2)),
+                    MapChannel::OrbitalImage => rng.unit(),
+                    MapChannel::Elevation => (rng.unit() - 0.5) * 4.0,
+                } * scale,
+            );
         }
     }
     out
@@ -223,8 +227,12 @@ pub fn to_owned_outputs(out: &impl PlanOutputs) -> OwnedOutputs {
         path.extend_from_slice(&c.to_le_bytes());
     }
     OwnedOutputs {
-        reward: (0..cells).flat_map(|i| out.reward_bits(i).to_le_bytes()).collect(),
-        value: (0..cells).flat_map(|i| out.value_bits(i).to_le_bytes()).collect(),
+        reward: (0..cells)
+            .flat_map(|i| out.reward_bits(i).to_le_bytes())
+            .collect(),
+        value: (0..cells)
+            .flat_map(|i| out.value_bits(i).to_le_bytes())
+            .collect(),
         policy: (0..cells).map(|i| out.action(i)).collect(),
         path,
         outcome: out.outcome(),
@@ -234,7 +242,10 @@ pub fn to_owned_outputs(out: &impl PlanOutputs) -> OwnedOutputs {
 
 /// Little-endian f32 bytes of a map.
 pub fn le_f32(values: &[f32]) -> Vec<u8> {
-    values.iter().flat_map(|v| v.to_bits().to_le_bytes()).collect()
+    values
+        .iter()
+        .flat_map(|v| v.to_bits().to_le_bytes())
+        .collect()
 }
 
 /// Encodes a golden file from inputs and the outputs of each (input, backend).
@@ -334,14 +345,22 @@ pub fn entries() -> Vec<super::host::Entry> {
 }
 
 /// Writes the fixture as `<dir>/<model>.svin` and `<dir>/golden/<model>.golden`
-/// (each through a temporary file and a rename).
+/// (each through a temporary file and a rename). Files that already hold the
+/// same bytes are left alone, so the firmware build that embeds them stays
+/// cached.
 pub fn write_dir(dir: &Path) -> std::io::Result<()> {
     std::fs::create_dir_all(dir.join("golden"))?;
     for e in entries() {
         for (path, bytes) in [
             (dir.join(format!("{}.svin", e.name)), &e.model),
-            (dir.join("golden").join(format!("{}.golden", e.name)), &e.golden),
+            (
+                dir.join("golden").join(format!("{}.golden", e.name)),
+                &e.golden,
+            ),
         ] {
+            if std::fs::read(&path).is_ok_and(|old| &old == bytes) {
+                continue;
+            }
             let tmp = path.with_extension("tmp");
             std::fs::write(&tmp, bytes)?;
             std::fs::rename(&tmp, &path)?;

@@ -87,8 +87,8 @@ pub fn check_entry(entry: &Entry) -> Result<Vec<CaseResult>, String> {
         ));
     }
     let mut runner = Box::new(golden::GoldenRunner::new());
-    let model = svin_core::Model::parse(&entry.model)
-        .map_err(|e| format!("{}.svin: {e}", entry.name))?;
+    let model =
+        svin_core::Model::parse(&entry.model).map_err(|e| format!("{}.svin: {e}", entry.name))?;
     let mut results = Vec::new();
     for (index, case) in file.cases.iter().enumerate() {
         let mut res = CaseResult {

@@ -42,20 +42,28 @@ pub fn build(repo_root: &Path, data_dir: &Path) -> Result<PathBuf, String> {
     // profile overrides, package variables) must not leak into the thumb build.
     for (key, _) in std::env::vars_os() {
         let Some(key) = key.to_str() else { continue };
-        let keep = matches!(key, "CARGO_HOME" | "CARGO_NET_OFFLINE") || key.starts_with("CARGO_TERM_");
+        let keep =
+            matches!(key, "CARGO_HOME" | "CARGO_NET_OFFLINE") || key.starts_with("CARGO_TERM_");
         if (key.starts_with("CARGO_") && !keep)
-            || matches!(key, "RUSTFLAGS" | "RUSTDOCFLAGS" | "RUSTC_WORKSPACE_WRAPPER")
+            || matches!(
+                key,
+                "RUSTFLAGS" | "RUSTDOCFLAGS" | "RUSTC_WORKSPACE_WRAPPER"
+            )
         {
             cmd.env_remove(key);
         }
     }
-    cmd.env("CARGO_TARGET_DIR", &target_dir).env("SVIN_FW_DATA", data_dir);
+    cmd.env("CARGO_TARGET_DIR", &target_dir)
+        .env("SVIN_FW_DATA", data_dir);
     let t = Instant::now();
     let status = cmd
         .status()
         .map_err(|e| format!("running cargo for {}: {e}", dir.display()))?;
     if !status.success() {
-        return Err(format!("firmware build in {} failed ({status})", dir.display()));
+        return Err(format!(
+            "firmware build in {} failed ({status})",
+            dir.display()
+        ));
     }
     eprintln!("firmware built in {:.1} s", t.elapsed().as_secs_f64());
     Ok(target_dir.join("thumbv7em-none-eabihf/release/svin-firmware"))
@@ -154,8 +162,11 @@ pub fn parse_output(text: &str) -> Result<FirmwareReport, String> {
         };
         match w.first().copied() {
             Some("calibration") => {
-                let (small, large, instr) =
-                    (num("ticks_small")?, num("ticks_large")?, num("instructions")?);
+                let (small, large, instr) = (
+                    num("ticks_small")?,
+                    num("ticks_large")?,
+                    num("instructions")?,
+                );
                 if large > small {
                     r.instructions_per_tick = Some(instr as f64 / (large - small) as f64);
                 }
@@ -169,20 +180,22 @@ pub fn parse_output(text: &str) -> Result<FirmwareReport, String> {
                 let index = w[1].parse().map_err(|_| format!("bad case line: {line}"))?;
                 let digest =
                     u64::from_str_radix(w[4], 16).map_err(|_| format!("bad digest: {line}"))?;
-                r.cases
-                    .insert((model.clone(), index, w[2].to_string()), (digest, w[5] == "ok"));
+                r.cases.insert(
+                    (model.clone(), index, w[2].to_string()),
+                    (digest, w[5] == "ok"),
+                );
             }
             Some("measure") if w.len() >= 4 => {
-                let index = w[2].parse().map_err(|_| format!("bad measure line: {line}"))?;
+                let index = w[2]
+                    .parse()
+                    .map_err(|_| format!("bad measure line: {line}"))?;
                 r.measures.insert(
                     (w[1].to_string(), index, w[3].to_string()),
                     (num("ticks")?, num("stack_bytes")?),
                 );
             }
             Some("mismatch") | Some("error") => r.mismatches.push(line.to_string()),
-            Some("stack_high_water") => {
-                r.stack_high_water = w.get(1).and_then(|v| v.parse().ok())
-            }
+            Some("stack_high_water") => r.stack_high_water = w.get(1).and_then(|v| v.parse().ok()),
             Some("summary") => r.summary = w.get(1).map(|s| s.to_string()),
             _ => {}
         }
@@ -202,11 +215,7 @@ pub struct Comparison {
 }
 
 /// Compares the firmware report with the host's run of `entries`.
-pub fn compare(
-    entries: &[host::Entry],
-    fw: &FirmwareReport,
-    exit_code: Option<i32>,
-) -> Comparison {
+pub fn compare(entries: &[host::Entry], fw: &FirmwareReport, exit_code: Option<i32>) -> Comparison {
     let (host_results, errors) = host::check_all(entries);
     let mut matched = 0usize;
     let mut lines = Vec::new();

@@ -161,7 +161,9 @@ fn main() -> ! {
     // Paint the whole free stack once for the overall high-water mark.
     let whole = paint(usize::MAX);
     let stack_top = core::ptr::addr_of_mut!(_stack_start) as usize;
-    let Ok(stdout) = hio::hstdout() else { exit(false) };
+    let Ok(stdout) = hio::hstdout() else {
+        exit(false)
+    };
     let mut out = Out(stdout);
 
     let mut cp = match cortex_m::Peripherals::take() {
@@ -206,7 +208,10 @@ fn main() -> ! {
         total += t;
         matched += m;
     }
-    out.line(format_args!("stack_high_water {}", stack_top - deepest(whole)));
+    out.line(format_args!(
+        "stack_high_water {}",
+        stack_top - deepest(whole)
+    ));
     out.line(format_args!("summary {matched}/{total}"));
     exit(total > 0 && matched == total)
 }

@@ -19,7 +19,12 @@ fn runner() -> &'static mut GoldenRunner {
 const PLAN_PAINT: usize = 256 * 1024;
 
 /// Runs every case of one golden file; returns (cases, matched).
-pub fn run_file(out: &mut Out, name: &str, model_bytes: &[u8], golden_bytes: &[u8]) -> (usize, usize) {
+pub fn run_file(
+    out: &mut Out,
+    name: &str,
+    model_bytes: &[u8],
+    golden_bytes: &[u8],
+) -> (usize, usize) {
     let file = match GoldenFile::parse(golden_bytes) {
         Ok(f) => f,
         Err(e) => {
@@ -29,7 +34,9 @@ pub fn run_file(out: &mut Out, name: &str, model_bytes: &[u8], golden_bytes: &[u
     };
     out.line(format_args!("cases {name} {}", file.cases.len()));
     if file.model != name || file.model_crc != golden::file_crc(model_bytes) {
-        out.line(format_args!("error {name}: golden file is for another model or a stale one"));
+        out.line(format_args!(
+            "error {name}: golden file is for another model or a stale one"
+        ));
         return (file.cases.len().max(1), 0);
     }
     let model = match Model::parse(model_bytes) {
@@ -78,7 +85,9 @@ pub fn run_file(out: &mut Out, name: &str, model_bytes: &[u8], golden_bytes: &[u
                 }
             }
             Err(e) => {
-                out.line(format_args!("case {i} {backend} digest 0000000000000000 MISMATCH"));
+                out.line(format_args!(
+                    "case {i} {backend} digest 0000000000000000 MISMATCH"
+                ));
                 out.line(format_args!("error {name} case {i} ({}): {e}", case.name));
             }
         }

@@ -95,6 +95,11 @@ fn main() -> ! {
 
 /// With `--features locate`: lets the binary link so the call sites of the
 /// panic machinery can be found in its disassembly.
+///
+/// # Safety
+///
+/// Always safe to call (it spins forever); `unsafe` only to match the
+/// declaration the proof build uses.
 #[cfg(feature = "locate")]
 #[no_mangle]
 pub unsafe extern "C" fn svin_core_panic_path_reached() -> ! {
