@@ -129,6 +129,24 @@ fn print_measurements(fw: &qemu::FirmwareReport, s: &Sizes) {
         "peak RAM: {} B (static RAM + whole-run stack)",
         s.static_ram() + whole
     );
+    if let Some((f32_ws, q16_ws, runner)) = fw.sizes {
+        let q16_stack = fw
+            .measures
+            .iter()
+            .filter(|(k, _)| k.2 == "q16")
+            .map(|(_, v)| v.1)
+            .max()
+            .unwrap_or(0);
+        println!(
+            "workspaces (size_of on target): TerrainF32 {f32_ws} B, TerrainQ16 {q16_ws} B; \
+             this test firmware's GoldenRunner (both + maps + path) {runner} B"
+        );
+        println!(
+            "flight Q16.16 RAM: TerrainQ16 workspace {q16_ws} B + plan stack {q16_stack} B = {} B \
+             (budget 131072 B; plus 4 B per rollout path cell and the caller's map buffer)",
+            q16_ws + q16_stack
+        );
+    }
     let Some(f) = fw.instructions_per_tick else {
         return;
     };

@@ -153,7 +153,7 @@ fn inputs(rng: &mut Rng, channels: &[MapChannel], h: u16, w: u16) -> Vec<CaseInp
 
 /// The fixture models: a soft SVIN with a 3x3 + 1x1 net and two map layers,
 /// and a hard VIN with a 5x5 + 1x1 net, on non-square grids (so H/W mix-ups
-/// show).
+/// show); and a 64x64 soft SVIN with the terrain net's layer shapes.
 pub fn models() -> Vec<FixtureModel> {
     let mut rng = Rng::new(SEED);
     let diag = core::f32::consts::SQRT_2;
@@ -203,7 +203,44 @@ pub fn models() -> Vec<FixtureModel> {
             inputs: inputs(&mut rng, &hard_channels, 9, 14),
         }
     };
-    vec![soft, hard]
+    // The layout of the shipped terrain net (svin_core::TERRAIN_LINES) on a
+    // 64x64 grid with k = 150: representative flash, RAM, stack and cost
+    // figures before the trained model ships. Weight scales shrink with
+    // fan-in so the reward stays in a realistic range.
+    let terrain_channels = [MapChannel::OrbitalImage, MapChannel::Elevation];
+    let terrain = {
+        let config = ModelConfig {
+            grid_height: 64,
+            grid_width: 64,
+            map_channels: terrain_channels.iter().copied().collect(),
+            gamma: 0.99,
+            iterations: 150,
+            beta: 1.0,
+            step_weights: [1.0, 1.0, diag, 1.0, diag, 1.0, diag, 1.0, diag],
+            update: UpdateRule::Soft,
+            action_model: ActionModel::KingWithStay,
+        };
+        let mut layers = [
+            layer(&mut rng, 3, 16, 5, Activation::Relu),
+            layer(&mut rng, 16, 16, 3, Activation::Relu),
+            layer(&mut rng, 16, 8, 3, Activation::Relu),
+            layer(&mut rng, 8, 1, 1, Activation::Identity),
+        ];
+        for l in &mut layers {
+            let fan_in = f32::from(l.in_channels) * f32::from(l.kernel) * f32::from(l.kernel);
+            for s in &mut l.scales {
+                *s = (0.5 + rng.unit()) / (127.0 * fan_in.sqrt());
+            }
+        }
+        let mut inputs = inputs(&mut rng, &terrain_channels, 64, 64);
+        inputs.truncate(2);
+        FixtureModel {
+            name: "fixture-terrain64",
+            file: encode_model(config, &layers),
+            inputs,
+        }
+    };
+    vec![soft, hard, terrain]
 }
 
 /// Owned outputs of one run, in golden byte layout.

@@ -141,6 +141,8 @@ pub struct FirmwareReport {
     pub stack_high_water: Option<u64>,
     /// `mismatch ...` lines.
     pub mismatches: Vec<String>,
+    /// size_of on the target: (TerrainF32, TerrainQ16, GoldenRunner).
+    pub sizes: Option<(u64, u64, u64)>,
     /// `matched/total` as the firmware counted.
     pub summary: Option<String>,
 }
@@ -193,6 +195,9 @@ pub fn parse_output(text: &str) -> Result<FirmwareReport, String> {
                     (w[1].to_string(), index, w[3].to_string()),
                     (num("ticks")?, num("stack_bytes")?),
                 );
+            }
+            Some("sizes") => {
+                r.sizes = Some((num("workspace_f32")?, num("workspace_q16")?, num("runner")?))
             }
             Some("mismatch") | Some("error") => r.mismatches.push(line.to_string()),
             Some("stack_high_water") => r.stack_high_water = w.get(1).and_then(|v| v.parse().ok()),

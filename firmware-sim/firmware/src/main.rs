@@ -6,6 +6,7 @@
 //!
 //! ```text
 //! calibration ticks_small <t1> ticks_large <t2> instructions <n>
+//! sizes workspace_f32 <b> workspace_q16 <b> runner <b>   (size_of on the target)
 //! model <name> model_bytes <b> golden_bytes <b>
 //! cases <name> <n>
 //! case <i> <backend> digest <hex> ok|MISMATCH
@@ -193,6 +194,13 @@ fn main() -> ! {
         t1 - t0,
         t2 - t1,
         2 * u64::from(LARGE - SMALL)
+    ));
+
+    out.line(format_args!(
+        "sizes workspace_f32 {} workspace_q16 {} runner {}",
+        core::mem::size_of::<svin_core::TerrainF32>(),
+        core::mem::size_of::<svin_core::TerrainQ16>(),
+        core::mem::size_of::<svin_core::golden::GoldenRunner>()
     ));
 
     let mut total = 0usize;
