@@ -57,11 +57,12 @@ fn golden_dirs_from_env_match_bit_for_bit() {
 #[test]
 fn fixture_runs_and_is_deterministic() {
     let a = fixture::entries();
-    let b = fixture::entries();
+    let models = fixture::models();
     assert_eq!(a.len(), 3);
-    for (x, y) in a.iter().zip(&b).take(2) {
-        assert_eq!(x.model, y.model, "fixture model bytes must not vary");
-        assert_eq!(x.golden, y.golden, "host runs must be deterministic");
+    for (x, m) in a.iter().zip(&models).take(2) {
+        assert_eq!(x.model, m.file, "fixture model bytes must not vary");
+        let again = fixture::golden_for(m);
+        assert_eq!(x.golden, again, "host runs must be deterministic");
         let file = GoldenFile::parse(&x.golden).expect("fixture golden parses");
         assert_eq!(file.cases.len(), 10);
         // Both backends, and the saturation case really saturates Q16.16.

@@ -368,8 +368,8 @@ pub fn golden_for(m: &FixtureModel) -> Vec<u8> {
     encode_golden(m.name, &m.file, &cases, map_channels)
 }
 
-/// The fixture as in-memory entries.
-pub fn entries() -> Vec<super::host::Entry> {
+/// Builds the fixture entries (runs the host planner on every case).
+pub fn build_entries() -> Vec<super::host::Entry> {
     models()
         .into_iter()
         .map(|m| super::host::Entry {
@@ -379,6 +379,13 @@ pub fn entries() -> Vec<super::host::Entry> {
             model: m.file,
         })
         .collect()
+}
+
+/// The fixture as in-memory entries, built once per process (the 64x64
+/// model's host runs dominate test time in debug builds).
+pub fn entries() -> Vec<super::host::Entry> {
+    static CACHE: std::sync::OnceLock<Vec<super::host::Entry>> = std::sync::OnceLock::new();
+    CACHE.get_or_init(build_entries).clone()
 }
 
 /// Writes the fixture as `<dir>/<model>.svin` and `<dir>/golden/<model>.golden`

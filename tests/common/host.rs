@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use svin_core::golden::{self, Backend, CaseMismatch, GoldenFile};
 
 /// One model and its golden file, loaded.
+#[derive(Clone)]
 pub struct Entry {
     /// Model name (file stem).
     pub name: String,
