@@ -56,7 +56,9 @@ step "parity: host svin-core against the golden files"
 cargo run --release -q -p firmware-sim -- check
 
 step "parity: Cortex-M4F firmware under QEMU mps2-an386 (flash, RAM, stack, cost)"
-cargo run --release -q -p firmware-sim -- qemu
+# tests/parity_qemu.rs ran it during the workspace tests (same as
+# `cargo run --release -p firmware-sim -- qemu`); print its report.
+cat firmware-sim/firmware/target/qemu-report.txt
 
 step "firmware crate lints (thumbv7em-none-eabihf)"
 [[ -d weights/golden ]] && ls weights/golden/*.golden >/dev/null 2>&1 || export SVIN_FW_DATA="$fixture"

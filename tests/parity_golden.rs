@@ -58,8 +58,8 @@ fn golden_dirs_from_env_match_bit_for_bit() {
 fn fixture_runs_and_is_deterministic() {
     let a = fixture::entries();
     let models = fixture::models();
-    assert_eq!(a.len(), 3);
-    for (x, m) in a.iter().zip(&models).take(2) {
+    assert_eq!(a.len(), 2);
+    for (x, m) in a.iter().zip(&models) {
         assert_eq!(x.model, m.file, "fixture model bytes must not vary");
         let again = fixture::golden_for(m);
         assert_eq!(x.golden, again, "host runs must be deterministic");

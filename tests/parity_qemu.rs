@@ -2,7 +2,9 @@
 //! case (shipped ones when `weights/golden/` has them, else the self-made
 //! fixture) on both backends, compares on the target, and every digest it
 //! prints must equal this host's own run. Skipped, with a message, only when
-//! `qemu-system-arm` is missing (`scripts/test-all.sh` installs it).
+//! `qemu-system-arm` is missing (`scripts/test-all.sh` installs it). Writes
+//! the case table and measurements to
+//! `firmware-sim/firmware/target/qemu-report.txt`.
 
 mod common;
 
@@ -32,9 +34,19 @@ fn firmware_under_qemu_matches_host_digests() {
     let (code, output) = qemu::run_qemu(&elf, Duration::from_secs(1800)).expect("qemu run");
     let fw = qemu::parse_output(&output).expect("firmware output");
     let cmp = qemu::compare(&entries, &fw, code);
-    for l in &cmp.lines {
-        eprintln!("{l}");
-    }
-    eprintln!("{}/{} golden cases match", cmp.matched, cmp.total);
+    let sizes = qemu::elf_sizes(&elf).expect("firmware ELF");
+    let mut report = cmp.lines.join("\n");
+    report.push('\n');
+    report.push_str(&qemu::measurements(&fw, &sizes));
+    report.push_str(&format!(
+        "{}/{} golden cases match\n",
+        cmp.matched, cmp.total
+    ));
+    eprint!("{report}");
+    // Kept for scripts/test-all.sh, which prints it instead of running QEMU twice.
+    let path = qemu::firmware_dir(root)
+        .join("target")
+        .join("qemu-report.txt");
+    std::fs::write(&path, &report).expect("writing qemu-report.txt");
     assert!(cmp.ok, "firmware output:\n{output}");
 }

@@ -21,11 +21,15 @@ pub fn run(args: Args) -> Result<bool> {
     let (results, errors) = host::check_all(&entries);
     if args.verbose {
         for r in &results {
+            let rollout = r.rollout.map_or_else(String::new, |(o, n, s)| {
+                format!(" ({o:?}, path {n} cells, {s} saturations)")
+            });
             println!(
-                "case {} {} {} digest {} {}",
+                "case {} {} {} {} digest {} {}{rollout}",
                 r.model,
                 r.index,
                 r.backend.name(),
+                r.name,
                 r.digest.map_or_else(|| "-".into(), |d| format!("{d:016x}")),
                 if r.result.is_ok() { "ok" } else { "MISMATCH" }
             );

@@ -63,7 +63,7 @@ pub fn entries(src: &Source) -> Result<Vec<Entry>> {
                 "golden files: self-made fixture (host-computed expectations: checks \
                  cross-target agreement only; no shipped weights/golden/* yet)"
             );
-            Ok(fixture::entries())
+            Ok(fixture::build_entries(fixture::all_models()))
         }
     }
 }

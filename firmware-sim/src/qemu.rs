@@ -3,11 +3,10 @@
 //! every case's digest with this host's own svin-core run, and report flash,
 //! static RAM, stack and cost (the shared logic is in `tests/common/qemu.rs`).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::{anyhow, bail, Context, Result};
-use object::{Object as _, ObjectSection as _};
 
 use crate::common::{fixture, qemu};
 use crate::data::{self, Source};
@@ -23,49 +22,6 @@ pub struct Args {
     /// Print the firmware's raw output.
     #[arg(long, short)]
     pub verbose: bool,
-}
-
-/// Section sizes of the ELF that matter for flash and RAM.
-#[derive(Default, Debug)]
-pub struct Sizes {
-    pub vector_table: u64,
-    pub text: u64,
-    pub rodata: u64,
-    pub data: u64,
-    pub bss: u64,
-    pub uninit: u64,
-}
-
-impl Sizes {
-    /// Bytes in flash: vectors, code, constants, and the .data load image.
-    pub fn flash(&self) -> u64 {
-        self.vector_table + self.text + self.rodata + self.data
-    }
-    /// Statically allocated RAM.
-    pub fn static_ram(&self) -> u64 {
-        self.data + self.bss + self.uninit
-    }
-}
-
-/// Reads section sizes from an ELF file.
-pub fn elf_sizes(elf: &Path) -> Result<Sizes> {
-    let bytes = std::fs::read(elf).with_context(|| format!("{}", elf.display()))?;
-    let file =
-        object::File::parse(&*bytes).with_context(|| format!("{}: not an ELF", elf.display()))?;
-    let mut s = Sizes::default();
-    for section in file.sections() {
-        let size = section.size();
-        match section.name().unwrap_or("") {
-            ".vector_table" => s.vector_table += size,
-            ".text" => s.text += size,
-            ".rodata" => s.rodata += size,
-            ".data" => s.data += size,
-            ".bss" => s.bss += size,
-            ".uninit" => s.uninit += size,
-            _ => {}
-        }
-    }
-    Ok(s)
 }
 
 /// `firmware-sim qemu`.
@@ -85,7 +41,7 @@ pub fn run(args: Args) -> Result<bool> {
         fixture: false,
     })?;
     let elf = qemu::build(&root, &data_dir).map_err(|e| anyhow!(e))?;
-    let sizes = elf_sizes(&elf)?;
+    let sizes = qemu::elf_sizes(&elf).map_err(|e| anyhow!(e))?;
     let (code, output) =
         qemu::run_qemu(&elf, Duration::from_secs(args.timeout)).map_err(|e| anyhow!(e))?;
     if args.verbose {
@@ -96,77 +52,7 @@ pub fn run(args: Args) -> Result<bool> {
     for l in &cmp.lines {
         println!("{l}");
     }
-    print_measurements(&fw, &sizes);
+    print!("{}", qemu::measurements(&fw, &sizes));
     println!("{}/{} golden cases match", cmp.matched, cmp.total);
     Ok(cmp.ok)
-}
-
-fn print_measurements(fw: &qemu::FirmwareReport, s: &Sizes) {
-    let weights: u64 = fw.models.values().map(|m| m.0).sum();
-    let golden: u64 = fw.models.values().map(|m| m.1).sum();
-    println!(
-        "flash: {} B = .text {} + .vector_table {} + .rodata {} (model files {}, golden files {}, other {}) + .data {}",
-        s.flash(),
-        s.text,
-        s.vector_table,
-        s.rodata,
-        weights,
-        golden,
-        s.rodata.saturating_sub(weights + golden),
-        s.data
-    );
-    println!(
-        "static RAM: {} B (.data {} + .bss {} + .uninit {})",
-        s.static_ram(),
-        s.data,
-        s.bss,
-        s.uninit
-    );
-    let plan_stack = fw.measures.values().map(|m| m.1).max().unwrap_or(0);
-    let whole = fw.stack_high_water.unwrap_or(0);
-    println!("stack: plan+rollout {plan_stack} B (largest case), whole run {whole} B");
-    println!(
-        "peak RAM: {} B (static RAM + whole-run stack)",
-        s.static_ram() + whole
-    );
-    if let Some((f32_ws, q16_ws, runner)) = fw.sizes {
-        let q16_stack = fw
-            .measures
-            .iter()
-            .filter(|(k, _)| k.2 == "q16")
-            .map(|(_, v)| v.1)
-            .max()
-            .unwrap_or(0);
-        println!(
-            "workspaces (size_of on target): TerrainF32 {f32_ws} B, TerrainQ16 {q16_ws} B; \
-             this test firmware's GoldenRunner (both + maps + path) {runner} B"
-        );
-        println!(
-            "flight Q16.16 RAM: TerrainQ16 workspace {q16_ws} B + plan stack {q16_stack} B = {} B \
-             (budget 131072 B; plus 4 B per rollout path cell and the caller's map buffer)",
-            q16_ws + q16_stack
-        );
-    }
-    let Some(f) = fw.instructions_per_tick else {
-        return;
-    };
-    println!("calibration: {f:.4} instructions per SysTick tick (-icount shift=0)");
-    for model in fw.models.keys() {
-        for backend in ["f32", "q16"] {
-            let ticks: Vec<u64> = fw
-                .measures
-                .iter()
-                .filter(|(k, _)| &k.0 == model && k.2 == backend)
-                .map(|(_, v)| v.0)
-                .collect();
-            if let (Some(min), Some(max)) = (ticks.iter().min(), ticks.iter().max()) {
-                println!(
-                    "cost {model} {backend}: {:.3e}..{:.3e} instructions per plan+rollout ({} cases)",
-                    *min as f64 * f,
-                    *max as f64 * f,
-                    ticks.len()
-                );
-            }
-        }
-    }
 }

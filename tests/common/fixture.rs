@@ -91,6 +91,40 @@ fn layer(rng: &mut Rng, cin: u8, cout: u8, kernel: u8, activation: Activation) -
     }
 }
 
+/// Makes a random net seek the goal, so rollouts reach it: the first layer
+/// sees the goal layer (input channel `in - 1`) with +127 at its centre tap
+/// and obstacles with non-positive weights, later layers have non-negative
+/// weights, and the last layer's bias is a step cost in [-0.5, -0.1).
+fn goal_seeking(rng: &mut Rng, layers: &mut [OwnedLayer], obstacle_channel: Option<usize>) {
+    let n = layers.len();
+    for (li, l) in layers.iter_mut().enumerate() {
+        let (cin, k) = (usize::from(l.in_channels), usize::from(l.kernel));
+        for (i, w) in l.weights.iter_mut().enumerate() {
+            let ci = (i / (k * k)) % cin;
+            let tap = i % (k * k);
+            let v = *w as i8;
+            *w = if li == 0 && ci == cin - 1 {
+                if tap == k * k / 2 {
+                    127
+                } else {
+                    v.unsigned_abs().min(127) as u8 / 4
+                }
+            } else if li == 0 && Some(ci) == obstacle_channel {
+                (-(v.unsigned_abs().min(127) as i8)) as u8
+            } else if li > 0 {
+                v.unsigned_abs().min(127)
+            } else {
+                *w
+            };
+        }
+        if li + 1 == n {
+            for b in &mut l.biases {
+                *b = -(0.1 + 0.4 * rng.unit());
+            }
+        }
+    }
+}
+
 fn encode_model(config: ModelConfig, layers: &[OwnedLayer]) -> Vec<u8> {
     let file = ModelFile {
         magic: MODEL_MAGIC,
@@ -155,6 +189,17 @@ fn inputs(rng: &mut Rng, channels: &[MapChannel], h: u16, w: u16) -> Vec<CaseInp
 /// and a hard VIN with a 5x5 + 1x1 net, on non-square grids (so H/W mix-ups
 /// show); and a 64x64 soft SVIN with the terrain net's layer shapes.
 pub fn models() -> Vec<FixtureModel> {
+    fixture_models(false)
+}
+
+/// [`models`] plus the 64x64 terrain-shaped model (slow under emulation:
+/// written to disk for the firmware and for the PowerPC run, not rebuilt
+/// in-process by the tests).
+pub fn all_models() -> Vec<FixtureModel> {
+    fixture_models(true)
+}
+
+fn fixture_models(with_terrain: bool) -> Vec<FixtureModel> {
     let mut rng = Rng::new(SEED);
     let diag = core::f32::consts::SQRT_2;
     let soft_channels = [MapChannel::Obstacle, MapChannel::Elevation];
@@ -170,10 +215,11 @@ pub fn models() -> Vec<FixtureModel> {
             update: UpdateRule::Soft,
             action_model: ActionModel::KingWithStay,
         };
-        let layers = [
+        let mut layers = [
             layer(&mut rng, 3, 4, 3, Activation::Relu),
             layer(&mut rng, 4, 1, 1, Activation::Identity),
         ];
+        goal_seeking(&mut rng, &mut layers, Some(0));
         FixtureModel {
             name: "fixture-soft",
             file: encode_model(config, &layers),
@@ -193,10 +239,11 @@ pub fn models() -> Vec<FixtureModel> {
             update: UpdateRule::Hard,
             action_model: ActionModel::KingWithStay,
         };
-        let layers = [
+        let mut layers = [
             layer(&mut rng, 2, 3, 5, Activation::Relu),
             layer(&mut rng, 3, 1, 1, Activation::Identity),
         ];
+        goal_seeking(&mut rng, &mut layers, Some(0));
         FixtureModel {
             name: "fixture-hard",
             file: encode_model(config, &layers),
@@ -226,6 +273,7 @@ pub fn models() -> Vec<FixtureModel> {
             layer(&mut rng, 16, 8, 3, Activation::Relu),
             layer(&mut rng, 8, 1, 1, Activation::Identity),
         ];
+        goal_seeking(&mut rng, &mut layers, None);
         for l in &mut layers {
             let fan_in = f32::from(l.in_channels) * f32::from(l.kernel) * f32::from(l.kernel);
             for s in &mut l.scales {
@@ -233,14 +281,18 @@ pub fn models() -> Vec<FixtureModel> {
             }
         }
         let mut inputs = inputs(&mut rng, &terrain_channels, 64, 64);
-        inputs.truncate(2);
+        inputs.truncate(1);
         FixtureModel {
             name: "fixture-terrain64",
             file: encode_model(config, &layers),
             inputs,
         }
     };
-    vec![soft, hard, terrain]
+    if with_terrain {
+        vec![soft, hard, terrain]
+    } else {
+        vec![soft, hard]
+    }
 }
 
 /// Owned outputs of one run, in golden byte layout.
@@ -368,9 +420,9 @@ pub fn golden_for(m: &FixtureModel) -> Vec<u8> {
     encode_golden(m.name, &m.file, &cases, map_channels)
 }
 
-/// Builds the fixture entries (runs the host planner on every case).
-pub fn build_entries() -> Vec<super::host::Entry> {
-    models()
+/// Builds the entries of `models` (runs the host planner on every case).
+pub fn build_entries(models: Vec<FixtureModel>) -> Vec<super::host::Entry> {
+    models
         .into_iter()
         .map(|m| super::host::Entry {
             name: m.name.to_string(),
@@ -381,11 +433,10 @@ pub fn build_entries() -> Vec<super::host::Entry> {
         .collect()
 }
 
-/// The fixture as in-memory entries, built once per process (the 64x64
-/// model's host runs dominate test time in debug builds).
+/// The small fixture models as in-memory entries, built once per process.
 pub fn entries() -> Vec<super::host::Entry> {
     static CACHE: std::sync::OnceLock<Vec<super::host::Entry>> = std::sync::OnceLock::new();
-    CACHE.get_or_init(build_entries).clone()
+    CACHE.get_or_init(|| build_entries(models())).clone()
 }
 
 /// Writes the fixture as `<dir>/<model>.svin` and `<dir>/golden/<model>.golden`
@@ -394,7 +445,7 @@ pub fn entries() -> Vec<super::host::Entry> {
 /// cached.
 pub fn write_dir(dir: &Path) -> std::io::Result<()> {
     std::fs::create_dir_all(dir.join("golden"))?;
-    for e in entries() {
+    for e in build_entries(all_models()) {
         for (path, bytes) in [
             (dir.join(format!("{}.svin", e.name)), &e.model),
             (

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use svin_core::golden::{self, Backend, CaseMismatch, GoldenFile};
+use svin_core::golden::{self, Backend, CaseMismatch, GoldenFile, PlanOutputs as _};
 
 /// One model and its golden file, loaded.
 #[derive(Clone)]
@@ -32,6 +32,8 @@ pub struct CaseResult {
     pub backend: Backend,
     /// Digest of the host's outputs (None when the run itself failed).
     pub digest: Option<u64>,
+    /// Host rollout: (outcome, path cells, saturations).
+    pub rollout: Option<(golden::Outcome, usize, u32)>,
     /// Ok, or a one-line description of the first difference or error.
     pub result: Result<(), String>,
 }
@@ -98,11 +100,13 @@ pub fn check_entry(entry: &Entry) -> Result<Vec<CaseResult>, String> {
             name: case.name.to_string(),
             backend: case.backend,
             digest: None,
+            rollout: None,
             result: Ok(()),
         };
         match runner.run(&model, case) {
             Ok(out) => {
                 res.digest = Some(golden::digest(&out));
+                res.rollout = Some((out.outcome(), out.path_len(), out.saturations()));
                 if let Err(mismatch) = golden::compare(case, &out) {
                     res.result = Err(CaseMismatch {
                         model: &entry.name,
@@ -125,23 +129,42 @@ pub fn check_entry(entry: &Entry) -> Result<Vec<CaseResult>, String> {
     Ok(results)
 }
 
+/// A golden file that could not be checked at all.
+pub struct FileError {
+    /// One-line message naming the file.
+    pub message: String,
+    /// Its cases (1 when the file does not even parse), all counted as failed.
+    pub cases: usize,
+}
+
+impl std::fmt::Display for FileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
 /// Checks a list of entries; returns (results, file-level errors).
-pub fn check_all(entries: &[Entry]) -> (Vec<CaseResult>, Vec<String>) {
+pub fn check_all(entries: &[Entry]) -> (Vec<CaseResult>, Vec<FileError>) {
     let mut results = Vec::new();
     let mut errors = Vec::new();
     for entry in entries {
         match check_entry(entry) {
             Ok(r) => results.extend(r),
-            Err(e) => errors.push(e),
+            Err(message) => errors.push(FileError {
+                message,
+                cases: GoldenFile::parse(&entry.golden).map_or(1, |f| f.cases.len().max(1)),
+            }),
         }
     }
     (results, errors)
 }
 
-/// `N/N golden cases match` plus one line per failure.
-pub fn report(results: &[CaseResult], errors: &[String]) -> (bool, String) {
+/// `N/M golden cases match` (cases of unreadable files count as failed) plus
+/// one line per failure.
+pub fn report(results: &[CaseResult], errors: &[FileError]) -> (bool, String) {
     let mut s = String::new();
     let matched = results.iter().filter(|r| r.result.is_ok()).count();
+    let total = results.len() + errors.iter().map(|e| e.cases).sum::<usize>();
     for r in results {
         if let Err(e) = &r.result {
             let _ = writeln!(s, "MISMATCH {e}");
@@ -150,9 +173,6 @@ pub fn report(results: &[CaseResult], errors: &[String]) -> (bool, String) {
     for e in errors {
         let _ = writeln!(s, "ERROR {e}");
     }
-    let _ = writeln!(s, "{matched}/{} golden cases match", results.len());
-    (
-        errors.is_empty() && !results.is_empty() && matched == results.len(),
-        s,
-    )
+    let _ = writeln!(s, "{matched}/{total} golden cases match");
+    (total > 0 && matched == total, s)
 }
