@@ -107,7 +107,7 @@ fn goal_seeking(rng: &mut Rng, layers: &mut [OwnedLayer], obstacle_channel: Opti
                 if tap == k * k / 2 {
                     127
                 } else {
-                    v.unsigned_abs().min(127) as u8 / 4
+                    v.unsigned_abs().min(127) / 4
                 }
             } else if li == 0 && Some(ci) == obstacle_channel {
                 (-(v.unsigned_abs().min(127) as i8)) as u8

@@ -346,7 +346,7 @@ pub fn measurements(fw: &FirmwareReport, s: &Sizes) -> String {
     let mut out = String::new();
     let weights: u64 = fw.models.values().map(|m| m.0).sum();
     let golden: u64 = fw.models.values().map(|m| m.1).sum();
-    outln!(out, 
+    outln!(out,
         "flash: {} B = .text {} + .vector_table {} + .rodata {} (model files {}, golden files {}, other {}) + .data {}",
         s.flash(),
         s.text,
@@ -412,7 +412,7 @@ pub fn measurements(fw: &FirmwareReport, s: &Sizes) -> String {
                 .map(|(_, v)| v.0)
                 .collect();
             if let (Some(min), Some(max)) = (ticks.iter().min(), ticks.iter().max()) {
-                outln!(out, 
+                outln!(out,
                     "cost {model} {backend}: {:.3e}..{:.3e} instructions per plan+rollout ({} cases)",
                     *min as f64 * f,
                     *max as f64 * f,
