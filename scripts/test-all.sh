@@ -73,7 +73,7 @@ step "no-panic proof: svin-core parse/plan/rollout link with an undefined panic 
 }
 
 step "big-endian PowerPC (qemu-ppc): svin-core tests"
-cargo test --release --target powerpc-unknown-linux-gnu -p svin-core
+cargo test --release --target powerpc-unknown-linux-gnu -p svin-core --features fixed
 
 step "big-endian PowerPC (qemu-ppc): golden parity, x86-64-written fixture and shipped files"
 SVIN_GOLDEN_DIRS="$fixture" cargo test --release --target powerpc-unknown-linux-gnu -p rover-svin --test parity_golden
