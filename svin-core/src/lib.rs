@@ -142,6 +142,7 @@
 #![warn(missing_docs)]
 
 pub mod arith;
+pub mod golden;
 pub mod model;
 mod plan;
 pub mod scalar;

@@ -3,5 +3,10 @@
 
 pub mod cli;
 pub mod data;
+pub mod io;
 pub mod model;
+pub mod metrics;
+pub mod nn;
 pub mod planner;
+pub mod train;
+pub mod vi;
