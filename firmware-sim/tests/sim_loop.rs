@@ -1,0 +1,315 @@
+//! Replanning simulator: safety, tile goal projection, local-planner optimality,
+//! determinism and load errors. Uses a tiny hand-set model (16x16 tiles) so that it runs
+//! fast in debug builds and does not depend on shipped weights.
+
+use clap::Parser;
+use firmware_sim::sim::backend::{Arith, Source};
+use firmware_sim::sim::local::{self, Window};
+use firmware_sim::sim::tile::{tile_goal, Tile};
+use firmware_sim::sim::traverse::LoopConfig;
+use firmware_sim::sim::{self, MethodSpec, SimSetup, STEP_WEIGHTS};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use svin_core::ACTIONS;
+
+fn setup(seed: u64, scenarios: usize) -> SimSetup {
+    let bytes = sim::synthetic_model(16, 24);
+    SimSetup {
+        methods: vec![
+            MethodSpec {
+                name: "svin_q16".into(),
+                description: "synthetic".into(),
+                source: Some(Source::core(bytes.clone(), Arith::Q16, "synthetic").unwrap()),
+            },
+            MethodSpec {
+                name: "svin_f32".into(),
+                description: "synthetic".into(),
+                source: Some(Source::core(bytes, Arith::F32, "synthetic").unwrap()),
+            },
+            MethodSpec {
+                name: "straight_line".into(),
+                description: "baseline".into(),
+                source: None,
+            },
+        ],
+        scenarios,
+        seed,
+        size: 64,
+        min_dist_fraction: 0.6,
+        loop_cfg: LoopConfig {
+            sensor_radius: 5,
+            drive_steps: 3,
+            max_steps_factor: 4.0,
+            safe_slope_deg: 15.0,
+            step_weights: STEP_WEIGHTS,
+        },
+        png_dir: None,
+        progress: false,
+    }
+}
+
+#[test]
+fn no_hazard_entries_across_seeded_scenarios() {
+    let (summary, scenarios, traverses) = sim::simulate(&setup(11, 5)).unwrap();
+    let mut impassable_worlds = 0;
+    for (scn, row) in scenarios.iter().zip(&traverses) {
+        let w = scn.world.width;
+        if scn.world.cost.iter().any(|c| !c.is_finite()) {
+            impassable_worlds += 1;
+        }
+        for r in row {
+            assert_eq!(r.path.first(), Some(&scn.start));
+            for p in r.path.windows(2) {
+                let d = (p[1].0 as isize - p[0].0 as isize, p[1].1 as isize - p[0].1 as isize);
+                assert!(
+                    ACTIONS[1..].iter().any(|&(a, b)| (a as isize, b as isize) == d),
+                    "scenario {}: {:?} -> {:?} is not one move",
+                    scn.index,
+                    p[0],
+                    p[1]
+                );
+            }
+            for &(row_, col) in &r.path {
+                assert!(
+                    scn.world.cost[row_ * w + col].is_finite(),
+                    "scenario {}: rover entered impassable cell ({row_}, {col})",
+                    scn.index
+                );
+            }
+            assert_eq!(r.hazard_entries, 0);
+            if r.success {
+                assert_eq!(r.path.last(), Some(&scn.goal));
+                assert!(r.cost + 1e-9 >= scn.expert_cost(), "cheaper than optimal?");
+            }
+        }
+    }
+    assert!(impassable_worlds >= 3, "the worlds must contain hazards for this test to mean anything");
+    for m in summary.methods.values() {
+        assert_eq!(m.hazard_entries, 0);
+    }
+    // The loop must actually get somewhere on these small worlds.
+    assert!(summary.methods["svin_q16"].successes >= 3, "{}", sim::table(&summary));
+}
+
+#[test]
+fn determinism_same_seed_same_summary() {
+    let strip = |s: &sim::Summary| {
+        let mut v = serde_json::to_value(s).unwrap();
+        v.as_object_mut().unwrap().remove("wall_seconds");
+        for m in v["methods"].as_object_mut().unwrap().values_mut() {
+            m.as_object_mut().unwrap().remove("timing");
+        }
+        v
+    };
+    let a = sim::simulate(&setup(5, 3)).unwrap().0;
+    let b = sim::simulate(&setup(5, 3)).unwrap().0;
+    assert_eq!(strip(&a), strip(&b));
+    let c = sim::simulate(&setup(6, 3)).unwrap().0;
+    assert_ne!(strip(&a)["per_scenario"], strip(&c)["per_scenario"]);
+}
+
+#[test]
+fn tile_around_is_clamped_and_contains_rover() {
+    for &(r, c) in &[(0, 0), (5, 250), (128, 128), (255, 255), (31, 32)] {
+        let t = Tile::around((r, c), 64, 64, 256, 256);
+        assert!(t.contains((r, c)));
+        assert!(t.row0 + 64 <= 256 && t.col0 + 64 <= 256);
+    }
+    let t = Tile::around((128, 100), 64, 64, 256, 256);
+    assert_eq!((t.row0, t.col0), (96, 68));
+    assert_eq!(t.local((128, 100)), (32, 32));
+}
+
+#[test]
+fn tile_goal_projection() {
+    let (h, w) = (200, 200);
+    let flat = vec![0.0f32; h * w];
+    let t = Tile { row0: 50, col0: 60, h: 64, w: 64 };
+    // Inside: the goal itself.
+    assert_eq!(tile_goal(&t, (70, 90), &flat, w, 15.0), (20, 30));
+    // Outside: coordinates clamped onto the tile (nearest tile cell to the goal).
+    assert_eq!(tile_goal(&t, (70, 190), &flat, w, 15.0), (20, 63));
+    assert_eq!(tile_goal(&t, (0, 0), &flat, w, 15.0), (0, 0));
+    assert_eq!(tile_goal(&t, (199, 80), &flat, w, 15.0), (63, 20));
+    assert_eq!(tile_goal(&t, (10, 199), &flat, w, 15.0), (0, 63));
+    // Every projection of an outside goal lies on the border ring.
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..200 {
+        let g = (rng.random_range(0..h), rng.random_range(0..w));
+        let l = tile_goal(&t, g, &flat, w, 15.0);
+        if t.contains(g) {
+            assert_eq!(t.world(l), g);
+        } else {
+            assert!(l.0 == 0 || l.1 == 0 || l.0 == 63 || l.1 == 63, "{g:?} -> {l:?}");
+        }
+    }
+    // A steep clamped cell moves along the ring to the nearest gentle one.
+    let mut slope = flat.clone();
+    for r in 50..50 + 64 {
+        for dc in [0, 1, 2] {
+            // Right border column (col 123) steep from local row 10 to 25.
+            if (60..=75).contains(&r) && dc == 0 {
+                slope[r * w + 123] = 30.0;
+            }
+        }
+    }
+    // Goal east at local row 20: clamp (20, 63) steep; rows 10..=25 steep; nearest gentle
+    // ring cells are (9, 63) (11 up) and (26, 63) (6 down) -> (26, 63).
+    assert_eq!(tile_goal(&t, (70, 190), &slope, w, 15.0), (26, 63));
+    // Steep local rows 15..=25 of the right column. Goal at local row 20: (14, 63) and
+    // (26, 63) are both 6 ring steps away and equally far from the goal: clockwise wins.
+    let mut slope2 = flat.clone();
+    for r in 65..=75 {
+        slope2[r * w + 123] = 30.0;
+    }
+    assert_eq!(tile_goal(&t, (70, 190), &slope2, w, 15.0), (26, 63));
+    // Goal at local row 16: (14, 63) is 2 steps up, (26, 63) 10 down.
+    assert_eq!(tile_goal(&t, (66, 190), &slope2, w, 15.0), (14, 63));
+    assert_eq!(tile_goal(&t, (74, 190), &slope2, w, 15.0), (26, 63));
+    // Goal north-east of the corner (more east than north): at equal ring distance from the
+    // steep corner, the cell down the right column is nearer the goal than the one along
+    // the top row.
+    let mut slope4 = flat.clone();
+    slope4[50 * w + 123] = 30.0;
+    assert_eq!(tile_goal(&t, (0, 199), &slope4, w, 15.0), (1, 63));
+    assert_eq!(tile_goal(&t, (0, 130), &slope4, w, 15.0), (0, 62));
+    // Ring walk wraps around the corner.
+    let mut slope3 = flat.clone();
+    for r in 50..50 + 64 {
+        slope3[r * w + 123] = 30.0; // whole right column steep
+    }
+    for c in 118..124 {
+        slope3[50 * w + c] = 30.0; // top row near the right corner steep
+    }
+    // Goal far north-east: clamp is the top-right corner (0, 63); top row cols 58..=63
+    // steep, right column steep: nearest gentle ring cell is (0, 57).
+    assert_eq!(tile_goal(&t, (0, 199), &slope3, w, 15.0), (0, 57));
+    // Ring enumeration covers each border cell exactly once.
+    let mut seen = std::collections::HashSet::new();
+    for i in 0..t.ring_len() {
+        let c = t.ring_cell(i);
+        assert!(c.0 == 0 || c.1 == 0 || c.0 == 63 || c.1 == 63);
+        assert!(seen.insert(c));
+    }
+    assert_eq!(seen.len(), 4 * 63);
+}
+
+/// Minimum of D(t) + T(t) over every simple path in the window, by exhaustive search.
+#[allow(clippy::too_many_arguments)]
+fn brute(
+    cost: &[f32],
+    win: &Window,
+    goal: (usize, usize),
+    term: &dyn Fn((usize, usize)) -> Option<f64>,
+    cur: (usize, usize),
+    acc: f64,
+    visited: &mut Vec<(usize, usize)>,
+    best: &mut f64,
+) {
+    let w = win.world_w;
+    let t = if cur == goal {
+        Some(0.0)
+    } else if win.is_horizon(cur.0, cur.1) {
+        term(cur)
+    } else {
+        None
+    };
+    if let Some(t) = t {
+        *best = best.min(acc + t);
+    }
+    for (a, &(dr, dc)) in ACTIONS.iter().enumerate().skip(1) {
+        let (r, c) = (cur.0 as isize + dr as isize, cur.1 as isize + dc as isize);
+        if !win.contains(r, c) {
+            continue;
+        }
+        let n = (r as usize, c as usize);
+        if !cost[n.0 * w + n.1].is_finite() || visited.contains(&n) {
+            continue;
+        }
+        visited.push(n);
+        let step = STEP_WEIGHTS[a] as f64 * cost[cur.0 * w + cur.1] as f64;
+        brute(cost, win, goal, term, n, acc + step, visited, best);
+        visited.pop();
+    }
+}
+
+#[test]
+fn local_planner_is_optimal_on_small_windows() {
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    let (h, w) = (9, 9);
+    let mut checked = 0;
+    for trial in 0..150 {
+        let cost: Vec<f32> = (0..h * w)
+            .map(|_| {
+                if rng.random_bool(0.25) {
+                    f32::INFINITY
+                } else {
+                    rng.random_range(1.0f32..4.0)
+                }
+            })
+            .collect();
+        let mut cost = cost;
+        let center = (rng.random_range(0..h), rng.random_range(0..w));
+        cost[center.0 * w + center.1] = 1.5;
+        let win = Window { center, radius: 2, world_h: h, world_w: w };
+        let goal = (rng.random_range(0..h), rng.random_range(0..w));
+        let hv: Vec<f64> = (0..h * w).map(|_| rng.random_range(0.0..6.0)).collect();
+        let term = |c: (usize, usize)| Some(hv[c.0 * w + c.1]);
+        let plan = local::plan(&cost, &win, &STEP_WEIGHTS, goal, &term);
+        let mut best = f64::INFINITY;
+        brute(&cost, &win, goal, &term, center, 0.0, &mut vec![center], &mut best);
+        match plan {
+            None => assert!(best.is_infinite(), "trial {trial}: planner found nothing, brute {best}"),
+            Some(p) => {
+                assert!((p.objective - best).abs() < 1e-9, "trial {trial}: {} vs brute {best}", p.objective);
+                // The returned path is valid, safe, in the window, and costs what it claims.
+                assert_eq!(p.path[0], center);
+                let pc = svin_train::planner::path_cost(&cost, w, &p.path, &STEP_WEIGHTS);
+                assert!((pc - p.path_cost).abs() < 1e-9);
+                for &(r, c) in &p.path {
+                    assert!(cost[r * w + c].is_finite());
+                    assert!(win.contains(r as isize, c as isize));
+                }
+                let end = *p.path.last().unwrap();
+                let t = if end == goal { 0.0 } else { hv[end.0 * w + end.1] };
+                assert!((p.path_cost + t - p.objective).abs() < 1e-9);
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 100);
+}
+
+#[derive(Parser)]
+struct Cli {
+    #[command(flatten)]
+    args: sim::Args,
+}
+
+#[test]
+fn missing_and_corrupt_weights_name_the_file() {
+    let dir = std::env::temp_dir().join(format!("sim-weights-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let missing = dir.join("nope.svin");
+    let args = Cli::parse_from(["x", "--model", missing.to_str().unwrap()]).args;
+    let e = format!("{:#}", sim::cli_methods(&args).err().unwrap());
+    assert!(e.contains("nope.svin") && e.contains("not found"), "{e}");
+
+    let corrupt = dir.join("corrupt.svin");
+    let mut b = sim::synthetic_model(16, 8);
+    let n = b.len();
+    b[n / 2] ^= 0x55;
+    std::fs::write(&corrupt, &b).unwrap();
+    let args = Cli::parse_from(["x", "--model", corrupt.to_str().unwrap()]).args;
+    let e = format!("{:#}", sim::cli_methods(&args).err().unwrap());
+    assert!(e.contains("corrupt.svin") && e.contains("not a valid model file"), "{e}");
+
+    let good = dir.join("good.svin");
+    std::fs::write(&good, sim::synthetic_model(16, 8)).unwrap();
+    let args = Cli::parse_from(["x", "--model", good.to_str().unwrap(), "--weights", dir.to_str().unwrap()]).args;
+    let (methods, skipped) = sim::cli_methods(&args).unwrap();
+    let names: Vec<&str> = methods.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["svin_q16", "svin_f32", "hard_vi_q16", "straight_line"]);
+    assert!(skipped.contains_key("svin_float") && skipped.contains_key("vin_q16"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
