@@ -1,10 +1,20 @@
 //! Host replanning simulator and parity checker (see README).
 //!
-//! With no subcommand (or `sim`), runs the replanning simulator ([`firmware_sim::sim`]).
+//! `firmware-sim check` compares svin-core on this host with every golden
+//! file; `firmware-sim qemu` builds the Cortex-M4F firmware, runs it under
+//! QEMU and compares its digests with the host; `firmware-sim fixture` writes
+//! the self-made fixture used until shipped golden files exist. With no
+//! subcommand (or `sim`) it runs the replanning simulator ([`firmware_sim::sim`]).
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+mod check;
+#[path = "../../tests/common/mod.rs"]
+mod common;
+mod data;
+mod qemu;
 
 #[derive(Parser)]
 #[command(version, about = "Rover SVIN replanning simulator and parity checker")]
@@ -21,11 +31,20 @@ struct Cli {
 enum Command {
     /// The replanning simulator (also the default when no subcommand is given).
     Sim(firmware_sim::sim::Args),
+    /// Host parity check: svin-core (both backends) against every golden file.
+    Check(check::Args),
+    /// Build the Cortex-M4F firmware, run it under QEMU mps2-an386, compare.
+    Qemu(qemu::Args),
+    /// Write the self-made fixture models and golden files to a folder.
+    Fixture(data::FixtureArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Some(Command::Check(args)) => check::run(args),
+        Some(Command::Qemu(args)) => qemu::run(args),
+        Some(Command::Fixture(args)) => data::write_fixture(args),
         Some(Command::Sim(args)) => firmware_sim::sim::run(args),
         None => firmware_sim::sim::run(cli.sim),
     };
