@@ -40,6 +40,8 @@ fn setup(seed: u64, scenarios: usize) -> SimSetup {
             sensor_radius: 5,
             drive_steps: 3,
             max_steps_factor: 4.0,
+            stall_cells: 60,
+            revisit_penalty: 2.0,
             safe_slope_deg: 15.0,
             step_weights: STEP_WEIGHTS,
         },
@@ -60,9 +62,14 @@ fn no_hazard_entries_across_seeded_scenarios() {
         for r in row {
             assert_eq!(r.path.first(), Some(&scn.start));
             for p in r.path.windows(2) {
-                let d = (p[1].0 as isize - p[0].0 as isize, p[1].1 as isize - p[0].1 as isize);
+                let d = (
+                    p[1].0 as isize - p[0].0 as isize,
+                    p[1].1 as isize - p[0].1 as isize,
+                );
                 assert!(
-                    ACTIONS[1..].iter().any(|&(a, b)| (a as isize, b as isize) == d),
+                    ACTIONS[1..]
+                        .iter()
+                        .any(|&(a, b)| (a as isize, b as isize) == d),
                     "scenario {}: {:?} -> {:?} is not one move",
                     scn.index,
                     p[0],
@@ -83,12 +90,19 @@ fn no_hazard_entries_across_seeded_scenarios() {
             }
         }
     }
-    assert!(impassable_worlds >= 3, "the worlds must contain hazards for this test to mean anything");
+    assert!(
+        impassable_worlds >= 3,
+        "the worlds must contain hazards for this test to mean anything"
+    );
     for m in summary.methods.values() {
         assert_eq!(m.hazard_entries, 0);
     }
     // The loop must actually get somewhere on these small worlds.
-    assert!(summary.methods["svin_q16"].successes >= 3, "{}", sim::table(&summary));
+    assert!(
+        summary.methods["svin_q16"].successes >= 3,
+        "{}",
+        sim::table(&summary)
+    );
 }
 
 #[test]
@@ -124,7 +138,12 @@ fn tile_around_is_clamped_and_contains_rover() {
 fn tile_goal_projection() {
     let (h, w) = (200, 200);
     let flat = vec![0.0f32; h * w];
-    let t = Tile { row0: 50, col0: 60, h: 64, w: 64 };
+    let t = Tile {
+        row0: 50,
+        col0: 60,
+        h: 64,
+        w: 64,
+    };
     // Inside: the goal itself.
     assert_eq!(tile_goal(&t, (70, 90), &flat, w, 15.0), (20, 30));
     // Outside: coordinates clamped onto the tile (nearest tile cell to the goal).
@@ -140,7 +159,10 @@ fn tile_goal_projection() {
         if t.contains(g) {
             assert_eq!(t.world(l), g);
         } else {
-            assert!(l.0 == 0 || l.1 == 0 || l.0 == 63 || l.1 == 63, "{g:?} -> {l:?}");
+            assert!(
+                l.0 == 0 || l.1 == 0 || l.0 == 63 || l.1 == 63,
+                "{g:?} -> {l:?}"
+            );
         }
     }
     // A steep clamped cell moves along the ring to the nearest gentle one.
@@ -251,17 +273,38 @@ fn local_planner_is_optimal_on_small_windows() {
         let mut cost = cost;
         let center = (rng.random_range(0..h), rng.random_range(0..w));
         cost[center.0 * w + center.1] = 1.5;
-        let win = Window { center, radius: 2, world_h: h, world_w: w };
+        let win = Window {
+            center,
+            radius: 2,
+            world_h: h,
+            world_w: w,
+        };
         let goal = (rng.random_range(0..h), rng.random_range(0..w));
         let hv: Vec<f64> = (0..h * w).map(|_| rng.random_range(0.0..6.0)).collect();
         let term = |c: (usize, usize)| Some(hv[c.0 * w + c.1]);
-        let plan = local::plan(&cost, &win, &STEP_WEIGHTS, goal, &term);
+        let plan = local::plan(&cost, &win, &STEP_WEIGHTS, goal, &term, None);
         let mut best = f64::INFINITY;
-        brute(&cost, &win, goal, &term, center, 0.0, &mut vec![center], &mut best);
+        brute(
+            &cost,
+            &win,
+            goal,
+            &term,
+            center,
+            0.0,
+            &mut vec![center],
+            &mut best,
+        );
         match plan {
-            None => assert!(best.is_infinite(), "trial {trial}: planner found nothing, brute {best}"),
+            None => assert!(
+                best.is_infinite(),
+                "trial {trial}: planner found nothing, brute {best}"
+            ),
             Some(p) => {
-                assert!((p.objective - best).abs() < 1e-9, "trial {trial}: {} vs brute {best}", p.objective);
+                assert!(
+                    (p.objective - best).abs() < 1e-9,
+                    "trial {trial}: {} vs brute {best}",
+                    p.objective
+                );
                 // The returned path is valid, safe, in the window, and costs what it claims.
                 assert_eq!(p.path[0], center);
                 let pc = svin_train::planner::path_cost(&cost, w, &p.path, &STEP_WEIGHTS);
@@ -271,7 +314,11 @@ fn local_planner_is_optimal_on_small_windows() {
                     assert!(win.contains(r as isize, c as isize));
                 }
                 let end = *p.path.last().unwrap();
-                let t = if end == goal { 0.0 } else { hv[end.0 * w + end.1] };
+                let t = if end == goal {
+                    0.0
+                } else {
+                    hv[end.0 * w + end.1]
+                };
                 assert!((p.path_cost + t - p.objective).abs() < 1e-9);
                 checked += 1;
             }
@@ -302,14 +349,27 @@ fn missing_and_corrupt_weights_name_the_file() {
     std::fs::write(&corrupt, &b).unwrap();
     let args = Cli::parse_from(["x", "--model", corrupt.to_str().unwrap()]).args;
     let e = format!("{:#}", sim::cli_methods(&args).err().unwrap());
-    assert!(e.contains("corrupt.svin") && e.contains("not a valid model file"), "{e}");
+    assert!(
+        e.contains("corrupt.svin") && e.contains("not a valid model file"),
+        "{e}"
+    );
 
     let good = dir.join("good.svin");
     std::fs::write(&good, sim::synthetic_model(16, 8)).unwrap();
-    let args = Cli::parse_from(["x", "--model", good.to_str().unwrap(), "--weights", dir.to_str().unwrap()]).args;
+    let args = Cli::parse_from([
+        "x",
+        "--model",
+        good.to_str().unwrap(),
+        "--weights",
+        dir.to_str().unwrap(),
+    ])
+    .args;
     let (methods, skipped) = sim::cli_methods(&args).unwrap();
     let names: Vec<&str> = methods.iter().map(|m| m.name.as_str()).collect();
-    assert_eq!(names, ["svin_q16", "svin_f32", "hard_vi_q16", "straight_line"]);
+    assert_eq!(
+        names,
+        ["svin_q16", "svin_f32", "hard_vi_q16", "straight_line"]
+    );
     assert!(skipped.contains_key("svin_float") && skipped.contains_key("vin_q16"));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -92,7 +92,11 @@ impl Source {
     pub fn float(m: FloatModel, name: &str) -> Result<Source> {
         check_channels(&m.map_channels, name)?;
         if m.grid_height > MAX_TILE || m.grid_width > MAX_TILE {
-            bail!("{name}: tile {}x{} larger than {MAX_TILE}x{MAX_TILE}", m.grid_height, m.grid_width);
+            bail!(
+                "{name}: tile {}x{} larger than {MAX_TILE}x{MAX_TILE}",
+                m.grid_height,
+                m.grid_width
+            );
         }
         Ok(Source::Float(Box::new(m)))
     }
@@ -126,8 +130,8 @@ impl Source {
 /// net, value iteration by max instead of softmax expectation.
 pub fn with_hard_update(bytes: &[u8], name: &str) -> Result<Vec<u8>> {
     let body = &bytes[..bytes.len().saturating_sub(4)];
-    let mut file: ModelFile = postcard::from_bytes(body)
-        .map_err(|e| anyhow::anyhow!("{name}: cannot decode: {e}"))?;
+    let mut file: ModelFile =
+        postcard::from_bytes(body).map_err(|e| anyhow::anyhow!("{name}: cannot decode: {e}"))?;
     file.config.update = UpdateRule::Hard;
     postcard::to_allocvec_crc32(&file, MODEL_CRC.digest())
         .with_context(|| format!("{name}: re-encoding with the hard update"))

@@ -43,7 +43,7 @@ pub struct LocalPlan {
     pub path: Vec<(usize, usize)>,
     /// `D(t) + T(t)` of the chosen terminal.
     pub objective: f64,
-    /// True cost of `path` (`D(t)`).
+    /// Planning cost of `path` (`D(t)`: true cost, plus revisit penalties if any).
     pub path_cost: f64,
     /// Whether the terminal is the goal.
     pub reaches_goal: bool,
@@ -84,16 +84,32 @@ impl Window {
     }
 }
 
+/// Revisit penalty: entering world cell `v` costs `per_visit * visits[v]` on top of its
+/// true move cost (`visits` is `row * world_w + col`). The loop passes the rover's own visit
+/// counts so that, when the guidance changes from one replan to the next (each replan sees a
+/// new tile and tile goal), the rover does not oscillate between two choices forever: every
+/// return to ground already driven gets dearer. Driven costs are always measured on the true
+/// cost alone.
+#[derive(Debug, Clone, Copy)]
+pub struct Revisit<'a> {
+    /// Visits per world cell.
+    pub visits: &'a [u16],
+    /// Cost units per earlier visit.
+    pub per_visit: f64,
+}
+
 /// Plans over `window` on the true `cost` (`row * world_w + col`, infinite = impassable).
 /// `terminal(cell)` gives `T` of a horizon cell (`None` = not a terminal). Returns `None`
 /// when no terminal is reachable (the rover is walled in inside its window) or the rover's
-/// own cell is impassable.
+/// own cell is impassable. With `revisit = None` the result is the exact optimum of
+/// `D(t) + T(t)`.
 pub fn plan(
     cost: &[f32],
     window: &Window,
     step_weights: &[f32; 9],
     goal: (usize, usize),
     terminal: &dyn Fn((usize, usize)) -> Option<f64>,
+    revisit: Option<Revisit<'_>>,
 ) -> Option<LocalPlan> {
     let (wh, ww) = (window.world_h, window.world_w);
     assert_eq!(cost.len(), wh * ww, "cost map size");
@@ -107,7 +123,10 @@ pub fn plan(
         window.center.0.saturating_sub(r),
         window.center.1.saturating_sub(r),
     );
-    let (br1, bc1) = ((window.center.0 + r).min(wh - 1), (window.center.1 + r).min(ww - 1));
+    let (br1, bc1) = (
+        (window.center.0 + r).min(wh - 1),
+        (window.center.1 + r).min(ww - 1),
+    );
     let bw = bc1 - bc0 + 1;
     let bh = br1 - br0 + 1;
     let idx = |row: usize, col: usize| (row - br0) * bw + (col - bc0);
@@ -115,7 +134,10 @@ pub fn plan(
     let mut prev = vec![usize::MAX; bh * bw];
     let mut heap = BinaryHeap::new();
     dist[idx(window.center.0, window.center.1)] = 0.0;
-    heap.push(Entry { cost: 0.0, cell: s0 });
+    heap.push(Entry {
+        cost: 0.0,
+        cell: s0,
+    });
     while let Some(Entry { cost: d, cell }) = heap.pop() {
         let (ur, uc) = (cell / ww, cell % ww);
         if d > dist[idx(ur, uc)] {
@@ -131,7 +153,10 @@ pub fn plan(
             if !cost[vr * ww + vc].is_finite() {
                 continue;
             }
-            let nd = d + step_weights[a] as f64 * cu;
+            let mut nd = d + step_weights[a] as f64 * cu;
+            if let Some(rv) = &revisit {
+                nd += rv.per_visit * rv.visits[vr * ww + vc] as f64;
+            }
             let vi = idx(vr, vc);
             if nd < dist[vi] {
                 dist[vi] = nd;

@@ -23,8 +23,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use svin_core::model::{
-    Activation, ActionModel, LayerSpec, MapChannel, ModelConfig, ModelFile, UpdateRule,
-    MODEL_CRC, MODEL_FORMAT_VERSION, MODEL_MAGIC,
+    ActionModel, Activation, LayerSpec, MapChannel, ModelConfig, ModelFile, UpdateRule, MODEL_CRC,
+    MODEL_FORMAT_VERSION, MODEL_MAGIC,
 };
 use traverse::{Calibration, Guide, LoopConfig, TraverseResult};
 use world::Scenario;
@@ -78,6 +78,12 @@ pub struct Args {
     /// Cells driven per replan.
     #[arg(long, default_value_t = 4)]
     pub drive_steps: usize,
+    /// Give up after this many cells driven without getting closer to the goal.
+    #[arg(long, default_value_t = 150)]
+    pub stall_cells: usize,
+    /// Local-planner cost added per earlier visit of a cell (cost units; 0 = off).
+    #[arg(long, default_value_t = 2.0)]
+    pub revisit_penalty: f64,
     /// Largest orbital slope a tile goal may have (degrees).
     #[arg(long, default_value_t = 15.0)]
     pub safe_slope: f32,
@@ -160,7 +166,7 @@ pub struct MethodSummary {
 pub struct RunSummary {
     /// Reached the goal.
     pub success: bool,
-    /// "goal", "step limit" or "walled in".
+    /// "goal", "step limit", "stalled" or "walled in".
     pub end: String,
     /// True cost driven.
     pub cost: f64,
@@ -230,7 +236,15 @@ pub fn simulate(setup: &SimSetup) -> Result<(Summary, Vec<Scenario>, Vec<Vec<Tra
     let cfg = &setup.loop_cfg;
     let scenarios: Vec<Scenario> = (0..setup.scenarios)
         .into_par_iter()
-        .map(|i| world::make_scenario(setup.seed, i, setup.size, setup.min_dist_fraction, &cfg.step_weights))
+        .map(|i| {
+            world::make_scenario(
+                setup.seed,
+                i,
+                setup.size,
+                setup.min_dist_fraction,
+                &cfg.step_weights,
+            )
+        })
         .collect();
     let calib: Vec<Option<Calibration>> = setup
         .methods
@@ -249,8 +263,10 @@ pub fn simulate(setup: &SimSetup) -> Result<(Summary, Vec<Scenario>, Vec<Vec<Tra
     let bar = if setup.progress {
         let b = ProgressBar::new(jobs.len() as u64);
         b.set_style(
-            ProgressStyle::with_template("{spinner} traverses {bar:30} {pos}/{len} [{elapsed} < {eta}] {msg}")
-                .expect("valid template"),
+            ProgressStyle::with_template(
+                "{spinner} traverses {bar:30} {pos}/{len} [{elapsed} < {eta}] {msg}",
+            )
+            .expect("valid template"),
         );
         b
     } else {
@@ -366,7 +382,10 @@ pub fn simulate(setup: &SimSetup) -> Result<(Summary, Vec<Scenario>, Vec<Vec<Tra
             },
         );
     }
-    let first = setup.methods.iter().find_map(|m| m.source.as_ref().map(|s| s.info()));
+    let first = setup
+        .methods
+        .iter()
+        .find_map(|m| m.source.as_ref().map(|s| s.info()));
     let summary = Summary {
         seed: setup.seed,
         scenarios: setup.scenarios,
@@ -388,7 +407,15 @@ pub fn simulate(setup: &SimSetup) -> Result<(Summary, Vec<Scenario>, Vec<Vec<Tra
 pub fn table(s: &Summary) -> String {
     let mut out = format!(
         "{:<14} {:>8} {:>10} {:>8} {:>11} {:>12} {:>10} {:>9} {:>8}\n",
-        "method", "success", "cost ratio", "replans", "ms/replan", "cycle ms", "iters", "cell upd", "hazards"
+        "method",
+        "success",
+        "cost ratio",
+        "replans",
+        "ms/replan",
+        "cycle ms",
+        "iters",
+        "cell upd",
+        "hazards"
     );
     for name in &s.method_order {
         let m = &s.methods[name];
@@ -446,7 +473,10 @@ pub fn synthetic_model(grid: u16, k: u16) -> Vec<u8> {
 fn read_model(path: &Path, what: &str) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| {
         if e.kind() == std::io::ErrorKind::NotFound {
-            anyhow::anyhow!("{}: file not found ({what}; pass its path with the matching --*model flag)", path.display())
+            anyhow::anyhow!(
+                "{}: file not found ({what}; pass its path with the matching --*model flag)",
+                path.display()
+            )
         } else {
             anyhow::anyhow!("{}: cannot read: {e}", path.display())
         }
@@ -474,7 +504,10 @@ fn weights_dir(args: &Args) -> PathBuf {
 /// found, else `hard_vi_q16`. Returns the skipped ones with the reason.
 pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, String>)> {
     let dir = weights_dir(args);
-    let model_path = args.model.clone().unwrap_or_else(|| dir.join("terrain_svin.svin"));
+    let model_path = args
+        .model
+        .clone()
+        .unwrap_or_else(|| dir.join("terrain_svin.svin"));
     let mname = model_path.display().to_string();
     let bytes = read_model(&model_path, "the shipped terrain SVIN model")?;
     let mut methods = vec![
@@ -505,10 +538,16 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
     } else {
         skipped.insert(
             "svin_float".into(),
-            format!("{}: not found (pass --float-model FILE)", float_path.display()),
+            format!(
+                "{}: not found (pass --float-model FILE)",
+                float_path.display()
+            ),
         );
     }
-    let vin_path = args.vin_model.clone().unwrap_or_else(|| dir.join("terrain_vin.svin"));
+    let vin_path = args
+        .vin_model
+        .clone()
+        .unwrap_or_else(|| dir.join("terrain_vin.svin"));
     if args.vin_model.is_some() || vin_path.exists() {
         let vname = vin_path.display().to_string();
         let b = read_model(&vin_path, "a terrain VIN model")?;
@@ -520,18 +559,24 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
     } else {
         skipped.insert(
             "vin_q16".into(),
-            format!("{}: not found (no terrain VIN shipped); hard_vi_q16 stands in", vin_path.display()),
+            format!(
+                "{}: not found (no terrain VIN shipped); hard_vi_q16 stands in",
+                vin_path.display()
+            ),
         );
         let hard = backend::with_hard_update(&bytes, &mname)?;
         methods.push(MethodSpec {
             name: "hard_vi_q16".into(),
-            description: format!("ablation: reward net of {mname} with the hard (VIN) update, Q16.16"),
+            description: format!(
+                "ablation: reward net of {mname} with the hard (VIN) update, Q16.16"
+            ),
             source: Some(Source::core(hard, Arith::Q16, &mname)?),
         });
     }
     methods.push(MethodSpec {
         name: "straight_line".into(),
-        description: "local planner alone, octile straight-line distance to the goal at the horizon".into(),
+        description:
+            "local planner alone, octile straight-line distance to the goal at the horizon".into(),
         source: None,
     });
     if let Some(want) = &args.methods {
@@ -550,7 +595,9 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
 pub fn run(args: Args) -> Result<bool> {
     if let Some(t) = args.threads {
         // Ignore "already initialised" (only possible when embedded).
-        let _ = rayon::ThreadPoolBuilder::new().num_threads(t).build_global();
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global();
     }
     let (methods, skipped) = cli_methods(&args)?;
     if methods.is_empty() {
@@ -566,6 +613,8 @@ pub fn run(args: Args) -> Result<bool> {
             sensor_radius: args.sensor_radius,
             drive_steps: args.drive_steps,
             max_steps_factor: 4.0,
+            stall_cells: args.stall_cells,
+            revisit_penalty: args.revisit_penalty,
             safe_slope_deg: args.safe_slope,
             step_weights: STEP_WEIGHTS,
         },
@@ -575,9 +624,18 @@ pub fn run(args: Args) -> Result<bool> {
     if setup.scenarios == 0 {
         bail!("--scenarios must be at least 1");
     }
-    if let Some(info) = setup.methods.iter().find_map(|m| m.source.as_ref().map(|s| s.info())) {
+    if let Some(info) = setup
+        .methods
+        .iter()
+        .find_map(|m| m.source.as_ref().map(|s| s.info()))
+    {
         if args.size < info.grid.0.max(info.grid.1) {
-            bail!("--size {} is smaller than the model's {}x{} tile", args.size, info.grid.0, info.grid.1);
+            bail!(
+                "--size {} is smaller than the model's {}x{} tile",
+                args.size,
+                info.grid.0,
+                info.grid.1
+            );
         }
     }
     if !args.quiet && !args.json {
@@ -596,12 +654,16 @@ pub fn run(args: Args) -> Result<bool> {
     let (mut summary, _, _) = simulate(&setup)?;
     summary.skipped = skipped;
     let json = serde_json::to_string_pretty(&summary).context("encoding the summary")?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let summary_path = args.out.join("summary.json");
     svin_train::io::atomic_write_bytes(&summary_path, json.as_bytes())?;
     let hazards: usize = summary.methods.values().map(|m| m.hazard_entries).sum();
     if args.json {
-        println!("{}", serde_json::to_string(&summary).context("encoding the summary")?);
+        println!(
+            "{}",
+            serde_json::to_string(&summary).context("encoding the summary")?
+        );
     } else {
         print!("{}", table(&summary));
         println!(
@@ -619,7 +681,9 @@ pub fn run(args: Args) -> Result<bool> {
             println!(
                 "pictures: {}/scenario*_<method>.png (e.g. {})",
                 args.out.display(),
-                args.out.join("scenario00_svin_q16.png").display()
+                args.out
+                    .join(format!("scenario00_{}.png", summary.method_order[0]))
+                    .display()
             );
         }
     }

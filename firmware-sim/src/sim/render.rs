@@ -40,7 +40,11 @@ const VIRIDIS: [(u8, u8, u8); 9] = [
 ];
 
 fn viridis(t: f32) -> (u8, u8, u8) {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let x = t * 8.0;
     let i = (x.floor() as usize).min(7);
     let f = x - i as f32;
@@ -98,7 +102,9 @@ pub fn render_traverse(
     if let Some((tile, v, _)) = tile_info {
         let (lo, hi) = v
             .iter()
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
         let span = if hi > lo { hi - lo } else { 1.0 };
         let ts = PANEL as f32 / tile.h.max(tile.w) as f32;
         for py in 0..PANEL {
@@ -148,7 +154,8 @@ pub fn render_traverse(
         ))
         .map_err(e)?;
         let text = |size: f64| TextStyle::from((FONT, size).into_font()).color(&BLACK);
-        root.draw_text(title, &text(18.0), (MARGIN as i32, 8)).map_err(e)?;
+        root.draw_text(title, &text(18.0), (MARGIN as i32, 8))
+            .map_err(e)?;
         root.draw_text(
             &format!("{h}x{w} world: orbital image, hidden impassable cells in red"),
             &text(14.0),
@@ -164,19 +171,36 @@ pub fn render_traverse(
         // Legend.
         let ly = (TOP + PANEL + 12) as i32;
         let mut lx = MARGIN as i32;
-        for (c, label) in [(DRIVEN, "driven"), (EXPERT, "expert (optimal, true cost)"), (TILE, "last tile")] {
-            root.draw(&PathElement::new(vec![(lx, ly + 7), (lx + 24, ly + 7)], c.stroke_width(3)))
+        for (c, label) in [
+            (DRIVEN, "driven"),
+            (EXPERT, "expert (optimal, true cost)"),
+            (TILE, "last tile"),
+        ] {
+            root.draw(&PathElement::new(
+                vec![(lx, ly + 7), (lx + 24, ly + 7)],
+                c.stroke_width(3),
+            ))
+            .map_err(e)?;
+            root.draw_text(label, &text(13.0), (lx + 30, ly))
                 .map_err(e)?;
-            root.draw_text(label, &text(13.0), (lx + 30, ly)).map_err(e)?;
             lx += 60 + 7 * label.len() as i32;
         }
-        root.draw(&Circle::new((lx + 6, ly + 7), 5, RGBColor(40, 220, 40).filled()))
+        root.draw(&Circle::new(
+            (lx + 6, ly + 7),
+            5,
+            RGBColor(40, 220, 40).filled(),
+        ))
+        .map_err(e)?;
+        root.draw_text("start", &text(13.0), (lx + 16, ly))
             .map_err(e)?;
-        root.draw_text("start", &text(13.0), (lx + 16, ly)).map_err(e)?;
         lx += 70;
-        root.draw(&Rectangle::new([(lx, ly + 2), (lx + 10, ly + 12)], RGBColor(255, 230, 0).filled()))
+        root.draw(&Rectangle::new(
+            [(lx, ly + 2), (lx + 10, ly + 12)],
+            RGBColor(255, 230, 0).filled(),
+        ))
+        .map_err(e)?;
+        root.draw_text("goal / tile goal", &text(13.0), (lx + 16, ly))
             .map_err(e)?;
-        root.draw_text("goal / tile goal", &text(13.0), (lx + 16, ly)).map_err(e)?;
         root.present().map_err(e)?;
     }
     svin_train::io::atomic_write(out, |wr| {
@@ -210,7 +234,10 @@ fn draw_tile_overlay<DB: DrawingBackend>(
             if tile.contains(p) {
                 run.push(to(tile.local(p)));
             } else if !run.is_empty() {
-                root.draw(&PathElement::new(std::mem::take(&mut run), color.stroke_width(width)))?;
+                root.draw(&PathElement::new(
+                    std::mem::take(&mut run),
+                    color.stroke_width(width),
+                ))?;
             }
         }
         if !run.is_empty() {

@@ -35,7 +35,13 @@ pub struct Tile {
 impl Tile {
     /// The `h` x `w` tile centred on `rover` (cell (h/2, w/2) of the tile), clamped inside a
     /// `world_h` x `world_w` world. Panics if the tile is larger than the world.
-    pub fn around(rover: (usize, usize), h: usize, w: usize, world_h: usize, world_w: usize) -> Tile {
+    pub fn around(
+        rover: (usize, usize),
+        h: usize,
+        w: usize,
+        world_h: usize,
+        world_w: usize,
+    ) -> Tile {
         assert!(h <= world_h && w <= world_w, "tile larger than the world");
         let row0 = rover.0.saturating_sub(h / 2).min(world_h - h);
         let col0 = rover.1.saturating_sub(w / 2).min(world_w - w);

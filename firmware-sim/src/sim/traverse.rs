@@ -39,6 +39,11 @@ pub struct LoopConfig {
     pub drive_steps: usize,
     /// Give up after `max_steps_factor * (expert path cells)` driven cells.
     pub max_steps_factor: f64,
+    /// Give up ("stalled") after this many driven cells without getting closer (octile
+    /// distance) to the goal than ever before: a rover circling in a dead end.
+    pub stall_cells: usize,
+    /// Revisit penalty per earlier visit (cost units), see [`local::Revisit`].
+    pub revisit_penalty: f64,
     /// Tile goal: largest orbital slope that looks passable (degrees).
     pub safe_slope_deg: f32,
     /// Step weights l_a of the true-cost model.
@@ -65,7 +70,7 @@ pub struct TraverseResult {
     pub path: Vec<(usize, usize)>,
     /// Reached the goal.
     pub success: bool,
-    /// Why it stopped: "goal", "step limit" or "walled in".
+    /// Why it stopped: "goal", "step limit", "stalled" or "walled in".
     pub end: &'static str,
     /// True cost of `path`.
     pub cost: f64,
@@ -134,9 +139,21 @@ pub fn run(
         last_tile: None,
     };
     let mut v = Vec::new();
+    let mut visits = vec![0u16; wh * ww];
+    visits[rover.0 * ww + rover.1] = 1;
+    let mut best_dist = octile(rover, scn.goal);
+    let mut since_best = 0usize;
     while rover != scn.goal && path.len() - 1 < max_steps {
+        if since_best > cfg.stall_cells {
+            r.end = "stalled";
+            break;
+        }
         let t0 = Instant::now();
         r.replans += 1;
+        let revisit = (cfg.revisit_penalty > 0.0).then_some(local::Revisit {
+            visits: &visits,
+            per_visit: cfg.revisit_penalty,
+        });
         let window = Window {
             center: rover,
             radius: cfg.sensor_radius,
@@ -161,14 +178,28 @@ pub fn run(
                     let (lr, lc) = tile.local(c);
                     Some((scale * (vg - vref[lr * gw + lc] as f64)).max(0.0))
                 };
-                let p = local::plan(&world.cost, &window, &cfg.step_weights, scn.goal, &terminal);
+                let p = local::plan(
+                    &world.cost,
+                    &window,
+                    &cfg.step_weights,
+                    scn.goal,
+                    &terminal,
+                    revisit,
+                );
                 r.last_tile = Some((tile, v.clone(), tg));
                 p
             }
             _ => {
                 let goal = scn.goal;
                 let terminal = move |c: (usize, usize)| Some(octile(c, goal));
-                local::plan(&world.cost, &window, &cfg.step_weights, scn.goal, &terminal)
+                local::plan(
+                    &world.cost,
+                    &window,
+                    &cfg.step_weights,
+                    scn.goal,
+                    &terminal,
+                    revisit,
+                )
             }
         };
         r.cycle_seconds += t0.elapsed().as_secs_f64();
@@ -182,6 +213,15 @@ pub fn run(
             }
             rover = cell;
             path.push(cell);
+            let vc = &mut visits[cell.0 * ww + cell.1];
+            *vc = vc.saturating_add(1);
+            let d = octile(rover, scn.goal);
+            if d < best_dist {
+                best_dist = d;
+                since_best = 0;
+            } else {
+                since_best += 1;
+            }
             if cell == scn.goal {
                 break;
             }
@@ -227,13 +267,20 @@ pub fn calibrate(source: &Source, cfg: &LoopConfig, planner: &mut Planner) -> Re
             w: gw,
         };
         let cost: Vec<f32> = (0..gh)
-            .flat_map(|r| world.cost[(tile.row0 + r) * size + tile.col0..][..gw].iter().copied())
+            .flat_map(|r| {
+                world.cost[(tile.row0 + r) * size + tile.col0..][..gw]
+                    .iter()
+                    .copied()
+            })
             .collect();
         // A passable goal: interior for the first tile, on the ring for the others.
         let mut goal = None;
         for _ in 0..1000 {
             let g = if i == 0 {
-                (rng.random_range(gh / 4..3 * gh / 4), rng.random_range(gw / 4..3 * gw / 4))
+                (
+                    rng.random_range(gh / 4..3 * gh / 4),
+                    rng.random_range(gw / 4..3 * gw / 4),
+                )
             } else {
                 tile.ring_cell(rng.random_range(0..tile.ring_len()))
             };
