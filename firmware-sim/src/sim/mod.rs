@@ -42,7 +42,7 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
     /// Scenarios (seeded worlds), each driven by every method.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = 3)]
     pub scenarios: usize,
     /// Batch seed; scenario i is the same for any batch size.
     #[arg(long, default_value_t = DEFAULT_SEED)]
@@ -76,7 +76,7 @@ pub struct Args {
     #[arg(long, default_value_t = 10)]
     pub sensor_radius: usize,
     /// Cells driven per replan.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = 5)]
     pub drive_steps: usize,
     /// Give up after this many cells driven without getting closer to the goal.
     #[arg(long, default_value_t = 150)]
