@@ -162,12 +162,13 @@ pub fn render_traverse(
             (x1 as i32, (TOP - 20) as i32),
         )
         .map_err(e)?;
-        root.draw_text(
-            "last tile: value map V (dark = truly impassable)",
-            &text(14.0),
-            (x2 as i32, (TOP - 20) as i32),
-        )
-        .map_err(e)?;
+        let right = if tile_info.is_some() {
+            "last tile: value map V (dark = truly impassable)"
+        } else {
+            "no value map: straight-line heuristic at the horizon"
+        };
+        root.draw_text(right, &text(14.0), (x2 as i32, (TOP - 20) as i32))
+            .map_err(e)?;
         // Legend.
         let ly = (TOP + PANEL + 12) as i32;
         let mut lx = MARGIN as i32;
