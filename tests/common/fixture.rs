@@ -17,8 +17,8 @@ use std::path::Path;
 
 use svin_core::golden::{self, Backend, GoldenCase, GoldenFile, PlanOutputs};
 use svin_core::model::{
-    ActionModel, Activation, LayerSpec, MapChannel, ModelConfig, ModelFile, UpdateRule,
-    MODEL_CRC, MODEL_FORMAT_VERSION, MODEL_MAGIC,
+    ActionModel, Activation, LayerSpec, MapChannel, ModelConfig, ModelFile, UpdateRule, MODEL_CRC,
+    MODEL_FORMAT_VERSION, MODEL_MAGIC,
 };
 
 /// Seed of every fixture (same seed, same bytes).
@@ -83,9 +83,45 @@ fn layer(rng: &mut Rng, cin: u8, cout: u8, kernel: u8, activation: Activation) -
         out_channels: cout,
         kernel,
         activation,
-        weights: (0..n).map(|_| (rng.below(255) as i32 - 127) as i8 as u8).collect(),
+        weights: (0..n)
+            .map(|_| (rng.below(255) as i32 - 127) as i8 as u8)
+            .collect(),
         scales: (0..cout).map(|_| 0.002 + 0.01 * rng.unit()).collect(),
         biases: (0..cout).map(|_| rng.unit() - 0.6).collect(),
+    }
+}
+
+/// Makes a random net seek the goal, so rollouts reach it: the first layer
+/// sees the goal layer (input channel `in - 1`) with +127 at its centre tap
+/// and obstacles with non-positive weights, later layers have non-negative
+/// weights, and the last layer's bias is a step cost in [-0.5, -0.1).
+fn goal_seeking(rng: &mut Rng, layers: &mut [OwnedLayer], obstacle_channel: Option<usize>) {
+    let n = layers.len();
+    for (li, l) in layers.iter_mut().enumerate() {
+        let (cin, k) = (usize::from(l.in_channels), usize::from(l.kernel));
+        for (i, w) in l.weights.iter_mut().enumerate() {
+            let ci = (i / (k * k)) % cin;
+            let tap = i % (k * k);
+            let v = *w as i8;
+            *w = if li == 0 && ci == cin - 1 {
+                if tap == k * k / 2 {
+                    127
+                } else {
+                    v.unsigned_abs().min(127) as u8 / 4
+                }
+            } else if li == 0 && Some(ci) == obstacle_channel {
+                (-(v.unsigned_abs().min(127) as i8)) as u8
+            } else if li > 0 {
+                v.unsigned_abs().min(127)
+            } else {
+                *w
+            };
+        }
+        if li + 1 == n {
+            for b in &mut l.biases {
+                *b = -(0.1 + 0.4 * rng.unit());
+            }
+        }
     }
 }
 
@@ -115,11 +151,13 @@ fn maps(rng: &mut Rng, channels: &[MapChannel], h: u16, w: u16, scale: f32) -> V
     let mut out = Vec::with_capacity(channels.len() * cells);
     for ch in channels {
         for _ in 0..cells {
-            out.push(match ch {
-                MapChannel::Obstacle => f32::from(u8::from(rng.unit() < 0.2)),
-                MapChannel::OrbitalImage => rng.unit(),
-                MapChannel::Elevation => (rng.unit() - 0.5) * 4.0,
-            } * scale);
+            out.push(
+                match ch {
+                    MapChannel::Obstacle => f32::from(u8::from(rng.unit() < 0.2)),
+                    MapChannel::OrbitalImage => rng.unit(),
+                    MapChannel::Elevation => (rng.unit() - 0.5) * 4.0,
+                } * scale,
+            );
         }
     }
     out
@@ -149,8 +187,19 @@ fn inputs(rng: &mut Rng, channels: &[MapChannel], h: u16, w: u16) -> Vec<CaseInp
 
 /// The fixture models: a soft SVIN with a 3x3 + 1x1 net and two map layers,
 /// and a hard VIN with a 5x5 + 1x1 net, on non-square grids (so H/W mix-ups
-/// show).
+/// show); and a 64x64 soft SVIN with the terrain net's layer shapes.
 pub fn models() -> Vec<FixtureModel> {
+    fixture_models(false)
+}
+
+/// [`models`] plus the 64x64 terrain-shaped model (slow under emulation:
+/// written to disk for the firmware and for the PowerPC run, not rebuilt
+/// in-process by the tests).
+pub fn all_models() -> Vec<FixtureModel> {
+    fixture_models(true)
+}
+
+fn fixture_models(with_terrain: bool) -> Vec<FixtureModel> {
     let mut rng = Rng::new(SEED);
     let diag = core::f32::consts::SQRT_2;
     let soft_channels = [MapChannel::Obstacle, MapChannel::Elevation];
@@ -166,10 +215,11 @@ pub fn models() -> Vec<FixtureModel> {
             update: UpdateRule::Soft,
             action_model: ActionModel::KingWithStay,
         };
-        let layers = [
+        let mut layers = [
             layer(&mut rng, 3, 4, 3, Activation::Relu),
             layer(&mut rng, 4, 1, 1, Activation::Identity),
         ];
+        goal_seeking(&mut rng, &mut layers, Some(0));
         FixtureModel {
             name: "fixture-soft",
             file: encode_model(config, &layers),
@@ -189,17 +239,60 @@ pub fn models() -> Vec<FixtureModel> {
             update: UpdateRule::Hard,
             action_model: ActionModel::KingWithStay,
         };
-        let layers = [
+        let mut layers = [
             layer(&mut rng, 2, 3, 5, Activation::Relu),
             layer(&mut rng, 3, 1, 1, Activation::Identity),
         ];
+        goal_seeking(&mut rng, &mut layers, Some(0));
         FixtureModel {
             name: "fixture-hard",
             file: encode_model(config, &layers),
             inputs: inputs(&mut rng, &hard_channels, 9, 14),
         }
     };
-    vec![soft, hard]
+    // The layout of the shipped terrain net (svin_core::TERRAIN_LINES) on a
+    // 64x64 grid with k = 150: representative flash, RAM, stack and cost
+    // figures before the trained model ships. Weight scales shrink with
+    // fan-in so the reward stays in a realistic range.
+    let terrain_channels = [MapChannel::OrbitalImage, MapChannel::Elevation];
+    let terrain = {
+        let config = ModelConfig {
+            grid_height: 64,
+            grid_width: 64,
+            map_channels: terrain_channels.iter().copied().collect(),
+            gamma: 0.99,
+            iterations: 150,
+            beta: 1.0,
+            step_weights: [1.0, 1.0, diag, 1.0, diag, 1.0, diag, 1.0, diag],
+            update: UpdateRule::Soft,
+            action_model: ActionModel::KingWithStay,
+        };
+        let mut layers = [
+            layer(&mut rng, 3, 16, 5, Activation::Relu),
+            layer(&mut rng, 16, 16, 3, Activation::Relu),
+            layer(&mut rng, 16, 8, 3, Activation::Relu),
+            layer(&mut rng, 8, 1, 1, Activation::Identity),
+        ];
+        goal_seeking(&mut rng, &mut layers, None);
+        for l in &mut layers {
+            let fan_in = f32::from(l.in_channels) * f32::from(l.kernel) * f32::from(l.kernel);
+            for s in &mut l.scales {
+                *s = (0.5 + rng.unit()) / (127.0 * fan_in.sqrt());
+            }
+        }
+        let mut inputs = inputs(&mut rng, &terrain_channels, 64, 64);
+        inputs.truncate(1);
+        FixtureModel {
+            name: "fixture-terrain64",
+            file: encode_model(config, &layers),
+            inputs,
+        }
+    };
+    if with_terrain {
+        vec![soft, hard, terrain]
+    } else {
+        vec![soft, hard]
+    }
 }
 
 /// Owned outputs of one run, in golden byte layout.
@@ -223,8 +316,12 @@ pub fn to_owned_outputs(out: &impl PlanOutputs) -> OwnedOutputs {
         path.extend_from_slice(&c.to_le_bytes());
     }
     OwnedOutputs {
-        reward: (0..cells).flat_map(|i| out.reward_bits(i).to_le_bytes()).collect(),
-        value: (0..cells).flat_map(|i| out.value_bits(i).to_le_bytes()).collect(),
+        reward: (0..cells)
+            .flat_map(|i| out.reward_bits(i).to_le_bytes())
+            .collect(),
+        value: (0..cells)
+            .flat_map(|i| out.value_bits(i).to_le_bytes())
+            .collect(),
         policy: (0..cells).map(|i| out.action(i)).collect(),
         path,
         outcome: out.outcome(),
@@ -234,7 +331,10 @@ pub fn to_owned_outputs(out: &impl PlanOutputs) -> OwnedOutputs {
 
 /// Little-endian f32 bytes of a map.
 pub fn le_f32(values: &[f32]) -> Vec<u8> {
-    values.iter().flat_map(|v| v.to_bits().to_le_bytes()).collect()
+    values
+        .iter()
+        .flat_map(|v| v.to_bits().to_le_bytes())
+        .collect()
 }
 
 /// Encodes a golden file from inputs and the outputs of each (input, backend).
@@ -320,9 +420,9 @@ pub fn golden_for(m: &FixtureModel) -> Vec<u8> {
     encode_golden(m.name, &m.file, &cases, map_channels)
 }
 
-/// The fixture as in-memory entries.
-pub fn entries() -> Vec<super::host::Entry> {
-    models()
+/// Builds the entries of `models` (runs the host planner on every case).
+pub fn build_entries(models: Vec<FixtureModel>) -> Vec<super::host::Entry> {
+    models
         .into_iter()
         .map(|m| super::host::Entry {
             name: m.name.to_string(),
@@ -333,15 +433,29 @@ pub fn entries() -> Vec<super::host::Entry> {
         .collect()
 }
 
+/// The small fixture models as in-memory entries, built once per process.
+pub fn entries() -> Vec<super::host::Entry> {
+    static CACHE: std::sync::OnceLock<Vec<super::host::Entry>> = std::sync::OnceLock::new();
+    CACHE.get_or_init(|| build_entries(models())).clone()
+}
+
 /// Writes the fixture as `<dir>/<model>.svin` and `<dir>/golden/<model>.golden`
-/// (each through a temporary file and a rename).
+/// (each through a temporary file and a rename). Files that already hold the
+/// same bytes are left alone, so the firmware build that embeds them stays
+/// cached.
 pub fn write_dir(dir: &Path) -> std::io::Result<()> {
     std::fs::create_dir_all(dir.join("golden"))?;
-    for e in entries() {
+    for e in build_entries(all_models()) {
         for (path, bytes) in [
             (dir.join(format!("{}.svin", e.name)), &e.model),
-            (dir.join("golden").join(format!("{}.golden", e.name)), &e.golden),
+            (
+                dir.join("golden").join(format!("{}.golden", e.name)),
+                &e.golden,
+            ),
         ] {
+            if std::fs::read(&path).is_ok_and(|old| &old == bytes) {
+                continue;
+            }
             let tmp = path.with_extension("tmp");
             std::fs::write(&tmp, bytes)?;
             std::fs::rename(&tmp, &path)?;
