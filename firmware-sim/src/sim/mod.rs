@@ -470,11 +470,11 @@ pub fn synthetic_model(grid: u16, k: u16) -> Vec<u8> {
     postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).expect("encoding a small model")
 }
 
-fn read_model(path: &Path, what: &str) -> Result<Vec<u8>> {
+fn read_model(path: &Path, what: &str, flag: &str) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| {
         if e.kind() == std::io::ErrorKind::NotFound {
             anyhow::anyhow!(
-                "{}: file not found ({what}; pass its path with the matching --*model flag)",
+                "{}: file not found ({what}; pass another path with {flag} FILE)",
                 path.display()
             )
         } else {
@@ -509,7 +509,7 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
         .clone()
         .unwrap_or_else(|| dir.join("terrain_svin.svin"));
     let mname = model_path.display().to_string();
-    let bytes = read_model(&model_path, "the shipped terrain SVIN model")?;
+    let bytes = read_model(&model_path, "the shipped terrain SVIN model", "--model")?;
     let mut methods = vec![
         MethodSpec {
             name: "svin_q16".into(),
@@ -550,7 +550,7 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
         .unwrap_or_else(|| dir.join("terrain_vin.svin"));
     if args.vin_model.is_some() || vin_path.exists() {
         let vname = vin_path.display().to_string();
-        let b = read_model(&vin_path, "a terrain VIN model")?;
+        let b = read_model(&vin_path, "a terrain VIN model", "--vin-model")?;
         methods.push(MethodSpec {
             name: "vin_q16".into(),
             description: format!("VIN loop (hard max), svin-core Q16.16 on {vname}"),
