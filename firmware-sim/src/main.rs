@@ -3,7 +3,8 @@
 //! `firmware-sim check` compares svin-core on this host with every golden
 //! file; `firmware-sim qemu` builds the Cortex-M4F firmware, runs it under
 //! QEMU and compares its digests with the host; `firmware-sim fixture` writes
-//! the self-made fixture used until shipped golden files exist.
+//! the self-made fixture used until shipped golden files exist. With no
+//! subcommand (or `sim`) it runs the replanning simulator ([`firmware_sim::sim`]).
 
 use std::process::ExitCode;
 
@@ -17,13 +18,19 @@ mod qemu;
 
 #[derive(Parser)]
 #[command(version, about = "Rover SVIN replanning simulator and parity checker")]
+#[command(args_conflicts_with_subcommands = true)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// Simulator options (the default command).
+    #[command(flatten)]
+    sim: firmware_sim::sim::Args,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// The replanning simulator (also the default when no subcommand is given).
+    Sim(firmware_sim::sim::Args),
     /// Host parity check: svin-core (both backends) against every golden file.
     Check(check::Args),
     /// Build the Cortex-M4F firmware, run it under QEMU mps2-an386, compare.
@@ -38,12 +45,8 @@ fn main() -> ExitCode {
         Some(Command::Check(args)) => check::run(args),
         Some(Command::Qemu(args)) => qemu::run(args),
         Some(Command::Fixture(args)) => data::write_fixture(args),
-        None => {
-            eprintln!(
-                "firmware-sim: the replanning simulator is not implemented yet; see `--help`"
-            );
-            Ok(false)
-        }
+        Some(Command::Sim(args)) => firmware_sim::sim::run(args),
+        None => firmware_sim::sim::run(cli.sim),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
