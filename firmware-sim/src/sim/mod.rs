@@ -53,13 +53,13 @@ pub struct Args {
     /// Folder of the shipped models [default: ./weights, else the repository's weights/].
     #[arg(long)]
     pub weights: Option<PathBuf>,
-    /// Terrain SVIN model file [default: <weights>/terrain_svin.svin].
+    /// Terrain SVIN model file [default: <weights>/terrain-svin.svin].
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// Float model JSON for `svin_float` [default: <weights>/terrain_svin.float.json, skipped if absent].
+    /// Float model JSON for `svin_float` [default: <weights>/terrain-svin.float.json, skipped if absent].
     #[arg(long)]
     pub float_model: Option<PathBuf>,
-    /// Terrain VIN model file for `vin_q16` [default: <weights>/terrain_vin.svin; if absent,
+    /// Terrain VIN model file for `vin_q16` [default: <weights>/terrain-vin.svin; if absent,
     /// `hard_vi_q16` (the SVIN reward net with the hard update) stands in].
     #[arg(long)]
     pub vin_model: Option<PathBuf>,
@@ -507,7 +507,7 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
     let model_path = args
         .model
         .clone()
-        .unwrap_or_else(|| dir.join("terrain_svin.svin"));
+        .unwrap_or_else(|| dir.join("terrain-svin.svin"));
     let mname = model_path.display().to_string();
     let bytes = read_model(&model_path, "the shipped terrain SVIN model", "--model")?;
     let mut methods = vec![
@@ -526,7 +526,7 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
     let float_path = args
         .float_model
         .clone()
-        .unwrap_or_else(|| dir.join("terrain_svin.float.json"));
+        .unwrap_or_else(|| dir.join("terrain-svin.float.json"));
     if args.float_model.is_some() || float_path.exists() {
         let fname = float_path.display().to_string();
         let m = svin_train::train::load_float_model(&float_path)?;
@@ -547,7 +547,7 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
     let vin_path = args
         .vin_model
         .clone()
-        .unwrap_or_else(|| dir.join("terrain_vin.svin"));
+        .unwrap_or_else(|| dir.join("terrain-vin.svin"));
     if args.vin_model.is_some() || vin_path.exists() {
         let vname = vin_path.display().to_string();
         let b = read_model(&vin_path, "a terrain VIN model", "--vin-model")?;
