@@ -3,11 +3,15 @@
 
 pub mod cli;
 pub mod data;
+pub mod deployed;
 pub mod figures;
+pub mod golden_gen;
 pub mod io;
 pub mod model;
 pub mod metrics;
 pub mod nn;
 pub mod planner;
+pub mod quant;
+pub mod reference;
 pub mod train;
 pub mod vi;

@@ -1,0 +1,235 @@
+//! Golden vectors (DESIGN.md section 5) of a shipped model, computed by the
+//! independent [`crate::reference`] implementation and written in svin-core's
+//! golden format ([`svin_core::golden`]).
+//!
+//! Cases (every one on a held-out map, each for both backends):
+//! - `demo-0`, `demo-1`, `demo-2`: held-out demonstrations as they are (goal and start).
+//! - `corner-goal-tl`, `corner-goal-br`: goal in the grid corner (0, 0) / (H-1, W-1).
+//! - `corner-free-goal`: goal on the passable cell nearest to corner (0, W-1).
+//! - `edge-goal-top`, `edge-goal-left`: goal on the middle of the top / left edge.
+//! - `crop-HxW`: the runtime grid smaller than the trained one and not square (a crop).
+//! - `q16-saturation`: a map scaled by 1e5, which drives Q16.16 into saturation (the
+//!   inputs no longer fit); the f32 case of the same input checks large-range f32.
+//!
+//! Starts are the held-out demo's start (clamped into the grid for the crop).
+
+use crate::data::{Dataset, Demo};
+use crate::reference::{self, RefInput, RefModel, RefOutputs};
+use anyhow::{ensure, Context, Result};
+use svin_core::golden::{
+    self, Backend, GoldenCase, GoldenFile, GOLDEN_FORMAT_VERSION, GOLDEN_MAGIC, MAX_GOLDEN_CASES,
+};
+use svin_core::model::MODEL_CRC;
+
+/// Largest rollout length the golden format allows (`svin_core::golden` runner capacity).
+pub const MAX_GOLDEN_ROLLOUT: usize = 512;
+
+/// One golden input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseInput {
+    /// Label.
+    pub name: String,
+    /// Grid rows.
+    pub height: usize,
+    /// Grid columns.
+    pub width: usize,
+    /// Map layers.
+    pub maps: Vec<f32>,
+    /// Goal.
+    pub goal: (usize, usize),
+    /// Rollout start.
+    pub start: (usize, usize),
+    /// Rollout limit.
+    pub max_rollout: usize,
+}
+
+impl CaseInput {
+    /// As a reference input.
+    pub fn as_ref_input(&self) -> RefInput<'_> {
+        RefInput {
+            height: self.height,
+            width: self.width,
+            maps: &self.maps,
+            goal: self.goal,
+            start: self.start,
+            max_rollout: self.max_rollout,
+        }
+    }
+}
+
+fn demo_at(data: &Dataset, frac_num: usize, frac_den: usize) -> &Demo {
+    let n = data.test.len();
+    &data.test[(n * frac_num / frac_den).min(n - 1)]
+}
+
+/// The golden inputs for a model trained on `data` (see the module docs).
+pub fn select_cases(data: &Dataset) -> Result<Vec<CaseInput>> {
+    ensure!(!data.test.is_empty(), "dataset has no held-out demonstrations");
+    let (h, w) = (data.meta.height, data.meta.width);
+    let max_rollout = (4 * (h + w)).min(MAX_GOLDEN_ROLLOUT);
+    let mk = |name: &str, d: &Demo, goal: (usize, usize)| CaseInput {
+        name: name.to_string(),
+        height: h,
+        width: w,
+        maps: data.maps[d.map].layers.clone(),
+        goal,
+        start: (d.path[0].0 as usize, d.path[0].1 as usize),
+        max_rollout,
+    };
+    let goal_of = |d: &Demo| (d.goal.0 as usize, d.goal.1 as usize);
+    let mut cases = Vec::new();
+    for (i, (a, b)) in [(0, 3), (1, 3), (2, 3)].into_iter().enumerate() {
+        let d = demo_at(data, a, b);
+        cases.push(mk(&format!("demo-{i}"), d, goal_of(d)));
+    }
+    cases.push(mk("corner-goal-tl", demo_at(data, 1, 7), (0, 0)));
+    cases.push(mk("corner-goal-br", demo_at(data, 2, 7), (h - 1, w - 1)));
+    {
+        let d = demo_at(data, 3, 7);
+        let cost = &data.maps[d.map].cost;
+        let mut best = (usize::MAX, (0, w - 1));
+        for r in 0..h {
+            for c in 0..w {
+                let dist = r.max(w - 1 - c);
+                if cost[r * w + c].is_finite() && dist < best.0 {
+                    best = (dist, (r, c));
+                }
+            }
+        }
+        cases.push(mk("corner-free-goal", d, best.1));
+    }
+    cases.push(mk("edge-goal-top", demo_at(data, 4, 7), (0, w / 2)));
+    cases.push(mk("edge-goal-left", demo_at(data, 5, 7), (h / 2, 0)));
+    {
+        let d = demo_at(data, 6, 7);
+        let (ch, cw) = ((h * 5 / 8).max(1), (w * 7 / 8).max(1));
+        let layers = &data.maps[d.map].layers;
+        let nch = data.meta.map_channels.len();
+        let mut maps = Vec::with_capacity(nch * ch * cw);
+        for c in 0..nch {
+            for r in 0..ch {
+                let row = (c * h + r) * w;
+                maps.extend_from_slice(&layers[row..row + cw]);
+            }
+        }
+        let clamp = |(r, c): (u16, u16)| ((r as usize).min(ch - 1), (c as usize).min(cw - 1));
+        cases.push(CaseInput {
+            name: format!("crop-{ch}x{cw}"),
+            height: ch,
+            width: cw,
+            maps,
+            goal: clamp(d.goal),
+            start: clamp(d.path[0]),
+            max_rollout: (4 * (ch + cw)).min(MAX_GOLDEN_ROLLOUT),
+        });
+    }
+    {
+        let d = demo_at(data, 1, 2);
+        let mut c = mk("q16-saturation", d, goal_of(d));
+        for v in &mut c.maps {
+            *v *= 1.0e5;
+        }
+        cases.push(c);
+    }
+    Ok(cases)
+}
+
+fn le_words(v: impl IntoIterator<Item = u32>) -> Vec<u8> {
+    v.into_iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+struct Owned {
+    name: String,
+    backend: Backend,
+    input: CaseInput,
+    maps: Vec<u8>,
+    reward: Vec<u8>,
+    value: Vec<u8>,
+    policy: Vec<u8>,
+    path: Vec<u8>,
+    out: RefOutputs,
+}
+
+/// The reference outputs of every case on both backends, in file order
+/// (each input's f32 case, then its Q16.16 case).
+pub fn reference_outputs(
+    model: &RefModel,
+    cases: &[CaseInput],
+) -> Result<Vec<(CaseInput, RefOutputs)>> {
+    let mut out = Vec::new();
+    for c in cases {
+        for backend in [Backend::F32, Backend::Q16] {
+            let o = reference::run_backend(backend, model, &c.as_ref_input())
+                .with_context(|| format!("golden case {}", c.name))?;
+            out.push((c.clone(), o));
+        }
+    }
+    Ok(out)
+}
+
+/// Encodes the golden file of model `name` (`model_bytes` = its `.svin` bytes) from the
+/// reference outputs of `cases`. Refuses a set without a saturating Q16.16 case.
+pub fn golden_file(name: &str, model_bytes: &[u8], cases: &[CaseInput]) -> Result<Vec<u8>> {
+    let model = RefModel::from_bytes(model_bytes)?;
+    let runs = reference_outputs(&model, cases)?;
+    ensure!(
+        runs.len() <= MAX_GOLDEN_CASES,
+        "{} golden cases, the format holds {MAX_GOLDEN_CASES}",
+        runs.len()
+    );
+    ensure!(
+        runs.iter()
+            .any(|(c, o)| o.backend == Backend::Q16 && o.saturations > 0 && c.name == "q16-saturation")
+            || !cases.iter().any(|c| c.name == "q16-saturation"),
+        "the q16-saturation case did not saturate"
+    );
+    let owned: Vec<Owned> = runs
+        .into_iter()
+        .map(|(input, out)| Owned {
+            name: input.name.clone(),
+            backend: out.backend,
+            maps: le_words(input.maps.iter().map(|v| v.to_bits())),
+            reward: le_words(out.reward.iter().copied()),
+            value: le_words(out.value.iter().copied()),
+            policy: out.policy.clone(),
+            path: le_words(out.path.iter().map(|&(r, c)| u32::from(r) | u32::from(c) << 16)),
+            input,
+            out,
+        })
+        .collect();
+    let mut file_cases = heapless::Vec::<GoldenCase<'_>, MAX_GOLDEN_CASES>::new();
+    for o in &owned {
+        let case = GoldenCase {
+            name: &o.name,
+            backend: o.backend,
+            height: o.input.height as u16,
+            width: o.input.width as u16,
+            map_channels: (o.input.maps.len() / (o.input.height * o.input.width)) as u8,
+            maps: &o.maps,
+            goal: (o.input.goal.0 as u16, o.input.goal.1 as u16),
+            start: (o.input.start.0 as u16, o.input.start.1 as u16),
+            max_rollout: o.input.max_rollout as u16,
+            reward: &o.reward,
+            value: &o.value,
+            policy: &o.policy,
+            path: &o.path,
+            outcome: o.out.outcome,
+            saturations: o.out.saturations,
+            digest: golden::digest(&o.out),
+        };
+        file_cases
+            .push(case)
+            .map_err(|_| anyhow::anyhow!("too many cases"))?;
+    }
+    let file = GoldenFile {
+        magic: GOLDEN_MAGIC,
+        version: GOLDEN_FORMAT_VERSION,
+        model: name,
+        model_crc: golden::file_crc(model_bytes),
+        cases: file_cases,
+    };
+    let bytes = postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).context("encoding golden")?;
+    GoldenFile::parse(&bytes)
+        .map_err(|e| anyhow::anyhow!("written golden file does not parse back: {e}"))?;
+    Ok(bytes)
+}

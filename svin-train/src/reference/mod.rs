@@ -1,0 +1,451 @@
+//! An independent reference implementation of svin-core's deployed arithmetic
+//! contract (svin-core crate docs, "Arithmetic contract"; DESIGN.md section 5),
+//! for both backends.
+//!
+//! Written from the contract text, for clarity, not speed: whole maps in
+//! `Vec`s, one plain loop per formula. It calls only svin-core's scalar
+//! primitives ([`svin_core::arith`]: exp, saturating Q16.16 ops, conversions,
+//! scale application) and decodes the model file with svin-core's serde schema
+//! types; it uses none of svin-core's layer, value-iteration, policy or
+//! rollout code. Parity item 1 of DESIGN.md section 5 is this module against
+//! svin-core, bit for bit (test `tests/reference_parity.rs`), and the golden
+//! vectors of `weights/golden/` are its outputs.
+
+mod arith;
+
+pub use arith::{Arith, F32Arith, Q16Arith};
+
+use anyhow::{bail, ensure, Context, Result};
+use svin_core::golden::{Backend, Outcome, PlanOutputs};
+use svin_core::model::{Activation, ModelFile, UpdateRule, MODEL_CRC};
+
+/// Action offsets (d_row, d_col) of DESIGN.md section 3, in action order
+/// (written out here rather than taken from svin-core, on purpose).
+pub const ACTIONS: [(i32, i32); 9] = [
+    (0, 0),
+    (-1, 0),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+    (1, 0),
+    (1, -1),
+    (0, -1),
+    (-1, -1),
+];
+
+/// One int8 convolution layer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefLayer {
+    /// Input channels.
+    pub cin: usize,
+    /// Output channels.
+    pub cout: usize,
+    /// Kernel side (odd).
+    pub k: usize,
+    /// ReLU after the bias.
+    pub relu: bool,
+    /// Weights `[co][ci][ky][kx]`.
+    pub weights: Vec<i8>,
+    /// Per-output-channel scale.
+    pub scales: Vec<f32>,
+    /// Per-output-channel bias.
+    pub biases: Vec<f32>,
+}
+
+/// A model as the reference sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefModel {
+    /// Map layers (goal layer not included).
+    pub map_channels: usize,
+    /// Discount.
+    pub gamma: f32,
+    /// Softmax inverse temperature.
+    pub beta: f32,
+    /// l_a.
+    pub step_weights: [f32; 9],
+    /// Updates k.
+    pub iterations: usize,
+    /// Hard (VIN) instead of soft (SVIN).
+    pub hard: bool,
+    /// Layers, first to last.
+    pub layers: Vec<RefLayer>,
+}
+
+impl RefModel {
+    /// Decodes `.svin` bytes (postcard + CRC-32 trailer) with the schema types. Only the
+    /// structural checks the reference itself needs are made here; svin-core validates files.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
+        let file: ModelFile = postcard::from_bytes_crc32(bytes, MODEL_CRC.digest())
+            .map_err(|e| anyhow::anyhow!("model file does not decode: {e}"))?;
+        let layers: Vec<RefLayer> = file
+            .layers
+            .iter()
+            .map(|l| RefLayer {
+                cin: usize::from(l.in_channels),
+                cout: usize::from(l.out_channels),
+                k: usize::from(l.kernel),
+                relu: l.activation == Activation::Relu,
+                weights: l.weights.iter().map(|&b| b as i8).collect(),
+                scales: l.scales.to_vec(),
+                biases: l.biases.to_vec(),
+            })
+            .collect();
+        let m = RefModel {
+            map_channels: file.config.map_channels.len(),
+            gamma: file.config.gamma,
+            beta: file.config.beta,
+            step_weights: file.config.step_weights,
+            iterations: usize::from(file.config.iterations),
+            hard: file.config.update == UpdateRule::Hard,
+            layers,
+        };
+        ensure!(!m.layers.is_empty(), "model has no layers");
+        let mut c = m.map_channels + 1;
+        for (i, l) in m.layers.iter().enumerate() {
+            ensure!(
+                l.cin == c && l.k % 2 == 1 && l.weights.len() == l.cout * l.cin * l.k * l.k,
+                "layer {i} has an inconsistent shape"
+            );
+            ensure!(
+                l.scales.len() == l.cout && l.biases.len() == l.cout,
+                "layer {i} scale/bias count"
+            );
+            c = l.cout;
+        }
+        ensure!(c == 1, "last layer must have one output channel");
+        Ok(m)
+    }
+}
+
+/// Everything one plan plus rollout produces, as raw bits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefOutputs {
+    /// Backend.
+    pub backend: Backend,
+    /// Grid height.
+    pub height: usize,
+    /// Grid width.
+    pub width: usize,
+    /// R, row-major, raw 32 bits (f32 bits or Q16.16 `i32` as `u32`).
+    pub reward: Vec<u32>,
+    /// V_k, row-major, raw 32 bits.
+    pub value: Vec<u32>,
+    /// Q_k, `cell * 9 + a`, raw 32 bits; invalid actions hold 0 (never read).
+    pub q: Vec<u32>,
+    /// Greedy action per cell.
+    pub policy: Vec<u8>,
+    /// Rollout cells, start first.
+    pub path: Vec<(u16, u16)>,
+    /// How the rollout ended.
+    pub outcome: Outcome,
+    /// Q16.16 saturations during the plan (0 for f32).
+    pub saturations: u32,
+}
+
+impl PlanOutputs for RefOutputs {
+    fn backend(&self) -> Backend {
+        self.backend
+    }
+    fn dims(&self) -> (u16, u16) {
+        (self.height as u16, self.width as u16)
+    }
+    fn reward_bits(&self, cell: usize) -> u32 {
+        self.reward[cell]
+    }
+    fn value_bits(&self, cell: usize) -> u32 {
+        self.value[cell]
+    }
+    fn action(&self, cell: usize) -> u8 {
+        self.policy[cell]
+    }
+    fn path_len(&self) -> usize {
+        self.path.len()
+    }
+    fn path_cell(&self, i: usize) -> (u16, u16) {
+        self.path[i]
+    }
+    fn outcome(&self) -> Outcome {
+        self.outcome
+    }
+    fn saturations(&self) -> u32 {
+        self.saturations
+    }
+}
+
+/// One planning problem.
+#[derive(Debug, Clone, Copy)]
+pub struct RefInput<'a> {
+    /// Grid rows.
+    pub height: usize,
+    /// Grid columns.
+    pub width: usize,
+    /// Map layers `(ch * height + row) * width + col` (goal layer not included).
+    pub maps: &'a [f32],
+    /// Goal (row, col).
+    pub goal: (usize, usize),
+    /// Rollout start (row, col).
+    pub start: (usize, usize),
+    /// Rollout length limit (cells, start included).
+    pub max_rollout: usize,
+}
+
+/// The cell reached from (r, c) by action a, if it is inside the h x w grid.
+pub fn target(h: usize, w: usize, r: usize, c: usize, a: usize) -> Option<(usize, usize)> {
+    let (dr, dc) = ACTIONS[a];
+    let nr = r as i32 + dr;
+    let nc = c as i32 + dc;
+    if nr < 0 || nc < 0 || nr >= h as i32 || nc >= w as i32 {
+        None
+    } else {
+        Some((nr as usize, nc as usize))
+    }
+}
+
+/// Runs the whole contract: reward net, k updates, Q_k, greedy policy, rollout.
+pub fn run<A: Arith>(model: &RefModel, input: &RefInput, ar: &mut A) -> Result<RefOutputs> {
+    let (h, w) = (input.height, input.width);
+    ensure!(h > 0 && w > 0, "empty grid");
+    ensure!(
+        input.maps.len() == model.map_channels * h * w,
+        "map has {} values, expected {}",
+        input.maps.len(),
+        model.map_channels * h * w
+    );
+    ensure!(
+        input.maps.iter().all(|v| v.is_finite()),
+        "map values must be finite"
+    );
+    ensure!(
+        input.goal.0 < h && input.goal.1 < w,
+        "goal outside the grid"
+    );
+    ensure!(
+        input.start.0 < h && input.start.1 < w,
+        "start outside the grid"
+    );
+
+    // Parameters, converted once (Q16.16: f32_to_q16, each conversion may saturate).
+    let gamma = ar.param(model.gamma);
+    let beta = ar.param(model.beta);
+    let l: Vec<A::N> = model.step_weights.iter().map(|&x| ar.param(x)).collect();
+
+    // Input layers: map layers in order, then the goal layer (exactly 0 / 1, not converted).
+    let mut x: Vec<A::N> = input.maps.iter().map(|&v| ar.param(v)).collect();
+    for cell in 0..h * w {
+        let is_goal = cell == input.goal.0 * w + input.goal.1;
+        x.push(if is_goal { A::one() } else { A::zero() });
+    }
+
+    // Reward network.
+    for layer in &model.layers {
+        x = conv_layer(layer, &x, h, w, ar);
+    }
+    let reward = x;
+    if !reward.iter().all(|&v| A::is_finite(v)) {
+        bail!("reward map is not finite");
+    }
+
+    // Value iteration: V_0 = 0, k Jacobi updates.
+    let mut v = vec![A::zero(); h * w];
+    for _ in 0..model.iterations {
+        let mut next = vec![A::zero(); h * w];
+        for r in 0..h {
+            for c in 0..w {
+                let q = q_values(model, &l, gamma, &reward, &v, h, w, r, c, ar);
+                next[r * w + c] = if model.hard {
+                    max_q(&q)
+                } else {
+                    soft_value(&q, beta, ar)
+                };
+            }
+        }
+        if !next.iter().all(|&x| A::is_finite(x)) {
+            bail!("value map is not finite");
+        }
+        v = next;
+    }
+
+    // Q_k and the greedy policy.
+    let mut q_all = vec![0u32; h * w * 9];
+    let mut policy = vec![0u8; h * w];
+    for r in 0..h {
+        for c in 0..w {
+            let q = q_values(model, &l, gamma, &reward, &v, h, w, r, c, ar);
+            let mut best = 0usize;
+            let mut best_q = q[0].expect("stay is always valid");
+            for (a, qa) in q.iter().enumerate() {
+                if let Some(qa) = *qa {
+                    if !A::is_finite(qa) {
+                        bail!("Q map is not finite");
+                    }
+                    q_all[(r * w + c) * 9 + a] = A::bits(qa);
+                    if qa > best_q {
+                        best = a;
+                        best_q = qa;
+                    }
+                }
+            }
+            policy[r * w + c] = best as u8;
+        }
+    }
+
+    let (path, outcome) = rollout(&policy, h, w, input.goal, input.start, input.max_rollout);
+    Ok(RefOutputs {
+        backend: A::BACKEND,
+        height: h,
+        width: w,
+        reward: reward.iter().map(|&x| A::bits(x)).collect(),
+        value: v.iter().map(|&x| A::bits(x)).collect(),
+        q: q_all,
+        policy,
+        path,
+        outcome,
+        saturations: ar.saturations(),
+    })
+}
+
+/// One convolution layer over the whole grid, stride 1, "same" size, taps outside the grid
+/// skipped, accumulation ci -> ky -> kx, then scale, bias and activation.
+fn conv_layer<A: Arith>(layer: &RefLayer, x: &[A::N], h: usize, w: usize, ar: &mut A) -> Vec<A::N> {
+    let k = layer.k;
+    let p = k / 2;
+    let mut out = Vec::with_capacity(layer.cout * h * w);
+    for co in 0..layer.cout {
+        let scale = ar.scale(layer.scales[co]);
+        let bias = ar.param(layer.biases[co]);
+        for y in 0..h {
+            for xx in 0..w {
+                let mut acc = A::acc_zero();
+                for ci in 0..layer.cin {
+                    for ky in 0..k {
+                        for kx in 0..k {
+                            let iy = y as i64 + ky as i64 - p as i64;
+                            let ix = xx as i64 + kx as i64 - p as i64;
+                            if iy < 0 || ix < 0 || iy >= h as i64 || ix >= w as i64 {
+                                continue; // outside the grid: skipped, not a zero product
+                            }
+                            let wt = layer.weights[((co * layer.cin + ci) * k + ky) * k + kx];
+                            let xin = x[(ci * h + iy as usize) * w + ix as usize];
+                            acc = A::mac(acc, wt, xin);
+                        }
+                    }
+                }
+                let mut y_out = ar.finish(acc, scale, bias);
+                if layer.relu {
+                    y_out = A::relu(y_out);
+                }
+                out.push(y_out);
+            }
+        }
+    }
+    out
+}
+
+/// `Q(s, a) = (l_a * R(s)) + (gamma * V(s + d_a))` for valid actions, `None` for invalid.
+#[allow(clippy::too_many_arguments)]
+fn q_values<A: Arith>(
+    _model: &RefModel,
+    l: &[A::N],
+    gamma: A::N,
+    reward: &[A::N],
+    v: &[A::N],
+    h: usize,
+    w: usize,
+    r: usize,
+    c: usize,
+    ar: &mut A,
+) -> [Option<A::N>; 9] {
+    let mut q = [None; 9];
+    for (a, slot) in q.iter_mut().enumerate() {
+        if let Some((nr, nc)) = target(h, w, r, c, a) {
+            let lr = ar.mul(l[a], reward[r * w + c]);
+            let gv = ar.mul(gamma, v[nr * w + nc]);
+            *slot = Some(ar.add(lr, gv));
+        }
+    }
+    q
+}
+
+/// max over valid actions, scanning from a = 0, replacing only on strictly greater.
+fn max_q<N: Copy + PartialOrd>(q: &[Option<N>; 9]) -> N {
+    let mut m = q[0].expect("stay is always valid");
+    for qa in q.iter().flatten() {
+        if *qa > m {
+            m = *qa;
+        }
+    }
+    m
+}
+
+/// The soft update `m + sum e_a d_a / sum e_a` with `d_a = Q_a - m`, `e_a = exp(beta d_a)`.
+fn soft_value<A: Arith>(q: &[Option<A::N>; 9], beta: A::N, ar: &mut A) -> A::N {
+    let m = max_q(q);
+    let mut se = A::zero();
+    let mut sq = A::zero();
+    for qa in q.iter().flatten() {
+        let d = ar.sub(*qa, m);
+        let bd = ar.mul(beta, d);
+        let e = ar.exp(bd);
+        se = ar.add(se, e);
+        let ed = ar.mul(e, d);
+        sq = ar.add(sq, ed);
+    }
+    let ratio = ar.div(sq, se);
+    ar.add(m, ratio)
+}
+
+/// Greedy rollout as documented for `Workspace::rollout`: at each cell, in this order,
+/// goal -> reached; greedy stay -> blocked; next cell already on the path -> loop; path
+/// holds `max_len` cells -> max length; else step.
+pub fn rollout(
+    policy: &[u8],
+    h: usize,
+    w: usize,
+    goal: (usize, usize),
+    start: (usize, usize),
+    max_len: usize,
+) -> (Vec<(u16, u16)>, Outcome) {
+    let mut path: Vec<(u16, u16)> = Vec::new();
+    if max_len == 0 {
+        return (path, Outcome::MaxLength);
+    }
+    let mut cur = start;
+    path.push((cur.0 as u16, cur.1 as u16));
+    loop {
+        if cur == goal {
+            return (path, Outcome::ReachedGoal);
+        }
+        let a = usize::from(policy[cur.0 * w + cur.1]);
+        if a == 0 {
+            return (path, Outcome::Blocked);
+        }
+        let next = target(h, w, cur.0, cur.1, a).expect("greedy actions stay on the grid");
+        let next16 = (next.0 as u16, next.1 as u16);
+        if path.contains(&next16) {
+            return (path, Outcome::Loop);
+        }
+        if path.len() >= max_len {
+            return (path, Outcome::MaxLength);
+        }
+        path.push(next16);
+        cur = next;
+    }
+}
+
+/// Runs the f32 backend.
+pub fn run_f32(model: &RefModel, input: &RefInput) -> Result<RefOutputs> {
+    run(model, input, &mut F32Arith).context("reference f32 backend")
+}
+
+/// Runs the Q16.16 backend.
+pub fn run_q16(model: &RefModel, input: &RefInput) -> Result<RefOutputs> {
+    run(model, input, &mut Q16Arith::default()).context("reference Q16.16 backend")
+}
+
+/// Runs one backend by name.
+pub fn run_backend(backend: Backend, model: &RefModel, input: &RefInput) -> Result<RefOutputs> {
+    match backend {
+        Backend::F32 => run_f32(model, input),
+        Backend::Q16 => run_q16(model, input),
+    }
+}
