@@ -48,12 +48,66 @@ pub struct Args {
     /// `--model`, if present].
     #[arg(long)]
     pub checkpoint: Option<PathBuf>,
-    /// Evaluate only the first N held-out demonstrations [default: all].
+    /// Evaluate only N held-out demonstrations, evenly spaced over the split (every
+    /// (len / N)-th, so all held-out maps are represented) [default: all].
     #[arg(long)]
     pub max_test: Option<usize>,
     /// Skip the held-out metrics (card lists golden cases only); for quick checks.
     #[arg(long)]
     pub no_metrics: bool,
+    /// Also draw paper-style plan figures (Fig. 1/6/7) of two held-out demos, from the
+    /// deployed Q16.16 backend, into this folder (`NAME-demo-N.png`).
+    #[arg(long)]
+    pub figures: Option<PathBuf>,
+}
+
+/// Draws the plan figure of the golden case `case` (deployed Q16.16 outputs from the
+/// reference, which svin-core matches bit for bit) with the demonstrated path.
+fn plan_figure(
+    out: &Path,
+    title: String,
+    data: &Dataset,
+    demo: &Demo,
+    model_bytes: &[u8],
+) -> Result<()> {
+    use crate::figures::{render_plan_figure, PathKind, PlanFigure};
+    let (h, w) = (data.meta.height, data.meta.width);
+    let map = &data.maps[demo.map];
+    let model = crate::reference::RefModel::from_bytes(model_bytes)?;
+    let input = crate::reference::RefInput {
+        height: h,
+        width: w,
+        maps: &map.layers,
+        goal: (demo.goal.0 as usize, demo.goal.1 as usize),
+        start: (demo.path[0].0 as usize, demo.path[0].1 as usize),
+        max_rollout: h * w,
+    };
+    let o = crate::reference::run_q16(&model, &input)?;
+    let to_f = |v: &[u32]| -> Vec<f32> {
+        v.iter()
+            .map(|&b| svin_core::arith::q16_to_f32(b as i32))
+            .collect()
+    };
+    let (reward, value) = (to_f(&o.reward), to_f(&o.value));
+    render_plan_figure(
+        out,
+        &PlanFigure {
+            title,
+            height: h,
+            width: w,
+            layers: &map.layers,
+            channels: &data.meta.map_channels,
+            cost: Some(&map.cost),
+            reward: Some(&reward),
+            value: Some(&value),
+            policy: Some(&o.policy),
+            paths: vec![
+                (PathKind::Demonstrated, &demo.path),
+                (PathKind::RolledOut, &o.path),
+            ],
+            goal: Some(demo.goal),
+        },
+    )
 }
 
 /// Training facts for the card, from the checkpoint.
@@ -411,6 +465,14 @@ pub fn card_markdown(c: &Card) -> String {
     s
 }
 
+/// Every `(len / n)`-th demonstration (all of them when `n` is `None` or >= len).
+pub fn held_out_sample(test: &[Demo], n: Option<usize>) -> Vec<Demo> {
+    match n {
+        Some(n) if n > 0 && n < test.len() => (0..n).map(|i| test[i * test.len() / n].clone()).collect(),
+        _ => test.to_vec(),
+    }
+}
+
 /// Runs `svin-train export`.
 pub fn run(args: Args) -> Result<()> {
     let m = load_float_model(&args.model)?;
@@ -456,8 +518,8 @@ pub fn run(args: Args) -> Result<()> {
     let metrics = if args.no_metrics {
         None
     } else {
-        let n = args.max_test.unwrap_or(data.test.len()).min(data.test.len());
-        Some(deployed_metrics(&m, &bytes, &data, &data.test[..n])?)
+        let demos = held_out_sample(&data.test, args.max_test);
+        Some(deployed_metrics(&m, &bytes, &data, &demos)?)
     };
 
     let ck_path = args
@@ -504,6 +566,17 @@ pub fn run(args: Args) -> Result<()> {
         metrics,
         golden: golden_cases,
     };
+    if let Some(fig_dir) = &args.figures {
+        std::fs::create_dir_all(fig_dir)
+            .with_context(|| format!("creating {}", fig_dir.display()))?;
+        for (i, frac) in [0usize, 1].into_iter().enumerate() {
+            let d = &data.test[data.test.len() * frac / 3];
+            let out = fig_dir.join(format!("{name}-demo-{i}.png"));
+            let title = format!("{name}: held-out demo, svin-core Q16.16 (reward, value, policy)");
+            plan_figure(&out, title, &data, d, &bytes)?;
+            println!("wrote {}", out.display());
+        }
+    }
     std::fs::create_dir_all(dir.join("golden"))
         .with_context(|| format!("creating {}", dir.join("golden").display()))?;
     atomic_write_bytes(&args.out, &bytes)?;

@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# Regenerates every shipped model in weights/ from seeds: generates the default
+# datasets, trains grid-world SVIN, grid-world VIN (hard baseline) and terrain
+# SVIN, exports each (quantized .svin, model card .json/.md, golden vectors) and
+# draws the figures in weights/figures/. Deterministic: same seeds, same bytes
+# (training results do not depend on the thread count).
+#
+#   scripts/make-weights.sh            # the shipped settings (see weights/RESULTS.md)
+#   GRID_STEPS=20000 TERRAIN_STEPS=5000 scripts/make-weights.sh   # longer runs
+#
+# Datasets and training runs go to $WORK (default: data/ and runs/, git-ignored).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+DATA=${DATA:-data}
+RUNS=${RUNS:-runs}
+OUT=${OUT:-weights}
+# Optimizer steps (batch 20). The shipped models were trained for these many steps
+# on a 2-core machine shared with other jobs; see weights/RESULTS.md.
+GRID_SVIN_STEPS=${GRID_SVIN_STEPS:-${GRID_STEPS:-1500}}
+GRID_VIN_STEPS=${GRID_VIN_STEPS:-${GRID_STEPS:-1500}}
+TERRAIN_STEPS=${TERRAIN_STEPS:-300}
+TERRAIN_LR=${TERRAIN_LR:-0.001}
+TERRAIN_MAX_TEST=${TERRAIN_MAX_TEST:-600}
+THREADS=${THREADS:-2}
+
+cargo build --release -p svin-train
+BIN=target/release/svin-train
+mkdir -p "$DATA" "$RUNS" "$OUT/figures"
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "datasets (full defaults)"
+[ -f "$DATA/gridworld.svds" ] || $BIN gen gridworld --seed 1 --out "$DATA/gridworld.svds"
+[ -f "$DATA/terrain.svds" ] || $BIN gen terrain --seed 2 --out "$DATA/terrain.svds"
+
+step "train grid-world SVIN ($GRID_SVIN_STEPS steps)"
+$BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-svin" --steps "$GRID_SVIN_STEPS" \
+    --seed 1 --eval-every 250 --eval-limit 500 --threads "$THREADS" --quiet
+step "train grid-world VIN ($GRID_VIN_STEPS steps)"
+$BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-vin" --hard --steps "$GRID_VIN_STEPS" \
+    --seed 1 --eval-every 250 --eval-limit 500 --threads "$THREADS" --quiet
+step "train terrain SVIN ($TERRAIN_STEPS steps, lr $TERRAIN_LR)"
+$BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-svin" --steps "$TERRAIN_STEPS" \
+    --lr "$TERRAIN_LR" --seed 1 --eval-every 50 --eval-limit 100 --threads "$THREADS" --quiet
+
+step "export"
+$BIN export --model "$RUNS/gridworld-svin/model.json" --dataset "$DATA/gridworld.svds" \
+    --out "$OUT/gridworld-svin.svin" --figures "$OUT/figures"
+$BIN export --model "$RUNS/gridworld-vin/model.json" --dataset "$DATA/gridworld.svds" \
+    --out "$OUT/gridworld-vin.svin" --figures "$OUT/figures"
+$BIN export --model "$RUNS/terrain-svin/model.json" --dataset "$DATA/terrain.svds" \
+    --out "$OUT/terrain-svin.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST"
+
+step "figures"
+for metric in accuracy loss; do
+    $BIN render curves --log "$RUNS/gridworld-svin/metrics.jsonl" --label SVIN \
+        --log "$RUNS/gridworld-vin/metrics.jsonl" --label VIN --metric "$metric" \
+        --title "grid world 32x32: held-out $metric" --out "$OUT/figures/gridworld-$metric.png"
+done
+$BIN render curves --log "$RUNS/terrain-svin/metrics.jsonl" --label "terrain SVIN" \
+    --metric accuracy --title "terrain 64x64: held-out accuracy" \
+    --out "$OUT/figures/terrain-accuracy.png"
+
+step "done: $OUT/*.svin, cards, golden/, figures/"
