@@ -143,6 +143,26 @@ fn unit(hv: u64) -> f32 {
     (hv >> 40) as f32 / (1u64 << 24) as f32
 }
 
+/// Unit vectors at multiples of 22.5 degrees.
+const GRADIENTS: [(f32, f32); 16] = [
+    (1.0, 0.0),
+    (0.923_879_5, 0.382_683_43),
+    (0.707_106_77, 0.707_106_77),
+    (0.382_683_43, 0.923_879_5),
+    (0.0, 1.0),
+    (-0.382_683_43, 0.923_879_5),
+    (-0.707_106_77, 0.707_106_77),
+    (-0.923_879_5, 0.382_683_43),
+    (-1.0, 0.0),
+    (-0.923_879_5, -0.382_683_43),
+    (-0.707_106_77, -0.707_106_77),
+    (-0.382_683_43, -0.923_879_5),
+    (0.0, -1.0),
+    (0.382_683_43, -0.923_879_5),
+    (0.707_106_77, -0.707_106_77),
+    (0.923_879_5, -0.382_683_43),
+];
+
 /// Seeded 2-D gradient noise (Perlin-style, hashed lattice gradients,
 /// quintic fade), about -1..1, and its fractal sum.
 #[derive(Debug, Clone, Copy)]
@@ -157,8 +177,9 @@ impl Noise {
     }
 
     fn grad(&self, ix: i64, iy: i64, dx: f32, dy: f32) -> f32 {
-        let a = unit(hash2(self.seed, ix, iy)) * std::f32::consts::TAU;
-        a.cos() * dx + a.sin() * dy
+        // One of 16 evenly spaced unit gradients (a table: no sin/cos).
+        let (gx, gy) = GRADIENTS[(hash2(self.seed, ix, iy) >> 60) as usize];
+        gx * dx + gy * dy
     }
 
     /// Noise at (x, y) in lattice units.
@@ -217,6 +238,17 @@ pub fn traversal_cost(class: TerrainClass, rocks: f32, slope_deg: f32, p: &Terra
 }
 
 /// Generates an `h` x `w` world. Deterministic in the state of `rng`.
+///
+/// ```
+/// use svin_core::model::MapChannel;
+/// use svin_train::data::gridworld::item_rng;
+/// use svin_train::data::terrain::{generate_world, tile_map, TerrainParams};
+/// let mut rng = item_rng(42, 0); // world 0 of seed 42
+/// let world = generate_world(96, 96, &TerrainParams::default(), &mut rng);
+/// let tile = tile_map(&world, 16, 16, 64, &[MapChannel::OrbitalImage, MapChannel::Elevation]);
+/// assert_eq!(tile.layers.len(), 2 * 64 * 64);
+/// assert_eq!(tile.cost[0], world.cost[16 * 96 + 16]);
+/// ```
 pub fn generate_world(h: usize, w: usize, p: &TerrainParams, rng: &mut impl Rng) -> TerrainWorld {
     let n = h * w;
     let seeds: [u64; 10] = std::array::from_fn(|_| rng.random());

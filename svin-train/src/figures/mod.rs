@@ -137,6 +137,10 @@ impl PathKind {
     }
 }
 
+/// A field to draw: values (`row * W + col`), colour map and range (None =
+/// data min..max over the finite values).
+pub type FieldSpec<'a> = (&'a [f32], Colormap, Option<(f32, f32)>);
+
 /// One panel of a figure: a field with its colour bar, and overlays.
 #[derive(Debug, Clone, Default)]
 pub struct Panel<'a> {
@@ -144,9 +148,10 @@ pub struct Panel<'a> {
     pub title: String,
     /// Field (`row * W + col`), colour map and range (None = data min..max
     /// over the finite values). Non-finite cells are drawn in [`NON_FINITE`].
-    pub field: Option<(&'a [f32], Colormap, Option<(f32, f32)>)>,
-    /// Policy actions per cell (`row * W + col`, 0..9) drawn as arrows,
-    /// subsampled to at most ~32 per side.
+    pub field: Option<FieldSpec<'a>>,
+    /// Policy actions per cell (`row * W + col`, 0..9) drawn as arrows
+    /// (stay as a dot; values >= 9 mean "no action" and draw nothing),
+    /// subsampled to at most ~32 per side, black or white for contrast.
     pub policy: Option<&'a [u8]>,
     /// Paths to overlay.
     pub paths: Vec<(PathKind, &'a [(u16, u16)])>,
@@ -272,9 +277,30 @@ fn draw_panel(area: &Area, h: usize, w: usize, p: &Panel) -> anyhow::Result<()> 
         for r in (stride / 2..h).step_by(stride) {
             for c in (stride / 2..w).step_by(stride) {
                 let a = pol[r * w + c] as usize;
+                if a >= 9 {
+                    continue;
+                }
                 let (cx, cy) = center(r as u16, c as u16);
-                let arrow = RGBColor(255, 255, 255);
-                if a == 0 || a >= 9 {
+                // Black on light cells, white on dark ones.
+                let arrow = match p.field {
+                    Some((data, cmap, range)) => {
+                        let (lo, hi) = range.unwrap_or_else(|| finite_range(data));
+                        let v = data[r * w + c];
+                        let bg = if v.is_finite() {
+                            cmap.color((v - lo) / if hi > lo { hi - lo } else { 1.0 })
+                        } else {
+                            NON_FINITE
+                        };
+                        let lum = 0.299 * bg.0 as f32 + 0.587 * bg.1 as f32 + 0.114 * bg.2 as f32;
+                        if lum > 140.0 {
+                            BLACK
+                        } else {
+                            WHITE
+                        }
+                    }
+                    None => BLACK,
+                };
+                if a == 0 {
                     area.draw(&Circle::new((cx, cy), 2, arrow.filled()))
                         .map_err(e)?;
                     continue;
@@ -485,6 +511,31 @@ pub struct PlanFigure<'a> {
 /// The paper-style plan figure (Fig. 1/6/7): each map layer (the first with
 /// the paths), the hidden cost, the reward, the value with the paths, and the
 /// policy as a vector field over the first layer.
+///
+/// ```
+/// use svin_core::model::MapChannel;
+/// use svin_train::figures::{render_plan_figure, PathKind, PlanFigure};
+/// let (h, w) = (8, 8);
+/// let obstacles = vec![0.0f32; h * w];
+/// let value: Vec<f32> = (0..h * w).map(|i| -((i % w) as f32)).collect();
+/// let policy = vec![7u8; h * w]; // all west
+/// let path = [(4u16, 6u16), (4, 5), (4, 4)];
+/// let out = std::env::temp_dir().join(format!("svin-plan-doc-{}.png", std::process::id()));
+/// render_plan_figure(&out, &PlanFigure {
+///     title: "example".into(),
+///     height: h,
+///     width: w,
+///     layers: &obstacles,
+///     channels: &[MapChannel::Obstacle],
+///     value: Some(&value),
+///     policy: Some(&policy),
+///     paths: vec![(PathKind::RolledOut, &path[..])],
+///     goal: Some((4, 4)),
+///     ..Default::default()
+/// })
+/// .unwrap();
+/// # std::fs::remove_file(&out).unwrap();
+/// ```
 pub fn render_plan_figure(out: &Path, f: &PlanFigure) -> anyhow::Result<()> {
     let (h, w) = (f.height, f.width);
     let n = h * w;
@@ -717,4 +768,52 @@ pub fn render_world(
         },
     ];
     render_panels(out, &title, h, w, &panels, 3)
+}
+
+/// The plan figure of the expert itself for one demonstration: reward =
+/// -cost (impassable cells non-finite), value = -cost-to-go, policy = the
+/// lowest-index optimal action (none drawn where the goal is unreachable),
+/// with the demonstrated path. What a perfect
+/// learner would reproduce; also a check of the data.
+pub fn render_expert_figure(
+    out: &Path,
+    ds: &crate::data::Dataset,
+    demo: &crate::data::Demo,
+    what: &str,
+) -> anyhow::Result<()> {
+    let (h, w) = (ds.meta.height, ds.meta.width);
+    let m = ds
+        .maps
+        .get(demo.map)
+        .with_context(|| format!("demo refers to missing map {}", demo.map))?;
+    let ctg = ds.cost_to_go(demo);
+    let reward: Vec<f32> = m.cost.iter().map(|&c| -c).collect();
+    let value: Vec<f32> = ctg.iter().map(|&v| -(v as f32)).collect();
+    let policy: Vec<u8> = (0..h * w)
+        .map(|s| {
+            let set = crate::planner::optimal_actions(
+                &m.cost,
+                &ctg,
+                h,
+                w,
+                (s / w, s % w),
+                &ds.meta.step_weights,
+            );
+            (0..9).find(|a| set & (1 << a) != 0).unwrap_or(255) as u8
+        })
+        .collect();
+    let f = PlanFigure {
+        title: format!("{:?} {what} (map {}): expert plan", ds.meta.kind, demo.map),
+        height: h,
+        width: w,
+        layers: &m.layers,
+        channels: &ds.meta.map_channels,
+        cost: None,
+        reward: Some(&reward),
+        value: Some(&value),
+        policy: Some(&policy),
+        paths: vec![(PathKind::Demonstrated, &demo.path[..])],
+        goal: Some(demo.goal),
+    };
+    render_plan_figure(out, &f)
 }
