@@ -100,7 +100,9 @@ impl ViParams {
             self.beta
         );
         anyhow::ensure!(
-            self.l.iter().all(|v| v.is_finite() && *v >= 0.0 && *v <= 1e3),
+            self.l
+                .iter()
+                .all(|v| v.is_finite() && *v >= 0.0 && *v <= 1e3),
             "step weights must be finite, in [0, 1000]"
         );
         Ok(())
@@ -157,6 +159,7 @@ impl Rows {
 
 /// Q of one row for all 9 actions into `q[a * w + c]`, and its max into `m`.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn row_q(
     w: usize,
     base: usize,
@@ -225,6 +228,7 @@ fn update_body(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32], rows: &mu
 /// One backward update: from `gnext = dL/dV_{n+1}` to `gcur += dL/dV_n` and
 /// `gr += dL/dR` through `V_{n+1} = update(Q_n)`, `Q_n` from `vin = V_n`.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn backward_body(
     p: &ViParams,
     r: &[f32],
@@ -302,8 +306,38 @@ fn has_avx2() -> bool {
     std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
 }
 
-/// The same code compiled with AVX2 enabled. Rust never contracts a*b+c into
-/// an FMA, so both versions give the same bits.
+#[cfg(target_arch = "x86_64")]
+fn has_avx512() -> bool {
+    std::is_x86_feature_detected!("avx512f")
+        && std::is_x86_feature_detected!("avx512vl")
+        && std::env::var_os("SVIN_NO_AVX512").is_none()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+unsafe fn update_avx512(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32], rows: &mut Rows) {
+    update_body(p, r, vin, vout, rows)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn backward_avx512(
+    p: &ViParams,
+    r: &[f32],
+    vin: &[f32],
+    vnext: &[f32],
+    gnext: &[f32],
+    gcur: &mut [f32],
+    gr: &mut [f32],
+    rows: &mut Rows,
+) {
+    backward_body(p, r, vin, vnext, gnext, gcur, gr, rows)
+}
+
+/// The same code compiled with AVX2 (or AVX-512) enabled. Rust never
+/// contracts a*b+c into an FMA and the per-cell sums run in the same action
+/// order in every version, so all versions give the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn update_avx2(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32], rows: &mut Rows) {
@@ -328,6 +362,12 @@ unsafe fn backward_avx2(
 
 fn update(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32], rows: &mut Rows) {
     #[cfg(target_arch = "x86_64")]
+    if has_avx512() {
+        // SAFETY: the CPU supports the features the function was compiled for.
+        unsafe { update_avx512(p, r, vin, vout, rows) };
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         // SAFETY: the CPU supports the features the function was compiled for.
         unsafe { update_avx2(p, r, vin, vout, rows) };
@@ -347,6 +387,12 @@ fn backward_step(
     gr: &mut [f32],
     rows: &mut Rows,
 ) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx512() {
+        // SAFETY: the CPU supports the features the function was compiled for.
+        unsafe { backward_avx512(p, r, vin, vnext, gnext, gcur, gr, rows) };
+        return;
+    }
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         // SAFETY: the CPU supports the features the function was compiled for.
@@ -438,16 +484,7 @@ impl ViTape {
             self.gb.fill(0.0);
             let vin = &self.vs[n * ps..(n + 1) * ps];
             let vnext = &self.vs[(n + 1) * ps..(n + 2) * ps];
-            backward_step(
-                p,
-                r,
-                vin,
-                vnext,
-                &self.ga,
-                &mut self.gb,
-                gr,
-                &mut self.rows,
-            );
+            backward_step(p, r, vin, vnext, &self.ga, &mut self.gb, gr, &mut self.rows);
             std::mem::swap(&mut self.ga, &mut self.gb);
         }
     }
@@ -608,7 +645,9 @@ mod tests {
             l: DEFAULT_STEP_WEIGHTS,
             hard: false,
         };
-        let r: Vec<f32> = (0..42).map(|i| ((i * 37 % 11) as f32 - 5.0) * 0.1).collect();
+        let r: Vec<f32> = (0..42)
+            .map(|i| ((i * 37 % 11) as f32 - 5.0) * 0.1)
+            .collect();
         let mut tape = ViTape::default();
         tape.forward(&p, &r);
         assert_eq!(tape.value(&p), value_iteration(&p, &r));
