@@ -17,11 +17,12 @@ RUNS=${RUNS:-runs}
 OUT=${OUT:-weights}
 # Optimizer steps (batch 20). The shipped models were trained for these many steps
 # on a 2-core machine shared with other jobs; see weights/RESULTS.md.
-GRID_SVIN_STEPS=${GRID_SVIN_STEPS:-${GRID_STEPS:-1500}}
-GRID_VIN_STEPS=${GRID_VIN_STEPS:-${GRID_STEPS:-1500}}
+GRID_SVIN_STEPS=${GRID_SVIN_STEPS:-${GRID_STEPS:-2250}}
+GRID_VIN_STEPS=${GRID_VIN_STEPS:-${GRID_STEPS:-2250}}
 TERRAIN_STEPS=${TERRAIN_STEPS:-300}
 TERRAIN_LR=${TERRAIN_LR:-0.001}
-TERRAIN_MAX_TEST=${TERRAIN_MAX_TEST:-600}
+TERRAIN_MAX_TEST=${TERRAIN_MAX_TEST:-300}
+GRID_MAX_TEST=${GRID_MAX_TEST:-1000}
 THREADS=${THREADS:-2}
 
 cargo build --release -p svin-train
@@ -46,14 +47,14 @@ $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-svin" --steps "$T
 
 step "export"
 $BIN export --model "$RUNS/gridworld-svin/model.json" --dataset "$DATA/gridworld.svds" \
-    --out "$OUT/gridworld-svin.svin" --figures "$OUT/figures"
+    --out "$OUT/gridworld-svin.svin" --figures "$OUT/figures" --max-test "$GRID_MAX_TEST"
 $BIN export --model "$RUNS/gridworld-vin/model.json" --dataset "$DATA/gridworld.svds" \
-    --out "$OUT/gridworld-vin.svin" --figures "$OUT/figures"
+    --out "$OUT/gridworld-vin.svin" --figures "$OUT/figures" --max-test "$GRID_MAX_TEST"
 $BIN export --model "$RUNS/terrain-svin/model.json" --dataset "$DATA/terrain.svds" \
     --out "$OUT/terrain-svin.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST"
 
 step "figures"
-for metric in accuracy loss; do
+for metric in accuracy tie_aware_accuracy loss; do
     $BIN render curves --log "$RUNS/gridworld-svin/metrics.jsonl" --label SVIN \
         --log "$RUNS/gridworld-vin/metrics.jsonl" --label VIN --metric "$metric" \
         --title "grid world 32x32: held-out $metric" --out "$OUT/figures/gridworld-$metric.png"

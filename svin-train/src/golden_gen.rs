@@ -64,7 +64,10 @@ fn demo_at(data: &Dataset, frac_num: usize, frac_den: usize) -> &Demo {
 
 /// The golden inputs for a model trained on `data` (see the module docs).
 pub fn select_cases(data: &Dataset) -> Result<Vec<CaseInput>> {
-    ensure!(!data.test.is_empty(), "dataset has no held-out demonstrations");
+    ensure!(
+        !data.test.is_empty(),
+        "dataset has no held-out demonstrations"
+    );
     let (h, w) = (data.meta.height, data.meta.width);
     let max_rollout = (4 * (h + w)).min(MAX_GOLDEN_ROLLOUT);
     let mk = |name: &str, d: &Demo, goal: (usize, usize)| CaseInput {
@@ -178,8 +181,9 @@ pub fn golden_file(name: &str, model_bytes: &[u8], cases: &[CaseInput]) -> Resul
         runs.len()
     );
     ensure!(
-        runs.iter()
-            .any(|(c, o)| o.backend == Backend::Q16 && o.saturations > 0 && c.name == "q16-saturation")
+        runs.iter().any(|(c, o)| o.backend == Backend::Q16
+            && o.saturations > 0
+            && c.name == "q16-saturation")
             || !cases.iter().any(|c| c.name == "q16-saturation"),
         "the q16-saturation case did not saturate"
     );
@@ -192,7 +196,11 @@ pub fn golden_file(name: &str, model_bytes: &[u8], cases: &[CaseInput]) -> Resul
             reward: le_words(out.reward.iter().copied()),
             value: le_words(out.value.iter().copied()),
             policy: out.policy.clone(),
-            path: le_words(out.path.iter().map(|&(r, c)| u32::from(r) | u32::from(c) << 16)),
+            path: le_words(
+                out.path
+                    .iter()
+                    .map(|&(r, c)| u32::from(r) | u32::from(c) << 16),
+            ),
             input,
             out,
         })
@@ -228,7 +236,8 @@ pub fn golden_file(name: &str, model_bytes: &[u8], cases: &[CaseInput]) -> Resul
         model_crc: golden::file_crc(model_bytes),
         cases: file_cases,
     };
-    let bytes = postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).context("encoding golden")?;
+    let bytes =
+        postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).context("encoding golden")?;
     GoldenFile::parse(&bytes)
         .map_err(|e| anyhow::anyhow!("written golden file does not parse back: {e}"))?;
     Ok(bytes)

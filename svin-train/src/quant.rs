@@ -72,7 +72,9 @@ pub fn quantize_layer(l: &FloatLayer) -> Result<QuantLayer> {
             l.out_channels
         );
         for &w in ws {
-            let q = (f64::from(w) / f64::from(scale)).round().clamp(-127.0, 127.0);
+            let q = (f64::from(w) / f64::from(scale))
+                .round()
+                .clamp(-127.0, 127.0);
             weights.push(q as i8);
         }
         scales.push(scale);

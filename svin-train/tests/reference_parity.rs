@@ -149,7 +149,9 @@ fn reference_detects_a_changed_weight() {
     let mut b = a.clone();
     let wt = &mut b.layers[0].weights[0];
     *wt = if *wt == 127 { 126 } else { *wt + 1 };
-    let maps: Vec<f32> = (0..fm.map_channels.len() * 64).map(|i| (i % 7) as f32 / 7.0).collect();
+    let maps: Vec<f32> = (0..fm.map_channels.len() * 64)
+        .map(|i| (i % 7) as f32 / 7.0)
+        .collect();
     let input = RefInput {
         height: 8,
         width: 8,

@@ -243,7 +243,11 @@ fn crafted_q(policy: &[u8], h: usize, w: usize) -> Vec<f32> {
             let s = r * w + c;
             for a in 0..9 {
                 if crate::reference::target(h, w, r, c, a).is_some() {
-                    q[s * 9 + a] = if a == usize::from(policy[s]) { 0.0 } else { -1.0 };
+                    q[s * 9 + a] = if a == usize::from(policy[s]) {
+                        0.0
+                    } else {
+                        -1.0
+                    };
                 }
             }
         }
@@ -287,7 +291,12 @@ pub fn deployed_metrics(
     let plans: Vec<DemoPolicies> = uniq
         .par_iter()
         .map_init(
-            || (deployed::workspace::<f32>(), deployed::workspace::<I16F16>()),
+            || {
+                (
+                    deployed::workspace::<f32>(),
+                    deployed::workspace::<I16F16>(),
+                )
+            },
             |(wf, wq), &(mi, g)| -> Result<DemoPolicies> {
                 let map = &data.maps[mi];
                 let goal = (g.0 as usize, g.1 as usize);
@@ -348,13 +357,15 @@ pub fn deployed_metrics(
 
 /// Checks svin-core (both backends) against every case of a golden file, bit for bit.
 pub fn check_golden_with_core(model_bytes: &[u8], golden_bytes: &[u8]) -> Result<()> {
-    let file = golden::GoldenFile::parse(golden_bytes)
-        .map_err(|e| anyhow::anyhow!("golden file: {e}"))?;
+    let file =
+        golden::GoldenFile::parse(golden_bytes).map_err(|e| anyhow::anyhow!("golden file: {e}"))?;
     let model = Model::parse(model_bytes).map_err(|e| anyhow::anyhow!("model: {e}"))?;
     let mut wf = deployed::workspace::<f32>();
     let mut wq = deployed::workspace::<I16F16>();
     for (i, case) in file.cases.iter().enumerate() {
-        let maps: Vec<f32> = (0..case.maps.len() / 4).map(|j| case.map_value(j)).collect();
+        let maps: Vec<f32> = (0..case.maps.len() / 4)
+            .map(|j| case.map_value(j))
+            .collect();
         let (h, w) = (usize::from(case.height), usize::from(case.width));
         let goal = (usize::from(case.goal.0), usize::from(case.goal.1));
         let start = (usize::from(case.start.0), usize::from(case.start.1));
@@ -419,7 +430,11 @@ pub fn card_markdown(c: &Card) -> String {
     );
     s += &format!(
         "- Dataset: `{}` (seed {}, {} maps, {} train / {} held-out demos; {})\n",
-        c.dataset, c.dataset_seed, c.dataset_maps, c.dataset_demos.0, c.dataset_demos.1,
+        c.dataset,
+        c.dataset_seed,
+        c.dataset_maps,
+        c.dataset_demos.0,
+        c.dataset_demos.1,
         c.dataset_generator
     );
     if let Some(t) = &c.training {
@@ -449,7 +464,10 @@ pub fn card_markdown(c: &Card) -> String {
             }
         }
         if let Some(f) = m.get("float") {
-            s += &format!("\n{} held-out demonstrations, {} labelled states.\n", f.n, f.states);
+            s += &format!(
+                "\n{} held-out demonstrations, {} labelled states.\n",
+                f.n, f.states
+            );
         }
     }
     s += "\n## Golden cases (`golden/";
@@ -458,8 +476,16 @@ pub fn card_markdown(c: &Card) -> String {
     for g in &c.golden {
         s += &format!(
             "| {} | {} | {}x{} | {:?} | {:?} | {} | {} | {} | `{}` |\n",
-            g.name, g.backend, g.grid.0, g.grid.1, g.goal, g.start, g.outcome, g.path_len,
-            g.saturations, g.digest
+            g.name,
+            g.backend,
+            g.grid.0,
+            g.grid.1,
+            g.goal,
+            g.start,
+            g.outcome,
+            g.path_len,
+            g.saturations,
+            g.digest
         );
     }
     s
@@ -468,7 +494,9 @@ pub fn card_markdown(c: &Card) -> String {
 /// Every `(len / n)`-th demonstration (all of them when `n` is `None` or >= len).
 pub fn held_out_sample(test: &[Demo], n: Option<usize>) -> Vec<Demo> {
     match n {
-        Some(n) if n > 0 && n < test.len() => (0..n).map(|i| test[i * test.len() / n].clone()).collect(),
+        Some(n) if n > 0 && n < test.len() => {
+            (0..n).map(|i| test[i * test.len() / n].clone()).collect()
+        }
         _ => test.to_vec(),
     }
 }
@@ -491,7 +519,8 @@ pub fn run(args: Args) -> Result<()> {
         .with_context(|| format!("{}: not a file name", args.out.display()))?
         .to_string();
     let dir = args.out.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let bytes = quant::quantize(&m).with_context(|| format!("quantizing {}", args.model.display()))?;
+    let bytes =
+        quant::quantize(&m).with_context(|| format!("quantizing {}", args.model.display()))?;
 
     // Golden vectors from the reference, checked against svin-core before anything is written.
     let cases = golden_gen::select_cases(&data)?;
@@ -586,7 +615,10 @@ pub fn run(args: Args) -> Result<()> {
     )?;
     let json = serde_json::to_vec_pretty(&card).context("encoding card")?;
     atomic_write_bytes(&dir.join(format!("{name}.json")), &json)?;
-    atomic_write_bytes(&dir.join(format!("{name}.md")), card_markdown(&card).as_bytes())?;
+    atomic_write_bytes(
+        &dir.join(format!("{name}.md")),
+        card_markdown(&card).as_bytes(),
+    )?;
     println!(
         "wrote {} ({} bytes), {}.json/.md, golden/{}.golden ({} cases, svin-core matches the reference on all)",
         args.out.display(),
