@@ -86,7 +86,7 @@ pub fn run_core<S: RawBits>(
         policy,
         path: path.iter().map(|c| (c.row, c.col)).collect(),
         outcome: match outcome {
-            RolloutOutcome::Reached => Outcome::ReachedGoal,
+            RolloutOutcome::Reached => Outcome::Reached,
             RolloutOutcome::Loop => Outcome::Loop,
             RolloutOutcome::Blocked => Outcome::Blocked,
             RolloutOutcome::MaxLength => Outcome::MaxLength,

@@ -15,7 +15,7 @@ use crate::data::{Dataset, Demo};
 use crate::deployed;
 use crate::golden_gen;
 use crate::io::{atomic_write_bytes, load_dataset};
-use crate::metrics::{evaluate_float, evaluate_with, float_q_map, EvalResult};
+use crate::metrics::{evaluate_float, evaluate_with, float_q_map, EvalResult, PlanOut};
 use crate::model::FloatModel;
 use crate::quant;
 use crate::train::{load_float_model, Checkpoint, Setup};
@@ -331,7 +331,11 @@ pub fn deployed_metrics(
         let e = evaluate_with(data, demos, |map, goal| {
             let k = (map_index(map), (goal.0 as u16, goal.1 as u16));
             let p = &plans[*index.get(&k).context("plan cache miss")?];
-            Ok(crafted_q(if pick == 0 { &p.f32 } else { &p.q16 }, h, w))
+            let dep = if pick == 0 { &p.f32 } else { &p.q16 };
+            Ok(PlanOut {
+                q: crafted_q(dep, h, w),
+                policy: dep.clone(),
+            })
         })?;
         let mut cm = CardMetrics::from_eval(&e, false);
         let (mut same, mut cells) = (0usize, 0usize);

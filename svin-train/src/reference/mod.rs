@@ -413,7 +413,7 @@ pub fn rollout(
     path.push((cur.0 as u16, cur.1 as u16));
     loop {
         if cur == goal {
-            return (path, Outcome::ReachedGoal);
+            return (path, Outcome::Reached);
         }
         let a = usize::from(policy[cur.0 * w + cur.1]);
         if a == 0 {
