@@ -278,7 +278,7 @@ pub fn deployed_metrics(
     let setup = Setup::from_model(m, h, w)?;
     let params = setup.net.params_of(m);
     // One plan per distinct (map, goal).
-    let mut uniq: Vec<(usize, (u16, u16))> = demos.iter().map(|d| key(d)).collect();
+    let mut uniq: Vec<(usize, (u16, u16))> = demos.iter().map(key).collect();
     uniq.sort();
     uniq.dedup();
     let pb = ProgressBar::new(uniq.len() as u64);
