@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates every shipped model in weights/ from seeds: generates the default
 # datasets, trains grid-world SVIN, grid-world VIN (hard baseline) and terrain
-# SVIN, exports each (quantized .svin, model card .json/.md, golden vectors) and
+# SVIN and terrain VIN (the simulator's hard baseline), exports each (quantized .svin, model card .json/.md, golden vectors) and
 # draws the figures in weights/figures/. Deterministic: same seeds, same bytes
 # (training results do not depend on the thread count).
 #
@@ -44,6 +44,9 @@ $BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-vin" --hard -
 step "train terrain SVIN ($TERRAIN_STEPS steps, lr $TERRAIN_LR)"
 $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-svin" --steps "$TERRAIN_STEPS" \
     --lr "$TERRAIN_LR" --seed 1 --eval-every 50 --eval-limit 100 --threads "$THREADS" --quiet
+step "train terrain VIN, hard baseline for the replanning simulator ($TERRAIN_STEPS steps, lr $TERRAIN_LR)"
+$BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin" --hard --steps "$TERRAIN_STEPS" \
+    --lr "$TERRAIN_LR" --seed 1 --eval-every 100 --eval-limit 100 --threads "$THREADS" --quiet
 
 step "export"
 $BIN export --model "$RUNS/gridworld-svin/model.json" --dataset "$DATA/gridworld.svds" \
@@ -52,6 +55,10 @@ $BIN export --model "$RUNS/gridworld-vin/model.json" --dataset "$DATA/gridworld.
     --out "$OUT/gridworld-vin.svin" --figures "$OUT/figures" --max-test "$GRID_MAX_TEST"
 $BIN export --model "$RUNS/terrain-svin/model.json" --dataset "$DATA/terrain.svds" \
     --out "$OUT/terrain-svin.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST"
+$BIN export --model "$RUNS/terrain-vin/model.json" --dataset "$DATA/terrain.svds" \
+    --out "$OUT/terrain-vin.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST"
+# The replanning simulator's svin_float method runs the float terrain model.
+cp "$RUNS/terrain-svin/model.json" "$OUT/terrain-svin.float.json"
 
 step "figures"
 for metric in accuracy tie_aware_accuracy loss; do
@@ -60,7 +67,7 @@ for metric in accuracy tie_aware_accuracy loss; do
         --title "grid world 32x32: held-out $metric" --out "$OUT/figures/gridworld-$metric.png"
 done
 $BIN render curves --log "$RUNS/terrain-svin/metrics.jsonl" --label "terrain SVIN" \
-    --metric accuracy --title "terrain 64x64: held-out accuracy" \
+    --log "$RUNS/terrain-vin/metrics.jsonl" --label "terrain VIN" --metric accuracy --title "terrain 64x64: held-out accuracy" \
     --out "$OUT/figures/terrain-accuracy.png"
 
 step "done: $OUT/*.svin, cards, golden/, figures/"

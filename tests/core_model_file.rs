@@ -2,7 +2,7 @@
 //! nothing panics. Uses realistic terrain and grid-world models built here, plus every shipped
 //! `weights/*.svin` if present.
 #![allow(clippy::too_many_arguments)]
-#[path = "core_common/mod.rs"]
+#[path = "../svin-core/tests/common/mod.rs"]
 mod common;
 
 use common::*;

@@ -1,7 +1,7 @@
 //! Plan, query and rollout with every bad input the API admits (issue 6): a specific error or
 //! a reported saturation, never a wrap or a panic.
 #![allow(clippy::too_many_arguments)]
-#[path = "core_common/mod.rs"]
+#[path = "../svin-core/tests/common/mod.rs"]
 mod common;
 
 use common::*;

@@ -1,7 +1,7 @@
 //! Property tests of the fuzz targets' properties, run on stable in CI (issue 6): the parser
 //! and plan + rollout never panic on arbitrary bytes, and errors are the typed ones.
 #![allow(clippy::too_many_arguments)]
-#[path = "core_common/mod.rs"]
+#[path = "../svin-core/tests/common/mod.rs"]
 mod common;
 
 use common::*;
