@@ -8,10 +8,14 @@ use svin_core::ACTIONS;
 /// Relative tolerance when deciding whether an action is optimal.
 pub const OPTIMAL_TOLERANCE: f64 = 1e-9;
 
-#[derive(PartialEq)]
-struct Entry {
-    cost: f64,
-    cell: usize,
+/// A Dijkstra queue entry: a `BinaryHeap<Entry>` pops the lowest cost first,
+/// ties by the lowest cell index, so every search is deterministic.
+#[derive(PartialEq, Debug)]
+pub struct Entry {
+    /// Path cost so far.
+    pub cost: f64,
+    /// Flat cell index.
+    pub cell: usize,
 }
 impl Eq for Entry {}
 impl Ord for Entry {

@@ -12,29 +12,9 @@
 //! planner picks the terminal minimising `D(t) + T(t)`, `D` being the window's true
 //! shortest-path cost from the rover (ties: lowest world cell index), and returns the path.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use svin_core::ACTIONS;
-
-#[derive(PartialEq)]
-struct Entry {
-    cost: f64,
-    cell: usize,
-}
-impl Eq for Entry {}
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other
-            .cost
-            .total_cmp(&self.cost)
-            .then_with(|| other.cell.cmp(&self.cell))
-    }
-}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
+use svin_train::planner::Entry;
 
 /// A local plan.
 #[derive(Debug, Clone, PartialEq)]
