@@ -166,17 +166,7 @@ pub fn path_cost(cost: &[f32], w: usize, path: &[(usize, usize)], step_weights: 
 mod tests {
     use super::*;
 
-    const L: [f32; 9] = [
-        1.0,
-        1.0,
-        std::f32::consts::SQRT_2,
-        1.0,
-        std::f32::consts::SQRT_2,
-        1.0,
-        std::f32::consts::SQRT_2,
-        1.0,
-        std::f32::consts::SQRT_2,
-    ];
+    const L: [f32; 9] = crate::data::DEFAULT_STEP_WEIGHTS;
 
     #[test]
     fn open_grid_is_octile_distance() {

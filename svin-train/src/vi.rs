@@ -78,11 +78,8 @@ pub struct ViParams {
     pub hard: bool,
 }
 
-/// Default l_a: 1 for stay and straight moves, sqrt(2) for diagonals.
-pub const DEFAULT_STEP_WEIGHTS: [f32; 9] = {
-    let d = std::f32::consts::SQRT_2;
-    [1.0, 1.0, d, 1.0, d, 1.0, d, 1.0, d]
-};
+/// Default l_a (one definition, in [`crate::data`]), re-exported for VI callers.
+pub use crate::data::DEFAULT_STEP_WEIGHTS;
 
 impl ViParams {
     /// Checks the ranges the fused kernels rely on.
