@@ -14,5 +14,6 @@ pub mod nn;
 pub mod planner;
 pub mod quant;
 pub mod reference;
+pub mod simd;
 pub mod train;
 pub mod vi;

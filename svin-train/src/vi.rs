@@ -27,28 +27,33 @@ pub const NEG: f32 = -1.0e30;
 /// exp(x) for training, accurate to about 2e-7 relative for x in [-87, 88];
 /// exactly 0 below -87 (this is what masks off-grid actions); clamped at 88.
 ///
-/// Cody-Waite range reduction `x = n ln2 + r`, |r| <= ln2/2, then the degree-7
-/// Taylor polynomial of exp(r) (truncation error < 1.5e-8) and an exponent
-/// built from the bits of n. Branch-free, so loops over it vectorize. Used by
-/// the trainer only; the deployed backends use svin-core's documented exp.
+/// Cody-Waite range reduction `x = n ln2 + r`, |r| <= ln2/2, then
+/// `1 + r + r^2 P(r)` with a fitted cubic P and an exponent built
+/// from the bits of n. Branch-free, so loops over it vectorize; the fused
+/// multiply-adds are `mul_add`, correctly rounded on every target (one
+/// instruction where the CPU has FMA), so every build gives the same bits.
+/// Used by the trainer only; the deployed backends use svin-core's exp.
 #[inline(always)]
 pub fn fast_exp(x: f32) -> f32 {
     const LOG2E: f32 = std::f32::consts::LOG2_E;
-    const LN2_HI: f32 = 0.693_145_75;
-    const LN2_LO: f32 = 1.428_606_8e-6;
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
     const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer.
-    let xc = if x < -87.0 { -87.0 } else { x };
-    let xc = if xc > 88.0 { 88.0 } else { xc };
-    let t = xc * LOG2E + MAGIC;
+                                     // P(r) ~ (exp(r) - 1 - r) / r^2, fitted for least maximum relative error
+                                     // of exp on |r| <= ln2/2 (1.05e-7 in exact arithmetic; the f32 total
+                                     // is checked by `fast_exp_accuracy`).
+    const P: [f32; 4] = [8.312_525e-3, 4.189_011_5e-2, 1.666_711_4e-1, 4.999_923e-1];
+    let xc = x.clamp(-87.0, 88.0);
+    let t = xc.mul_add(LOG2E, MAGIC);
     let n = t - MAGIC;
     let ni = (t.to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32);
-    let r = (xc - n * LN2_HI) - n * LN2_LO;
-    let p = 1.0
-        + r * (1.0
-            + r * (0.5
-                + r * (1.0 / 6.0
-                    + r * (1.0 / 24.0
-                        + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
+    let r = (-n).mul_add(LN2_HI, xc);
+    let r = (-n).mul_add(LN2_LO, r);
+    let mut poly = P[0];
+    for &c in &P[1..] {
+        poly = poly.mul_add(r, c);
+    }
+    let p = poly.mul_add(r * r, r) + 1.0;
     // 2^n as the bits of a float; n in [-126, 127] after the clamp.
     let scale = f32::from_bits(((ni + 127) as u32) << 23);
     let y = p * scale;
@@ -131,99 +136,242 @@ impl ViParams {
     }
 }
 
-/// Row scratch shared by the kernels.
-#[derive(Default, Debug)]
-struct Rows {
-    q: Vec<f32>,
-    e: Vec<f32>,
-    m: Vec<f32>,
-    s: Vec<f32>,
-    t: Vec<f32>,
-    idx: Vec<u8>,
-}
+/// Cells per chunk of the fused kernels: one AVX-512 register of f32.
+///
+/// A chunk keeps its 9 Q vectors, their max and the softmax sums in registers
+/// instead of streaming 9 rows of Q through memory. Every compiled version
+/// (AVX-512, AVX2, baseline) uses the same chunking, and a row's last
+/// `w % LANES` cells go through the same code one at a time, so each cell sees
+/// the same operations and the scattered gradient sums arrive in the same
+/// order everywhere: all versions give the same bits.
+const LANES: usize = 16;
 
-impl Rows {
-    fn ensure(&mut self, w: usize) {
-        for v in [&mut self.q, &mut self.e] {
-            v.resize(9 * w, 0.0);
-        }
-        for v in [&mut self.m, &mut self.s, &mut self.t] {
-            v.resize(w, 0.0);
-        }
-        self.idx.resize(w, 0);
-    }
-}
-
-/// Q of one row for all 9 actions into `q[a * w + c]`, and its max into `m`.
+/// A fixed-size view `&s[at..at + L]` (lets the compiler drop bounds checks).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn row_q(
-    w: usize,
+fn lanes<const L: usize>(s: &[f32], at: usize) -> &[f32; L] {
+    s[at..at + L].try_into().expect("slice of length L")
+}
+
+/// Mutable [`lanes`].
+#[inline(always)]
+fn lanes_mut<const L: usize>(s: &mut [f32], at: usize) -> &mut [f32; L] {
+    (&mut s[at..at + L]).try_into().expect("slice of length L")
+}
+
+/// Where a chunk of `L` cells sits: padded and unpadded index of its first
+/// cell, and its reward values.
+struct Chunk<'a, const L: usize> {
     base: usize,
+    cell: usize,
+    r: &'a [f32; L],
+}
+
+/// `Q_a = l_a R + gamma V(s + d_a)` for the 9 actions of a chunk, and their max.
+#[inline(always)]
+fn chunk_q<const L: usize>(
+    p: &ViParams,
     offs: &[isize; 9],
-    l: &[f32; 9],
-    gamma: f32,
-    rrow: &[f32],
+    ch: &Chunk<'_, L>,
     v: &[f32],
-    q: &mut [f32],
-    m: &mut [f32],
-) {
-    let rrow = &rrow[..w];
+) -> ([[f32; L]; 9], [f32; L]) {
+    let mut q = [[0.0f32; L]; 9];
     for a in 0..9 {
-        let start = (base as isize + offs[a]) as usize;
-        let src = &v[start..start + w];
-        let qa = &mut q[a * w..a * w + w];
-        let la = l[a];
-        for c in 0..w {
-            qa[c] = la * rrow[c] + gamma * src[c];
+        let src = lanes::<L>(v, (ch.base as isize + offs[a]) as usize);
+        let la = p.l[a];
+        for j in 0..L {
+            q[a][j] = la * ch.r[j] + p.gamma * src[j];
         }
     }
-    let m = &mut m[..w];
-    m.copy_from_slice(&q[..w]);
-    for a in 1..9 {
-        let qa = &q[a * w..a * w + w];
-        for c in 0..w {
-            if qa[c] > m[c] {
-                m[c] = qa[c];
+    let mut m = q[0];
+    for qa in &q[1..] {
+        for j in 0..L {
+            if qa[j] > m[j] {
+                m[j] = qa[j];
             }
         }
     }
+    (q, m)
+}
+
+/// Forward update of one chunk: hard `V = max_a Q`, soft `V = sum_a p_a Q_a`
+/// computed as `m + sum_a e_a d_a / sum_a e_a` with `d_a = Q_a - m`.
+#[inline(always)]
+fn update_chunk<const L: usize>(
+    p: &ViParams,
+    offs: &[isize; 9],
+    ch: Chunk<'_, L>,
+    vin: &[f32],
+    vout: &mut [f32],
+) {
+    let (q, m) = chunk_q(p, offs, &ch, vin);
+    let out = lanes_mut::<L>(vout, ch.base);
+    if p.hard {
+        *out = m;
+        return;
+    }
+    let mut s = [0.0f32; L];
+    let mut t = [0.0f32; L];
+    for qa in &q {
+        for j in 0..L {
+            let d = qa[j] - m[j];
+            let e = fast_exp(p.beta * d);
+            s[j] += e;
+            t[j] += e * d;
+        }
+    }
+    for j in 0..L {
+        out[j] = m[j] + t[j] / s[j];
+    }
+}
+
+/// Calls `f(c0, chunk)` over one row in chunks of [`LANES`] cells, then the
+/// remaining cells one at a time.
+macro_rules! for_chunks {
+    ($p:expr, $r:expr, $row:expr, |$ch:ident| $body:expr) => {{
+        let (w, pw) = ($p.w, $p.pw());
+        let base = ($row + 1) * pw + 1;
+        let rrow = &$r[$row * w..($row + 1) * w];
+        let mut c0 = 0;
+        while c0 + LANES <= w {
+            let $ch = Chunk::<LANES> {
+                base: base + c0,
+                cell: $row * w + c0,
+                r: lanes(rrow, c0),
+            };
+            $body;
+            c0 += LANES;
+        }
+        while c0 < w {
+            let $ch = Chunk::<1> {
+                base: base + c0,
+                cell: $row * w + c0,
+                r: lanes(rrow, c0),
+            };
+            $body;
+            c0 += 1;
+        }
+    }};
 }
 
 /// One forward update `vin -> vout` (padded maps; vout's border is left alone).
 #[inline(always)]
-fn update_body(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32], rows: &mut Rows) {
-    let (h, w, pw) = (p.h, p.w, p.pw());
+fn update_body(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32]) {
     let offs = p.offsets();
-    let Rows { q, m, s, t, .. } = rows;
-    for row in 0..h {
-        let base = (row + 1) * pw + 1;
-        row_q(w, base, &offs, &p.l, p.gamma, &r[row * w..], vin, q, m);
-        let out = &mut vout[base..base + w];
-        if p.hard {
-            out.copy_from_slice(&m[..w]);
-            continue;
-        }
-        let (s, t, m) = (&mut s[..w], &mut t[..w], &m[..w]);
-        s.fill(0.0);
-        t.fill(0.0);
+    for row in 0..p.h {
+        for_chunks!(p, r, row, |ch| update_chunk(p, &offs, ch, vin, vout));
+    }
+}
+
+/// Scratch of the backward: dL/dQ_n(s, a) of three consecutive padded rows
+/// (a ring), `[slot][a][padded column]`, 0 on the border columns. Three rows
+/// of 9 actions stay in L1, and the gather that reads them needs no stores
+/// into overlapping neighbours (which stall on store-to-load forwarding).
+struct GqRing<'a> {
+    buf: &'a mut [f32],
+    pw: usize,
+}
+
+impl GqRing<'_> {
+    /// Offset of action `a` of padded row `prow`.
+    #[inline(always)]
+    fn at(&self, prow: usize, a: usize) -> usize {
+        ((prow % 3) * 9 + a) * self.pw
+    }
+
+    /// Zeroes padded row `prow` (for the top and bottom border rows).
+    fn clear(&mut self, prow: usize) {
+        let at = self.at(prow, 0);
+        self.buf[at..at + 9 * self.pw].fill(0.0);
+    }
+}
+
+/// Backward of one chunk: `gr += dL/dR` and dL/dQ_n(s, .) into the ring,
+/// from `gnext = dL/dV_{n+1}` (0 for off-grid actions, whose softmax weight
+/// is exactly 0).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn backward_chunk<const L: usize>(
+    p: &ViParams,
+    offs: &[isize; 9],
+    ch: Chunk<'_, L>,
+    vin: &[f32],
+    vnext: &[f32],
+    gnext: &[f32],
+    gr: &mut [f32],
+    ring: &mut GqRing<'_>,
+) {
+    let (prow, pcol) = (ch.base / ring.pw, ch.base % ring.pw);
+    let (q, m) = chunk_q(p, offs, &ch, vin);
+    let g = lanes::<L>(gnext, ch.base);
+    let grow = lanes_mut::<L>(gr, ch.cell);
+    if p.hard {
+        // The whole gradient goes to the first maximizing action.
         for a in 0..9 {
-            let qa = &q[a * w..a * w + w];
-            for c in 0..w {
-                let d = qa[c] - m[c];
-                let e = fast_exp(p.beta * d);
-                s[c] += e;
-                t[c] += e * d;
+            let at = ring.at(prow, a) + pcol;
+            let dst = lanes_mut::<L>(ring.buf, at);
+            for j in 0..L {
+                let first = q[a][j] == m[j] && q[..a].iter().all(|qb| qb[j] != m[j]);
+                dst[j] = if first { g[j] } else { 0.0 };
+                grow[j] += p.l[a] * dst[j];
             }
         }
-        for c in 0..w {
-            out[c] = m[c] + t[c] / s[c];
+        return;
+    }
+    let mut e = [[0.0f32; L]; 9];
+    let mut s = [0.0f32; L];
+    for (ea, qa) in e.iter_mut().zip(&q) {
+        for j in 0..L {
+            let x = fast_exp(p.beta * (qa[j] - m[j]));
+            ea[j] = x;
+            s[j] += x;
+        }
+    }
+    let vrow = lanes::<L>(vnext, ch.base);
+    let mut inv = [0.0f32; L];
+    for j in 0..L {
+        inv[j] = g[j] / s[j];
+    }
+    for a in 0..9 {
+        let la = p.l[a];
+        let at = ring.at(prow, a) + pcol;
+        let dst = lanes_mut::<L>(ring.buf, at);
+        for j in 0..L {
+            let gq = inv[j] * e[a][j] * (1.0 + p.beta * (q[a][j] - vrow[j]));
+            grow[j] += la * gq;
+            dst[j] = gq;
         }
     }
 }
 
-/// One backward update: from `gnext = dL/dV_{n+1}` to `gcur += dL/dV_n` and
-/// `gr += dL/dR` through `V_{n+1} = update(Q_n)`, `Q_n` from `vin = V_n`.
+/// `dL/dV_n(s) = gamma sum_a dL/dQ_n(s - d_a, a)` for one chunk: a gather
+/// from the ring in fixed action order, so the bits do not depend on the
+/// chunking.
+#[inline(always)]
+fn gather_chunk<const L: usize>(
+    p: &ViParams,
+    ch: Chunk<'_, L>,
+    ring: &GqRing<'_>,
+    gcur: &mut [f32],
+) {
+    let (prow, pcol) = (ch.base / ring.pw, ch.base % ring.pw);
+    let mut acc = [0.0f32; L];
+    for (a, &(dr, dc)) in ACTIONS.iter().enumerate() {
+        let src_row = (prow as isize - dr as isize) as usize;
+        let at = (ring.at(src_row, a) + pcol) as isize - dc as isize;
+        let src = lanes::<L>(ring.buf, at as usize);
+        for j in 0..L {
+            acc[j] += src[j];
+        }
+    }
+    let out = lanes_mut::<L>(gcur, ch.base);
+    for j in 0..L {
+        out[j] = p.gamma * acc[j];
+    }
+}
+
+/// One backward update through `V_{n+1} = update(Q_n)`, `Q_n` from `vin = V_n`:
+/// `gr += dL/dR`, and `gcur = dL/dV_n` on the interior. `ring` is scratch of
+/// `27 * (W + 2)` values.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn backward_body(
@@ -234,169 +382,49 @@ fn backward_body(
     gnext: &[f32],
     gcur: &mut [f32],
     gr: &mut [f32],
-    rows: &mut Rows,
+    ring: &mut [f32],
 ) {
-    let (h, w, pw) = (p.h, p.w, p.pw());
     let offs = p.offsets();
-    let Rows {
-        q, e, m, s, t, idx, ..
-    } = rows;
-    for row in 0..h {
-        let base = (row + 1) * pw + 1;
-        row_q(w, base, &offs, &p.l, p.gamma, &r[row * w..], vin, q, m);
-        let g = &gnext[base..base + w];
-        let grow = &mut gr[row * w..row * w + w];
-        if p.hard {
-            let idx = &mut idx[..w];
-            idx.fill(0);
-            let best = &mut s[..w];
-            best.copy_from_slice(&q[..w]);
-            for a in 1..9 {
-                let qa = &q[a * w..a * w + w];
-                for c in 0..w {
-                    if qa[c] > best[c] {
-                        best[c] = qa[c];
-                        idx[c] = a as u8;
-                    }
-                }
-            }
-            for c in 0..w {
-                let a = idx[c] as usize;
-                grow[c] += p.l[a] * g[c];
-                let dst = (base as isize + offs[a]) as usize + c;
-                gcur[dst] += p.gamma * g[c];
-            }
-            continue;
+    let mut ring = GqRing {
+        buf: ring,
+        pw: p.pw(),
+    };
+    // Padded row 0 is the top border; row `row` of the map is padded row + 1.
+    ring.clear(0);
+    ring.clear(1);
+    ring.clear(2);
+    for_chunks!(p, r, 0, |ch| backward_chunk(
+        p, &offs, ch, vin, vnext, gnext, gr, &mut ring
+    ));
+    for row in 0..p.h {
+        if row + 1 < p.h {
+            for_chunks!(p, r, row + 1, |ch| backward_chunk(
+                p, &offs, ch, vin, vnext, gnext, gr, &mut ring
+            ));
+        } else {
+            ring.clear(row + 2);
         }
-        let (s, inv, m) = (&mut s[..w], &mut t[..w], &m[..w]);
-        s.fill(0.0);
-        for a in 0..9 {
-            let qa = &q[a * w..a * w + w];
-            let ea = &mut e[a * w..a * w + w];
-            for c in 0..w {
-                let x = fast_exp(p.beta * (qa[c] - m[c]));
-                ea[c] = x;
-                s[c] += x;
-            }
-        }
-        let vrow = &vnext[base..base + w];
-        for c in 0..w {
-            inv[c] = g[c] / s[c];
-        }
-        for a in 0..9 {
-            let qa = &q[a * w..a * w + w];
-            let ea = &e[a * w..a * w + w];
-            let la = p.l[a];
-            let start = (base as isize + offs[a]) as usize;
-            let dst = &mut gcur[start..start + w];
-            for c in 0..w {
-                let gq = inv[c] * ea[c] * (1.0 + p.beta * (qa[c] - vrow[c]));
-                grow[c] += la * gq;
-                dst[c] += p.gamma * gq;
-            }
-        }
+        for_chunks!(p, r, row, |ch| gather_chunk(p, ch, &ring, gcur));
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-fn has_avx2() -> bool {
-    std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+crate::simd::simd_fn! {
+    /// One forward update, vectorized for the CPU.
+    fn update(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32]) = update_body;
 }
 
-#[cfg(target_arch = "x86_64")]
-fn has_avx512() -> bool {
-    std::is_x86_feature_detected!("avx512f")
-        && std::is_x86_feature_detected!("avx512vl")
-        && std::env::var_os("SVIN_NO_AVX512").is_none()
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
-unsafe fn update_avx512(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32], rows: &mut Rows) {
-    update_body(p, r, vin, vout, rows)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn backward_avx512(
-    p: &ViParams,
-    r: &[f32],
-    vin: &[f32],
-    vnext: &[f32],
-    gnext: &[f32],
-    gcur: &mut [f32],
-    gr: &mut [f32],
-    rows: &mut Rows,
-) {
-    backward_body(p, r, vin, vnext, gnext, gcur, gr, rows)
-}
-
-/// The same code compiled with AVX2 (or AVX-512) enabled. Rust never
-/// contracts a*b+c into an FMA and the per-cell sums run in the same action
-/// order in every version, so all versions give the same bits.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn update_avx2(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32], rows: &mut Rows) {
-    update_body(p, r, vin, vout, rows)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn backward_avx2(
-    p: &ViParams,
-    r: &[f32],
-    vin: &[f32],
-    vnext: &[f32],
-    gnext: &[f32],
-    gcur: &mut [f32],
-    gr: &mut [f32],
-    rows: &mut Rows,
-) {
-    backward_body(p, r, vin, vnext, gnext, gcur, gr, rows)
-}
-
-fn update(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32], rows: &mut Rows) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx512() {
-        // SAFETY: the CPU supports the features the function was compiled for.
-        unsafe { update_avx512(p, r, vin, vout, rows) };
-        return;
-    }
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: the CPU supports the features the function was compiled for.
-        unsafe { update_avx2(p, r, vin, vout, rows) };
-        return;
-    }
-    update_body(p, r, vin, vout, rows)
-}
-
-#[allow(clippy::too_many_arguments)]
-fn backward_step(
-    p: &ViParams,
-    r: &[f32],
-    vin: &[f32],
-    vnext: &[f32],
-    gnext: &[f32],
-    gcur: &mut [f32],
-    gr: &mut [f32],
-    rows: &mut Rows,
-) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx512() {
-        // SAFETY: the CPU supports the features the function was compiled for.
-        unsafe { backward_avx512(p, r, vin, vnext, gnext, gcur, gr, rows) };
-        return;
-    }
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: the CPU supports the features the function was compiled for.
-        unsafe { backward_avx2(p, r, vin, vnext, gnext, gcur, gr, rows) };
-        return;
-    }
-    backward_body(p, r, vin, vnext, gnext, gcur, gr, rows)
+crate::simd::simd_fn! {
+    /// One backward update, vectorized for the CPU.
+    fn backward_step(
+        p: &ViParams,
+        r: &[f32],
+        vin: &[f32],
+        vnext: &[f32],
+        gnext: &[f32],
+        gcur: &mut [f32],
+        gr: &mut [f32],
+        ring: &mut [f32],
+    ) = backward_body;
 }
 
 /// Fills a padded map: border `NEG`, interior 0.
@@ -416,7 +444,7 @@ pub struct ViTape {
     vs: Vec<f32>,
     ga: Vec<f32>,
     gb: Vec<f32>,
-    rows: Rows,
+    ring: Vec<f32>,
     k: usize,
     psize: usize,
 }
@@ -429,7 +457,6 @@ impl ViTape {
         self.k = p.k;
         self.psize = ps;
         self.vs.resize((p.k + 1) * ps, 0.0);
-        self.rows.ensure(p.w);
         init_padded(p, &mut self.vs[..ps]);
         for n in 0..p.k {
             let (done, rest) = self.vs.split_at_mut((n + 1) * ps);
@@ -437,7 +464,7 @@ impl ViTape {
             let vout = &mut rest[..ps];
             // The update writes every interior cell; only the border needs setting.
             set_border(p, vout);
-            update(p, r, vin, vout, &mut self.rows);
+            update(p, r, vin, vout);
         }
     }
 
@@ -466,6 +493,7 @@ impl ViTape {
         let offs = p.offsets();
         self.ga.resize(ps, 0.0);
         self.gb.resize(ps, 0.0);
+        self.ring.resize(27 * pw, 0.0);
         gr.fill(0.0);
         self.ga.fill(0.0);
         for &(cell, g) in gq {
@@ -479,10 +507,9 @@ impl ViTape {
             }
         }
         for n in (0..p.k).rev() {
-            self.gb.fill(0.0);
             let vin = &self.vs[n * ps..(n + 1) * ps];
             let vnext = &self.vs[(n + 1) * ps..(n + 2) * ps];
-            backward_step(p, r, vin, vnext, &self.ga, &mut self.gb, gr, &mut self.rows);
+            backward_step(p, r, vin, vnext, &self.ga, &mut self.gb, gr, &mut self.ring);
             std::mem::swap(&mut self.ga, &mut self.gb);
         }
     }
@@ -541,10 +568,8 @@ pub fn value_iteration(p: &ViParams, r: &[f32]) -> Vec<f32> {
     let mut b = vec![0.0; ps];
     init_padded(p, &mut a);
     init_padded(p, &mut b);
-    let mut rows = Rows::default();
-    rows.ensure(p.w);
     for _ in 0..p.k {
-        update(p, r, &a, &mut b, &mut rows);
+        update(p, r, &a, &mut b);
         std::mem::swap(&mut a, &mut b);
     }
     unpad(p, &a)
@@ -608,8 +633,9 @@ mod tests {
             let y = fast_exp(x) as f64;
             let e = (x as f64).exp();
             worst = worst.max(((y - e) / e).abs());
-            x += 0.0137;
+            x += 0.000_37;
         }
+        eprintln!("fast_exp worst relative error {worst:e}");
         assert!(worst < 3e-7, "worst relative error {worst}");
         assert_eq!(fast_exp(-87.5), 0.0);
         assert_eq!(fast_exp(NEG), 0.0);

@@ -98,7 +98,8 @@ pub(crate) fn dot(x: &[f32], y: &[f32]) -> f32 {
 }
 
 /// `y[o] = b[o] + sum_i w[o][i] x[i]` per pixel.
-pub(crate) fn conv1x1_forward(
+#[inline(always)]
+fn conv1x1_forward_body(
     cin: usize,
     cout: usize,
     hw: usize,
@@ -122,7 +123,8 @@ pub(crate) fn conv1x1_forward(
 
 /// Backward of [`conv1x1_forward`]: `gw += g x^T`, and `gx = w^T g` if wanted.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn conv1x1_backward(
+#[inline(always)]
+fn conv1x1_backward_body(
     cin: usize,
     cout: usize,
     hw: usize,
@@ -162,7 +164,8 @@ fn span(w: usize, dx: isize) -> (usize, usize) {
 }
 
 /// `col[(ci * k + ky) * k + kx][y * w + x] = x[ci][y + ky - k/2][x + kx - k/2]` (0 outside).
-pub(crate) fn im2col(x: &[f32], cin: usize, h: usize, w: usize, k: usize, col: &mut Vec<f32>) {
+#[inline(always)]
+fn im2col_body(x: &[f32], cin: usize, h: usize, w: usize, k: usize, col: &mut Vec<f32>) {
     let hw = h * w;
     let p = (k / 2) as isize;
     col.resize(cin * k * k * hw, 0.0);
@@ -193,7 +196,8 @@ pub(crate) fn im2col(x: &[f32], cin: usize, h: usize, w: usize, k: usize, col: &
 }
 
 /// Adjoint of [`im2col`]: `gx` (overwritten) gathers every column entry back.
-pub(crate) fn col2im(col: &[f32], cin: usize, h: usize, w: usize, k: usize, gx: &mut [f32]) {
+#[inline(always)]
+fn col2im_body(col: &[f32], cin: usize, h: usize, w: usize, k: usize, gx: &mut [f32]) {
     let hw = h * w;
     let p = (k / 2) as isize;
     gx[..cin * hw].fill(0.0);
@@ -220,4 +224,42 @@ pub(crate) fn col2im(col: &[f32], cin: usize, h: usize, w: usize, k: usize, gx: 
             }
         }
     }
+}
+
+crate::simd::simd_fn! {
+    /// [`conv1x1_forward_body`], vectorized for the CPU.
+    pub(crate) fn conv1x1_forward(
+        cin: usize,
+        cout: usize,
+        hw: usize,
+        w: &[f32],
+        b: &[f32],
+        x: &[f32],
+        y: &mut [f32],
+    ) = conv1x1_forward_body;
+}
+
+crate::simd::simd_fn! {
+    /// [`conv1x1_backward_body`], vectorized for the CPU.
+    pub(crate) fn conv1x1_backward(
+        cin: usize,
+        cout: usize,
+        hw: usize,
+        w: &[f32],
+        x: &[f32],
+        g: &[f32],
+        gw: &mut [f32],
+        gx: &mut [f32],
+        need_gx: bool,
+    ) = conv1x1_backward_body;
+}
+
+crate::simd::simd_fn! {
+    /// [`im2col_body`], vectorized for the CPU.
+    pub(crate) fn im2col(x: &[f32], cin: usize, h: usize, w: usize, k: usize, col: &mut Vec<f32>) = im2col_body;
+}
+
+crate::simd::simd_fn! {
+    /// [`col2im_body`], vectorized for the CPU.
+    pub(crate) fn col2im(col: &[f32], cin: usize, h: usize, w: usize, k: usize, gx: &mut [f32]) = col2im_body;
 }

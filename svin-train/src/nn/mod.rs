@@ -193,11 +193,7 @@ impl Net {
                 }
             }
             if l.relu {
-                y.iter_mut().for_each(|v| {
-                    if *v < 0.0 {
-                        *v = 0.0
-                    }
-                });
+                y.iter_mut().for_each(|v| *v = v.max(0.0));
             }
         }
         &ws.acts[n]
@@ -222,10 +218,9 @@ impl Net {
             let y = &ws.acts[i + 1];
             let g = &mut ws.g;
             if l.relu {
+                // Branch-free so that it vectorizes.
                 for (gv, &yv) in g.iter_mut().zip(y) {
-                    if yv <= 0.0 {
-                        *gv = 0.0;
-                    }
+                    *gv = if yv > 0.0 { *gv } else { 0.0 };
                 }
             }
             let (gw, gb) = grad[l.w_off..l.b_off + l.cout].split_at_mut(l.b_off - l.w_off);
@@ -251,8 +246,17 @@ impl Net {
             } else {
                 let kk = l.cin * l.kernel * l.kernel;
                 let col = &ws.cols[i];
-                // dW += g (cout x hw) . col^T (hw x kk)
-                conv::matmul(l.cout, kk, hw, g, hw, 1, col, 1, hw, gw, true);
+                // dW^T (kk x cout) = col (kk x hw) . g^T (hw x cout), then
+                // dW += its transpose: 2-3x faster than dW = g . col^T
+                // (measured on the bench net), for which gemm repacks all of
+                // the long im2col operand.
+                ws.gwt.resize(kk * l.cout, 0.0);
+                conv::matmul(kk, l.cout, hw, col, hw, 1, g, 1, hw, &mut ws.gwt, false);
+                for (o, gwo) in gw.chunks_exact_mut(kk).enumerate() {
+                    for (j, v) in gwo.iter_mut().enumerate() {
+                        *v += ws.gwt[j * l.cout + o];
+                    }
+                }
                 if need_input_grad {
                     ws.dcol.resize(kk * hw, 0.0);
                     // dcol = W^T (kk x cout) . g (cout x hw)
@@ -273,6 +277,7 @@ pub struct NetWorkspace {
     g: Vec<f32>,
     g2: Vec<f32>,
     dcol: Vec<f32>,
+    gwt: Vec<f32>,
 }
 
 /// The reward map of a float model on one input (no gradient).
