@@ -5,28 +5,31 @@
 # draws the figures in weights/figures/. Deterministic: same seeds, same bytes
 # (training results do not depend on the thread count).
 #
-#   scripts/make-weights.sh            # the shipped settings (see weights/RESULTS.md)
-#   GRID_STEPS=20000 TERRAIN_STEPS=5000 scripts/make-weights.sh   # longer runs
+#   scripts/make-weights.sh                      # the shipped settings (see weights/RESULTS.md)
+#   GRID_STEPS=2000 TERRAIN_STEPS=300 scripts/make-weights.sh   # a quick look
 #
-# Datasets and training runs go to $WORK (default: data/ and runs/, git-ignored).
+# Datasets go to $DATA (default data/), training runs to $RUNS (default runs/),
+# both git-ignored; the binary is built in $CARGO_TARGET_DIR (default target/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 DATA=${DATA:-data}
 RUNS=${RUNS:-runs}
 OUT=${OUT:-weights}
-# Optimizer steps (batch 20). The shipped models were trained for these many steps
-# on a 2-core machine shared with other jobs; see weights/RESULTS.md.
-GRID_SVIN_STEPS=${GRID_SVIN_STEPS:-${GRID_STEPS:-2250}}
-GRID_VIN_STEPS=${GRID_VIN_STEPS:-${GRID_STEPS:-2250}}
-TERRAIN_STEPS=${TERRAIN_STEPS:-300}
+# Optimizer steps (batch 20) and evaluation cadence of the shipped models; see
+# weights/RESULTS.md.
+GRID_SVIN_STEPS=${GRID_SVIN_STEPS:-${GRID_STEPS:-20000}}
+GRID_VIN_STEPS=${GRID_VIN_STEPS:-${GRID_STEPS:-20000}}
+GRID_EVAL_EVERY=${GRID_EVAL_EVERY:-1000}
+TERRAIN_STEPS=${TERRAIN_STEPS:-6000}
+TERRAIN_EVAL_EVERY=${TERRAIN_EVAL_EVERY:-250}
 TERRAIN_LR=${TERRAIN_LR:-0.001}
 TERRAIN_MAX_TEST=${TERRAIN_MAX_TEST:-300}
 GRID_MAX_TEST=${GRID_MAX_TEST:-1000}
 THREADS=${THREADS:-2}
 
 cargo build --release -p svin-train
-BIN=target/release/svin-train
+BIN=${CARGO_TARGET_DIR:-target}/release/svin-train
 mkdir -p "$DATA" "$RUNS" "$OUT/figures"
 
 step() { printf '\n==> %s\n' "$*"; }
@@ -37,16 +40,16 @@ step "datasets (full defaults)"
 
 step "train grid-world SVIN ($GRID_SVIN_STEPS steps)"
 $BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-svin" --steps "$GRID_SVIN_STEPS" \
-    --seed 1 --eval-every 250 --eval-limit 500 --threads "$THREADS" --quiet
+    --seed 1 --eval-every "$GRID_EVAL_EVERY" --eval-limit 500 --threads "$THREADS" --quiet
 step "train grid-world VIN ($GRID_VIN_STEPS steps)"
 $BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-vin" --hard --steps "$GRID_VIN_STEPS" \
-    --seed 1 --eval-every 250 --eval-limit 500 --threads "$THREADS" --quiet
+    --seed 1 --eval-every "$GRID_EVAL_EVERY" --eval-limit 500 --threads "$THREADS" --quiet
 step "train terrain SVIN ($TERRAIN_STEPS steps, lr $TERRAIN_LR)"
 $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-svin" --steps "$TERRAIN_STEPS" \
-    --lr "$TERRAIN_LR" --seed 1 --eval-every 50 --eval-limit 100 --threads "$THREADS" --quiet
+    --lr "$TERRAIN_LR" --seed 1 --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 100 --threads "$THREADS" --quiet
 step "train terrain VIN, hard baseline for the replanning simulator ($TERRAIN_STEPS steps, lr $TERRAIN_LR)"
 $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin" --hard --steps "$TERRAIN_STEPS" \
-    --lr "$TERRAIN_LR" --seed 1 --eval-every 100 --eval-limit 100 --threads "$THREADS" --quiet
+    --lr "$TERRAIN_LR" --seed 1 --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 100 --threads "$THREADS" --quiet
 
 step "export"
 $BIN export --model "$RUNS/gridworld-svin/model.json" --dataset "$DATA/gridworld.svds" \

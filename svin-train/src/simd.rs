@@ -47,32 +47,37 @@ fn detect() -> Level {
     Level::Baseline
 }
 
-/// Defines `fn name(args) -> ret` that calls the `#[inline(always)]` function
-/// `body` from a copy compiled for [`level`]: one copy per vector unit, each
-/// with `body` inlined and vectorized for it.
+/// Defines a function whose body runs from a copy compiled for [`level`]:
+/// the body is written once, as an `#[inline(always)]` inner function, and
+/// inlined into one copy per vector unit, each vectorized for it.
 ///
 /// ```ignore
 /// simd_fn! {
-///     /// Docs of the dispatching function.
-///     fn update(p: &ViParams, v: &mut [f32]) = update_body;
+///     /// Docs of the function.
+///     pub(crate) fn scale(x: &mut [f32], by: f32) {
+///         x.iter_mut().for_each(|v| *v *= by);
+///     }
 /// }
 /// ```
 macro_rules! simd_fn {
-    ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? = $body:path;) => {
+    ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
         $(#[$meta])*
         #[allow(clippy::too_many_arguments)]
         $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments)]
+            fn body($($arg: $ty),*) $(-> $ret)? $body
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
                 #[allow(clippy::too_many_arguments)]
                 unsafe fn avx512($($arg: $ty),*) $(-> $ret)? {
-                    $body($($arg),*)
+                    body($($arg),*)
                 }
                 #[target_feature(enable = "avx2,fma")]
                 #[allow(clippy::too_many_arguments)]
                 unsafe fn avx2($($arg: $ty),*) $(-> $ret)? {
-                    $body($($arg),*)
+                    body($($arg),*)
                 }
                 match $crate::simd::level() {
                     // SAFETY: `level` checked that the CPU has these features.
@@ -82,7 +87,7 @@ macro_rules! simd_fn {
                     $crate::simd::Level::Baseline => {}
                 }
             }
-            $body($($arg),*)
+            body($($arg),*)
         }
     };
 }

@@ -253,12 +253,13 @@ macro_rules! for_chunks {
     }};
 }
 
-/// One forward update `vin -> vout` (padded maps; vout's border is left alone).
-#[inline(always)]
-fn update_body(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32]) {
-    let offs = p.offsets();
-    for row in 0..p.h {
-        for_chunks!(p, r, row, |ch| update_chunk(p, &offs, ch, vin, vout));
+crate::simd::simd_fn! {
+    /// One forward update `vin -> vout` (padded maps; vout's border is left alone).
+    fn update(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32]) {
+        let offs = p.offsets();
+        for row in 0..p.h {
+            for_chunks!(p, r, row, |ch| update_chunk(p, &offs, ch, vin, vout));
+        }
     }
 }
 
@@ -369,52 +370,10 @@ fn gather_chunk<const L: usize>(
     }
 }
 
-/// One backward update through `V_{n+1} = update(Q_n)`, `Q_n` from `vin = V_n`:
-/// `gr += dL/dR`, and `gcur = dL/dV_n` on the interior. `ring` is scratch of
-/// `27 * (W + 2)` values.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn backward_body(
-    p: &ViParams,
-    r: &[f32],
-    vin: &[f32],
-    vnext: &[f32],
-    gnext: &[f32],
-    gcur: &mut [f32],
-    gr: &mut [f32],
-    ring: &mut [f32],
-) {
-    let offs = p.offsets();
-    let mut ring = GqRing {
-        buf: ring,
-        pw: p.pw(),
-    };
-    // Padded row 0 is the top border; row `row` of the map is padded row + 1.
-    ring.clear(0);
-    ring.clear(1);
-    ring.clear(2);
-    for_chunks!(p, r, 0, |ch| backward_chunk(
-        p, &offs, ch, vin, vnext, gnext, gr, &mut ring
-    ));
-    for row in 0..p.h {
-        if row + 1 < p.h {
-            for_chunks!(p, r, row + 1, |ch| backward_chunk(
-                p, &offs, ch, vin, vnext, gnext, gr, &mut ring
-            ));
-        } else {
-            ring.clear(row + 2);
-        }
-        for_chunks!(p, r, row, |ch| gather_chunk(p, ch, &ring, gcur));
-    }
-}
-
 crate::simd::simd_fn! {
-    /// One forward update, vectorized for the CPU.
-    fn update(p: &ViParams, r: &[f32], vin: &[f32], vout: &mut [f32]) = update_body;
-}
-
-crate::simd::simd_fn! {
-    /// One backward update, vectorized for the CPU.
+    /// One backward update through `V_{n+1} = update(Q_n)`, `Q_n` from `vin = V_n`:
+    /// `gr += dL/dR`, and `gcur = dL/dV_n` on the interior. `ring` is scratch of
+    /// `27 * (W + 2)` values.
     fn backward_step(
         p: &ViParams,
         r: &[f32],
@@ -424,7 +383,30 @@ crate::simd::simd_fn! {
         gcur: &mut [f32],
         gr: &mut [f32],
         ring: &mut [f32],
-    ) = backward_body;
+    ) {
+        let offs = p.offsets();
+        let mut ring = GqRing {
+            buf: ring,
+            pw: p.pw(),
+        };
+        // Padded row 0 is the top border; row `row` of the map is padded row + 1.
+        ring.clear(0);
+        ring.clear(1);
+        ring.clear(2);
+        for_chunks!(p, r, 0, |ch| backward_chunk(
+            p, &offs, ch, vin, vnext, gnext, gr, &mut ring
+        ));
+        for row in 0..p.h {
+            if row + 1 < p.h {
+                for_chunks!(p, r, row + 1, |ch| backward_chunk(
+                    p, &offs, ch, vin, vnext, gnext, gr, &mut ring
+                ));
+            } else {
+                ring.clear(row + 2);
+            }
+            for_chunks!(p, r, row, |ch| gather_chunk(p, ch, &ring, gcur));
+        }
+    }
 }
 
 /// Fills a padded map: border `NEG`, interior 0.

@@ -97,59 +97,60 @@ pub(crate) fn dot(x: &[f32], y: &[f32]) -> f32 {
     s
 }
 
-/// `y[o] = b[o] + sum_i w[o][i] x[i]` per pixel.
-#[inline(always)]
-fn conv1x1_forward_body(
-    cin: usize,
-    cout: usize,
-    hw: usize,
-    w: &[f32],
-    b: &[f32],
-    x: &[f32],
-    y: &mut [f32],
-) {
-    for o in 0..cout {
-        let yo = &mut y[o * hw..(o + 1) * hw];
-        yo.fill(b[o]);
-        for i in 0..cin {
-            let wv = w[o * cin + i];
-            let xi = &x[i * hw..(i + 1) * hw];
-            for (yv, &xv) in yo.iter_mut().zip(xi) {
-                *yv += wv * xv;
+crate::simd::simd_fn! {
+    /// `y[o] = b[o] + sum_i w[o][i] x[i]` per pixel.
+    pub(crate) fn conv1x1_forward(
+        cin: usize,
+        cout: usize,
+        hw: usize,
+        w: &[f32],
+        b: &[f32],
+        x: &[f32],
+        y: &mut [f32],
+    ) {
+        for o in 0..cout {
+            let yo = &mut y[o * hw..(o + 1) * hw];
+            yo.fill(b[o]);
+            for i in 0..cin {
+                let wv = w[o * cin + i];
+                let xi = &x[i * hw..(i + 1) * hw];
+                for (yv, &xv) in yo.iter_mut().zip(xi) {
+                    *yv += wv * xv;
+                }
             }
         }
     }
 }
 
-/// Backward of [`conv1x1_forward`]: `gw += g x^T`, and `gx = w^T g` if wanted.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn conv1x1_backward_body(
-    cin: usize,
-    cout: usize,
-    hw: usize,
-    w: &[f32],
-    x: &[f32],
-    g: &[f32],
-    gw: &mut [f32],
-    gx: &mut [f32],
-    need_gx: bool,
-) {
-    for o in 0..cout {
-        let go = &g[o * hw..(o + 1) * hw];
-        for i in 0..cin {
-            gw[o * cin + i] += dot(go, &x[i * hw..(i + 1) * hw]);
+crate::simd::simd_fn! {
+    /// Backward of [`conv1x1_forward`]: `gw += g x^T`, and `gx = w^T g` if wanted.
+    pub(crate) fn conv1x1_backward(
+        cin: usize,
+        cout: usize,
+        hw: usize,
+        w: &[f32],
+        x: &[f32],
+        g: &[f32],
+        gw: &mut [f32],
+        gx: &mut [f32],
+        need_gx: bool,
+    ) {
+        for o in 0..cout {
+            let go = &g[o * hw..(o + 1) * hw];
+            for i in 0..cin {
+                gw[o * cin + i] += dot(go, &x[i * hw..(i + 1) * hw]);
+            }
         }
-    }
-    if need_gx {
-        for i in 0..cin {
-            let gi = &mut gx[i * hw..(i + 1) * hw];
-            gi.fill(0.0);
-            for o in 0..cout {
-                let wv = w[o * cin + i];
-                let go = &g[o * hw..(o + 1) * hw];
-                for (gv, &v) in gi.iter_mut().zip(go) {
-                    *gv += wv * v;
+        if need_gx {
+            for i in 0..cin {
+                let gi = &mut gx[i * hw..(i + 1) * hw];
+                gi.fill(0.0);
+                for o in 0..cout {
+                    let wv = w[o * cin + i];
+                    let go = &g[o * hw..(o + 1) * hw];
+                    for (gv, &v) in gi.iter_mut().zip(go) {
+                        *gv += wv * v;
+                    }
                 }
             }
         }
@@ -163,62 +164,32 @@ fn span(w: usize, dx: isize) -> (usize, usize) {
     (lo.min(hi), hi)
 }
 
-/// `col[(ci * k + ky) * k + kx][y * w + x] = x[ci][y + ky - k/2][x + kx - k/2]` (0 outside).
-#[inline(always)]
-fn im2col_body(x: &[f32], cin: usize, h: usize, w: usize, k: usize, col: &mut Vec<f32>) {
-    let hw = h * w;
-    let p = (k / 2) as isize;
-    col.resize(cin * k * k * hw, 0.0);
-    for ci in 0..cin {
-        let xc = &x[ci * hw..(ci + 1) * hw];
-        for ky in 0..k {
-            let dy = ky as isize - p;
-            for kx in 0..k {
-                let dx = kx as isize - p;
-                let (lo, hi) = span(w, dx);
-                let row = &mut col[((ci * k + ky) * k + kx) * hw..][..hw];
-                for y in 0..h {
-                    let dst = &mut row[y * w..(y + 1) * w];
-                    let sy = y as isize + dy;
-                    if sy < 0 || sy >= h as isize {
-                        dst.fill(0.0);
-                        continue;
-                    }
-                    let src = &xc[sy as usize * w..(sy as usize + 1) * w];
-                    dst[..lo].fill(0.0);
-                    dst[hi..].fill(0.0);
-                    let s0 = (lo as isize + dx) as usize;
-                    dst[lo..hi].copy_from_slice(&src[s0..s0 + (hi - lo)]);
-                }
-            }
-        }
-    }
-}
-
-/// Adjoint of [`im2col`]: `gx` (overwritten) gathers every column entry back.
-#[inline(always)]
-fn col2im_body(col: &[f32], cin: usize, h: usize, w: usize, k: usize, gx: &mut [f32]) {
-    let hw = h * w;
-    let p = (k / 2) as isize;
-    gx[..cin * hw].fill(0.0);
-    for ci in 0..cin {
-        let gc = &mut gx[ci * hw..(ci + 1) * hw];
-        for ky in 0..k {
-            let dy = ky as isize - p;
-            for kx in 0..k {
-                let dx = kx as isize - p;
-                let (lo, hi) = span(w, dx);
-                let row = &col[((ci * k + ky) * k + kx) * hw..][..hw];
-                for y in 0..h {
-                    let sy = y as isize + dy;
-                    if sy < 0 || sy >= h as isize {
-                        continue;
-                    }
-                    let src = &row[y * w + lo..y * w + hi];
-                    let s0 = (lo as isize + dx) as usize;
-                    let dst = &mut gc[sy as usize * w + s0..sy as usize * w + s0 + (hi - lo)];
-                    for (d, &s) in dst.iter_mut().zip(src) {
-                        *d += s;
+crate::simd::simd_fn! {
+    /// `col[(ci * k + ky) * k + kx][y * w + x] = x[ci][y + ky - k/2][x + kx - k/2]` (0 outside).
+    pub(crate) fn im2col(x: &[f32], cin: usize, h: usize, w: usize, k: usize, col: &mut Vec<f32>) {
+        let hw = h * w;
+        let p = (k / 2) as isize;
+        col.resize(cin * k * k * hw, 0.0);
+        for ci in 0..cin {
+            let xc = &x[ci * hw..(ci + 1) * hw];
+            for ky in 0..k {
+                let dy = ky as isize - p;
+                for kx in 0..k {
+                    let dx = kx as isize - p;
+                    let (lo, hi) = span(w, dx);
+                    let row = &mut col[((ci * k + ky) * k + kx) * hw..][..hw];
+                    for y in 0..h {
+                        let dst = &mut row[y * w..(y + 1) * w];
+                        let sy = y as isize + dy;
+                        if sy < 0 || sy >= h as isize {
+                            dst.fill(0.0);
+                            continue;
+                        }
+                        let src = &xc[sy as usize * w..(sy as usize + 1) * w];
+                        dst[..lo].fill(0.0);
+                        dst[hi..].fill(0.0);
+                        let s0 = (lo as isize + dx) as usize;
+                        dst[lo..hi].copy_from_slice(&src[s0..s0 + (hi - lo)]);
                     }
                 }
             }
@@ -227,39 +198,33 @@ fn col2im_body(col: &[f32], cin: usize, h: usize, w: usize, k: usize, gx: &mut [
 }
 
 crate::simd::simd_fn! {
-    /// [`conv1x1_forward_body`], vectorized for the CPU.
-    pub(crate) fn conv1x1_forward(
-        cin: usize,
-        cout: usize,
-        hw: usize,
-        w: &[f32],
-        b: &[f32],
-        x: &[f32],
-        y: &mut [f32],
-    ) = conv1x1_forward_body;
-}
-
-crate::simd::simd_fn! {
-    /// [`conv1x1_backward_body`], vectorized for the CPU.
-    pub(crate) fn conv1x1_backward(
-        cin: usize,
-        cout: usize,
-        hw: usize,
-        w: &[f32],
-        x: &[f32],
-        g: &[f32],
-        gw: &mut [f32],
-        gx: &mut [f32],
-        need_gx: bool,
-    ) = conv1x1_backward_body;
-}
-
-crate::simd::simd_fn! {
-    /// [`im2col_body`], vectorized for the CPU.
-    pub(crate) fn im2col(x: &[f32], cin: usize, h: usize, w: usize, k: usize, col: &mut Vec<f32>) = im2col_body;
-}
-
-crate::simd::simd_fn! {
-    /// [`col2im_body`], vectorized for the CPU.
-    pub(crate) fn col2im(col: &[f32], cin: usize, h: usize, w: usize, k: usize, gx: &mut [f32]) = col2im_body;
+    /// Adjoint of [`im2col`]: `gx` (overwritten) gathers every column entry back.
+    pub(crate) fn col2im(col: &[f32], cin: usize, h: usize, w: usize, k: usize, gx: &mut [f32]) {
+        let hw = h * w;
+        let p = (k / 2) as isize;
+        gx[..cin * hw].fill(0.0);
+        for ci in 0..cin {
+            let gc = &mut gx[ci * hw..(ci + 1) * hw];
+            for ky in 0..k {
+                let dy = ky as isize - p;
+                for kx in 0..k {
+                    let dx = kx as isize - p;
+                    let (lo, hi) = span(w, dx);
+                    let row = &col[((ci * k + ky) * k + kx) * hw..][..hw];
+                    for y in 0..h {
+                        let sy = y as isize + dy;
+                        if sy < 0 || sy >= h as isize {
+                            continue;
+                        }
+                        let src = &row[y * w + lo..y * w + hi];
+                        let s0 = (lo as isize + dx) as usize;
+                        let dst = &mut gc[sy as usize * w + s0..sy as usize * w + s0 + (hi - lo)];
+                        for (d, &s) in dst.iter_mut().zip(src) {
+                            *d += s;
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
