@@ -263,6 +263,31 @@ crate::simd::simd_fn! {
     }
 }
 
+/// Gradients below this magnitude are set to 0 in the backward.
+///
+/// Without it, dL/dV decays through tiny softmax weights (moves into cells of
+/// very low reward) into subnormal floats, and subnormal arithmetic is ~100x
+/// slower on x86: it made real grid-world training steps several times slower
+/// than the benchmark's. Gradients of the mean loss are of order 1e-6..1e-2,
+/// so dropping parts below 1e-15 changes nothing visible; an explicit flush
+/// (not the CPU's FTZ mode, which Rust code must not switch) gives the same
+/// bits on every target.
+const FLUSH_GRAD: f32 = 1e-15;
+
+/// Softmax weights below `exp(FLUSH_LOG_WEIGHT)` (4e-18) are 0 in the
+/// backward, so that weight times gradient (>= 1e-15) stays a normal float.
+const FLUSH_LOG_WEIGHT: f32 = -40.0;
+
+/// `x`, or 0 if `|x| < FLUSH_GRAD`.
+#[inline(always)]
+fn flush(x: f32) -> f32 {
+    if x.abs() < FLUSH_GRAD {
+        0.0
+    } else {
+        x
+    }
+}
+
 /// Scratch of the backward: dL/dQ_n(s, a) of three consecutive padded rows
 /// (a ring), `[slot][a][padded column]`, 0 on the border columns. Three rows
 /// of 9 actions stay in L1, and the gather that reads them needs no stores
@@ -322,9 +347,11 @@ fn backward_chunk<const L: usize>(
     let mut s = [0.0f32; L];
     for (ea, qa) in e.iter_mut().zip(&q) {
         for j in 0..L {
-            let x = fast_exp(p.beta * (qa[j] - m[j]));
-            ea[j] = x;
-            s[j] += x;
+            let x = p.beta * (qa[j] - m[j]);
+            let ex = fast_exp(x);
+            s[j] += ex;
+            // Weights below e^-40 only feed underflow (see `flush`).
+            ea[j] = if x < FLUSH_LOG_WEIGHT { 0.0 } else { ex };
         }
     }
     let vrow = lanes::<L>(vnext, ch.base);
@@ -338,6 +365,7 @@ fn backward_chunk<const L: usize>(
         let dst = lanes_mut::<L>(ring.buf, at);
         for j in 0..L {
             let gq = inv[j] * e[a][j] * (1.0 + p.beta * (q[a][j] - vrow[j]));
+            let gq = flush(gq);
             grow[j] += la * gq;
             dst[j] = gq;
         }
@@ -366,7 +394,7 @@ fn gather_chunk<const L: usize>(
     }
     let out = lanes_mut::<L>(gcur, ch.base);
     for j in 0..L {
-        out[j] = p.gamma * acc[j];
+        out[j] = flush(p.gamma * acc[j]);
     }
 }
 

@@ -7,50 +7,20 @@
 use super::tile::Tile;
 use super::traverse::TraverseResult;
 use super::world::Scenario;
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, Result};
 use plotters::prelude::*;
 use std::path::Path;
-use std::sync::Once;
-
-const FONT: &str = "sans-serif";
-static FONT_INIT: Once = Once::new();
-
-fn init_font() {
-    FONT_INIT.call_once(|| {
-        // The embedded font is valid; a failure would only lose text, never the figure.
-        let _ = plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular());
-    });
-}
+use svin_train::figures::{finite_range, init_font, write_png, Colormap, FONT};
 
 const PANEL: u32 = 512;
 const MARGIN: u32 = 16;
 const TOP: u32 = 58;
 const BOTTOM: u32 = 34;
 
-const VIRIDIS: [(u8, u8, u8); 9] = [
-    (68, 1, 84),
-    (71, 44, 122),
-    (59, 81, 139),
-    (44, 113, 142),
-    (33, 144, 141),
-    (39, 173, 129),
-    (92, 200, 99),
-    (170, 220, 50),
-    (253, 231, 37),
-];
-
+/// Viridis as an RGB triple (svin-train's figure colour map).
 fn viridis(t: f32) -> (u8, u8, u8) {
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let x = t * 8.0;
-    let i = (x.floor() as usize).min(7);
-    let f = x - i as f32;
-    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
-    let m = |p: u8, q: u8| (p as f32 + (q as f32 - p as f32) * f).round() as u8;
-    (m(a.0, b.0), m(a.1, b.1), m(a.2, b.2))
+    let c = Colormap::Viridis.color(t);
+    (c.0, c.1, c.2)
 }
 
 const HAZARD: (u8, u8, u8) = (200, 30, 30);
@@ -100,11 +70,7 @@ pub fn render_traverse(
     let x2 = MARGIN * 2 + PANEL;
     let tile_info = res.last_tile.as_ref();
     if let Some((tile, v, _)) = tile_info {
-        let (lo, hi) = v
-            .iter()
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
-                (a.min(x), b.max(x))
-            });
+        let (lo, hi) = finite_range(v);
         let span = if hi > lo { hi - lo } else { 1.0 };
         let ts = PANEL as f32 / tile.h.max(tile.w) as f32;
         for py in 0..PANEL {
@@ -204,12 +170,7 @@ pub fn render_traverse(
             .map_err(e)?;
         root.present().map_err(e)?;
     }
-    svin_train::io::atomic_write(out, |wr| {
-        use image::ImageEncoder;
-        image::codecs::png::PngEncoder::new(wr)
-            .write_image(&buf, width, height, image::ExtendedColorType::Rgb8)
-            .context("encoding PNG")
-    })
+    write_png(out, width, height, &buf)
 }
 
 fn draw_tile_overlay<DB: DrawingBackend>(
