@@ -332,12 +332,19 @@ fn backward_chunk<const L: usize>(
     let grow = lanes_mut::<L>(gr, ch.cell);
     if p.hard {
         // The whole gradient goes to the first maximizing action.
+        let mut best = [0u8; L];
+        for (a, qa) in q.iter().enumerate().rev() {
+            for j in 0..L {
+                if qa[j] == m[j] {
+                    best[j] = a as u8;
+                }
+            }
+        }
         for a in 0..9 {
             let at = ring.at(prow, a) + pcol;
             let dst = lanes_mut::<L>(ring.buf, at);
             for j in 0..L {
-                let first = q[a][j] == m[j] && q[..a].iter().all(|qb| qb[j] != m[j]);
-                dst[j] = if first { g[j] } else { 0.0 };
+                dst[j] = if best[j] as usize == a { g[j] } else { 0.0 };
                 grow[j] += p.l[a] * dst[j];
             }
         }
