@@ -332,20 +332,23 @@ fn backward_chunk<const L: usize>(
     let grow = lanes_mut::<L>(gr, ch.cell);
     if p.hard {
         // The whole gradient goes to the first maximizing action.
-        let mut best = [0u8; L];
+        let mut best = [0u32; L];
         for (a, qa) in q.iter().enumerate().rev() {
             for j in 0..L {
                 if qa[j] == m[j] {
-                    best[j] = a as u8;
+                    best[j] = a as u32;
                 }
             }
         }
         for a in 0..9 {
+            let la = p.l[a];
             let at = ring.at(prow, a) + pcol;
             let dst = lanes_mut::<L>(ring.buf, at);
             for j in 0..L {
-                dst[j] = if best[j] as usize == a { g[j] } else { 0.0 };
-                grow[j] += p.l[a] * dst[j];
+                // g or +0.0, as a bit mask so that it stays vectorized.
+                let keep = if best[j] == a as u32 { u32::MAX } else { 0 };
+                dst[j] = f32::from_bits(g[j].to_bits() & keep);
+                grow[j] += la * dst[j];
             }
         }
         return;
