@@ -35,15 +35,39 @@ pub const NEG: f32 = -1.0e30;
 /// Used by the trainer only; the deployed backends use svin-core's exp.
 #[inline(always)]
 pub fn fast_exp(x: f32) -> f32 {
+    let y = exp_reduced(x.clamp(-87.0, 88.0));
+    if x < -87.0 {
+        0.0
+    } else {
+        y
+    }
+}
+
+/// [`fast_exp`] for `x <= 0` (softmax weights `exp(beta (Q_a - max Q))`),
+/// exactly 0 below `cut` (>= -87): one clamp instead of two, and the cut
+/// shares the select that masks off-grid actions.
+#[inline(always)]
+fn exp_nonpos(x: f32, cut: f32) -> f32 {
+    let y = exp_reduced(x.max(-87.0));
+    if x < cut {
+        0.0
+    } else {
+        y
+    }
+}
+
+/// The body of [`fast_exp`] for `xc` in [-87, 88].
+#[inline(always)]
+fn exp_reduced(xc: f32) -> f32 {
     const LOG2E: f32 = std::f32::consts::LOG2_E;
     const LN2_HI: f32 = 0.693_359_4;
     const LN2_LO: f32 = -2.121_944_4e-4;
-    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer.
-                                     // P(r) ~ (exp(r) - 1 - r) / r^2, fitted for least maximum relative error
-                                     // of exp on |r| <= ln2/2 (1.05e-7 in exact arithmetic; the f32 total
-                                     // is checked by `fast_exp_accuracy`).
+    // 1.5 * 2^23: adding it rounds to an integer.
+    const MAGIC: f32 = 12_582_912.0;
+    // P(r) ~ (exp(r) - 1 - r) / r^2, fitted for least maximum relative error
+    // of exp on |r| <= ln2/2 (1.05e-7 in exact arithmetic; the f32 total is
+    // checked by `fast_exp_accuracy`).
     const P: [f32; 4] = [8.312_525e-3, 4.189_011_5e-2, 1.666_711_4e-1, 4.999_923e-1];
-    let xc = x.clamp(-87.0, 88.0);
     let t = xc.mul_add(LOG2E, MAGIC);
     let n = t - MAGIC;
     let ni = (t.to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32);
@@ -56,12 +80,7 @@ pub fn fast_exp(x: f32) -> f32 {
     let p = poly.mul_add(r * r, r) + 1.0;
     // 2^n as the bits of a float; n in [-126, 127] after the clamp.
     let scale = f32::from_bits(((ni + 127) as u32) << 23);
-    let y = p * scale;
-    if x < -87.0 {
-        0.0
-    } else {
-        y
-    }
+    p * scale
 }
 
 /// Settings of one value-iteration module.
@@ -214,7 +233,7 @@ fn update_chunk<const L: usize>(
     for qa in &q {
         for j in 0..L {
             let d = qa[j] - m[j];
-            let e = fast_exp(p.beta * d);
+            let e = exp_nonpos(p.beta * d, -87.0);
             s[j] += e;
             t[j] += e * d;
         }
@@ -357,11 +376,10 @@ fn backward_chunk<const L: usize>(
     let mut s = [0.0f32; L];
     for (ea, qa) in e.iter_mut().zip(&q) {
         for j in 0..L {
-            let x = p.beta * (qa[j] - m[j]);
-            let ex = fast_exp(x);
-            s[j] += ex;
             // Weights below e^-40 only feed underflow (see `flush`).
-            ea[j] = if x < FLUSH_LOG_WEIGHT { 0.0 } else { ex };
+            let x = exp_nonpos(p.beta * (qa[j] - m[j]), FLUSH_LOG_WEIGHT);
+            ea[j] = x;
+            s[j] += x;
         }
     }
     let vrow = lanes::<L>(vnext, ch.base);
@@ -660,6 +678,17 @@ mod tests {
         assert_eq!(fast_exp(-87.5), 0.0);
         assert_eq!(fast_exp(NEG), 0.0);
         assert_eq!(fast_exp(0.0), 1.0);
+        let mut x = -100.0f32;
+        while x <= 0.0 {
+            let want = if x < -40.0 { 0.0 } else { fast_exp(x) };
+            assert_eq!(exp_nonpos(x, -40.0).to_bits(), want.to_bits(), "x = {x}");
+            assert_eq!(
+                exp_nonpos(x, -87.0).to_bits(),
+                fast_exp(x).to_bits(),
+                "x = {x}"
+            );
+            x += 0.0071;
+        }
     }
 
     #[test]
