@@ -4,7 +4,9 @@
 use crate::reference::RefOutputs;
 use anyhow::{anyhow, Result};
 use svin_core::golden::{Backend, Outcome};
-use svin_core::{Cell, MapInput, Model, PlanOptions, RolloutOutcome, Scalar, Workspace, I16F16};
+use svin_core::{
+    Cell, MapInput, Model, PlanOptions, PlanReport, RolloutOutcome, Scalar, Workspace, I16F16,
+};
 
 /// Grid capacity of the trainer's workspaces (the largest shipped grid).
 pub const CAP: usize = 64;
@@ -43,6 +45,29 @@ pub fn workspace<S: RawBits>() -> Box<Ws<S>> {
     Box::new(Workspace::new())
 }
 
+/// `(row, col)` as a svin-core cell (grids are at most `CAP` wide, so it fits).
+fn cell((r, c): (usize, usize)) -> Cell {
+    Cell::new(r as u16, c as u16)
+}
+
+/// One svin-core plan with the default options, errors naming the backend.
+fn plan<S: RawBits>(
+    ws: &mut Ws<S>,
+    model: &Model,
+    h: usize,
+    w: usize,
+    maps: &[f32],
+    goal: (usize, usize),
+) -> Result<PlanReport> {
+    ws.plan(
+        model,
+        &MapInput::new(h, w, maps),
+        cell(goal),
+        &PlanOptions::default(),
+    )
+    .map_err(|e| anyhow!("svin-core {} plan: {e:?}", S::BACKEND.name()))
+}
+
 #[allow(clippy::too_many_arguments)]
 /// Plans with svin-core and rolls out, returning the same outputs the reference returns
 /// (`q` left empty: svin-core's policy map is the output that matters).
@@ -56,15 +81,7 @@ pub fn run_core<S: RawBits>(
     start: (usize, usize),
     max_rollout: usize,
 ) -> Result<RefOutputs> {
-    let cell = |(r, c): (usize, usize)| Cell::new(r as u16, c as u16);
-    let report = ws
-        .plan(
-            model,
-            &MapInput::new(h, w, maps),
-            cell(goal),
-            &PlanOptions::default(),
-        )
-        .map_err(|e| anyhow!("svin-core {} plan: {e:?}", S::BACKEND.name()))?;
+    let report = plan(ws, model, h, w, maps, goal)?;
     let mut reward = vec![S::ZERO; h * w];
     let mut value = vec![S::ZERO; h * w];
     let mut policy = vec![0u8; h * w];
@@ -104,14 +121,7 @@ pub fn core_policy<S: RawBits>(
     maps: &[f32],
     goal: (usize, usize),
 ) -> Result<(Vec<u8>, u32)> {
-    let report = ws
-        .plan(
-            model,
-            &MapInput::new(h, w, maps),
-            Cell::new(goal.0 as u16, goal.1 as u16),
-            &PlanOptions::default(),
-        )
-        .map_err(|e| anyhow!("svin-core {} plan: {e:?}", S::BACKEND.name()))?;
+    let report = plan(ws, model, h, w, maps, goal)?;
     let mut policy = vec![0u8; h * w];
     ws.copy_policy_map(&mut policy)
         .map_err(|e| anyhow!("svin-core policy: {e:?}"))?;

@@ -160,7 +160,9 @@ pub fn run(
             world_h: wh,
             world_w: ww,
         };
-        let plan = match (guide, &info) {
+        // Terminal cost-to-go at the sensor horizon: from the value map, or the
+        // straight-line distance.
+        let terminal: Box<dyn Fn((usize, usize)) -> Option<f64> + '_> = match (guide, &info) {
             (Guide::Value { source, scale }, Some(info)) => {
                 let (gh, gw) = info.grid;
                 let tile = Tile::around(rover, gh, gw, wh, ww);
@@ -172,36 +174,27 @@ pub fn run(
                 r.cell_updates += st.cell_updates;
                 r.saturations += st.saturations as u64;
                 let vg = v[tg.0 * gw + tg.1] as f64;
+                r.last_tile = Some((tile, v.clone(), tg));
                 let vref = &v;
-                let terminal = move |c: (usize, usize)| {
+                Box::new(move |c: (usize, usize)| {
                     debug_assert!(tile.contains(c));
                     let (lr, lc) = tile.local(c);
                     Some((scale * (vg - vref[lr * gw + lc] as f64)).max(0.0))
-                };
-                let p = local::plan(
-                    &world.cost,
-                    &window,
-                    &cfg.step_weights,
-                    scn.goal,
-                    &terminal,
-                    revisit,
-                );
-                r.last_tile = Some((tile, v.clone(), tg));
-                p
+                })
             }
             _ => {
                 let goal = scn.goal;
-                let terminal = move |c: (usize, usize)| Some(octile(c, goal));
-                local::plan(
-                    &world.cost,
-                    &window,
-                    &cfg.step_weights,
-                    scn.goal,
-                    &terminal,
-                    revisit,
-                )
+                Box::new(move |c: (usize, usize)| Some(octile(c, goal)))
             }
         };
+        let plan = local::plan(
+            &world.cost,
+            &window,
+            &cfg.step_weights,
+            scn.goal,
+            &*terminal,
+            revisit,
+        );
         r.cycle_seconds += t0.elapsed().as_secs_f64();
         let Some(plan) = plan else {
             r.end = "walled in";
