@@ -151,15 +151,22 @@
 #![warn(missing_docs)]
 
 pub mod arith;
-pub mod golden;
+mod error;
 pub mod model;
+mod net;
 mod plan;
+mod policy;
+mod rollout;
 pub mod scalar;
+mod types;
+mod validate;
+mod vi;
+mod workspace;
 
+pub use error::{PlanError, Stage};
 pub use model::{Model, ModelError};
-pub use plan::{
-    Cell, MapInput, PlanError, PlanOptions, PlanReport, QValues, RolloutOutcome, Stage, Workspace,
-};
+pub use types::{Cell, MapInput, PlanOptions, PlanReport, QValues, RolloutOutcome};
+pub use workspace::Workspace;
 pub use scalar::Scalar;
 
 /// Q16.16 number type of the fixed-point backend (re-exported from the `fixed` crate).

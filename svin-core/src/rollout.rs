@@ -1,0 +1,60 @@
+//! Rollout: follow the greedy policy map of the last plan from a start cell.
+
+use crate::error::PlanError;
+use crate::scalar::Scalar;
+use crate::types::{Cell, RolloutOutcome};
+use crate::workspace::Workspace;
+use crate::ACTIONS;
+
+impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S, H, W, LINES> {
+    /// Follows the greedy policy from `start`, writing the visited cells (start first) into
+    /// `path`, at most `min(max_len, N)` cells. At each cell, in this order: goal ->
+    /// [`RolloutOutcome::Reached`]; greedy action stay -> `Blocked`; next cell already on the
+    /// path -> `Loop`; path full -> `MaxLength`; else step. `max_len == 0` gives an empty path
+    /// and `MaxLength`. Bound: at most `min(max_len, N)` steps, each scanning the path once.
+    pub fn rollout<const N: usize>(
+        &self,
+        start: Cell,
+        max_len: usize,
+        path: &mut heapless::Vec<Cell, N>,
+    ) -> Result<RolloutOutcome, PlanError> {
+        path.clear();
+        self.check_cell(start)?;
+        let st = &self.state;
+        let limit = max_len.min(N);
+        if limit == 0 {
+            return Ok(RolloutOutcome::MaxLength);
+        }
+        let mut cur = start;
+        if path.push(cur).is_err() {
+            return Ok(RolloutOutcome::MaxLength);
+        }
+        for _ in 0..limit {
+            if cur == st.goal {
+                return Ok(RolloutOutcome::Reached);
+            }
+            let a = self.greedy_action(cur)?;
+            if a == 0 {
+                return Ok(RolloutOutcome::Blocked);
+            }
+            let &(dr, dc) = ACTIONS.get(usize::from(a)).ok_or(PlanError::Internal)?;
+            let nr = cur.row.wrapping_add_signed(i16::from(dr));
+            let nc = cur.col.wrapping_add_signed(i16::from(dc));
+            let next = Cell::new(nr, nc);
+            self.check_cell(next).map_err(|_| PlanError::Internal)?;
+            if path.contains(&next) {
+                return Ok(RolloutOutcome::Loop);
+            }
+            if path.len() >= limit || path.push(next).is_err() {
+                return Ok(RolloutOutcome::MaxLength);
+            }
+            cur = next;
+        }
+        // limit cells pushed and the last is not the goal (checked above for all earlier ones).
+        Ok(if cur == st.goal {
+            RolloutOutcome::Reached
+        } else {
+            RolloutOutcome::MaxLength
+        })
+    }
+}

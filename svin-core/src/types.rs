@@ -1,0 +1,122 @@
+//! The planner's plain data types: cells, map input, options, report, Q values and rollout
+//! outcomes.
+
+use crate::scalar::Scalar;
+
+/// A grid cell; row 0 is the top row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Cell {
+    /// Row, 0 at the top.
+    pub row: u16,
+    /// Column, 0 at the left.
+    pub col: u16,
+}
+
+impl Cell {
+    /// The cell at (`row`, `col`).
+    pub const fn new(row: u16, col: u16) -> Self {
+        Self { row, col }
+    }
+}
+
+/// Map layers for one plan: `layers[(ch * height + row) * width + col]`, the channels in the
+/// model's [`crate::model::ModelConfig::map_channels`] order, the goal layer not included (the
+/// planner builds it from the goal cell).
+#[derive(Debug, Clone, Copy)]
+pub struct MapInput<'m> {
+    /// Grid rows (1..=workspace capacity).
+    pub height: usize,
+    /// Grid columns (1..=workspace capacity).
+    pub width: usize,
+    /// Channel-major, then row-major values; every value must be finite.
+    pub layers: &'m [f32],
+}
+
+impl<'m> MapInput<'m> {
+    /// Bundles a grid size and its layers (checked by
+    /// [`Workspace::plan`](crate::Workspace::plan)).
+    pub const fn new(height: usize, width: usize, layers: &'m [f32]) -> Self {
+        Self {
+            height,
+            width,
+            layers,
+        }
+    }
+}
+
+/// Options of one plan. The default runs exactly the model's k iterations (as in training).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct PlanOptions {
+    /// Stop after the first iteration n (1-based) whose `max |V_n - V_{n-1}|` over the grid is
+    /// `<= tol` (compared in the backend's arithmetic, `tol` converted like an input). Never
+    /// more than k iterations. Must be finite and >= 0.
+    pub early_stop_tol: Option<f32>,
+}
+
+/// What a successful plan did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct PlanReport {
+    /// Value-iteration updates performed (k unless early stop triggered).
+    pub iterations: u16,
+    /// True when early stop ended value iteration before k updates.
+    pub early_stopped: bool,
+    /// Q16.16: how many primitive operations saturated (clamped) during the plan, counted as
+    /// executed in the documented order (conversions, conv, VI, policy). Always 0 for f32.
+    pub saturations: u32,
+}
+
+/// How a rollout ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum RolloutOutcome {
+    /// The last cell of the path is the goal.
+    Reached,
+    /// The greedy action at the last cell leads to a cell already on the path: the greedy
+    /// policy is deterministic, so it would cycle forever.
+    Loop,
+    /// The greedy action at the last cell (not the goal) is "stay": the policy will not move.
+    Blocked,
+    /// The path reached its maximum length without reaching the goal.
+    MaxLength,
+}
+
+/// Q_k(s, .) of one cell, in action order; `valid[a]` is false where the action leaves the grid
+/// (its `q[a]` is zero and takes no part in anything).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QValues<S> {
+    /// Q values (zero for invalid actions).
+    pub q: [S; 9],
+    /// Which actions stay on the grid.
+    pub valid: [bool; 9],
+    /// Saturations while computing these Q values (Q16.16).
+    pub saturations: u32,
+}
+
+impl<S: Scalar> QValues<S> {
+    /// Q of action `a`, `None` if invalid or `a >= 9`.
+    pub fn get(&self, a: usize) -> Option<S> {
+        match (self.valid.get(a), self.q.get(a)) {
+            (Some(true), Some(&q)) => Some(q),
+            _ => None,
+        }
+    }
+
+    /// argmax over valid actions, lowest index on ties (strict `>` scan in action order).
+    /// Action 0 (stay) is always valid, so there is always an answer.
+    pub fn greedy(&self) -> u8 {
+        let mut best = 0u8;
+        let mut best_q = self.q[0];
+        for a in 1..9u8 {
+            if let Some(q) = self.get(usize::from(a)) {
+                if q > best_q {
+                    best = a;
+                    best_q = q;
+                }
+            }
+        }
+        best
+    }
+}

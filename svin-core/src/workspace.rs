@@ -1,0 +1,199 @@
+//! The caller-owned workspace: all working memory of the planner, and the queries that read
+//! the results of the last plan.
+
+use crate::error::PlanError;
+use crate::model::Capacity;
+use crate::scalar::Scalar;
+use crate::types::{Cell, QValues};
+use crate::vi::q_of;
+
+/// What the last plan left for the queries.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct State<S> {
+    pub(crate) planned: bool,
+    pub(crate) height: usize,
+    pub(crate) width: usize,
+    pub(crate) goal: Cell,
+    /// Which of the two value buffers holds V_k.
+    pub(crate) cur: usize,
+    pub(crate) gamma: S,
+    pub(crate) step: [S; 9],
+}
+
+/// All working memory of the planner: line buffers for the reward net, the reward map, two
+/// value maps (Jacobi) and the policy map. Caller-owned; `const fn new()` so it can be a
+/// `static`. Holds the results of the last successful [`Workspace::plan`].
+///
+/// - `S`: backend ([`f32`] or `fixed::types::I16F16`).
+/// - `H`, `W`: grid capacity; a plan may use any grid up to `H x W`.
+/// - `LINES`: line-buffer rows, the reward-net channel capacity: a model needs
+///   `sum over layers of kernel * in_channels`
+///   ([`Model::line_rows`](crate::Model::line_rows)); each row holds `W` values.
+///
+/// Size: `size_of = 4 * W * (LINES + 3 * H) + W * H + small`, see the crate docs for the
+/// shipped instantiations.
+pub struct Workspace<S: Scalar, const H: usize, const W: usize, const LINES: usize> {
+    pub(crate) lines: [[S; W]; LINES],
+    pub(crate) reward: [[S; W]; H],
+    pub(crate) value: [[[S; W]; H]; 2],
+    pub(crate) policy: [[u8; W]; H],
+    pub(crate) state: State<S>,
+}
+
+impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Default
+    for Workspace<S, H, W, LINES>
+{
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S, H, W, LINES> {
+    /// Grid and line capacity of this workspace type.
+    pub const CAPACITY: Capacity = Capacity {
+        height: H,
+        width: W,
+        lines: LINES,
+    };
+
+    /// A zeroed workspace holding no plan. `const`, so it can initialise a `static`.
+    pub const fn new() -> Self {
+        Self {
+            lines: [[S::ZERO; W]; LINES],
+            reward: [[S::ZERO; W]; H],
+            value: [[[S::ZERO; W]; H]; 2],
+            policy: [[0; W]; H],
+            state: State {
+                planned: false,
+                height: 0,
+                width: 0,
+                goal: Cell { row: 0, col: 0 },
+                cur: 0,
+                gamma: S::ZERO,
+                step: [S::ZERO; 9],
+            },
+        }
+    }
+
+    /// The state of the last successful plan, or [`PlanError::NotPlanned`].
+    pub(crate) fn planned(&self) -> Result<&State<S>, PlanError> {
+        if self.state.planned {
+            Ok(&self.state)
+        } else {
+            Err(PlanError::NotPlanned)
+        }
+    }
+
+    /// `c` as (row, col) indices, checked against the last plan's grid.
+    pub(crate) fn check_cell(&self, c: Cell) -> Result<(usize, usize), PlanError> {
+        let st = self.planned()?;
+        let (r, col) = (usize::from(c.row), usize::from(c.col));
+        if r >= st.height || col >= st.width {
+            return Err(PlanError::CellOutOfBounds(c));
+        }
+        Ok((r, col))
+    }
+
+    /// (height, width) of the last successful plan.
+    pub fn grid(&self) -> Result<(usize, usize), PlanError> {
+        self.planned().map(|s| (s.height, s.width))
+    }
+
+    /// Goal of the last successful plan.
+    pub fn goal(&self) -> Result<Cell, PlanError> {
+        self.planned().map(|s| s.goal)
+    }
+
+    /// R(s) of the last plan.
+    pub fn reward(&self, c: Cell) -> Result<S, PlanError> {
+        let (r, col) = self.check_cell(c)?;
+        self.reward
+            .get(r)
+            .and_then(|x| x.get(col))
+            .copied()
+            .ok_or(PlanError::Internal)
+    }
+
+    /// V_k(s) of the last plan.
+    pub fn value(&self, c: Cell) -> Result<S, PlanError> {
+        let (r, col) = self.check_cell(c)?;
+        let v = self.value.get(self.state.cur).ok_or(PlanError::Internal)?;
+        v.get(r)
+            .and_then(|x| x.get(col))
+            .copied()
+            .ok_or(PlanError::Internal)
+    }
+
+    /// Q_k(s, .) of the last plan (Q from V_k, as in training).
+    pub fn q_values(&self, c: Cell) -> Result<QValues<S>, PlanError> {
+        let (r, col) = self.check_cell(c)?;
+        let st = &self.state;
+        let v = self.value.get(st.cur).ok_or(PlanError::Internal)?;
+        let r_s = self
+            .reward
+            .get(r)
+            .and_then(|x| x.get(col))
+            .copied()
+            .ok_or(PlanError::Internal)?;
+        let mut sat = 0;
+        let (q, valid) = q_of(
+            &v[..],
+            st.height,
+            st.width,
+            r,
+            col,
+            r_s,
+            st.gamma,
+            &st.step,
+            &mut sat,
+        );
+        Ok(QValues {
+            q,
+            valid,
+            saturations: sat,
+        })
+    }
+
+    /// Greedy action at `c` (argmax_a Q_k, lowest index on ties), from the policy map.
+    pub fn greedy_action(&self, c: Cell) -> Result<u8, PlanError> {
+        let (r, col) = self.check_cell(c)?;
+        self.policy
+            .get(r)
+            .and_then(|x| x.get(col))
+            .copied()
+            .ok_or(PlanError::Internal)
+    }
+
+    fn copy_map<T: Copy>(&self, grid: &[[T; W]; H], out: &mut [T]) -> Result<(), PlanError> {
+        let st = self.planned()?;
+        let expected = st.height * st.width;
+        if out.len() != expected {
+            return Err(PlanError::OutputSize {
+                expected,
+                found: out.len(),
+            });
+        }
+        for (dst, src) in out.chunks_exact_mut(st.width).zip(grid.iter()) {
+            for (d, s) in dst.iter_mut().zip(src.iter()) {
+                *d = *s;
+            }
+        }
+        Ok(())
+    }
+
+    /// Copies the reward map (row-major, `height * width`) into `out`.
+    pub fn copy_reward_map(&self, out: &mut [S]) -> Result<(), PlanError> {
+        self.copy_map(&self.reward, out)
+    }
+
+    /// Copies V_k (row-major, `height * width`) into `out`.
+    pub fn copy_value_map(&self, out: &mut [S]) -> Result<(), PlanError> {
+        let v = self.value.get(self.state.cur).ok_or(PlanError::Internal)?;
+        self.copy_map(v, out)
+    }
+
+    /// Copies the greedy policy map (action indices, row-major) into `out`.
+    pub fn copy_policy_map(&self, out: &mut [u8]) -> Result<(), PlanError> {
+        self.copy_map(&self.policy, out)
+    }
+}
