@@ -2,13 +2,10 @@
 //! nothing panics. Uses realistic terrain and grid-world models built here, plus every shipped
 //! `weights/*.svin` if present.
 #![allow(clippy::too_many_arguments)]
-#[path = "../svin-core/tests/common/mod.rs"]
-mod common;
-
-use common::*;
 use serde::Serialize;
 use svin_core::model::*;
 use svin_core::{Cell, MapInput, PlanError, PlanOptions, TerrainQ16, Workspace};
+use svin_testkit::*;
 
 fn terrain_model() -> Vec<u8> {
     let mut rng = Rng(1);

@@ -1,12 +1,9 @@
 //! Plan, query and rollout with every bad input the API admits (issue 6): a specific error or
 //! a reported saturation, never a wrap or a panic.
 #![allow(clippy::too_many_arguments)]
-#[path = "../svin-core/tests/common/mod.rs"]
-mod common;
-
-use common::*;
 use svin_core::model::*;
 use svin_core::{Cell, MapInput, PlanError, PlanOptions, Scalar, Stage, Workspace, I16F16};
+use svin_testkit::*;
 
 type WsF = Workspace<f32, 16, 16, 40>;
 type WsQ = Workspace<I16F16, 16, 16, 40>;

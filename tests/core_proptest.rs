@@ -1,15 +1,12 @@
 //! Property tests of the fuzz targets' properties, run on stable in CI (issue 6): the parser
 //! and plan + rollout never panic on arbitrary bytes, and errors are the typed ones.
 #![allow(clippy::too_many_arguments)]
-#[path = "../svin-core/tests/common/mod.rs"]
-mod common;
-
-use common::*;
 use proptest::prelude::*;
 use svin_core::model::*;
 use svin_core::{
     Cell, MapInput, PlanError, PlanOptions, RolloutOutcome, Scalar, Workspace, I16F16,
 };
+use svin_testkit::*;
 
 fn grid_world() -> Vec<u8> {
     let mut rng = Rng(2);

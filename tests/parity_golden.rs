@@ -1,19 +1,18 @@
 //! Golden-vector parity: svin-core (both backends) against every golden case,
-//! bit for bit (DESIGN.md section 5).
+//! bit for bit (`docs/DESIGN.md` section 5).
 //!
 //! Sources: every `weights/golden/*.golden` (with `weights/<model>.svin`),
 //! plus the folders in `SVIN_GOLDEN_DIRS` (`:`-separated; `scripts/test-all.sh`
 //! uses it to check on big-endian PowerPC the fixture that x86-64 wrote).
 //! Runs on every target, so it depends only on svin-core and small crates.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
-use common::{fixture, host};
-use svin_core::golden::{
-    self, Backend, GoldenCase, GoldenError, GoldenFile, GoldenRunner, OutputName,
+use svin_golden::{
+    compare, digest, host, Backend, CaseMismatch, GoldenCase, GoldenError, GoldenFile,
+    GoldenRunner, OutputName,
 };
+use svin_testkit::fixture;
 
 fn weights_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("weights")
@@ -122,8 +121,8 @@ fn a_changed_bit_is_reported_with_model_case_output_and_cell() {
         "fixture case 1 needs a path of 2+ cells"
     );
     let out = runner.run(&model, case).unwrap();
-    assert_eq!(golden::compare(case, &out), Ok(()));
-    assert_eq!(golden::digest(&out), case.digest);
+    assert_eq!(compare(case, &out), Ok(()));
+    assert_eq!(digest(&out), case.digest);
     for output in [
         OutputName::Reward,
         OutputName::Value,
@@ -132,9 +131,9 @@ fn a_changed_bit_is_reported_with_model_case_output_and_cell() {
     ] {
         let mut buf = Vec::new();
         let bad = mutated(case, &mut buf, output);
-        let m = golden::compare(&bad, &out).expect_err("a flipped bit must be found");
+        let m = compare(&bad, &out).expect_err("a flipped bit must be found");
         assert_eq!(m.output, output);
-        let text = golden::CaseMismatch {
+        let text = CaseMismatch {
             model: &e.name,
             case: idx,
             case_name: case.name,
@@ -155,7 +154,7 @@ fn a_changed_bit_is_reported_with_model_case_output_and_cell() {
                 assert!(text.contains(&cell), "{text}");
             }
         }
-        assert_ne!(golden::digest(&bad), case.digest);
+        assert_ne!(digest(&bad), case.digest);
     }
 }
 

@@ -1,4 +1,6 @@
-//! Host side of Rover SVIN's firmware-sim: the closed replanning simulator ([`sim`]).
-//! The binary (`src/main.rs`) dispatches to it and to the parity checker.
+//! Host side of Rover SVIN's firmware-sim: the closed replanning simulator ([`sim`]) and the
+//! Cortex-M4F parity run under QEMU ([`parity`]). The binary (`src/main.rs`) dispatches to
+//! them and to the host golden check (`svin_golden::host`).
 
+pub mod parity;
 pub mod sim;

@@ -1,20 +1,17 @@
 //! Host replanning simulator and parity checker (see README).
 //!
 //! `firmware-sim check` compares svin-core on this host with every golden
-//! file; `firmware-sim qemu` builds the Cortex-M4F firmware, runs it under
-//! QEMU and compares its digests with the host; `firmware-sim fixture` writes
-//! the self-made fixture used until shipped golden files exist. With no
+//! file (`weights/` or `--data DIR`); `firmware-sim qemu` builds the Cortex-M4F
+//! firmware, runs it under QEMU and compares its digests with the host. With no
 //! subcommand (or `sim`) it runs the replanning simulator ([`firmware_sim::sim`]).
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-mod check;
-#[path = "../../tests/common/mod.rs"]
-mod common;
-mod data;
-mod qemu;
+mod cmd;
+
+use cmd::{check, qemu};
 
 #[derive(Parser)]
 #[command(version, about = "Rover SVIN replanning simulator and parity checker")]
@@ -35,8 +32,6 @@ enum Command {
     Check(check::Args),
     /// Build the Cortex-M4F firmware, run it under QEMU mps2-an386, compare.
     Qemu(qemu::Args),
-    /// Write the self-made fixture models and golden files to a folder.
-    Fixture(data::FixtureArgs),
 }
 
 fn main() -> ExitCode {
@@ -44,7 +39,6 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Check(args)) => check::run(args),
         Some(Command::Qemu(args)) => qemu::run(args),
-        Some(Command::Fixture(args)) => data::write_fixture(args),
         Some(Command::Sim(args)) => firmware_sim::sim::run(args),
         None => firmware_sim::sim::run(cli.sim),
     };

@@ -11,9 +11,10 @@ use firmware_sim::sim::{self, MethodSpec, SimSetup, STEP_WEIGHTS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use svin_core::ACTIONS;
+use svin_testkit::synthetic_model;
 
 fn setup(seed: u64, scenarios: usize) -> SimSetup {
-    let bytes = sim::synthetic_model(16, 24);
+    let bytes = synthetic_model(16, 24);
     SimSetup {
         methods: vec![
             MethodSpec {
@@ -343,7 +344,7 @@ fn missing_and_corrupt_weights_name_the_file() {
     assert!(e.contains("nope.svin") && e.contains("not found"), "{e}");
 
     let corrupt = dir.join("corrupt.svin");
-    let mut b = sim::synthetic_model(16, 8);
+    let mut b = synthetic_model(16, 8);
     let n = b.len();
     b[n / 2] ^= 0x55;
     std::fs::write(&corrupt, &b).unwrap();
@@ -355,7 +356,7 @@ fn missing_and_corrupt_weights_name_the_file() {
     );
 
     let good = dir.join("good.svin");
-    std::fs::write(&good, sim::synthetic_model(16, 8)).unwrap();
+    std::fs::write(&good, synthetic_model(16, 8)).unwrap();
     let args = Cli::parse_from([
         "x",
         "--model",

@@ -3,42 +3,25 @@
 //! Run: `cargo bench -p svin-core --features fixed --bench vi`.
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
-use svin_core::model::*;
+use svin_core::model::UpdateRule;
 use svin_core::{Cell, MapInput, Model, PlanOptions, Scalar, Workspace, I16F16};
+use svin_testkit::{direct_reward_model, DEFAULT_STEP};
 
 const H: usize = 64;
 const W: usize = 64;
 const K: u16 = 150;
 
 /// Model whose reward is map channel 0 (a 1x1 conv: 4096 MACs, negligible next to VI).
-fn model_bytes(buf: &mut [u8]) -> &[u8] {
-    let s2 = core::f32::consts::SQRT_2;
-    let file = ModelFile {
-        magic: MODEL_MAGIC,
-        version: MODEL_FORMAT_VERSION,
-        config: ModelConfig {
-            grid_height: H as u16,
-            grid_width: W as u16,
-            map_channels: heapless::Vec::from_slice(&[MapChannel::Elevation]).unwrap(),
-            gamma: 1.0,
-            iterations: K,
-            beta: 1.0,
-            step_weights: [1.0, 1.0, s2, 1.0, s2, 1.0, s2, 1.0, s2],
-            update: UpdateRule::Soft,
-            action_model: ActionModel::KingWithStay,
-        },
-        layers: heapless::Vec::from_slice(&[LayerSpec {
-            in_channels: 2,
-            out_channels: 1,
-            kernel: 1,
-            activation: Activation::Identity,
-            weights: &[1, 0],
-            scales: heapless::Vec::from_slice(&[1.0]).unwrap(),
-            biases: heapless::Vec::from_slice(&[0.0]).unwrap(),
-        }])
-        .unwrap(),
-    };
-    postcard::to_slice_crc32(&file, buf, MODEL_CRC.digest()).unwrap()
+fn model_bytes() -> Vec<u8> {
+    direct_reward_model(
+        H as u16,
+        W as u16,
+        1.0,
+        K,
+        1.0,
+        DEFAULT_STEP,
+        UpdateRule::Soft,
+    )
 }
 
 fn cost_map() -> Vec<f32> {
@@ -51,8 +34,8 @@ fn cost_map() -> Vec<f32> {
 }
 
 fn bench_backend<S: Scalar>(c: &mut Criterion, name: &str) {
-    let mut buf = [0u8; 256];
-    let model = Model::parse(model_bytes(&mut buf)).unwrap();
+    let bytes = model_bytes();
+    let model = Model::parse(&bytes).unwrap();
     let map = cost_map();
     let mut ws: Box<Workspace<S, H, W, 2>> = Box::new(Workspace::new());
     let mut g = c.benchmark_group("soft_vi_64x64_k150");

@@ -165,9 +165,9 @@ mod workspace;
 
 pub use error::{PlanError, Stage};
 pub use model::{Model, ModelError};
+pub use scalar::Scalar;
 pub use types::{Cell, MapInput, PlanOptions, PlanReport, QValues, RolloutOutcome};
 pub use workspace::Workspace;
-pub use scalar::Scalar;
 
 /// Q16.16 number type of the fixed-point backend (re-exported from the `fixed` crate).
 #[cfg(feature = "fixed")]

@@ -29,8 +29,7 @@ fn check_grid(map: &MapInput<'_>, cap: Capacity) -> Result<(), PlanError> {
     if h == 0 || w == 0 {
         return Err(PlanError::EmptyGrid);
     }
-    if h > cap.height || w > cap.width || h > usize::from(u16::MAX) || w > usize::from(u16::MAX)
-    {
+    if h > cap.height || w > cap.width || h > usize::from(u16::MAX) || w > usize::from(u16::MAX) {
         return Err(PlanError::GridTooLarge {
             height: h,
             width: w,

@@ -2,12 +2,10 @@
 //! ("Backend error bound"): a per-layer bound e_R for the reward net, then a per-cell running
 //! bound e_n(s) through value iteration.
 #![allow(clippy::too_many_arguments)]
-mod common;
-
-use common::*;
 use svin_core::arith;
 use svin_core::model::{MapChannel, Model, UpdateRule};
 use svin_core::{Cell, MapInput, PlanOptions, Scalar, Workspace, I16F16};
+use svin_testkit::*;
 
 const LSB: f64 = 1.0 / 65536.0;
 const U: f64 = 1.0 / 16_777_216.0; // f32 unit roundoff 2^-24

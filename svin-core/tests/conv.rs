@@ -1,12 +1,10 @@
 //! The streaming (line-buffer) reward net equals a plain whole-map convolution, bit for bit,
 //! in both backends; and the exp approximations meet their documented error bounds.
 #![allow(clippy::too_many_arguments)]
-mod common;
-
-use common::*;
 use svin_core::arith;
 use svin_core::model::{Activation, MapChannel, UpdateRule};
 use svin_core::{BenchF32, Cell, MapInput, Model, PlanOptions, Scalar, Workspace, I16F16};
+use svin_testkit::*;
 
 /// Whole-map convolution following the contract's order (ci, ky, kx; skipped padding taps).
 fn naive<S: Scalar>(layers: &[OwnedLayer], input: &[S], h: usize, w: usize) -> Vec<S> {

@@ -1,10 +1,8 @@
 //! Value iteration, policy and rollout against hand-computed values and independent oracles.
 #![allow(clippy::too_many_arguments)]
-mod common;
-
-use common::*;
 use svin_core::model::UpdateRule;
 use svin_core::{Cell, MapInput, Model, PlanOptions, RolloutOutcome, Scalar, Workspace, I16F16};
+use svin_testkit::*;
 
 type Ws<S> = Workspace<S, 16, 16, 4>;
 

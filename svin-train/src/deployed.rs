@@ -3,10 +3,8 @@
 
 use crate::reference::RefOutputs;
 use anyhow::{anyhow, Result};
-use svin_core::golden::{Backend, Outcome};
-use svin_core::{
-    Cell, MapInput, Model, PlanOptions, PlanReport, RolloutOutcome, Scalar, Workspace, I16F16,
-};
+use svin_core::{Cell, MapInput, Model, PlanOptions, PlanReport, Workspace};
+pub use svin_golden::RawBits;
 
 /// Grid capacity of the trainer's workspaces (the largest shipped grid).
 pub const CAP: usize = 64;
@@ -14,28 +12,6 @@ pub const CAP: usize = 64;
 pub const LINES: usize = svin_core::BENCH_LINES;
 /// Longest rollout the trainer asks svin-core for.
 pub const MAX_PATH: usize = CAP * CAP;
-
-/// A backend number whose raw 32 bits the golden format stores.
-pub trait RawBits: Scalar {
-    /// The golden backend tag.
-    const BACKEND: Backend;
-    /// Raw bits (f32 bits, or Q16.16 `i32` bits).
-    fn raw(self) -> u32;
-}
-
-impl RawBits for f32 {
-    const BACKEND: Backend = Backend::F32;
-    fn raw(self) -> u32 {
-        self.to_bits()
-    }
-}
-
-impl RawBits for I16F16 {
-    const BACKEND: Backend = Backend::Q16;
-    fn raw(self) -> u32 {
-        self.to_bits() as u32
-    }
-}
 
 /// A heap-allocated svin-core workspace for backend `S`.
 pub type Ws<S> = Workspace<S, CAP, CAP, LINES>;
@@ -102,12 +78,7 @@ pub fn run_core<S: RawBits>(
         q: Vec::new(),
         policy,
         path: path.iter().map(|c| (c.row, c.col)).collect(),
-        outcome: match outcome {
-            RolloutOutcome::Reached => Outcome::Reached,
-            RolloutOutcome::Loop => Outcome::Loop,
-            RolloutOutcome::Blocked => Outcome::Blocked,
-            RolloutOutcome::MaxLength => Outcome::MaxLength,
-        },
+        outcome,
         saturations: report.saturations,
     })
 }

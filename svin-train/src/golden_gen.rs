@@ -1,6 +1,6 @@
 //! Golden vectors (DESIGN.md section 5) of a shipped model, computed by the
 //! independent [`crate::reference`] implementation and written in svin-core's
-//! golden format ([`svin_core::golden`]).
+//! golden format ([`svin_golden`]).
 //!
 //! Cases (every one on a held-out map, each for both backends):
 //! - `demo-0`, `demo-1`, `demo-2`: held-out demonstrations as they are (goal and start).
@@ -16,12 +16,13 @@
 use crate::data::{Dataset, Demo};
 use crate::reference::{self, RefInput, RefModel, RefOutputs};
 use anyhow::{ensure, Context, Result};
-use svin_core::golden::{
-    self, Backend, GoldenCase, GoldenFile, GOLDEN_FORMAT_VERSION, GOLDEN_MAGIC, MAX_GOLDEN_CASES,
-};
 use svin_core::model::MODEL_CRC;
+use svin_golden::{
+    self as golden, Backend, GoldenCase, GoldenFile, GOLDEN_FORMAT_VERSION, GOLDEN_MAGIC,
+    MAX_GOLDEN_CASES,
+};
 
-/// Largest rollout length the golden format allows (`svin_core::golden` runner capacity).
+/// Largest rollout length the golden format allows (`svin_golden` runner capacity).
 pub const MAX_GOLDEN_ROLLOUT: usize = 512;
 
 /// One golden input.

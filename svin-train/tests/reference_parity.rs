@@ -5,9 +5,9 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use svin_core::golden::{self, Backend};
 use svin_core::model::{Activation, MapChannel, UpdateRule};
 use svin_core::{Model, I16F16};
+use svin_golden::{self as golden, Backend};
 use svin_train::deployed;
 use svin_train::model::{FloatLayer, FloatModel};
 use svin_train::quant;

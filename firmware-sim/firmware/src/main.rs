@@ -200,7 +200,7 @@ fn main() -> ! {
         "sizes workspace_f32 {} workspace_q16 {} runner {}",
         core::mem::size_of::<svin_core::TerrainF32>(),
         core::mem::size_of::<svin_core::TerrainQ16>(),
-        core::mem::size_of::<svin_core::golden::GoldenRunner>()
+        core::mem::size_of::<svin_golden::GoldenRunner>()
     ));
 
     let mut total = 0usize;

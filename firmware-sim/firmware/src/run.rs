@@ -1,7 +1,7 @@
 //! Runs one embedded golden file on the target and prints its records.
 
-use svin_core::golden::{self, CaseMismatch, GoldenFile, GoldenRunner};
 use svin_core::Model;
+use svin_golden::{self as golden, CaseMismatch, GoldenFile, GoldenRunner};
 
 use crate::{deepest, paint, sp, ticks, Out};
 

@@ -16,8 +16,8 @@
 use core::hint::black_box;
 
 use cortex_m_rt::entry;
-use svin_core::golden::{self, GoldenFile, GoldenRunner};
 use svin_core::{Cell, MapInput, Model, PlanOptions, TerrainF32, TerrainQ16};
+use svin_golden::{self as golden, GoldenFile, GoldenRunner};
 
 #[cfg(not(feature = "locate"))]
 extern "C" {

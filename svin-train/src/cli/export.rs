@@ -26,8 +26,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use svin_core::golden::{self, Backend};
 use svin_core::{Model, I16F16};
+use svin_golden::{self as golden, Backend};
 
 /// Options of `svin-train export`.
 #[derive(clap::Args, Debug)]

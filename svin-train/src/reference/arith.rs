@@ -6,7 +6,7 @@
 //! saturation every time a primitive reports it clamped.
 
 use svin_core::arith;
-use svin_core::golden::Backend;
+use svin_golden::Backend;
 
 /// Arithmetic of one backend.
 pub trait Arith {

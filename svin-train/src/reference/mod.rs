@@ -16,8 +16,9 @@ mod arith;
 pub use arith::{Arith, F32Arith, Q16Arith};
 
 use anyhow::{bail, ensure, Context, Result};
-use svin_core::golden::{Backend, Outcome, PlanOutputs};
 use svin_core::model::{Activation, ModelFile, UpdateRule, MODEL_CRC};
+use svin_core::RolloutOutcome as Outcome;
+use svin_golden::{Backend, PlanOutputs};
 
 /// Action offsets (d_row, d_col) of DESIGN.md section 3, in action order
 /// (written out here rather than taken from svin-core, on purpose).

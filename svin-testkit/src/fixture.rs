@@ -1,78 +1,53 @@
-//! Self-made fixture models and golden cases that exercise the parity
-//! machinery before the shipped `weights/golden/*` exist.
+//! Self-made fixture models and golden cases that exercise the parity machinery without
+//! shipped weights (and, written by x86-64, the cross-target check on big-endian PowerPC).
 //!
-//! The model files are built here from a seed with svin-core's model types.
-//! Their "expected" outputs are svin-core's own host run: they prove nothing
-//! about correctness against the reference, only that every target (x86-64,
-//! Cortex-M4F under QEMU, big-endian PowerPC) produces the same bits as the
-//! host that wrote them. Shipped golden files come from svin-train's
-//! independent reference implementation instead.
-//!
-//! Shared source: included by `tests/parity_*.rs` and by firmware-sim's
-//! `fixture` module (`#[path]`), so both build exactly the same fixture.
-
-#![allow(dead_code)]
+//! The model files are built here from a seed with svin-core's model types. Their "expected"
+//! outputs are svin-core's own host run: they prove nothing about correctness against the
+//! reference, only that every target (x86-64, Cortex-M4F under QEMU, big-endian PowerPC)
+//! produces the same bits as the host that wrote them. Shipped golden files come from
+//! svin-train's independent reference implementation instead.
 
 use std::path::Path;
 
-use svin_core::golden::{self, Backend, GoldenCase, GoldenFile, PlanOutputs};
-use svin_core::model::{
-    ActionModel, Activation, LayerSpec, MapChannel, ModelConfig, ModelFile, UpdateRule, MODEL_CRC,
-    MODEL_FORMAT_VERSION, MODEL_MAGIC,
+use svin_core::model::{ActionModel, Activation, MapChannel, ModelConfig, UpdateRule, MODEL_CRC};
+use svin_core::RolloutOutcome;
+use svin_golden::host::Entry;
+use svin_golden::{
+    digest, file_crc, Backend, GoldenCase, GoldenFile, GoldenRunner, PlanOutputs,
+    GOLDEN_FORMAT_VERSION, GOLDEN_MAGIC, MAX_GOLDEN_CASES,
 };
+
+use crate::model::{encode_layers, OwnedLayer};
+use crate::Rng;
 
 /// Seed of every fixture (same seed, same bytes).
 pub const SEED: u64 = 0x5EED_F1C7;
 
-/// splitmix64: tiny, deterministic, no dependency.
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn unit(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    pub fn below(&mut self, n: u32) -> u32 {
-        (self.next_u64() % u64::from(n)) as u32
-    }
-}
-
-/// One layer's parameters, owned.
-pub struct OwnedLayer {
-    pub in_channels: u8,
-    pub out_channels: u8,
-    pub kernel: u8,
-    pub activation: Activation,
-    pub weights: Vec<u8>,
-    pub scales: Vec<f32>,
-    pub biases: Vec<f32>,
-}
-
 /// One case's inputs.
 pub struct CaseInput {
+    /// Case label.
     pub name: String,
+    /// Grid rows.
     pub height: u16,
+    /// Grid columns.
     pub width: u16,
+    /// Map layers, channel-major.
     pub maps: Vec<f32>,
+    /// Goal (row, col).
     pub goal: (u16, u16),
+    /// Rollout start (row, col).
     pub start: (u16, u16),
+    /// Rollout limit.
     pub max_rollout: u16,
 }
 
 /// A fixture model: its file bytes and the inputs of its cases.
 pub struct FixtureModel {
+    /// Model name (file stem).
     pub name: &'static str,
+    /// Model file bytes.
     pub file: Vec<u8>,
+    /// Its cases' inputs.
     pub inputs: Vec<CaseInput>,
 }
 
@@ -123,27 +98,6 @@ fn goal_seeking(rng: &mut Rng, layers: &mut [OwnedLayer], obstacle_channel: Opti
             }
         }
     }
-}
-
-fn encode_model(config: ModelConfig, layers: &[OwnedLayer]) -> Vec<u8> {
-    let file = ModelFile {
-        magic: MODEL_MAGIC,
-        version: MODEL_FORMAT_VERSION,
-        config,
-        layers: layers
-            .iter()
-            .map(|l| LayerSpec {
-                in_channels: l.in_channels,
-                out_channels: l.out_channels,
-                kernel: l.kernel,
-                activation: l.activation,
-                weights: &l.weights,
-                scales: l.scales.iter().copied().collect(),
-                biases: l.biases.iter().copied().collect(),
-            })
-            .collect(),
-    };
-    postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).expect("encode fixture model")
 }
 
 fn maps(rng: &mut Rng, channels: &[MapChannel], h: u16, w: u16, scale: f32) -> Vec<f32> {
@@ -222,7 +176,7 @@ fn fixture_models(with_terrain: bool) -> Vec<FixtureModel> {
         goal_seeking(&mut rng, &mut layers, Some(0));
         FixtureModel {
             name: "fixture-soft",
-            file: encode_model(config, &layers),
+            file: encode_layers(config, &layers),
             inputs: inputs(&mut rng, &soft_channels, 12, 10),
         }
     };
@@ -246,7 +200,7 @@ fn fixture_models(with_terrain: bool) -> Vec<FixtureModel> {
         goal_seeking(&mut rng, &mut layers, Some(0));
         FixtureModel {
             name: "fixture-hard",
-            file: encode_model(config, &layers),
+            file: encode_layers(config, &layers),
             inputs: inputs(&mut rng, &hard_channels, 9, 14),
         }
     };
@@ -284,7 +238,7 @@ fn fixture_models(with_terrain: bool) -> Vec<FixtureModel> {
         inputs.truncate(1);
         FixtureModel {
             name: "fixture-terrain64",
-            file: encode_model(config, &layers),
+            file: encode_layers(config, &layers),
             inputs,
         }
     };
@@ -297,11 +251,17 @@ fn fixture_models(with_terrain: bool) -> Vec<FixtureModel> {
 
 /// Owned outputs of one run, in golden byte layout.
 pub struct OwnedOutputs {
+    /// Reward map, 32-bit little-endian per cell.
     pub reward: Vec<u8>,
+    /// Value map, 32-bit little-endian per cell.
     pub value: Vec<u8>,
+    /// Greedy action per cell.
     pub policy: Vec<u8>,
+    /// Rollout path, `row: u16, col: u16` little-endian per cell.
     pub path: Vec<u8>,
-    pub outcome: golden::Outcome,
+    /// Rollout outcome.
+    pub outcome: RolloutOutcome,
+    /// Saturated operations.
     pub saturations: u32,
 }
 
@@ -365,16 +325,16 @@ pub fn encode_golden(
             saturations: out.saturations,
             digest: 0,
         };
-        case.digest = golden::digest(&case);
+        case.digest = digest(&case);
         if golden_cases.push(case).is_err() {
-            panic!("more than {} golden cases", golden::MAX_GOLDEN_CASES);
+            panic!("more than {MAX_GOLDEN_CASES} golden cases");
         }
     }
     let file = GoldenFile {
-        magic: golden::GOLDEN_MAGIC,
-        version: golden::GOLDEN_FORMAT_VERSION,
+        magic: GOLDEN_MAGIC,
+        version: GOLDEN_FORMAT_VERSION,
         model,
-        model_crc: golden::file_crc(model_file),
+        model_crc: file_crc(model_file),
         cases: golden_cases,
     };
     postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).expect("encode golden file")
@@ -384,7 +344,7 @@ pub fn encode_golden(
 /// encodes the golden file (host expectations: cross-target agreement only).
 pub fn golden_for(m: &FixtureModel) -> Vec<u8> {
     let model = svin_core::Model::parse(&m.file).expect("fixture model parses");
-    let mut runner = Box::new(golden::GoldenRunner::new());
+    let mut runner = Box::new(GoldenRunner::new());
     let mut runs = Vec::new();
     for input in &m.inputs {
         let cells = usize::from(input.height) * usize::from(input.width);
@@ -405,7 +365,7 @@ pub fn golden_for(m: &FixtureModel) -> Vec<u8> {
                 value: &[],
                 policy: &[],
                 path: &[],
-                outcome: golden::Outcome::MaxLength,
+                outcome: RolloutOutcome::MaxLength,
                 saturations: 0,
                 digest: 0,
             };
@@ -421,10 +381,10 @@ pub fn golden_for(m: &FixtureModel) -> Vec<u8> {
 }
 
 /// Builds the entries of `models` (runs the host planner on every case).
-pub fn build_entries(models: Vec<FixtureModel>) -> Vec<super::host::Entry> {
+pub fn build_entries(models: Vec<FixtureModel>) -> Vec<Entry> {
     models
         .into_iter()
-        .map(|m| super::host::Entry {
+        .map(|m| Entry {
             name: m.name.to_string(),
             origin: format!("fixture {}", m.name),
             golden: golden_for(&m),
@@ -434,8 +394,8 @@ pub fn build_entries(models: Vec<FixtureModel>) -> Vec<super::host::Entry> {
 }
 
 /// The small fixture models as in-memory entries, built once per process.
-pub fn entries() -> Vec<super::host::Entry> {
-    static CACHE: std::sync::OnceLock<Vec<super::host::Entry>> = std::sync::OnceLock::new();
+pub fn entries() -> Vec<Entry> {
+    static CACHE: std::sync::OnceLock<Vec<Entry>> = std::sync::OnceLock::new();
     CACHE.get_or_init(|| build_entries(models())).clone()
 }
 

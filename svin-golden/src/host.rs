@@ -1,15 +1,19 @@
-//! Host side of the golden-vector checks: find golden files, run svin-core on
-//! every case, compare bit for bit and report. Shared (by `#[path]`) between
-//! the root `tests/parity_*.rs` and `firmware-sim check|qemu`; depends only on
-//! svin-core and std so it also runs on big-endian PowerPC.
+//! Host side of the golden-vector checks (feature `std`): find golden files, run svin-core
+//! on every case, compare bit for bit and report. Used by the root `tests/parity_golden.rs`
+//! (also on big-endian PowerPC) and by `firmware-sim check|qemu`; depends only on svin-core
+//! and std.
 
-#![allow(dead_code)]
-
+use std::boxed::Box;
 use std::fmt::Write as _;
+use std::format;
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::string::{String, ToString};
+use std::vec::Vec;
 
-use svin_core::golden::{self, Backend, CaseMismatch, GoldenFile, PlanOutputs as _};
+use svin_core::RolloutOutcome;
+
+use crate::{digest, file_crc, Backend, CaseMismatch, GoldenFile, GoldenRunner, PlanOutputs as _};
 
 /// One model and its golden file, loaded.
 #[derive(Clone)]
@@ -26,14 +30,18 @@ pub struct Entry {
 
 /// Outcome of one case on the host.
 pub struct CaseResult {
+    /// Model name.
     pub model: String,
+    /// Case index in its file.
     pub index: usize,
+    /// Case label.
     pub name: String,
+    /// Backend of the case.
     pub backend: Backend,
     /// Digest of the host's outputs (None when the run itself failed).
     pub digest: Option<u64>,
     /// Host rollout: (outcome, path cells, saturations).
-    pub rollout: Option<(golden::Outcome, usize, u32)>,
+    pub rollout: Option<(RolloutOutcome, usize, u32)>,
     /// Ok, or a one-line description of the first difference or error.
     pub result: Result<(), String>,
 }
@@ -81,15 +89,15 @@ pub fn check_entry(entry: &Entry) -> Result<Vec<CaseResult>, String> {
             entry.origin, file.model, entry.name
         ));
     }
-    if file.model_crc != golden::file_crc(&entry.model) {
+    if file.model_crc != file_crc(&entry.model) {
         return Err(format!(
             "{}: model CRC 0x{:08x} differs from the golden file's 0x{:08x} (golden file is stale)",
             entry.origin,
-            golden::file_crc(&entry.model),
+            file_crc(&entry.model),
             file.model_crc
         ));
     }
-    let mut runner = Box::new(golden::GoldenRunner::new());
+    let mut runner = Box::new(GoldenRunner::new());
     let model =
         svin_core::Model::parse(&entry.model).map_err(|e| format!("{}.svin: {e}", entry.name))?;
     let mut results = Vec::new();
@@ -105,9 +113,9 @@ pub fn check_entry(entry: &Entry) -> Result<Vec<CaseResult>, String> {
         };
         match runner.run(&model, case) {
             Ok(out) => {
-                res.digest = Some(golden::digest(&out));
+                res.digest = Some(digest(&out));
                 res.rollout = Some((out.outcome(), out.path_len(), out.saturations()));
-                if let Err(mismatch) = golden::compare(case, &out) {
+                if let Err(mismatch) = crate::compare(case, &out) {
                     res.result = Err(CaseMismatch {
                         model: &entry.name,
                         case: index,

@@ -1,31 +1,12 @@
-//! Shared helpers for svin-core's integration tests: model builders and a seeded RNG.
-#![allow(dead_code, clippy::too_many_arguments)]
+//! Model building for tests: owned layers, configurations, the model-file encoder and
+//! the small hand-set models the tests plan with.
+#![allow(clippy::too_many_arguments)]
 
 use svin_core::model::*;
 
-/// SplitMix64: tiny deterministic RNG so tests need no extra crates.
-pub struct Rng(pub u64);
+use crate::Rng;
 
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.f64()
-    }
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-}
-
+/// A model configuration with the king-move action model (the only one).
 pub fn config(
     h: u16,
     w: u16,
@@ -49,6 +30,7 @@ pub fn config(
     }
 }
 
+/// sqrt(2), the diagonal step weight.
 pub const SQRT2: f32 = core::f32::consts::SQRT_2;
 /// Default step weights: 1 for stay and straight moves, sqrt(2) for diagonals.
 pub const DEFAULT_STEP: [f32; 9] = [1.0, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2];
@@ -56,16 +38,24 @@ pub const DEFAULT_STEP: [f32; 9] = [1.0, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0
 /// Owned layer description, turned into a borrowed [`LayerSpec`] for encoding.
 #[derive(Clone, Debug)]
 pub struct OwnedLayer {
+    /// Input channels.
     pub in_channels: u8,
+    /// Output channels.
     pub out_channels: u8,
+    /// Kernel size (odd).
     pub kernel: u8,
+    /// Activation after scale and bias.
     pub activation: Activation,
+    /// int8 weights as bytes, `[co][ci][ky][kx]`.
     pub weights: Vec<u8>,
+    /// One scale per output channel.
     pub scales: Vec<f32>,
+    /// One bias per output channel.
     pub biases: Vec<f32>,
 }
 
 impl OwnedLayer {
+    /// The borrowed layer of a model file.
     pub fn spec(&self) -> LayerSpec<'_> {
         LayerSpec {
             in_channels: self.in_channels,
@@ -79,6 +69,7 @@ impl OwnedLayer {
     }
 }
 
+/// Encodes a model file (postcard + CRC-32 trailer).
 pub fn encode(file: &ModelFile<'_>) -> Vec<u8> {
     let mut buf = vec![0u8; 1 << 20];
     let n = postcard::to_slice_crc32(file, &mut buf, MODEL_CRC.digest())
@@ -88,6 +79,7 @@ pub fn encode(file: &ModelFile<'_>) -> Vec<u8> {
     buf
 }
 
+/// Encodes a model file of `cfg` and `layers`.
 pub fn encode_layers(cfg: ModelConfig, layers: &[OwnedLayer]) -> Vec<u8> {
     let specs: Vec<LayerSpec<'_>> = layers.iter().map(|l| l.spec()).collect();
     let file = ModelFile {
@@ -161,35 +153,30 @@ pub fn terrain_layers(rng: &mut Rng) -> Vec<OwnedLayer> {
     ]
 }
 
-/// Smooth periodic wave in [-1, 1] with period 1 (piecewise parabola, no libm: glibc's
-/// PowerPC sin/cos trap under qemu-ppc, and tests must run on the big-endian target too).
-pub fn wave(x: f64) -> f64 {
-    let t = x - (x as i64) as f64; // x >= 0 here
-    if t < 0.5 {
-        16.0 * t * (0.5 - t)
-    } else {
-        -16.0 * (t - 0.5) * (1.0 - t)
-    }
-}
-
-/// Terrain-like inputs: smooth image in [0, 1] and elevation in about [-2, 2] (units of 10 m).
-pub fn terrain_map(rng: &mut Rng, h: usize, w: usize) -> Vec<f32> {
-    let (a, b, c, d) = (
-        rng.range(0.01, 0.05),
-        rng.range(0.01, 0.05),
-        rng.range(0.0, 1.0),
-        rng.range(0.0, 1.0),
-    );
-    let mut m = vec![0.0f32; 2 * h * w];
-    for r in 0..h {
-        for col in 0..w {
-            let img =
-                0.5 + 0.3 * (wave(a * r as f64 + c) * wave(b * col as f64 + d)) + 0.1 * rng.f64();
-            let elev =
-                1.5 * (wave(b * r as f64 + d) + wave(a * col as f64)) * 0.5 + 0.2 * rng.f64();
-            m[r * w + col] = img as f32;
-            m[h * w + r * w + col] = elev as f32;
-        }
-    }
-    m
+/// A tiny hand-set terrain model (1x1 net on the orbital image and the goal layer:
+/// `R = 0.47 * image + 10 * goal - 1.5`, soft update, gamma 0.98) on a `grid x grid` grid
+/// with k = `k`, for simulator tests and smoke runs that must not depend on shipped weights.
+pub fn synthetic_model(grid: u16, k: u16) -> Vec<u8> {
+    let layer = OwnedLayer {
+        in_channels: 2,
+        out_channels: 1,
+        kernel: 1,
+        activation: Activation::Identity,
+        weights: vec![6i8 as u8, 127i8 as u8],
+        scales: vec![10.0f32 / 127.0],
+        biases: vec![-1.5],
+    };
+    encode_layers(
+        config(
+            grid,
+            grid,
+            &[MapChannel::OrbitalImage],
+            0.98,
+            k,
+            1.0,
+            DEFAULT_STEP,
+            UpdateRule::Soft,
+        ),
+        &[layer],
+    )
 }

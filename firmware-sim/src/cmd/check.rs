@@ -1,15 +1,15 @@
 //! `firmware-sim check`: svin-core on this host against every golden case.
 
 use anyhow::Result;
+use svin_golden::host;
 
-use crate::common::host;
-use crate::data::{self, Source};
+use super::golden_source::GoldenSource;
 
 /// Arguments of `firmware-sim check`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     #[command(flatten)]
-    pub source: Source,
+    pub source: GoldenSource,
     /// Print one line per case, not only failures.
     #[arg(long, short)]
     pub verbose: bool,
@@ -17,7 +17,7 @@ pub struct Args {
 
 /// Runs the check; `Ok(false)` on any mismatch.
 pub fn run(args: Args) -> Result<bool> {
-    let entries = data::entries(&args.source)?;
+    let entries = args.source.entries()?;
     let (results, errors) = host::check_all(&entries);
     if args.verbose {
         for r in &results {

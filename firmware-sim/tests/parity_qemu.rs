@@ -6,12 +6,12 @@
 //! the case table and measurements to
 //! `firmware-sim/firmware/target/qemu-report.txt`.
 
-mod common;
-
 use std::path::Path;
 use std::time::Duration;
 
-use common::{fixture, host, qemu};
+use firmware_sim::parity::{measure, qemu, report};
+use svin_golden::host;
+use svin_testkit::fixture;
 
 #[test]
 fn firmware_under_qemu_matches_host_digests() {
@@ -19,7 +19,9 @@ fn firmware_under_qemu_matches_host_digests() {
         eprintln!("SKIPPED: qemu-system-arm not installed (scripts/test-all.sh installs it)");
         return;
     }
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("firmware-sim lies in the repository root");
     let weights = root.join("weights");
     let shipped = host::discover(&weights).expect("reading weights/");
     let data_dir = if shipped.is_empty() {
@@ -32,12 +34,12 @@ fn firmware_under_qemu_matches_host_digests() {
     let entries = host::discover(&data_dir).expect("reading data folder");
     let elf = qemu::build(root, &data_dir).expect("firmware build");
     let (code, output) = qemu::run_qemu(&elf, Duration::from_secs(1800)).expect("qemu run");
-    let fw = qemu::parse_output(&output).expect("firmware output");
-    let cmp = qemu::compare(&entries, &fw, code);
-    let sizes = qemu::elf_sizes(&elf).expect("firmware ELF");
+    let fw = report::parse_output(&output).expect("firmware output");
+    let cmp = report::compare(&entries, &fw, code);
+    let sizes = measure::elf_sizes(&elf).expect("firmware ELF");
     let mut report = cmp.lines.join("\n");
     report.push('\n');
-    report.push_str(&qemu::measurements(&fw, &sizes));
+    report.push_str(&measure::measurements(&fw, &sizes));
     report.push_str(&format!(
         "{}/{} golden cases match\n",
         cmp.matched, cmp.total

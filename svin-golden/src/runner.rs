@@ -1,0 +1,212 @@
+//! Runs a golden case with svin-core: plan on the case's backend, then roll out, exactly as
+//! the golden file's producer did.
+
+use core::fmt;
+
+use svin_core::{Cell, MapInput, Model, PlanError, PlanOptions, RolloutOutcome, Workspace, I16F16};
+
+use crate::bits::RawBits;
+use crate::digest::PlanOutputs;
+use crate::format::{Backend, GoldenCase, MAX_GOLDEN_PATH};
+
+/// Why a golden case could not be run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum RunError {
+    /// The case has a different number of map layers than the model.
+    MapChannels {
+        /// Model's map layers.
+        model: usize,
+        /// Case's map layers.
+        case: usize,
+    },
+    /// The case's maps do not fit the runner's map buffer (values needed).
+    MapsTooLarge(usize),
+    /// `max_rollout` above [`MAX_GOLDEN_PATH`].
+    PathTooLong(u16),
+    /// The planner refused the input.
+    Plan(PlanError),
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunError::MapChannels { model, case } => {
+                write!(f, "case has {case} map layers, the model {model}")
+            }
+            RunError::MapsTooLarge(n) => {
+                write!(f, "case maps hold {n} values, more than the runner buffer")
+            }
+            RunError::PathTooLong(n) => {
+                write!(f, "max_rollout {n} above {MAX_GOLDEN_PATH}")
+            }
+            RunError::Plan(e) => write!(f, "plan failed: {e}"),
+        }
+    }
+}
+
+impl From<PlanError> for RunError {
+    fn from(e: PlanError) -> Self {
+        RunError::Plan(e)
+    }
+}
+
+/// Everything needed to run golden cases on both backends: one workspace
+/// per backend, a decoded-map buffer of `M` values and the rollout path.
+/// `const fn new()`, so the firmware keeps it in a `static`.
+pub struct Runner<const H: usize, const W: usize, const L: usize, const M: usize> {
+    f32_ws: Workspace<f32, H, W, L>,
+    q16_ws: Workspace<I16F16, H, W, L>,
+    maps: [f32; M],
+    path: heapless::Vec<Cell, MAX_GOLDEN_PATH>,
+}
+
+/// Runner for every shipped model: 64x64 grids, the terrain net's line
+/// buffers, up to 4 map layers.
+pub type GoldenRunner = Runner<64, 64, { svin_core::TERRAIN_LINES }, { 4 * 64 * 64 }>;
+
+impl<const H: usize, const W: usize, const L: usize, const M: usize> Default
+    for Runner<H, W, L, M>
+{
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+enum Ws<'r, const H: usize, const W: usize, const L: usize> {
+    F32(&'r Workspace<f32, H, W, L>),
+    Q16(&'r Workspace<I16F16, H, W, L>),
+}
+
+/// Outputs of one golden case run, read from the runner's workspace.
+pub struct RunOutputs<'r, const H: usize, const W: usize, const L: usize> {
+    ws: Ws<'r, H, W, L>,
+    dims: (u16, u16),
+    path: &'r [Cell],
+    outcome: RolloutOutcome,
+    saturations: u32,
+}
+
+fn plan_and_roll<S: RawBits, const H: usize, const W: usize, const L: usize>(
+    ws: &mut Workspace<S, H, W, L>,
+    model: &Model<'_>,
+    map: &MapInput<'_>,
+    case: &GoldenCase<'_>,
+    path: &mut heapless::Vec<Cell, MAX_GOLDEN_PATH>,
+) -> Result<(u32, RolloutOutcome), RunError> {
+    let goal = Cell::new(case.goal.0, case.goal.1);
+    let report = ws.plan(model, map, goal, &PlanOptions::default())?;
+    let start = Cell::new(case.start.0, case.start.1);
+    let outcome = ws.rollout(start, usize::from(case.max_rollout), path)?;
+    Ok((report.saturations, outcome))
+}
+
+impl<const H: usize, const W: usize, const L: usize, const M: usize> Runner<H, W, L, M> {
+    /// Zeroed workspaces and buffers.
+    pub const fn new() -> Self {
+        Self {
+            f32_ws: Workspace::new(),
+            q16_ws: Workspace::new(),
+            maps: [0.0; M],
+            path: heapless::Vec::new(),
+        }
+    }
+
+    /// Plans the case on its backend (reward net, k updates, policy map)
+    /// and rolls out from its start, exactly as the golden file's
+    /// producer did: default [`PlanOptions`] (no early stop).
+    pub fn run<'r>(
+        &'r mut self,
+        model: &Model<'_>,
+        case: &GoldenCase<'_>,
+    ) -> Result<RunOutputs<'r, H, W, L>, RunError> {
+        if usize::from(case.map_channels) != model.map_channels() {
+            return Err(RunError::MapChannels {
+                model: model.map_channels(),
+                case: usize::from(case.map_channels),
+            });
+        }
+        if usize::from(case.max_rollout) > MAX_GOLDEN_PATH {
+            return Err(RunError::PathTooLong(case.max_rollout));
+        }
+        let n = case.maps.len() / 4;
+        let maps = self.maps.get_mut(..n).ok_or(RunError::MapsTooLarge(n))?;
+        for (dst, src) in maps.iter_mut().zip(case.maps.chunks_exact(4)) {
+            if let [a, b, c, d] = *src {
+                *dst = f32::from_le_bytes([a, b, c, d]);
+            }
+        }
+        let map = MapInput::new(usize::from(case.height), usize::from(case.width), maps);
+        let (saturations, outcome, ws) = match case.backend {
+            Backend::F32 => {
+                let (s, o) = plan_and_roll(&mut self.f32_ws, model, &map, case, &mut self.path)?;
+                (s, o, Ws::F32(&self.f32_ws))
+            }
+            Backend::Q16 => {
+                let (s, o) = plan_and_roll(&mut self.q16_ws, model, &map, case, &mut self.path)?;
+                (s, o, Ws::Q16(&self.q16_ws))
+            }
+        };
+        Ok(RunOutputs {
+            ws,
+            dims: (case.height, case.width),
+            path: &self.path,
+            outcome,
+            saturations,
+        })
+    }
+}
+
+impl<const H: usize, const W: usize, const L: usize> RunOutputs<'_, H, W, L> {
+    fn cell(&self, index: usize) -> Cell {
+        let w = usize::from(self.dims.1).max(1);
+        Cell::new((index / w) as u16, (index % w) as u16)
+    }
+}
+
+impl<const H: usize, const W: usize, const L: usize> PlanOutputs for RunOutputs<'_, H, W, L> {
+    fn backend(&self) -> Backend {
+        match self.ws {
+            Ws::F32(_) => Backend::F32,
+            Ws::Q16(_) => Backend::Q16,
+        }
+    }
+    fn dims(&self) -> (u16, u16) {
+        self.dims
+    }
+    fn reward_bits(&self, cell: usize) -> u32 {
+        let c = self.cell(cell);
+        match self.ws {
+            Ws::F32(ws) => ws.reward(c).map_or(0, RawBits::raw),
+            Ws::Q16(ws) => ws.reward(c).map_or(0, RawBits::raw),
+        }
+    }
+    fn value_bits(&self, cell: usize) -> u32 {
+        let c = self.cell(cell);
+        match self.ws {
+            Ws::F32(ws) => ws.value(c).map_or(0, RawBits::raw),
+            Ws::Q16(ws) => ws.value(c).map_or(0, RawBits::raw),
+        }
+    }
+    fn action(&self, cell: usize) -> u8 {
+        let c = self.cell(cell);
+        match self.ws {
+            Ws::F32(ws) => ws.greedy_action(c).unwrap_or(u8::MAX),
+            Ws::Q16(ws) => ws.greedy_action(c).unwrap_or(u8::MAX),
+        }
+    }
+    fn path_len(&self) -> usize {
+        self.path.len()
+    }
+    fn path_cell(&self, i: usize) -> (u16, u16) {
+        self.path
+            .get(i)
+            .map_or((u16::MAX, u16::MAX), |c| (c.row, c.col))
+    }
+    fn outcome(&self) -> RolloutOutcome {
+        self.outcome
+    }
+    fn saturations(&self) -> u32 {
+        self.saturations
+    }
+}
