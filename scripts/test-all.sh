@@ -47,16 +47,16 @@ for features in "" "fixed" "defmt" "fixed,defmt"; do
 done
 
 # --- Parity on emulated targets, the no-panic proof (issues 4 and 6) ---
-# The self-made fixture (until weights/golden/* ships) is written by x86-64;
-# the other targets check their own bits against it.
+# The self-made fixture (svin-testkit's test code, host-computed expectations) is
+# written by x86-64; the other targets check their own bits against it.
 fixture="$PWD/firmware-sim/firmware/target/fixture"
-cargo run --release -q -p firmware-sim -- fixture --out "$fixture"
+cargo run --release -q -p svin-testkit --bin write-fixture -- --out "$fixture"
 
 step "parity: host svin-core against the golden files"
 cargo run --release -q -p firmware-sim -- check
 
 step "parity: Cortex-M4F firmware under QEMU mps2-an386 (flash, RAM, stack, cost)"
-# tests/parity_qemu.rs ran it during the workspace tests (same as
+# firmware-sim/tests/parity_qemu.rs ran it during the workspace tests (same as
 # `cargo run --release -p firmware-sim -- qemu`); print its report.
 cat firmware-sim/firmware/target/qemu-report.txt
 

@@ -57,7 +57,7 @@
 //! assert_eq!(path.as_slice(), &[Cell::new(0, 0), Cell::new(1, 1), Cell::new(2, 2), goal]);
 //! ```
 //!
-//! # Arithmetic contract (DESIGN.md section 5)
+//! # Arithmetic contract (`docs/DESIGN.md` section 5)
 //!
 //! This section is the specification a bit-exact reimplementation follows. "f32 op" means
 //! one IEEE-754 binary32 operation, round to nearest-even, no fused multiply-add, no
@@ -92,7 +92,7 @@
 //! - Activation: ReLU is `y if y > 0 else +0` ([`arith::relu_f32`]); Identity keeps y.
 //! - The last layer's single channel is R. The f32 backend refuses (error) an R with inf/NaN.
 //!
-//! ## Value iteration (DESIGN.md section 3)
+//! ## Value iteration (`docs/DESIGN.md` section 3)
 //! - Runtime grid h x w. Actions a = 0..9 in [`ACTIONS`] order; an action whose target is
 //!   outside the grid is invalid and skipped everywhere (stay is always valid).
 //! - `V_0 = 0`. Each update n reads V_n and writes V_{n+1} (two buffers, Jacobi), visiting
@@ -176,7 +176,7 @@ pub use fixed::types::I16F16;
 /// Most value-iteration updates a model may ask for.
 pub const MAX_ITERATIONS: u16 = 1024;
 
-/// Action offsets (d_row, d_col) in DESIGN.md section 3 order:
+/// Action offsets (d_row, d_col) in `docs/DESIGN.md` section 3 order:
 /// stay, N, NE, E, SE, S, SW, W, NW.
 pub const ACTIONS: [(i8, i8); 9] = [
     (0, 0),

@@ -235,7 +235,7 @@ fn hard_vi_is_shortest_path() {
     }
 }
 
-/// Soft VI in f64, the DESIGN.md section 3 formula.
+/// Soft VI in f64, the `docs/DESIGN.md` section 3 formula.
 pub fn soft_vi_f64(
     r: &[f64],
     h: usize,
@@ -514,7 +514,7 @@ fn workspace_sizes() {
     for (n, s) in sizes {
         println!("{n}: {s} bytes ({:.1} KiB)", s as f64 / 1024.0);
     }
-    // DESIGN.md section 7: the flight configuration fits 128 KiB with room for the stack.
+    // `docs/DESIGN.md` section 7: the flight configuration fits 128 KiB with room for the stack.
     assert!(size_of::<TerrainQ16>() <= 128 * 1024);
     // Formula from the Workspace docs: 4 * W * (LINES + 3H) + W * H + state.
     let formula = 4 * 64 * (TERRAIN_LINES + 3 * 64) + 64 * 64;

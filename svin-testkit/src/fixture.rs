@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use svin_core::model::{ActionModel, Activation, MapChannel, ModelConfig, UpdateRule, MODEL_CRC};
+use svin_core::model::{Activation, MapChannel, UpdateRule, MODEL_CRC};
 use svin_core::RolloutOutcome;
 use svin_golden::host::Entry;
 use svin_golden::{
@@ -17,7 +17,7 @@ use svin_golden::{
     GOLDEN_FORMAT_VERSION, GOLDEN_MAGIC, MAX_GOLDEN_CASES,
 };
 
-use crate::model::{encode_layers, OwnedLayer};
+use crate::model::{config, encode_layers, OwnedLayer, DEFAULT_STEP};
 use crate::Rng;
 
 /// Seed of every fixture (same seed, same bytes).
@@ -155,97 +155,90 @@ pub fn all_models() -> Vec<FixtureModel> {
 
 fn fixture_models(with_terrain: bool) -> Vec<FixtureModel> {
     let mut rng = Rng::new(SEED);
-    let diag = core::f32::consts::SQRT_2;
-    let soft_channels = [MapChannel::Obstacle, MapChannel::Elevation];
-    let soft = {
-        let config = ModelConfig {
-            grid_height: 12,
-            grid_width: 10,
-            map_channels: soft_channels.iter().copied().collect(),
-            gamma: 0.95,
-            iterations: 24,
-            beta: 1.0,
-            step_weights: [1.0, 1.0, diag, 1.0, diag, 1.0, diag, 1.0, diag],
-            update: UpdateRule::Soft,
-            action_model: ActionModel::KingWithStay,
-        };
-        let mut layers = [
-            layer(&mut rng, 3, 4, 3, Activation::Relu),
-            layer(&mut rng, 4, 1, 1, Activation::Identity),
-        ];
-        goal_seeking(&mut rng, &mut layers, Some(0));
-        FixtureModel {
-            name: "fixture-soft",
-            file: encode_layers(config, &layers),
-            inputs: inputs(&mut rng, &soft_channels, 12, 10),
-        }
-    };
-    let hard_channels = [MapChannel::Obstacle];
-    let hard = {
-        let config = ModelConfig {
-            grid_height: 9,
-            grid_width: 14,
-            map_channels: hard_channels.iter().copied().collect(),
-            gamma: 1.0,
-            iterations: 30,
-            beta: 1.0,
-            step_weights: [1.0; 9],
-            update: UpdateRule::Hard,
-            action_model: ActionModel::KingWithStay,
-        };
-        let mut layers = [
-            layer(&mut rng, 2, 3, 5, Activation::Relu),
-            layer(&mut rng, 3, 1, 1, Activation::Identity),
-        ];
-        goal_seeking(&mut rng, &mut layers, Some(0));
-        FixtureModel {
-            name: "fixture-hard",
-            file: encode_layers(config, &layers),
-            inputs: inputs(&mut rng, &hard_channels, 9, 14),
-        }
-    };
-    // The layout of the shipped terrain net (svin_core::TERRAIN_LINES) on a
-    // 64x64 grid with k = 150: representative flash, RAM, stack and cost
-    // figures before the trained model ships. Weight scales shrink with
-    // fan-in so the reward stays in a realistic range.
-    let terrain_channels = [MapChannel::OrbitalImage, MapChannel::Elevation];
-    let terrain = {
-        let config = ModelConfig {
-            grid_height: 64,
-            grid_width: 64,
-            map_channels: terrain_channels.iter().copied().collect(),
-            gamma: 0.99,
-            iterations: 150,
-            beta: 1.0,
-            step_weights: [1.0, 1.0, diag, 1.0, diag, 1.0, diag, 1.0, diag],
-            update: UpdateRule::Soft,
-            action_model: ActionModel::KingWithStay,
-        };
-        let mut layers = [
-            layer(&mut rng, 3, 16, 5, Activation::Relu),
-            layer(&mut rng, 16, 16, 3, Activation::Relu),
-            layer(&mut rng, 16, 8, 3, Activation::Relu),
-            layer(&mut rng, 8, 1, 1, Activation::Identity),
-        ];
-        goal_seeking(&mut rng, &mut layers, None);
-        for l in &mut layers {
-            let fan_in = f32::from(l.in_channels) * f32::from(l.kernel) * f32::from(l.kernel);
-            for s in &mut l.scales {
-                *s = (0.5 + rng.unit()) / (127.0 * fan_in.sqrt());
-            }
-        }
-        let mut inputs = inputs(&mut rng, &terrain_channels, 64, 64);
-        inputs.truncate(1);
-        FixtureModel {
-            name: "fixture-terrain64",
-            file: encode_layers(config, &layers),
-            inputs,
-        }
-    };
+    let soft = soft_model(&mut rng);
+    let hard = hard_model(&mut rng);
     if with_terrain {
-        vec![soft, hard, terrain]
+        vec![soft, hard, terrain_model(&mut rng)]
     } else {
         vec![soft, hard]
+    }
+}
+
+/// `fixture-soft`: 12x10, soft, conv3x3(3->4)+ReLU, conv1x1(4->1), k = 24.
+fn soft_model(rng: &mut Rng) -> FixtureModel {
+    let channels = [MapChannel::Obstacle, MapChannel::Elevation];
+    let cfg = config(
+        12,
+        10,
+        &channels,
+        0.95,
+        24,
+        1.0,
+        DEFAULT_STEP,
+        UpdateRule::Soft,
+    );
+    let mut layers = [
+        layer(rng, 3, 4, 3, Activation::Relu),
+        layer(rng, 4, 1, 1, Activation::Identity),
+    ];
+    goal_seeking(rng, &mut layers, Some(0));
+    FixtureModel {
+        name: "fixture-soft",
+        file: encode_layers(cfg, &layers),
+        inputs: inputs(rng, &channels, 12, 10),
+    }
+}
+
+/// `fixture-hard`: 9x14, hard, conv5x5(2->3)+ReLU, conv1x1(3->1), k = 30.
+fn hard_model(rng: &mut Rng) -> FixtureModel {
+    let channels = [MapChannel::Obstacle];
+    let cfg = config(9, 14, &channels, 1.0, 30, 1.0, [1.0; 9], UpdateRule::Hard);
+    let mut layers = [
+        layer(rng, 2, 3, 5, Activation::Relu),
+        layer(rng, 3, 1, 1, Activation::Identity),
+    ];
+    goal_seeking(rng, &mut layers, Some(0));
+    FixtureModel {
+        name: "fixture-hard",
+        file: encode_layers(cfg, &layers),
+        inputs: inputs(rng, &channels, 9, 14),
+    }
+}
+
+/// `fixture-terrain64`: the layout of the shipped terrain net (svin_core::TERRAIN_LINES) on
+/// a 64x64 grid with k = 150, for representative flash, RAM, stack and cost figures. Weight
+/// scales shrink with fan-in so the reward stays in a realistic range.
+fn terrain_model(rng: &mut Rng) -> FixtureModel {
+    let channels = [MapChannel::OrbitalImage, MapChannel::Elevation];
+    let cfg = config(
+        64,
+        64,
+        &channels,
+        0.99,
+        150,
+        1.0,
+        DEFAULT_STEP,
+        UpdateRule::Soft,
+    );
+    let mut layers = [
+        layer(rng, 3, 16, 5, Activation::Relu),
+        layer(rng, 16, 16, 3, Activation::Relu),
+        layer(rng, 16, 8, 3, Activation::Relu),
+        layer(rng, 8, 1, 1, Activation::Identity),
+    ];
+    goal_seeking(rng, &mut layers, None);
+    for l in &mut layers {
+        let fan_in = f32::from(l.in_channels) * f32::from(l.kernel) * f32::from(l.kernel);
+        for s in &mut l.scales {
+            *s = (0.5 + rng.unit()) / (127.0 * fan_in.sqrt());
+        }
+    }
+    let mut inputs = inputs(rng, &channels, 64, 64);
+    inputs.truncate(1);
+    FixtureModel {
+        name: "fixture-terrain64",
+        file: encode_layers(cfg, &layers),
+        inputs,
     }
 }
 
