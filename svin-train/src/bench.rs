@@ -7,9 +7,11 @@
 //! states at random cells with random valid actions. A step is the full
 //! forward, backward and Adam update.
 
+use crate::data::Label;
+use crate::float_plan::Setup;
 use crate::nn::presets::{init_params, NetPreset};
 use crate::nn::Net;
-use crate::train::{batch_loss_grad, Adam, Label, Sample, Setup};
+use crate::train::{batch_loss_grad, Adam, Sample};
 use crate::vi::{ViParams, DEFAULT_STEP_WEIGHTS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

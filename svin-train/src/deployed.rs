@@ -1,16 +1,22 @@
-//! Runs svin-core (the deployed planner) from the trainer: model metrics of the
-//! exported backends and the reference-vs-core parity check.
+//! The one std-side adapter that runs svin-core (the deployed planner): the
+//! evaluator, the exporter (card metrics, golden check), the reference parity
+//! test and the simulator all plan through it, with one host workspace size
+//! and one backend choice ([`Arithmetic`]).
 
+use crate::metrics::PlanOut;
 use crate::reference::RefOutputs;
 use anyhow::{anyhow, Result};
+use serde::Serialize;
 use svin_core::golden::{Backend, Outcome};
 use svin_core::{
     Cell, MapInput, Model, PlanOptions, PlanReport, RolloutOutcome, Scalar, Workspace, I16F16,
 };
 
-/// Grid capacity of the trainer's workspaces (the largest shipped grid).
+/// Grid capacity of the host workspaces (the largest shipped grid).
 pub const CAP: usize = 64;
-/// Line-buffer capacity (svin-core's bench-net figure, covers every preset).
+/// Line-buffer capacity: svin-core's bench-net figure, the largest model family, so
+/// that one host workspace type runs grid-world, terrain and bench models alike
+/// (svin-core's `GridWorld*`/`Terrain*` aliases are the smaller flight sizes).
 pub const LINES: usize = svin_core::BENCH_LINES;
 /// Longest rollout the trainer asks svin-core for.
 pub const MAX_PATH: usize = CAP * CAP;
@@ -37,12 +43,72 @@ impl RawBits for I16F16 {
     }
 }
 
+/// Which svin-core arithmetic runs an exported model.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Arithmetic {
+    /// svin-core's f32 backend.
+    F32,
+    /// svin-core's Q16.16 fixed-point backend.
+    Q16,
+}
+
+impl Arithmetic {
+    /// The golden backend tag of this arithmetic.
+    pub fn backend(self) -> Backend {
+        match self {
+            Arithmetic::F32 => f32::BACKEND,
+            Arithmetic::Q16 => I16F16::BACKEND,
+        }
+    }
+}
+
 /// A heap-allocated svin-core workspace for backend `S`.
 pub type Ws<S> = Workspace<S, CAP, CAP, LINES>;
 
 /// A fresh boxed workspace.
 pub fn workspace<S: RawBits>() -> Box<Ws<S>> {
     Box::new(Workspace::new())
+}
+
+/// One host workspace per arithmetic, for callers that choose it at run time.
+pub struct Workspaces {
+    f32: Box<Ws<f32>>,
+    q16: Box<Ws<I16F16>>,
+}
+
+impl Default for Workspaces {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Workspaces {
+    /// Fresh workspaces (boxed: ~110 KiB each).
+    pub fn new() -> Self {
+        Workspaces {
+            f32: workspace(),
+            q16: workspace(),
+        }
+    }
+
+    /// [`value_map`] with the workspace of `arith`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn value_map(
+        &mut self,
+        arith: Arithmetic,
+        model: &Model,
+        h: usize,
+        w: usize,
+        maps: &[f32],
+        goal: (usize, usize),
+        out: &mut Vec<f32>,
+    ) -> Result<PlanReport> {
+        match arith {
+            Arithmetic::F32 => value_map(&mut self.f32, model, h, w, maps, goal, out),
+            Arithmetic::Q16 => value_map(&mut self.q16, model, h, w, maps, goal, out),
+        }
+    }
 }
 
 /// `(row, col)` as a svin-core cell (grids are at most `CAP` wide, so it fits).
@@ -126,4 +192,47 @@ pub fn core_policy<S: RawBits>(
     ws.copy_policy_map(&mut policy)
         .map_err(|e| anyhow!("svin-core policy: {e:?}"))?;
     Ok((policy, report.saturations))
+}
+
+/// Plans with svin-core and appends the value map V_k (`row * w + col`, as f32) to `out`.
+pub fn value_map<S: RawBits>(
+    ws: &mut Ws<S>,
+    model: &Model,
+    h: usize,
+    w: usize,
+    maps: &[f32],
+    goal: (usize, usize),
+    out: &mut Vec<f32>,
+) -> Result<PlanReport> {
+    let report = plan(ws, model, h, w, maps, goal)?;
+    let mut value = vec![S::ZERO; h * w];
+    ws.copy_value_map(&mut value)
+        .map_err(|e| anyhow!("svin-core value map: {e:?}"))?;
+    out.extend(value.iter().map(|v| v.to_f32()));
+    Ok(report)
+}
+
+/// Plans with svin-core and returns Q_k of every cell (as f32, for the loss) with
+/// svin-core's own greedy policy (so Q16.16 ties break exactly as on the rover).
+pub fn q_and_policy<S: RawBits>(
+    ws: &mut Ws<S>,
+    model: &Model,
+    h: usize,
+    w: usize,
+    maps: &[f32],
+    goal: (usize, usize),
+) -> Result<PlanOut> {
+    plan(ws, model, h, w, maps, goal)?;
+    let mut q = Vec::with_capacity(9 * h * w);
+    let mut policy = Vec::with_capacity(h * w);
+    for r in 0..h {
+        for c in 0..w {
+            let qv = ws
+                .q_values(cell((r, c)))
+                .map_err(|e| anyhow!("svin-core q_values: {e}"))?;
+            q.extend((0..9).map(|a| qv.get(a).map_or(f32::NEG_INFINITY, |v| v.to_f32())));
+            policy.push(qv.greedy());
+        }
+    }
+    Ok(PlanOut::with_q(q, policy))
 }

@@ -6,6 +6,7 @@ pub mod cli;
 pub mod data;
 pub mod deployed;
 pub mod figures;
+pub mod float_plan;
 pub mod golden_gen;
 pub mod io;
 pub mod metrics;

@@ -1,7 +1,8 @@
 //! Held-out metrics: loss, accuracy, tie-aware accuracy, rollout success and
 //! cost ratio (issue 3, "Metrics").
 //!
-//! - *loss*: mean Eq. 7 cross-entropy over all labelled states (as in training).
+//! - *loss*: mean Eq. 7 cross-entropy over all labelled states (as in training);
+//!   NaN for a planner scored by its policy alone ([`PlanOut::policy_only`]).
 //! - *accuracy*: share of labelled states where argmax_a Q_k (lowest index on
 //!   ties) equals the demonstrated action (the goal's label is "stay").
 //! - *tie-aware accuracy*: share where that action is one of the optimal
@@ -15,12 +16,12 @@
 //!   rollout over that of the demo (>= 1 up to float error, since the expert
 //!   is optimal); `null` in JSON (NaN) when no rollout succeeds.
 
-use crate::data::{Dataset, Demo, Map};
+use crate::data::{Dataset, Demo, Label, Map};
+use crate::float_plan::{float_value_map, Setup};
 use crate::model::FloatModel;
-use crate::nn::make_input;
 use crate::planner::{cost_to_go, optimal_actions, path_cost, step};
-use crate::train::{cross_entropy, demo_labels, prepare, Setup};
-use crate::vi::{argmax9, q_map, value_iteration};
+use crate::train::cross_entropy;
+use crate::vi::argmax9;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -32,7 +33,7 @@ pub struct EvalResult {
     pub n: usize,
     /// Labelled states evaluated.
     pub states: usize,
-    /// Mean cross-entropy per labelled state.
+    /// Mean cross-entropy per labelled state (NaN without Q values).
     pub loss: f64,
     /// Argmax equals the demonstrated action.
     pub accuracy: f64,
@@ -54,21 +55,43 @@ struct DemoStats {
     ratio: f64,
 }
 
-/// A planner's output on one map and goal.
+/// A planner's output on one map and goal: what the metrics score.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanOut {
-    /// Q_k for every cell, `q[cell * 9 + a]`, -inf for off-grid actions.
-    pub q: Vec<f32>,
     /// Greedy action per cell (the planner's own argmax, ties to the lowest index).
     pub policy: Vec<u8>,
+    /// Q_k for every cell, `q[cell * 9 + a]`, -inf for off-grid actions, for the
+    /// loss; `None` for a planner scored by its policy alone.
+    pub q: Option<Vec<f32>>,
 }
 
 impl PlanOut {
     /// Output with the policy taken as the argmax of `q`.
     pub fn from_q(q: Vec<f32>) -> Self {
         let policy = q.chunks_exact(9).map(|c| argmax9(c) as u8).collect();
-        PlanOut { q, policy }
+        Self::with_q(q, policy)
     }
+
+    /// Output of a planner with its own greedy policy and Q values.
+    pub fn with_q(q: Vec<f32>, policy: Vec<u8>) -> Self {
+        PlanOut { policy, q: Some(q) }
+    }
+
+    /// Output of a planner that exposes only its greedy policy (no loss).
+    pub fn policy_only(policy: Vec<u8>) -> Self {
+        PlanOut { policy, q: None }
+    }
+}
+
+/// One plan that [`evaluate_with`] asks for: a map of the dataset and a goal.
+#[derive(Debug, Clone, Copy)]
+pub struct PlanRequest<'a> {
+    /// Index of the map in [`Dataset::maps`].
+    pub map_index: usize,
+    /// The map.
+    pub map: &'a Map,
+    /// Goal cell.
+    pub goal: (usize, usize),
 }
 
 /// Greedy rollout of a policy (`policy[cell]`) from `start`; `None` on
@@ -103,22 +126,21 @@ pub fn rollout(
     Some(path)
 }
 
-fn demo_stats(data: &Dataset, demo: &Demo, out: &PlanOut) -> Result<DemoStats> {
-    let q = &out.q;
+fn demo_stats(data: &Dataset, demo: &Demo, labels: &[Label], out: &PlanOut) -> DemoStats {
     let (h, w) = (data.meta.height, data.meta.width);
     let map = &data.maps[demo.map];
     let l = &data.meta.step_weights;
     let goal = (demo.goal.0 as usize, demo.goal.1 as usize);
-    let labels = demo_labels(demo, h, w)?;
     let ctg = cost_to_go(&map.cost, h, w, goal, l);
     let mut st = DemoStats::default();
-    for &(cell, a) in &labels {
+    for &(cell, a) in labels {
         let cell = cell as usize;
-        let qs: [f32; 9] = q[cell * 9..cell * 9 + 9].try_into().expect("9 actions");
-        let (lv, _) = cross_entropy(&qs, a as usize);
+        st.loss += out.q.as_ref().map_or(f64::NAN, |q| {
+            let qs: [f32; 9] = q[cell * 9..cell * 9 + 9].try_into().expect("9 actions");
+            cross_entropy(&qs, a as usize).0
+        });
         let best = out.policy[cell] as usize;
         st.states += 1;
-        st.loss += lv;
         st.correct += (best == a as usize) as usize;
         let opt = optimal_actions(&map.cost, &ctg, h, w, (cell / w, cell % w), l);
         st.tie_correct += (opt & (1 << best) != 0) as usize;
@@ -135,22 +157,27 @@ fn demo_stats(data: &Dataset, demo: &Demo, out: &PlanOut) -> Result<DemoStats> {
         st.success = true;
         st.ratio = if dc > 0.0 { rc / dc } else { 1.0 };
     }
-    Ok(st)
+    st
 }
 
-/// Evaluates any planner given as `q_fn(map, goal) -> PlanOut` on `demos` of `data`.
-pub fn evaluate_with<F>(data: &Dataset, demos: &[Demo], q_fn: F) -> Result<EvalResult>
+/// Evaluates any planner, given as `plan(request) -> PlanOut`, on `demos` of `data`.
+pub fn evaluate_with<F>(data: &Dataset, demos: &[Demo], plan: F) -> Result<EvalResult>
 where
-    F: Fn(&Map, (usize, usize)) -> Result<PlanOut> + Sync,
+    F: Fn(PlanRequest) -> Result<PlanOut> + Sync,
 {
-    prepare(data, demos)?;
+    let labels = data.labels_of(demos)?;
     let stats: Vec<DemoStats> = demos
         .par_iter()
+        .zip(&labels)
         .enumerate()
-        .map(|(i, d)| {
-            let goal = (d.goal.0 as usize, d.goal.1 as usize);
-            let q = q_fn(&data.maps[d.map], goal).with_context(|| format!("demo {i}"))?;
-            demo_stats(data, d, &q).with_context(|| format!("demo {i}"))
+        .map(|(i, (d, labels))| {
+            let request = PlanRequest {
+                map_index: d.map,
+                map: &data.maps[d.map],
+                goal: (d.goal.0 as usize, d.goal.1 as usize),
+            };
+            let out = plan(request).with_context(|| format!("demo {i}"))?;
+            Ok(demo_stats(data, d, labels, &out))
         })
         .collect::<Result<_>>()?;
     let mut states = 0;
@@ -181,20 +208,6 @@ where
     })
 }
 
-/// Q_k map of a float model on one map and goal.
-pub fn float_q_map(setup: &Setup, params: &[f32], map: &Map, goal: (usize, usize)) -> Vec<f32> {
-    let p = &setup.vi;
-    let mut input = Vec::new();
-    make_input(&map.layers, p.h, p.w, goal, &mut input);
-    let mut ws = crate::nn::NetWorkspace::default();
-    let r = setup
-        .net
-        .forward(params, &input, p.h, p.w, &mut ws)
-        .to_vec();
-    let v = value_iteration(p, &r);
-    q_map(p, &r, &v)
-}
-
 /// Evaluates a float model on `demos` of `data`.
 pub fn evaluate_float(model: &FloatModel, data: &Dataset, demos: &[Demo]) -> Result<EvalResult> {
     let (h, w) = (data.meta.height, data.meta.width);
@@ -206,7 +219,8 @@ pub fn evaluate_float(model: &FloatModel, data: &Dataset, demos: &[Demo]) -> Res
     );
     let setup = Setup::from_model(model, h, w)?;
     let params = setup.net.params_of(model);
-    evaluate_with(data, demos, |map, goal| {
-        Ok(PlanOut::from_q(float_q_map(&setup, &params, map, goal)))
+    evaluate_with(data, demos, |req| {
+        let plan = float_value_map(&setup, &params, &req.map.layers, req.goal);
+        Ok(PlanOut::from_q(plan.q_map(&setup)))
     })
 }

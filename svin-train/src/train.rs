@@ -1,5 +1,6 @@
 //! Training: the Eq. 7 loss, per-sample forward/backward through the reward
-//! net and the fused VI, Adam, and resumable checkpoints.
+//! net and the fused VI, Adam, and the run state (checkpoint files are
+//! [`crate::io::checkpoint`]).
 //!
 //! Loss (paper Eq. 7): at every demonstrated state s with label a*,
 //! `-log softmax(Q_k(s, .))[a*]`, the softmax over the valid actions of s
@@ -14,112 +15,21 @@
 //! item `i mod n` of epoch `i / n`'s permutation, drawn from ChaCha8(seed)
 //! on stream `epoch + 1` (stream 0 initializes the weights).
 
-use crate::data::{Dataset, Demo};
+use crate::data::{Dataset, Label};
+use crate::float_plan::{float_reward, FloatScratch, Setup};
+use crate::io::checkpoint::{Checkpoint, DatasetId};
 use crate::model::FloatModel;
 use crate::nn::presets::{new_model, NetPreset, PlanSettings};
-use crate::nn::{make_input, Net, NetWorkspace};
-use crate::vi::{ViParams, ViTape};
-use anyhow::{bail, ensure, Context, Result};
+use crate::nn::Net;
+use crate::vi::ViTape;
+use anyhow::{bail, ensure, Result};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
-use std::path::Path;
 use svin_core::model::UpdateRule;
-use svin_core::ACTIONS;
-
-/// A labelled state: (cell index `row * W + col`, demonstrated action).
-pub type Label = (u32, u8);
-
-/// Everything fixed about a model during training.
-#[derive(Debug, Clone)]
-pub struct Setup {
-    /// Architecture.
-    pub net: Net,
-    /// Value-iteration settings.
-    pub vi: ViParams,
-}
-
-impl Setup {
-    /// Architecture and VI settings of a float model, validated.
-    pub fn from_model(m: &FloatModel, h: usize, w: usize) -> Result<Self> {
-        let net = Net::from_model(m)?;
-        let vi = vi_params(m, h, w);
-        vi.validate()?;
-        Ok(Setup { net, vi })
-    }
-}
-
-/// The model's VI settings on an `h x w` grid.
-pub fn vi_params(m: &FloatModel, h: usize, w: usize) -> ViParams {
-    ViParams {
-        h,
-        w,
-        k: m.iterations,
-        gamma: m.gamma,
-        beta: m.beta,
-        l: m.step_weights,
-        hard: m.update == UpdateRule::Hard,
-    }
-}
-
-/// Labels of a demonstration: the action to the next state at each state,
-/// "stay" (0) at the goal. Errors if the path is not a valid action chain.
-pub fn demo_labels(demo: &Demo, h: usize, w: usize) -> Result<Vec<Label>> {
-    ensure!(!demo.path.is_empty(), "empty path");
-    ensure!(
-        demo.path.last() == Some(&demo.goal),
-        "path does not end at the goal"
-    );
-    let mut out = Vec::with_capacity(demo.path.len());
-    for (i, &(r, c)) in demo.path.iter().enumerate() {
-        let (r, c) = (r as usize, c as usize);
-        ensure!(
-            r < h && c < w,
-            "path cell ({r}, {c}) is off the {h}x{w} grid"
-        );
-        let a = match demo.path.get(i + 1) {
-            None => 0,
-            Some(&(nr, nc)) => {
-                let d = (nr as isize - r as isize, nc as isize - c as isize);
-                ACTIONS
-                    .iter()
-                    .position(|&(dr, dc)| (dr as isize, dc as isize) == d)
-                    .filter(|&a| a != 0)
-                    .with_context(|| format!("path step {i} is not one move"))?
-            }
-        };
-        out.push(((r * w + c) as u32, a as u8));
-    }
-    Ok(out)
-}
-
-/// Checks a dataset's shapes and returns the labels of `demos`.
-pub fn prepare(data: &Dataset, demos: &[Demo]) -> Result<Vec<Vec<Label>>> {
-    let (h, w) = (data.meta.height, data.meta.width);
-    ensure!(h >= 1 && w >= 1, "dataset grid is empty");
-    let nl = data.meta.map_channels.len() * h * w;
-    for (i, m) in data.maps.iter().enumerate() {
-        ensure!(
-            m.layers.len() == nl && m.cost.len() == h * w,
-            "map {i} has the wrong size"
-        );
-        ensure!(
-            m.layers.iter().all(|v| v.is_finite()),
-            "map {i} has a non-finite input value"
-        );
-    }
-    demos
-        .iter()
-        .enumerate()
-        .map(|(i, d)| {
-            ensure!(d.map < data.maps.len(), "demo {i} refers to a missing map");
-            demo_labels(d, h, w).with_context(|| format!("demo {i}"))
-        })
-        .collect()
-}
 
 /// One training sample: map layers, goal and labelled states.
 #[derive(Debug, Clone, Copy)]
@@ -154,9 +64,8 @@ pub fn cross_entropy(q: &[f32; 9], label: usize) -> (f64, [f32; 9]) {
 
 #[derive(Default)]
 struct Workspace {
-    net: NetWorkspace,
+    float: FloatScratch,
     tape: ViTape,
-    input: Vec<f32>,
     gr: Vec<f32>,
     gq: Vec<(usize, [f32; 9])>,
 }
@@ -171,11 +80,7 @@ pub fn sample_loss_grad(setup: &Setup, params: &[f32], s: &Sample, scale: f32) -
     WS.with(|ws| {
         let ws = &mut *ws.borrow_mut();
         let p = &setup.vi;
-        make_input(s.layers, p.h, p.w, s.goal, &mut ws.input);
-        let r = setup
-            .net
-            .forward(params, &ws.input, p.h, p.w, &mut ws.net)
-            .to_vec();
+        let r = float_reward(setup, params, s.layers, s.goal, &mut ws.float);
         ws.tape.forward(p, &r);
         ws.gq.clear();
         let mut loss = 0.0;
@@ -192,7 +97,7 @@ pub fn sample_loss_grad(setup: &Setup, params: &[f32], s: &Sample, scale: f32) -
         let mut grad = vec![0.0f32; setup.net.n_params];
         setup
             .net
-            .backward(params, p.h, p.w, &mut ws.net, &ws.gr, &mut grad);
+            .backward(params, p.h, p.w, &mut ws.float.net, &ws.gr, &mut grad);
         (loss, grad)
     })
 }
@@ -285,117 +190,6 @@ pub struct TrainConfig {
     pub seed: u64,
 }
 
-/// What identifies the dataset a checkpoint was trained on.
-#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
-pub struct DatasetId {
-    /// Grid height.
-    pub height: usize,
-    /// Grid width.
-    pub width: usize,
-    /// Generator seed.
-    pub seed: u64,
-    /// Number of maps.
-    pub maps: usize,
-    /// Training demonstrations.
-    pub train: usize,
-    /// Held-out demonstrations.
-    pub test: usize,
-}
-
-impl DatasetId {
-    /// The identity of `data`.
-    pub fn of(data: &Dataset) -> Self {
-        DatasetId {
-            height: data.meta.height,
-            width: data.meta.width,
-            seed: data.meta.seed,
-            maps: data.maps.len(),
-            train: data.train.len(),
-            test: data.test.len(),
-        }
-    }
-}
-
-/// Magic at the start of a checkpoint file.
-pub const CHECKPOINT_MAGIC: [u8; 8] = *b"SVINCKP1";
-
-/// A resumable training state. File: [`CHECKPOINT_MAGIC`], then the postcard
-/// encoding of this struct, then a little-endian CRC-32 (ISO-HDLC) of all
-/// bytes before it. Batch order is a function of (seed, step), so this is
-/// the whole RNG state.
-#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
-pub struct Checkpoint {
-    /// Hyper-parameters.
-    pub config: TrainConfig,
-    /// Dataset identity (resume refuses another dataset).
-    pub dataset: DatasetId,
-    /// The model with the current weights.
-    pub model: FloatModel,
-    /// Optimizer state.
-    pub adam: Adam,
-    /// Steps taken.
-    pub step: u64,
-    /// Wall-clock seconds spent so far (for the metrics log).
-    pub wall_s: f64,
-}
-
-static CKPT_CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
-
-impl Checkpoint {
-    /// Encodes the checkpoint file bytes.
-    pub fn to_bytes(&self) -> Result<Vec<u8>> {
-        let mut out = CHECKPOINT_MAGIC.to_vec();
-        out.extend(postcard::to_allocvec(self).context("encoding checkpoint")?);
-        let crc = CKPT_CRC.checksum(&out);
-        out.extend_from_slice(&crc.to_le_bytes());
-        Ok(out)
-    }
-
-    /// Decodes checkpoint file bytes, checking magic and CRC.
-    pub fn from_bytes(b: &[u8]) -> Result<Self> {
-        ensure!(
-            b.len() >= 12 && b[..8] == CHECKPOINT_MAGIC,
-            "not a svin-train checkpoint (bad magic)"
-        );
-        let (body, tail) = b.split_at(b.len() - 4);
-        let crc = u32::from_le_bytes(tail.try_into().expect("4 bytes"));
-        ensure!(
-            CKPT_CRC.checksum(body) == crc,
-            "checkpoint is corrupted (CRC mismatch)"
-        );
-        postcard::from_bytes(&body[8..]).context("checkpoint body does not decode")
-    }
-
-    /// Writes a checkpoint file atomically.
-    pub fn save(&self, path: &Path) -> Result<()> {
-        crate::io::atomic_write_bytes(path, &self.to_bytes()?)
-    }
-
-    /// Reads a checkpoint file.
-    pub fn load(path: &Path) -> Result<Self> {
-        let b = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-        Self::from_bytes(&b).with_context(|| format!("reading {}", path.display()))
-    }
-}
-
-/// Reads a float model file (JSON of [`FloatModel`]).
-pub fn load_float_model(path: &Path) -> Result<FloatModel> {
-    let b = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    let m: FloatModel = serde_json::from_slice(&b)
-        .with_context(|| format!("{}: not a float model JSON file", path.display()))?;
-    Net::from_model(&m).with_context(|| format!("{}: invalid model", path.display()))?;
-    vi_params(&m, m.grid_height, m.grid_width)
-        .validate()
-        .with_context(|| format!("{}: invalid planning settings", path.display()))?;
-    Ok(m)
-}
-
-/// Writes a float model file (pretty JSON, atomically).
-pub fn save_float_model(path: &Path, m: &FloatModel) -> Result<()> {
-    let s = serde_json::to_vec_pretty(m).context("encoding model")?;
-    crate::io::atomic_write_bytes(path, &s)
-}
-
 /// The training state of a run.
 pub struct Trainer {
     /// Hyper-parameters.
@@ -476,7 +270,7 @@ impl Trainer {
         if adam.m.len() != params.len() || adam.v.len() != params.len() {
             bail!("optimizer state does not match the model");
         }
-        let labels = prepare(data, &data.train)?;
+        let labels = data.labels_of(&data.train)?;
         Ok(Trainer {
             config,
             model,
@@ -576,22 +370,6 @@ mod tests {
         assert_eq!(g[2], 0.0);
         assert!(g.iter().sum::<f32>().abs() < 1e-6);
         assert!(g[4] < 0.0);
-    }
-
-    #[test]
-    fn labels_end_with_stay_and_reject_jumps() {
-        let d = Demo {
-            map: 0,
-            goal: (1, 2),
-            path: vec![(0, 0), (0, 1), (1, 2)],
-        };
-        assert_eq!(demo_labels(&d, 3, 3).unwrap(), vec![(0, 3), (1, 4), (5, 0)]);
-        let bad = Demo {
-            path: vec![(0, 0), (2, 2)],
-            goal: (2, 2),
-            map: 0,
-        };
-        assert!(demo_labels(&bad, 3, 3).is_err());
     }
 
     #[test]

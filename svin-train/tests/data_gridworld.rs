@@ -58,18 +58,13 @@ fn demos_are_free_connected_distinct_and_optimal() {
             "path cost {pc} != cost to go {s}"
         );
         // Every step is optimal, and the goal contributes a stay label.
-        let labels = d.labels();
+        let labels = d.labels(p.size);
         assert_eq!(labels.len(), d.path.len());
         assert_eq!(labels.last().unwrap().1, 0);
-        for &((r, c), a) in &labels[..labels.len() - 1] {
-            let set = planner::optimal_actions(
-                &m.cost,
-                &ctg,
-                p.size,
-                p.size,
-                (r as usize, c as usize),
-                &p.step_weights,
-            );
+        for &(cell, a) in &labels[..labels.len() - 1] {
+            let (r, c) = (cell as usize / p.size, cell as usize % p.size);
+            let set =
+                planner::optimal_actions(&m.cost, &ctg, p.size, p.size, (r, c), &p.step_weights);
             assert!(set & (1 << a) != 0, "non-optimal action {a} at ({r}, {c})");
         }
     }

@@ -4,8 +4,8 @@
 mod train_support;
 
 use svin_core::model::*;
-use svin_train::cli::eval::Backend;
 use svin_train::cli::eval_svin::evaluate_svin;
+use svin_train::deployed::Arithmetic;
 use svin_train::metrics::evaluate_float;
 use svin_train::nn::presets::NetPreset;
 use svin_train::train::{TrainConfig, Trainer};
@@ -82,8 +82,8 @@ fn svin_backends_track_the_float_model() {
     let m = t.model();
     let float = evaluate_float(&m, &data, &data.test).unwrap();
     let bytes = export(&m);
-    let f32r = evaluate_svin(&bytes, Backend::F32, &data, &data.test).unwrap();
-    let q16 = evaluate_svin(&bytes, Backend::Q16, &data, &data.test).unwrap();
+    let f32r = evaluate_svin(&bytes, Arithmetic::F32, &data, &data.test).unwrap();
+    let q16 = evaluate_svin(&bytes, Arithmetic::Q16, &data, &data.test).unwrap();
     println!("float {float:?}\nsvin-f32 {f32r:?}\nsvin-q16 {q16:?}");
     assert!(float.accuracy > 0.5);
     for r in [&f32r, &q16] {
@@ -96,5 +96,5 @@ fn svin_backends_track_the_float_model() {
     }
     let mut bad = bytes.clone();
     bad[10] ^= 1;
-    assert!(evaluate_svin(&bad, Backend::F32, &data, &data.test).is_err());
+    assert!(evaluate_svin(&bad, Arithmetic::F32, &data, &data.test).is_err());
 }

@@ -4,9 +4,10 @@
 
 mod train_support;
 
+use svin_train::io::Checkpoint;
 use svin_train::metrics::evaluate_float;
 use svin_train::nn::presets::NetPreset;
-use svin_train::train::{Checkpoint, TrainConfig, Trainer};
+use svin_train::train::{TrainConfig, Trainer};
 use train_support::tiny_gridworld;
 
 fn config(seed: u64) -> TrainConfig {
@@ -122,6 +123,6 @@ fn model_json_round_trips_exactly() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("model.json");
     let m = t.model();
-    svin_train::train::save_float_model(&p, &m).unwrap();
-    assert_eq!(svin_train::train::load_float_model(&p).unwrap(), m);
+    svin_train::io::save_float_model(&p, &m).unwrap();
+    assert_eq!(svin_train::io::load_float_model(&p).unwrap(), m);
 }

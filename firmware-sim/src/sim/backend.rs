@@ -4,24 +4,16 @@
 use anyhow::{bail, Context, Result};
 use std::time::Instant;
 use svin_core::model::{MapChannel, ModelFile, UpdateRule, MODEL_CRC};
-use svin_core::{Cell, MapInput, Model, PlanOptions, Scalar, Workspace, BENCH_LINES, I16F16};
+use svin_core::Model;
+use svin_train::deployed::{self, Workspaces};
+use svin_train::float_plan::{float_value_map, Setup};
 use svin_train::model::FloatModel;
 
-/// Largest tile the svin-core backends accept (the workspace capacity).
-pub const MAX_TILE: usize = 64;
+/// The simulator's name for svin-train's backend choice (one enum for both crates).
+pub use svin_train::deployed::Arithmetic as Arith;
 
-/// svin-core workspace used by the simulator: 64x64 grids, line buffer of the benchmark net
-/// (enough for any net of up to 224 line rows).
-pub type SimWorkspace<S> = Workspace<S, MAX_TILE, MAX_TILE, BENCH_LINES>;
-
-/// Which svin-core arithmetic.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Arith {
-    /// Q16.16 fixed point.
-    Q16,
-    /// f32.
-    F32,
-}
+/// Largest tile the svin-core backends accept (the host workspace capacity).
+pub const MAX_TILE: usize = deployed::CAP;
 
 /// Everything a replan's value computation reports.
 #[derive(Debug, Clone, Copy, Default)]
@@ -81,7 +73,7 @@ impl Source {
         {
             let m = Model::parse(&bytes)
                 .map_err(|e| anyhow::anyhow!("{name}: not a valid model file: {e}"))?;
-            m.check_capacity(SimWorkspace::<f32>::CAPACITY)
+            m.check_capacity(deployed::Ws::<f32>::CAPACITY)
                 .map_err(|e| anyhow::anyhow!("{name}: model does not fit the simulator: {e}"))?;
             check_channels(&m.config().map_channels, name)?;
         }
@@ -137,31 +129,16 @@ pub fn with_hard_update(bytes: &[u8], name: &str) -> Result<Vec<u8>> {
         .with_context(|| format!("{name}: re-encoding with the hard update"))
 }
 
-/// Per-thread planner state: svin-core workspaces (boxed: ~100 KiB each) and buffers.
+/// Per-thread planner state: svin-core workspaces of both arithmetics.
+#[derive(Default)]
 pub struct Planner {
-    ws_q16: Box<SimWorkspace<I16F16>>,
-    ws_f32: Box<SimWorkspace<f32>>,
-    q16_out: Vec<I16F16>,
-    f32_out: Vec<f32>,
-    input: Vec<f32>,
-}
-
-impl Default for Planner {
-    fn default() -> Self {
-        Self::new()
-    }
+    workspaces: Workspaces,
 }
 
 impl Planner {
     /// Fresh workspaces.
     pub fn new() -> Self {
-        Planner {
-            ws_q16: Box::new(SimWorkspace::new()),
-            ws_f32: Box::new(SimWorkspace::new()),
-            q16_out: Vec::new(),
-            f32_out: Vec::new(),
-            input: Vec::new(),
-        }
+        Self::default()
     }
 
     /// Value map (`row * w + col`, as f32) of `layers` (the model's channels, tile-sized)
@@ -180,22 +157,19 @@ impl Planner {
         let mut stats = match src {
             Source::Core { bytes, arith } => {
                 let model = Model::parse(bytes).map_err(|e| anyhow::anyhow!("model: {e}"))?;
-                let map = MapInput::new(h, w, layers);
-                let g = Cell::new(goal.0 as u16, goal.1 as u16);
-                match arith {
-                    Arith::Q16 => {
-                        run_core(&mut self.ws_q16, &model, &map, g, &mut self.q16_out, out)?
-                    }
-                    Arith::F32 => {
-                        run_core(&mut self.ws_f32, &model, &map, g, &mut self.f32_out, out)?
-                    }
+                let rep = self
+                    .workspaces
+                    .value_map(*arith, &model, h, w, layers, goal, out)?;
+                PlanStats {
+                    iterations: rep.iterations as u32,
+                    saturations: rep.saturations,
+                    ..Default::default()
                 }
             }
             Source::Float(m) => {
-                svin_train::nn::make_input(layers, h, w, goal, &mut self.input);
-                let r = svin_train::nn::reward_map(m, &self.input, h, w)?;
-                let p = svin_train::train::vi_params(m, h, w);
-                out.extend(svin_train::vi::value_iteration(&p, &r));
+                let setup = Setup::from_model(m, h, w)?;
+                let params = setup.net.params_of(m);
+                out.extend(float_value_map(&setup, &params, layers, goal).value);
                 PlanStats {
                     iterations: m.iterations as u32,
                     ..Default::default()
@@ -206,27 +180,4 @@ impl Planner {
         stats.seconds = t0.elapsed().as_secs_f64();
         Ok(stats)
     }
-}
-
-fn run_core<S: Scalar>(
-    ws: &mut SimWorkspace<S>,
-    model: &Model<'_>,
-    map: &MapInput<'_>,
-    goal: Cell,
-    buf: &mut Vec<S>,
-    out: &mut Vec<f32>,
-) -> Result<PlanStats> {
-    let rep = ws
-        .plan(model, map, goal, &PlanOptions::default())
-        .map_err(|e| anyhow::anyhow!("svin-core plan ({}): {e}", S::NAME))?;
-    buf.clear();
-    buf.resize(map.height * map.width, S::ZERO);
-    ws.copy_value_map(buf)
-        .map_err(|e| anyhow::anyhow!("svin-core value map: {e}"))?;
-    out.extend(buf.iter().map(|v| v.to_f32()));
-    Ok(PlanStats {
-        iterations: rep.iterations as u32,
-        saturations: rep.saturations,
-        ..Default::default()
-    })
 }

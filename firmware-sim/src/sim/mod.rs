@@ -529,7 +529,7 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
         .unwrap_or_else(|| dir.join("terrain-svin.float.json"));
     if args.float_model.is_some() || float_path.exists() {
         let fname = float_path.display().to_string();
-        let m = svin_train::train::load_float_model(&float_path)?;
+        let m = svin_train::io::load_float_model(&float_path)?;
         methods.push(MethodSpec {
             name: "svin_float".into(),
             description: format!("SVIN loop, svin-train float model {fname}"),

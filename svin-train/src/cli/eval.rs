@@ -4,9 +4,9 @@
 //! pass and VI. Exported `.svin` files (recognized by their magic) run
 //! svin-core's f32 or Q16.16 backend.
 
-use crate::io::load_dataset;
+use crate::deployed::Arithmetic;
+use crate::io::{load_dataset, load_float_model};
 use crate::metrics::{evaluate_float, EvalResult};
-use crate::train::load_float_model;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -19,16 +19,6 @@ pub enum Split {
     Test,
     /// Training demonstrations.
     Train,
-}
-
-/// Arithmetic used for an exported `.svin` model.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Backend {
-    /// svin-core's f32 backend.
-    F32,
-    /// svin-core's Q16.16 fixed-point backend.
-    Q16,
 }
 
 /// Options of `svin-train eval`.
@@ -50,8 +40,8 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     pub limit: usize,
     /// Backend for `.svin` models.
-    #[arg(long, value_enum, default_value_t = Backend::F32)]
-    pub backend: Backend,
+    #[arg(long, value_enum, default_value_t = Arithmetic::F32)]
+    pub backend: Arithmetic,
 }
 
 #[derive(Serialize)]
@@ -82,7 +72,7 @@ pub fn run(args: Args) -> Result<()> {
             .with_context(|| format!("model {}", args.model.display()))?;
         (
             r,
-            if args.backend == Backend::F32 {
+            if args.backend == Arithmetic::F32 {
                 "svin-f32"
             } else {
                 "svin-q16"

@@ -5,62 +5,24 @@
 //! use svin-core's own greedy policy, so Q16.16 ties break exactly as on
 //! the rover.
 
-use super::eval::Backend;
-use crate::data::{Dataset, Demo, Map};
-use crate::metrics::{evaluate_with, EvalResult, PlanOut};
+use crate::data::{Dataset, Demo};
+use crate::deployed::{self, Arithmetic, RawBits, CAP};
+use crate::metrics::{evaluate_with, EvalResult};
 use anyhow::{anyhow, ensure, Result};
-use svin_core::{Cell, MapInput, Model, PlanOptions, Scalar, Workspace};
-
-/// Largest grid side the evaluation workspace holds.
-pub const MAX_SIDE: usize = 64;
-/// Line-buffer rows of the evaluation workspace.
-pub const MAX_LINES: usize = 512;
-
-fn plan_one<S: Scalar>(
-    model: &Model,
-    map: &Map,
-    h: usize,
-    w: usize,
-    goal: (usize, usize),
-) -> Result<PlanOut> {
-    let mut ws: Box<Workspace<S, MAX_SIDE, MAX_SIDE, MAX_LINES>> = Box::default();
-    let goal = Cell::new(goal.0 as u16, goal.1 as u16);
-    ws.plan(
-        model,
-        &MapInput::new(h, w, &map.layers),
-        goal,
-        &PlanOptions::default(),
-    )
-    .map_err(|e| anyhow!("svin-core plan: {e}"))?;
-    let mut q = Vec::with_capacity(9 * h * w);
-    let mut policy = Vec::with_capacity(h * w);
-    for r in 0..h {
-        for c in 0..w {
-            let cell = Cell::new(r as u16, c as u16);
-            let qv = ws
-                .q_values(cell)
-                .map_err(|e| anyhow!("svin-core q_values: {e}"))?;
-            for a in 0..9 {
-                q.push(qv.get(a).map_or(f32::NEG_INFINITY, |v| v.to_f32()));
-            }
-            policy.push(qv.greedy());
-        }
-    }
-    Ok(PlanOut { q, policy })
-}
+use svin_core::{Model, I16F16};
 
 /// Metrics of an exported model on `demos`.
 pub fn evaluate_svin(
     bytes: &[u8],
-    backend: Backend,
+    arith: Arithmetic,
     data: &Dataset,
     demos: &[Demo],
 ) -> Result<EvalResult> {
     let model = Model::parse(bytes).map_err(|e| anyhow!("invalid model file: {e}"))?;
     let (h, w) = (data.meta.height, data.meta.width);
     ensure!(
-        h <= MAX_SIDE && w <= MAX_SIDE,
-        "grid {h}x{w} is larger than the evaluation workspace ({MAX_SIDE}x{MAX_SIDE})"
+        h <= CAP && w <= CAP,
+        "grid {h}x{w} is larger than the evaluation workspace ({CAP}x{CAP})"
     );
     ensure!(
         model.map_channels() == data.meta.map_channels.len(),
@@ -68,10 +30,16 @@ pub fn evaluate_svin(
         model.map_channels(),
         data.meta.map_channels.len()
     );
-    match backend {
-        Backend::F32 => evaluate_with(data, demos, |m, g| plan_one::<f32>(&model, m, h, w, g)),
-        Backend::Q16 => evaluate_with(data, demos, |m, g| {
-            plan_one::<svin_core::I16F16>(&model, m, h, w, g)
-        }),
+    match arith {
+        Arithmetic::F32 => evaluate_on::<f32>(&model, data, demos),
+        Arithmetic::Q16 => evaluate_on::<I16F16>(&model, data, demos),
     }
+}
+
+fn evaluate_on<S: RawBits>(model: &Model, data: &Dataset, demos: &[Demo]) -> Result<EvalResult> {
+    let (h, w) = (data.meta.height, data.meta.width);
+    evaluate_with(data, demos, |req| {
+        let mut ws = deployed::workspace::<S>();
+        deployed::q_and_policy(&mut ws, model, h, w, &req.map.layers, req.goal)
+    })
 }

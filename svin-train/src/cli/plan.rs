@@ -5,12 +5,14 @@
 //! policy panels) when a model made the reward.
 
 use crate::figures::{render_plan_figure, PlanFigure};
+use crate::float_plan::{float_value_map, vi_params, Setup};
+use crate::io::load_float_model;
 use crate::io::npy::{read_layers, read_map, write_map_f32, write_map_u8};
-use crate::nn::{make_input, reward_map};
-use crate::train::{load_float_model, vi_params};
+use crate::nn::Net;
 use crate::vi::{greedy_policy, value_iteration, ViParams, DEFAULT_STEP_WEIGHTS};
 use anyhow::{bail, ensure, Context, Result};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use svin_core::model::MapChannel;
 
 /// Options of `svin-train plan`.
 #[derive(clap::Args, Debug)]
@@ -57,64 +59,32 @@ fn parse_cell(s: &str) -> Result<(usize, usize), String> {
     Ok((p(r)?, p(c)?))
 }
 
-/// Runs `svin-train plan`.
-pub fn run(args: Args) -> Result<()> {
-    let (p, r, model_input) = if let Some(path) = &args.reward {
-        let (h, w, r) = read_map(path)?;
-        let Some(k) = args.k else {
-            bail!("--k is required with --reward")
-        };
-        let Some(gamma) = args.gamma else {
-            bail!("--gamma is required with --reward")
-        };
-        let p = ViParams {
-            h,
-            w,
-            k,
-            gamma,
-            beta: args.beta.unwrap_or(1.0),
-            l: DEFAULT_STEP_WEIGHTS,
-            hard: args.hard,
-        };
-        (p, r, None)
-    } else {
-        let mpath = args.model.as_ref().expect("clap requires a source");
-        let map = args.map.as_ref().expect("clap requires --map with --model");
-        let m = load_float_model(mpath)?;
-        let (c, h, w, layers) = read_layers(map)?;
-        ensure!(
-            c == m.map_channels.len(),
-            "{}: has {c} layers but model {} reads {} ({:?})",
-            map.display(),
-            mpath.display(),
-            m.map_channels.len(),
-            m.map_channels
-        );
-        ensure!(
-            args.goal.0 < h && args.goal.1 < w,
-            "goal ({}, {}) is outside the {h}x{w} map {}",
-            args.goal.0,
-            args.goal.1,
-            map.display()
-        );
-        let mut input = Vec::new();
-        make_input(&layers, h, w, args.goal, &mut input);
-        let r =
-            reward_map(&m, &input, h, w).with_context(|| format!("running {}", mpath.display()))?;
-        let mut p = vi_params(&m, h, w);
-        if let Some(k) = args.k {
-            p.k = k;
-        }
-        if let Some(g) = args.gamma {
-            p.gamma = g;
-        }
-        if let Some(b) = args.beta {
-            p.beta = b;
-        }
-        if args.hard {
-            p.hard = true;
-        }
-        (p, r, Some((layers, m.map_channels.clone())))
+/// A computed plan: VI settings, reward and value maps, and for `--model` the map
+/// layers and their channels (for the figure).
+struct Planned {
+    p: ViParams,
+    reward: Vec<f32>,
+    value: Vec<f32>,
+    model_input: Option<(Vec<f32>, Vec<MapChannel>)>,
+}
+
+/// Value iteration on `--reward` with settings all from the command line.
+fn reward_source(args: &Args, path: &Path) -> Result<Planned> {
+    let (h, w, r) = read_map(path)?;
+    let Some(k) = args.k else {
+        bail!("--k is required with --reward")
+    };
+    let Some(gamma) = args.gamma else {
+        bail!("--gamma is required with --reward")
+    };
+    let p = ViParams {
+        h,
+        w,
+        k,
+        gamma,
+        beta: args.beta.unwrap_or(1.0),
+        l: DEFAULT_STEP_WEIGHTS,
+        hard: args.hard,
     };
     ensure!(
         args.goal.0 < p.h && args.goal.1 < p.w,
@@ -125,9 +95,76 @@ pub fn run(args: Args) -> Result<()> {
         p.w
     );
     p.validate()?;
+    let value = value_iteration(&p, &r);
+    Ok(Planned {
+        p,
+        reward: r,
+        value,
+        model_input: None,
+    })
+}
+
+/// The float planner on `--map` with the model's VI settings, overridden by the
+/// command line.
+fn model_source(args: &Args, mpath: &Path, map: &Path) -> Result<Planned> {
+    let m = load_float_model(mpath)?;
+    let (c, h, w, layers) = read_layers(map)?;
+    ensure!(
+        c == m.map_channels.len(),
+        "{}: has {c} layers but model {} reads {} ({:?})",
+        map.display(),
+        mpath.display(),
+        m.map_channels.len(),
+        m.map_channels
+    );
+    ensure!(
+        args.goal.0 < h && args.goal.1 < w,
+        "goal ({}, {}) is outside the {h}x{w} map {}",
+        args.goal.0,
+        args.goal.1,
+        map.display()
+    );
+    let mut p = vi_params(&m, h, w);
+    if let Some(k) = args.k {
+        p.k = k;
+    }
+    if let Some(g) = args.gamma {
+        p.gamma = g;
+    }
+    if let Some(b) = args.beta {
+        p.beta = b;
+    }
+    if args.hard {
+        p.hard = true;
+    }
+    p.validate()?;
+    let net = Net::from_model(&m).with_context(|| format!("running {}", mpath.display()))?;
+    let params = net.params_of(&m);
+    let setup = Setup { net, vi: p };
+    let plan = float_value_map(&setup, &params, &layers, args.goal);
+    Ok(Planned {
+        p: setup.vi,
+        reward: plan.reward,
+        value: plan.value,
+        model_input: Some((layers, m.map_channels)),
+    })
+}
+
+/// Runs `svin-train plan`.
+pub fn run(args: Args) -> Result<()> {
+    let planned = match (&args.reward, &args.model, &args.map) {
+        (Some(path), _, _) => reward_source(&args, path)?,
+        (None, Some(mpath), Some(map)) => model_source(&args, mpath, map)?,
+        _ => bail!("clap requires --reward, or --model with --map"),
+    };
+    let Planned {
+        p,
+        reward: r,
+        value: v,
+        model_input,
+    } = planned;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating output folder {}", args.out.display()))?;
-    let v = value_iteration(&p, &r);
     ensure!(
         v.iter().all(|x| x.is_finite()),
         "value iteration overflowed (non-finite values); reduce the reward magnitude or k"

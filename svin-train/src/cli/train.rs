@@ -1,7 +1,7 @@
 //! `svin-train train`: fits a reward net to a dataset's training demos.
 //!
 //! Writes into `--out`: `model.json` (the [`crate::model::FloatModel`] as
-//! JSON), `checkpoint` (see [`crate::train::Checkpoint`]) and
+//! JSON), `checkpoint` (see [`crate::io::Checkpoint`]) and
 //! `metrics.jsonl`, one JSON object per split at every evaluation:
 //! `{"step","epoch","split":"test"|"train","loss","accuracy",
 //! "tie_aware_accuracy","rollout_success","cost_ratio","wall_s"}`.
@@ -10,9 +10,10 @@
 
 use crate::data::DatasetKind;
 use crate::io::load_dataset;
+use crate::io::{save_float_model, Checkpoint};
 use crate::metrics::{evaluate_float, EvalResult};
 use crate::nn::presets::NetPreset;
-use crate::train::{save_float_model, Checkpoint, TrainConfig, Trainer};
+use crate::train::{TrainConfig, Trainer};
 use anyhow::{ensure, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};

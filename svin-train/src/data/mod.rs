@@ -104,17 +104,22 @@ pub fn action_between(from: (u16, u16), to: (u16, u16)) -> Option<usize> {
         .position(|&(r, c)| r as i32 == dr && c as i32 == dc)
 }
 
+/// A labelled state: (cell index `row * W + col`, demonstrated action).
+pub type Label = (u32, u8);
+
 impl Demo {
-    /// The demonstrated (state, action) pairs: the action to the next path
-    /// state, and "stay" (0) at the goal. A path of n states gives n labels.
-    pub fn labels(&self) -> Vec<((u16, u16), usize)> {
-        let mut out: Vec<_> = self
+    /// The demonstrated (state, action) pairs of a validated demo on a grid `width`
+    /// wide: the action to the next path state, and "stay" (0) at the goal. A path of
+    /// n states gives n labels.
+    pub fn labels(&self, width: usize) -> Vec<Label> {
+        let cell = |(r, c): (u16, u16)| (r as usize * width + c as usize) as u32;
+        let mut out: Vec<Label> = self
             .path
             .windows(2)
-            .map(|p| (p[0], action_between(p[0], p[1]).unwrap_or(0)))
+            .map(|p| (cell(p[0]), action_between(p[0], p[1]).unwrap_or(0) as u8))
             .collect();
         if let Some(&last) = self.path.last() {
-            out.push((last, 0));
+            out.push((cell(last), 0));
         }
         out
     }
@@ -169,12 +174,46 @@ impl Dataset {
     /// passable cells, one action per step, ending at the goal, and train and
     /// test on disjoint maps. The message names the first problem found.
     pub fn validate(&self) -> Result<(), String> {
+        self.validate_meta()?;
+        for (i, m) in self.maps.iter().enumerate() {
+            self.validate_map(m).map_err(|e| format!("map {i}: {e}"))?;
+        }
+        let mut split_of = vec![0u8; self.maps.len()];
+        for (name, bit, demos) in [("train", 1u8, &self.train), ("test", 2u8, &self.test)] {
+            for (j, d) in demos.iter().enumerate() {
+                let at = || format!("{name} demo {j}");
+                self.validate_demo(d)
+                    .map_err(|e| format!("{}: {e}", at()))?;
+                split_of[d.map] |= bit;
+                if split_of[d.map] == 3 {
+                    return Err(format!("{}: map {} is used by both splits", at(), d.map));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Validates the dataset and returns the labels of `demos` (which need not be
+    /// stored in it, e.g. a sample of the held-out split), one list per demo.
+    pub fn labels_of(&self, demos: &[Demo]) -> anyhow::Result<Vec<Vec<Label>>> {
+        self.validate().map_err(anyhow::Error::msg)?;
+        demos
+            .iter()
+            .enumerate()
+            .map(|(i, d)| {
+                self.validate_demo(d)
+                    .map_err(|e| anyhow::anyhow!("demo {i}: {e}"))?;
+                Ok(d.labels(self.meta.width))
+            })
+            .collect()
+    }
+
+    fn validate_meta(&self) -> Result<(), String> {
         let (h, w) = (self.meta.height, self.meta.width);
         if h == 0 || w == 0 || h > u16::MAX as usize || w > u16::MAX as usize {
             return Err(format!("grid size {h}x{w} is out of range"));
         }
-        let c = self.channels();
-        if c == 0 {
+        if self.channels() == 0 {
             return Err("no map channels".into());
         }
         if let Some(a) = self
@@ -185,94 +224,91 @@ impl Dataset {
         {
             return Err(format!("step weight l_{a} is not finite and >= 0"));
         }
-        for (i, m) in self.maps.iter().enumerate() {
-            if m.layers.len() != c * h * w {
-                return Err(format!(
-                    "map {i}: {} layer values, expected {c}x{h}x{w} = {}",
-                    m.layers.len(),
-                    c * h * w
-                ));
-            }
-            if m.cost.len() != h * w {
-                return Err(format!(
-                    "map {i}: {} cost values, expected {h}x{w} = {}",
-                    m.cost.len(),
-                    h * w
-                ));
-            }
-            if let Some(k) = m.layers.iter().position(|v| !v.is_finite()) {
-                let (ch, rc) = (k / (h * w), k % (h * w));
-                return Err(format!(
-                    "map {i}: layer {ch} is not finite at (row {}, col {})",
-                    rc / w,
-                    rc % w
-                ));
-            }
-            if let Some(k) = m.cost.iter().position(|v| v.is_nan() || *v <= 0.0) {
-                return Err(format!(
-                    "map {i}: cost {} at (row {}, col {}) is not > 0",
-                    m.cost[k],
-                    k / w,
-                    k % w
-                ));
-            }
+        Ok(())
+    }
+
+    fn validate_map(&self, m: &Map) -> Result<(), String> {
+        let (h, w, c) = (self.meta.height, self.meta.width, self.channels());
+        if m.layers.len() != c * h * w {
+            return Err(format!(
+                "{} layer values, expected {c}x{h}x{w} = {}",
+                m.layers.len(),
+                c * h * w
+            ));
         }
-        let mut split_of = vec![0u8; self.maps.len()];
-        for (name, bit, demos) in [("train", 1u8, &self.train), ("test", 2u8, &self.test)] {
-            for (j, d) in demos.iter().enumerate() {
-                let at = || format!("{name} demo {j}");
-                if d.map >= self.maps.len() {
-                    return Err(format!(
-                        "{}: map {} does not exist ({} maps)",
-                        at(),
-                        d.map,
-                        self.maps.len()
-                    ));
-                }
-                split_of[d.map] |= bit;
-                if split_of[d.map] == 3 {
-                    return Err(format!("{}: map {} is used by both splits", at(), d.map));
-                }
-                let Some(&last) = d.path.last() else {
-                    return Err(format!("{}: empty path", at()));
-                };
-                if last != d.goal {
-                    return Err(format!(
-                        "{}: path ends at {:?}, not at the goal {:?}",
-                        at(),
-                        last,
-                        d.goal
-                    ));
-                }
-                let cost = &self.maps[d.map].cost;
-                for (k, &(r, cc)) in d.path.iter().enumerate() {
-                    if r as usize >= h || cc as usize >= w {
-                        return Err(format!(
-                            "{}: state {k} ({r}, {cc}) is outside the {h}x{w} grid",
-                            at()
-                        ));
-                    }
-                    if !cost[r as usize * w + cc as usize].is_finite() {
-                        return Err(format!(
-                            "{}: state {k} ({r}, {cc}) is on an impassable cell",
-                            at()
-                        ));
-                    }
-                    if k > 0 {
-                        match action_between(d.path[k - 1], (r, cc)) {
-                            Some(a) if a != 0 => {}
-                            _ => {
-                                return Err(format!(
-                                    "{}: states {} and {k} are not one move apart",
-                                    at(),
-                                    k - 1
-                                ))
-                            }
-                        }
-                    }
-                }
+        if m.cost.len() != h * w {
+            return Err(format!(
+                "{} cost values, expected {h}x{w} = {}",
+                m.cost.len(),
+                h * w
+            ));
+        }
+        if let Some(k) = m.layers.iter().position(|v| !v.is_finite()) {
+            let (ch, rc) = (k / (h * w), k % (h * w));
+            return Err(format!(
+                "layer {ch} is not finite at (row {}, col {})",
+                rc / w,
+                rc % w
+            ));
+        }
+        if let Some(k) = m.cost.iter().position(|v| v.is_nan() || *v <= 0.0) {
+            return Err(format!(
+                "cost {} at (row {}, col {}) is not > 0",
+                m.cost[k],
+                k / w,
+                k % w
+            ));
+        }
+        Ok(())
+    }
+
+    /// Checks one demo against the maps: its map exists, its path is not empty, ends
+    /// at the goal, stays on passable grid cells and moves one action per step.
+    fn validate_demo(&self, d: &Demo) -> Result<(), String> {
+        let (h, w) = (self.meta.height, self.meta.width);
+        if d.map >= self.maps.len() {
+            return Err(format!(
+                "map {} does not exist ({} maps)",
+                d.map,
+                self.maps.len()
+            ));
+        }
+        let Some(&last) = d.path.last() else {
+            return Err("empty path".into());
+        };
+        if last != d.goal {
+            return Err(format!(
+                "path ends at {:?}, not at the goal {:?}",
+                last, d.goal
+            ));
+        }
+        let cost = &self.maps[d.map].cost;
+        for (k, &(r, cc)) in d.path.iter().enumerate() {
+            if r as usize >= h || cc as usize >= w {
+                return Err(format!("state {k} ({r}, {cc}) is outside the {h}x{w} grid"));
+            }
+            if !cost[r as usize * w + cc as usize].is_finite() {
+                return Err(format!("state {k} ({r}, {cc}) is on an impassable cell"));
+            }
+            if k > 0 && !matches!(action_between(d.path[k - 1], (r, cc)), Some(a) if a != 0) {
+                return Err(format!("states {} and {k} are not one move apart", k - 1));
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_end_with_stay() {
+        let d = Demo {
+            map: 0,
+            goal: (1, 2),
+            path: vec![(0, 0), (0, 1), (1, 2)],
+        };
+        assert_eq!(d.labels(3), vec![(0, 3), (1, 4), (5, 0)]);
     }
 }

@@ -1,7 +1,9 @@
-//! Files: atomic writes, the dataset file format, `.npy` maps and the VIN
-//! `.npz` interchange format.
+//! Files: atomic writes, the dataset file format, float model files, training
+//! checkpoints, `.npy` maps and the VIN `.npz` interchange format.
 
+pub mod checkpoint;
 pub mod dataset_file;
+pub mod float_model;
 pub mod npy;
 pub mod vin;
 
@@ -10,7 +12,9 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+pub use checkpoint::{Checkpoint, DatasetId};
 pub use dataset_file::{load_dataset, read_dataset_bytes, save_dataset, write_dataset_bytes};
+pub use float_model::{load_float_model, save_float_model};
 
 /// Writes `path` atomically: `write` fills a buffered temporary file in the
 /// same folder, which is flushed, synced and then renamed over `path`. An

@@ -1,0 +1,234 @@
+//! The model card (`weights/NAME.json` and `NAME.md`): what it holds and its Markdown.
+
+use crate::metrics::EvalResult;
+use crate::model::FloatModel;
+use serde::Serialize;
+use std::collections::HashMap;
+
+/// Training facts for the card, from the checkpoint.
+#[derive(Serialize, Debug, Clone)]
+pub struct TrainingFacts {
+    /// Optimizer steps.
+    pub steps: u64,
+    /// Epochs (steps * batch / training demos).
+    pub epochs: f64,
+    /// Seed of initialization and batch order.
+    pub seed: u64,
+    /// Adam learning rate.
+    pub lr: f32,
+    /// Batch size.
+    pub batch: usize,
+    /// Wall-clock training seconds.
+    pub wall_s: f64,
+}
+
+/// Held-out metrics of one planner.
+#[derive(Serialize, Debug, Clone)]
+pub struct CardMetrics {
+    /// Demonstrations.
+    pub n: usize,
+    /// Labelled states.
+    pub states: usize,
+    /// Mean cross-entropy (float model only; deployed backends report none).
+    pub loss: Option<f64>,
+    /// Paper accuracy.
+    pub accuracy: f64,
+    /// Tie-aware accuracy.
+    pub tie_aware_accuracy: f64,
+    /// Rollout success.
+    pub rollout_success: f64,
+    /// Cost ratio (None when no rollout succeeds).
+    pub cost_ratio: Option<f64>,
+    /// Share of cells whose greedy action equals the float model's (deployed backends).
+    pub agreement_with_float: Option<f64>,
+    /// Total Q16.16 saturations over all held-out plans (Q16.16 only).
+    pub saturations: Option<u64>,
+}
+
+impl CardMetrics {
+    /// The card's view of an evaluation (no loss for a policy-only planner).
+    pub fn from_eval(e: &EvalResult) -> Self {
+        CardMetrics {
+            n: e.n,
+            states: e.states,
+            loss: (!e.loss.is_nan()).then_some(e.loss),
+            accuracy: e.accuracy,
+            tie_aware_accuracy: e.tie_aware_accuracy,
+            rollout_success: e.rollout_success,
+            cost_ratio: e.cost_ratio.is_finite().then_some(e.cost_ratio),
+            agreement_with_float: None,
+            saturations: None,
+        }
+    }
+}
+
+/// One golden case in the card.
+#[derive(Serialize, Debug, Clone)]
+pub struct CardCase {
+    /// Label.
+    pub name: String,
+    /// Backend.
+    pub backend: &'static str,
+    /// Grid.
+    pub grid: (u16, u16),
+    /// Goal.
+    pub goal: (u16, u16),
+    /// Start.
+    pub start: (u16, u16),
+    /// Rollout outcome.
+    pub outcome: String,
+    /// Path length (cells).
+    pub path_len: usize,
+    /// Q16.16 saturations.
+    pub saturations: u32,
+    /// FNV-1a 64 digest of the outputs.
+    pub digest: String,
+}
+
+/// The model card (`weights/NAME.json`).
+#[derive(Serialize, Debug, Clone)]
+pub struct Card {
+    /// Model name (file stem).
+    pub name: String,
+    /// Model file.
+    pub file: String,
+    /// Model file size (bytes).
+    pub file_bytes: usize,
+    /// CRC-32 trailer of the model file.
+    pub model_crc: String,
+    /// Dataset file name.
+    pub dataset: String,
+    /// Dataset generator description.
+    pub dataset_generator: String,
+    /// Dataset seed.
+    pub dataset_seed: u64,
+    /// Maps in the dataset.
+    pub dataset_maps: usize,
+    /// Training / held-out demonstrations.
+    pub dataset_demos: (usize, usize),
+    /// Training facts (None when no checkpoint was found).
+    pub training: Option<TrainingFacts>,
+    /// Update rule.
+    pub update: String,
+    /// Value-iteration updates.
+    pub k: usize,
+    /// Discount.
+    pub gamma: f32,
+    /// Inverse temperature.
+    pub beta: f32,
+    /// l_a.
+    pub step_weights: [f32; 9],
+    /// Map input layers.
+    pub inputs: Vec<String>,
+    /// Layers as `convKxK(in->out)+act`.
+    pub architecture: Vec<String>,
+    /// int8 weights in the file.
+    pub weights: usize,
+    /// Held-out metrics: float model, f32 backend, Q16.16 backend.
+    pub metrics: Option<HashMap<String, CardMetrics>>,
+    /// Golden cases.
+    pub golden: Vec<CardCase>,
+}
+
+/// The layers as `convKxK(in->out)+act`.
+pub fn arch(m: &FloatModel) -> Vec<String> {
+    m.layers
+        .iter()
+        .map(|l| {
+            format!(
+                "conv{k}x{k}({}->{}){}",
+                l.in_channels,
+                l.out_channels,
+                match l.activation {
+                    svin_core::model::Activation::Relu => "+ReLU",
+                    svin_core::model::Activation::Identity => "",
+                },
+                k = l.kernel
+            )
+        })
+        .collect()
+}
+
+/// A share as a percentage with two decimals.
+pub fn pct(x: f64) -> String {
+    format!("{:.2}%", 100.0 * x)
+}
+
+/// The card as Markdown.
+pub fn card_markdown(c: &Card) -> String {
+    let mut s = format!("# Model card: {}\n\n", c.name);
+    s += &format!(
+        "- File: `{}` ({} bytes, CRC-32 {}), {} int8 weights\n",
+        c.file, c.file_bytes, c.model_crc, c.weights
+    );
+    s += &format!(
+        "- Architecture: {} ; inputs {:?} + goal layer\n",
+        c.architecture.join(", "),
+        c.inputs
+    );
+    s += &format!(
+        "- Planning: {} update, k = {}, gamma = {}, beta = {}\n",
+        c.update, c.k, c.gamma, c.beta
+    );
+    s += &format!(
+        "- Dataset: `{}` (seed {}, {} maps, {} train / {} held-out demos; {})\n",
+        c.dataset,
+        c.dataset_seed,
+        c.dataset_maps,
+        c.dataset_demos.0,
+        c.dataset_demos.1,
+        c.dataset_generator
+    );
+    if let Some(t) = &c.training {
+        s += &format!(
+            "- Training: {} steps ({:.2} epochs), batch {}, Adam lr {}, seed {}, {:.0} s wall\n",
+            t.steps, t.epochs, t.batch, t.lr, t.seed, t.wall_s
+        );
+    }
+    if let Some(m) = &c.metrics {
+        s += "\n## Held-out metrics\n\n| planner | accuracy | tie-aware acc. | rollout success | cost ratio | greedy = float | Q16 saturations |\n|---|---|---|---|---|---|---|\n";
+        for k in ["float", "f32", "q16"] {
+            if let Some(x) = m.get(k) {
+                s += &format!(
+                    "| {} | {} | {} | {} | {} | {} | {} |\n",
+                    match k {
+                        "float" => "float model (trainer)",
+                        "f32" => "svin-core f32",
+                        _ => "svin-core Q16.16",
+                    },
+                    pct(x.accuracy),
+                    pct(x.tie_aware_accuracy),
+                    pct(x.rollout_success),
+                    x.cost_ratio.map_or("-".into(), |v| format!("{v:.4}")),
+                    x.agreement_with_float.map_or("-".into(), pct),
+                    x.saturations.map_or("-".into(), |v| v.to_string()),
+                );
+            }
+        }
+        if let Some(f) = m.get("float") {
+            s += &format!(
+                "\n{} held-out demonstrations, {} labelled states.\n",
+                f.n, f.states
+            );
+        }
+    }
+    s += "\n## Golden cases (`golden/";
+    s += &c.name;
+    s += ".golden`)\n\n| case | backend | grid | goal | start | outcome | path | saturations | digest |\n|---|---|---|---|---|---|---|---|---|\n";
+    for g in &c.golden {
+        s += &format!(
+            "| {} | {} | {}x{} | {:?} | {:?} | {} | {} | {} | `{}` |\n",
+            g.name,
+            g.backend,
+            g.grid.0,
+            g.grid.1,
+            g.goal,
+            g.start,
+            g.outcome,
+            g.path_len,
+            g.saturations,
+            g.digest
+        );
+    }
+    s
+}

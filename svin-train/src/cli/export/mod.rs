@@ -1,0 +1,241 @@
+//! `svin-train export`: quantizes a trained float model into `weights/NAME.svin`
+//! and writes its model card (`NAME.json` + `NAME.md`) and golden vectors
+//! (`golden/NAME.golden` beside it).
+//!
+//! The card holds the held-out metrics (accuracy, tie-aware accuracy, rollout
+//! success, cost ratio) of the float model, of svin-core's f32 backend and of
+//! its Q16.16 backend on the exported file, and for each backend the share of
+//! cells (every cell of every held-out (map, goal) plan) whose greedy action
+//! equals the float model's. Deployed-backend metrics come from svin-core
+//! itself (what the rover runs); the golden vectors from the independent
+//! reference, and export refuses to write them unless svin-core reproduces
+//! every golden case bit for bit.
+
+mod card;
+mod card_metrics;
+mod figure;
+mod golden_check;
+
+pub use card::{card_markdown, Card, CardCase, CardMetrics, TrainingFacts};
+pub use card_metrics::{deployed_metrics, held_out_sample};
+pub use golden_check::check_golden_with_core;
+
+use crate::data::Dataset;
+use crate::golden_gen;
+use crate::io::{atomic_write_bytes, load_dataset, load_float_model, Checkpoint};
+use crate::model::FloatModel;
+use crate::quant;
+use anyhow::{ensure, Context, Result};
+use card::{arch, pct};
+use std::path::{Path, PathBuf};
+use svin_core::golden;
+
+/// Options of `svin-train export`.
+#[derive(clap::Args, Debug)]
+#[command(after_help = "Example:\n  \
+    svin-train export --model runs/grid-svin/model.json --dataset data/grid.svds \\\n    \
+    --out weights/gridworld-svin.svin")]
+pub struct Args {
+    /// Trained float model (`model.json` written by `svin-train train`).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Dataset the model was trained on (its held-out split is evaluated).
+    #[arg(long)]
+    pub dataset: PathBuf,
+    /// Output model file, `weights/NAME.svin`; the card and golden file go beside it.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Training checkpoint for the card's training facts [default: `checkpoint` beside
+    /// `--model`, if present].
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// Evaluate only N held-out demonstrations, evenly spaced over the split (every
+    /// (len / N)-th, so all held-out maps are represented) [default: all].
+    #[arg(long)]
+    pub max_test: Option<usize>,
+    /// Skip the held-out metrics (card lists golden cases only); for quick checks.
+    #[arg(long)]
+    pub no_metrics: bool,
+    /// Also draw paper-style plan figures (Fig. 1/6/7) of two held-out demos, from the
+    /// deployed Q16.16 backend, into this folder (`NAME-demo-N.png`).
+    #[arg(long)]
+    pub figures: Option<PathBuf>,
+}
+
+/// Golden vectors from the reference for `bytes`, checked against svin-core before
+/// anything is written: the file and its cases as the card lists them.
+fn golden_vectors(name: &str, bytes: &[u8], data: &Dataset) -> Result<(Vec<u8>, Vec<CardCase>)> {
+    let cases = golden_gen::select_cases(data)?;
+    let golden_bytes = golden_gen::golden_file(name, bytes, &cases)?;
+    check_golden_with_core(bytes, &golden_bytes)?;
+    let golden_cases = card_cases(&golden_bytes)?;
+    Ok((golden_bytes, golden_cases))
+}
+
+/// The golden cases of a golden file as the card lists them.
+fn card_cases(golden_bytes: &[u8]) -> Result<Vec<CardCase>> {
+    let gfile =
+        golden::GoldenFile::parse(golden_bytes).map_err(|e| anyhow::anyhow!("golden file: {e}"))?;
+    Ok(gfile
+        .cases
+        .iter()
+        .map(|c| CardCase {
+            name: c.name.to_string(),
+            backend: c.backend.name(),
+            grid: (c.height, c.width),
+            goal: c.goal,
+            start: c.start,
+            outcome: format!("{:?}", c.outcome),
+            path_len: c.path_len(),
+            saturations: c.saturations,
+            digest: format!("{:016x}", c.digest),
+        })
+        .collect())
+}
+
+/// Training facts from `--checkpoint`, or the `checkpoint` beside `--model` if present.
+fn training_facts(args: &Args, data: &Dataset) -> Result<Option<TrainingFacts>> {
+    let ck_path = args
+        .checkpoint
+        .clone()
+        .or_else(|| Some(args.model.with_file_name("checkpoint")).filter(|p| p.exists()));
+    let Some(p) = ck_path else {
+        return Ok(None);
+    };
+    let ck = Checkpoint::load(&p)?;
+    Ok(Some(TrainingFacts {
+        steps: ck.step,
+        epochs: ck.step as f64 * ck.config.batch as f64 / data.train.len().max(1) as f64,
+        seed: ck.config.seed,
+        lr: ck.config.lr,
+        batch: ck.config.batch,
+        wall_s: ck.wall_s,
+    }))
+}
+
+/// Everything of the card but its metrics, golden cases and training facts.
+fn card_of(name: &str, args: &Args, m: &FloatModel, data: &Dataset, bytes: &[u8]) -> Card {
+    Card {
+        name: name.to_string(),
+        file: format!("{name}.svin"),
+        file_bytes: bytes.len(),
+        model_crc: format!("{:#010x}", golden::file_crc(bytes)),
+        dataset: args
+            .dataset
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        dataset_generator: data.meta.generator.clone(),
+        dataset_seed: data.meta.seed,
+        dataset_maps: data.maps.len(),
+        dataset_demos: (data.train.len(), data.test.len()),
+        training: None,
+        update: format!("{:?}", m.update),
+        k: m.iterations,
+        gamma: m.gamma,
+        beta: m.beta,
+        step_weights: m.step_weights,
+        inputs: m.map_channels.iter().map(|c| format!("{c:?}")).collect(),
+        architecture: arch(m),
+        weights: m.layers.iter().map(|l| l.weights.len()).sum(),
+        metrics: None,
+        golden: Vec::new(),
+    }
+}
+
+/// Draws the plan figures of two held-out demos into `fig_dir`.
+fn write_figures(fig_dir: &Path, name: &str, data: &Dataset, bytes: &[u8]) -> Result<()> {
+    std::fs::create_dir_all(fig_dir).with_context(|| format!("creating {}", fig_dir.display()))?;
+    for (i, frac) in [0usize, 1].into_iter().enumerate() {
+        let d = &data.test[data.test.len() * frac / 3];
+        let out = fig_dir.join(format!("{name}-demo-{i}.png"));
+        let title = format!("{name}: held-out demo, svin-core Q16.16 (reward, value, policy)");
+        figure::plan_figure(&out, title, data, d, bytes)?;
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+/// Writes the model file, its golden file and its card (JSON and Markdown).
+fn write_outputs(out: &Path, card: &Card, bytes: &[u8], golden_bytes: &[u8]) -> Result<()> {
+    let dir = out.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let name = &card.name;
+    std::fs::create_dir_all(dir.join("golden"))
+        .with_context(|| format!("creating {}", dir.join("golden").display()))?;
+    atomic_write_bytes(out, bytes)?;
+    atomic_write_bytes(
+        &dir.join("golden").join(format!("{name}.golden")),
+        golden_bytes,
+    )?;
+    let json = serde_json::to_vec_pretty(card).context("encoding card")?;
+    atomic_write_bytes(&dir.join(format!("{name}.json")), &json)?;
+    atomic_write_bytes(
+        &dir.join(format!("{name}.md")),
+        card_markdown(card).as_bytes(),
+    )
+}
+
+/// The closing summary on stdout.
+fn print_summary(out: &Path, card: &Card) {
+    println!(
+        "wrote {} ({} bytes), {}.json/.md, golden/{}.golden ({} cases, svin-core matches the reference on all)",
+        out.display(),
+        card.file_bytes,
+        card.name,
+        card.name,
+        card.golden.len()
+    );
+    if let Some(mt) = &card.metrics {
+        for k in ["float", "f32", "q16"] {
+            let x = &mt[k];
+            println!(
+                "  {k:>5}: accuracy {} tie-aware {} rollout {} cost ratio {} agreement {}",
+                pct(x.accuracy),
+                pct(x.tie_aware_accuracy),
+                pct(x.rollout_success),
+                x.cost_ratio.map_or("-".into(), |v| format!("{v:.4}")),
+                x.agreement_with_float.map_or("-".into(), pct)
+            );
+        }
+    }
+}
+
+/// Runs `svin-train export`.
+pub fn run(args: Args) -> Result<()> {
+    let m = load_float_model(&args.model)?;
+    let data = load_dataset(&args.dataset)?;
+    ensure!(
+        m.map_channels == data.meta.map_channels
+            && (m.grid_height, m.grid_width) == (data.meta.height, data.meta.width),
+        "{}: model inputs/grid do not match dataset {}",
+        args.model.display(),
+        args.dataset.display()
+    );
+    let name = args
+        .out
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .with_context(|| format!("{}: not a file name", args.out.display()))?
+        .to_string();
+    let bytes =
+        quant::quantize(&m).with_context(|| format!("quantizing {}", args.model.display()))?;
+    let (golden_bytes, golden_cases) = golden_vectors(&name, &bytes, &data)?;
+    let metrics = if args.no_metrics {
+        None
+    } else {
+        let demos = held_out_sample(&data.test, args.max_test);
+        Some(deployed_metrics(&m, &bytes, &data, &demos)?)
+    };
+    let card = Card {
+        training: training_facts(&args, &data)?,
+        metrics,
+        golden: golden_cases,
+        ..card_of(&name, &args, &m, &data, &bytes)
+    };
+    if let Some(fig_dir) = &args.figures {
+        write_figures(fig_dir, &name, &data, &bytes)?;
+    }
+    write_outputs(&args.out, &card, &bytes, &golden_bytes)?;
+    print_summary(&args.out, &card);
+    Ok(())
+}

@@ -1,0 +1,119 @@
+//! Cutting tiles out of a world (the learner's input layers and the hidden cost)
+//! and drawing expert demonstrations on them.
+
+use super::TerrainWorld;
+use crate::data::gridworld::free_components;
+use crate::data::{Demo, Map};
+use crate::io::dataset_file::quantize_milli;
+use crate::planner;
+use rand::Rng;
+use svin_core::model::MapChannel;
+
+/// The input layers the learner sees for a set of channels, for a
+/// `size_h` x `size_w` window at (`row0`, `col0`): the image as is, the
+/// elevation relative to the window mean in units of 10 m (1 cm steps).
+pub fn tile_layers(
+    world: &TerrainWorld,
+    row0: usize,
+    col0: usize,
+    size_h: usize,
+    size_w: usize,
+    channels: &[MapChannel],
+) -> Vec<f32> {
+    assert!(
+        row0 + size_h <= world.height && col0 + size_w <= world.width,
+        "tile outside the world"
+    );
+    let cut = |f: &[f32]| -> Vec<f32> {
+        (0..size_h)
+            .flat_map(|r| {
+                f[(row0 + r) * world.width + col0..][..size_w]
+                    .iter()
+                    .copied()
+            })
+            .collect()
+    };
+    let mut out = Vec::with_capacity(channels.len() * size_h * size_w);
+    for ch in channels {
+        match ch {
+            MapChannel::OrbitalImage => out.extend(cut(&world.image)),
+            MapChannel::Elevation => {
+                let e = cut(&world.elevation);
+                let mean = e.iter().map(|&v| v as f64).sum::<f64>() / e.len() as f64;
+                out.extend(
+                    e.iter()
+                        .map(|&v| quantize_milli(((v as f64 - mean) / 10.0) as f32)),
+                );
+            }
+            MapChannel::Obstacle => {
+                out.extend(
+                    cut(&world.cost)
+                        .iter()
+                        .map(|c| if c.is_finite() { 0.0 } else { 1.0 }),
+                )
+            }
+        }
+    }
+    out
+}
+
+/// Cuts a `size` x `size` tile at (`row0`, `col0`) into a dataset map: the
+/// learner's layers ([`tile_layers`]) and the hidden cost.
+pub fn tile_map(
+    world: &TerrainWorld,
+    row0: usize,
+    col0: usize,
+    size: usize,
+    channels: &[MapChannel],
+) -> Map {
+    let layers = tile_layers(world, row0, col0, size, size, channels);
+    let cost = (0..size)
+        .flat_map(|r| {
+            world.cost[(row0 + r) * world.width + col0..][..size]
+                .iter()
+                .copied()
+        })
+        .collect();
+    Map { layers, cost }
+}
+
+/// Draws `n` expert demonstrations on a cost map: goal and start in the
+/// largest connected passable region, at least `min_dist` cells apart
+/// (Chebyshev), each with its own goal; the path is the minimum-time expert
+/// path. Returns fewer when the region is too small to find such pairs.
+pub fn sample_demos(
+    cost: &[f32],
+    h: usize,
+    w: usize,
+    n: usize,
+    min_dist: usize,
+    step_weights: &[f32; 9],
+    rng: &mut impl Rng,
+) -> Vec<Demo> {
+    let (label, big, big_size) = free_components(cost, h, w);
+    if big_size < 2 {
+        return Vec::new();
+    }
+    let region: Vec<usize> = (0..h * w).filter(|&s| label[s] == big).collect();
+    let mut demos = Vec::with_capacity(n);
+    let mut tries = 0;
+    while demos.len() < n && tries < 20 * n {
+        tries += 1;
+        let g = region[rng.random_range(0..region.len())];
+        let s = region[rng.random_range(0..region.len())];
+        let (gr, gc, sr, sc) = (g / w, g % w, s / w, s % w);
+        if gr.abs_diff(sr).max(gc.abs_diff(sc)) < min_dist {
+            continue;
+        }
+        let ctg = planner::cost_to_go(cost, h, w, (gr, gc), step_weights);
+        let Some(path) = planner::expert_path(cost, &ctg, h, w, (sr, sc), step_weights) else {
+            continue;
+        };
+        demos.push(Demo {
+            map: 0,
+            goal: (gr as u16, gc as u16),
+            path: path.iter().map(|&(r, c)| (r as u16, c as u16)).collect(),
+        });
+    }
+    demos
+}
