@@ -2,7 +2,7 @@
 
 use crate::figures::{self, Colormap};
 use anyhow::{bail, Context};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Options of `svin-train render`.
 #[derive(clap::Args, Debug)]
@@ -117,25 +117,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             title,
             out,
         } => {
-            if !labels.is_empty() && labels.len() != logs.len() {
-                bail!(
-                    "{} --label for {} --log; give one per log or none",
-                    labels.len(),
-                    logs.len()
-                );
-            }
-            let mut runs = Vec::new();
-            for (i, log) in logs.iter().enumerate() {
-                let label = labels.get(i).cloned().unwrap_or_else(|| {
-                    log.file_stem()
-                        .map(|s| s.to_string_lossy().into_owned())
-                        .unwrap_or_default()
-                });
-                runs.push((label, figures::read_metrics_log(log)?));
-            }
-            let title = title.unwrap_or_else(|| format!("{split} {metric}"));
-            figures::render_curves(&out, &runs, &metric, &split, by_epoch, &title)?;
-            eprintln!("wrote {}", out.display());
+            render_curves(&logs, &labels, &metric, &split, by_epoch, title, &out)?;
         }
         What::Dataset {
             dataset,
@@ -156,21 +138,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             split,
             out,
         } => {
-            let ds = crate::io::load_dataset(&dataset)?;
-            let demos = match split.as_str() {
-                "train" => &ds.train,
-                "test" => &ds.test,
-                s => bail!("--split must be train or test, got {s:?}"),
-            };
-            let d = demos.get(demo).with_context(|| {
-                format!(
-                    "{}: {split} demo {demo} does not exist ({} demos)",
-                    dataset.display(),
-                    demos.len()
-                )
-            })?;
-            figures::render_expert_figure(&out, &ds, d, &format!("{split} demo {demo}"))?;
-            eprintln!("wrote {}", out.display());
+            render_expert(&dataset, demo, &split, &out)?;
         }
         What::World { seed, size, out } => {
             if !(8..=4096).contains(&size) {
@@ -207,5 +175,58 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             eprintln!("wrote {}", out.display());
         }
     }
+    Ok(())
+}
+
+/// `render curves`: one metric of several training logs on one axes.
+#[allow(clippy::too_many_arguments)]
+fn render_curves(
+    logs: &[PathBuf],
+    labels: &[String],
+    metric: &str,
+    split: &str,
+    by_epoch: bool,
+    title: Option<String>,
+    out: &Path,
+) -> anyhow::Result<()> {
+    if !labels.is_empty() && labels.len() != logs.len() {
+        bail!(
+            "{} --label for {} --log; give one per log or none",
+            labels.len(),
+            logs.len()
+        );
+    }
+    let mut runs = Vec::new();
+    for (i, log) in logs.iter().enumerate() {
+        let label = labels.get(i).cloned().unwrap_or_else(|| {
+            log.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        });
+        runs.push((label, figures::read_metrics_log(log)?));
+    }
+    let title = title.unwrap_or_else(|| format!("{split} {metric}"));
+    figures::render_curves(out, &runs, metric, split, by_epoch, &title)?;
+    eprintln!("wrote {}", out.display());
+    Ok(())
+}
+
+/// `render expert`: the expert's own plan figure of one demonstration.
+fn render_expert(dataset: &Path, demo: usize, split: &str, out: &Path) -> anyhow::Result<()> {
+    let ds = crate::io::load_dataset(dataset)?;
+    let demos = match split {
+        "train" => &ds.train,
+        "test" => &ds.test,
+        s => bail!("--split must be train or test, got {s:?}"),
+    };
+    let d = demos.get(demo).with_context(|| {
+        format!(
+            "{}: {split} demo {demo} does not exist ({} demos)",
+            dataset.display(),
+            demos.len()
+        )
+    })?;
+    figures::render_expert_figure(out, &ds, d, &format!("{split} demo {demo}"))?;
+    eprintln!("wrote {}", out.display());
     Ok(())
 }

@@ -8,7 +8,7 @@
 //! All three are rewritten atomically at every evaluation (every
 //! `--eval-every` steps, at step 0 of a fresh run and at the end).
 
-use crate::data::DatasetKind;
+use crate::data::{Dataset, DatasetKind};
 use crate::io::load_dataset;
 use crate::io::{save_float_model, Checkpoint};
 use crate::metrics::{evaluate_float, EvalResult};
@@ -144,40 +144,9 @@ fn run_inner(args: Args) -> Result<()> {
     let data = load_dataset(&args.dataset)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating output folder {}", args.out.display()))?;
-    let (mut trainer, wall0) = match &args.resume {
-        Some(p) => {
-            let ck = Checkpoint::load(p)?;
-            let w = ck.wall_s;
-            let t =
-                Trainer::resume(ck, &data).with_context(|| format!("resuming {}", p.display()))?;
-            (t, w)
-        }
-        None => {
-            let (net, k, lr) = defaults(data.meta.kind);
-            let config = TrainConfig {
-                net: args.net.unwrap_or(net),
-                lr: args.lr.unwrap_or(lr),
-                batch: args.batch,
-                k: args.k.unwrap_or(k),
-                gamma: args.gamma,
-                beta: args.beta,
-                hard: args.hard,
-                seed: args.seed,
-            };
-            let t = Trainer::new(config, &data)
-                .with_context(|| format!("dataset {}", args.dataset.display()))?;
-            (t, 0.0)
-        }
-    };
+    let (mut trainer, wall0) = start_trainer(&args, &data)?;
     let per_epoch = trainer.train_len().div_ceil(trainer.config.batch) as u64;
-    let total = match (args.steps, args.epochs) {
-        (Some(s), _) => s,
-        (None, e) => {
-            let e = e.unwrap_or(10.0);
-            ensure!(e.is_finite() && e >= 0.0, "--epochs must be >= 0");
-            (e * trainer.train_len() as f64 / trainer.config.batch as f64).ceil() as u64
-        }
-    };
+    let total = total_steps(&args, &trainer)?;
     let eval_every = args.eval_every.unwrap_or(per_epoch).max(1);
     let metrics_path = args.out.join("metrics.jsonl");
     let mut lines = if args.resume.is_some() {
@@ -204,17 +173,7 @@ fn run_inner(args: Args) -> Result<()> {
     if args.resume.is_none() {
         log(&trainer, &mut lines, wall(&start))?;
     }
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total.saturating_sub(trainer.step))
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps, ETA {eta} {msg}",
-        )
-        .expect("valid template"),
-    );
+    let bar = progress_bar(args.quiet, total.saturating_sub(trainer.step));
     let mut ema = f64::NAN;
     while trainer.step < total {
         let l = trainer.train_step(&data);
@@ -253,6 +212,64 @@ fn run_inner(args: Args) -> Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+/// A new run from the command line, or the run of `--resume`, with the wall-clock
+/// seconds already spent.
+fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64)> {
+    Ok(match &args.resume {
+        Some(p) => {
+            let ck = Checkpoint::load(p)?;
+            let w = ck.wall_s;
+            let t =
+                Trainer::resume(ck, data).with_context(|| format!("resuming {}", p.display()))?;
+            (t, w)
+        }
+        None => {
+            let (net, k, lr) = defaults(data.meta.kind);
+            let config = TrainConfig {
+                net: args.net.unwrap_or(net),
+                lr: args.lr.unwrap_or(lr),
+                batch: args.batch,
+                k: args.k.unwrap_or(k),
+                gamma: args.gamma,
+                beta: args.beta,
+                hard: args.hard,
+                seed: args.seed,
+            };
+            let t = Trainer::new(config, data)
+                .with_context(|| format!("dataset {}", args.dataset.display()))?;
+            (t, 0.0)
+        }
+    })
+}
+
+/// Steps to run in total: `--steps`, or `--epochs` (default 10) of training demos.
+fn total_steps(args: &Args, trainer: &Trainer) -> Result<u64> {
+    Ok(match (args.steps, args.epochs) {
+        (Some(s), _) => s,
+        (None, e) => {
+            let e = e.unwrap_or(10.0);
+            ensure!(e.is_finite() && e >= 0.0, "--epochs must be >= 0");
+            (e * trainer.train_len() as f64 / trainer.config.batch as f64).ceil() as u64
+        }
+    })
+}
+
+/// The step progress bar (hidden with `--quiet`).
+fn progress_bar(quiet: bool, steps: u64) -> ProgressBar {
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(steps)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps, ETA {eta} {msg}",
+        )
+        .expect("valid template"),
+    );
+    bar
 }
 
 fn read_metrics(path: &Path, upto: u64) -> Result<Vec<MetricsLine>> {

@@ -73,18 +73,16 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-/// Draws `metric` of several runs on one axes (x = step, or epoch when
-/// `by_epoch`), only records of `split`, into a PNG.
-pub fn render_curves(
-    out: &Path,
+/// One labelled series of (x, y) points per run: records of `split` with `metric`.
+type Series = Vec<(String, Vec<(f64, f64)>)>;
+
+fn curve_series(
     runs: &[(String, Vec<MetricRecord>)],
     metric: &str,
     split: &str,
     by_epoch: bool,
-    title: &str,
-) -> anyhow::Result<()> {
-    init_font();
-    let series: Vec<(String, Vec<(f64, f64)>)> = runs
+) -> anyhow::Result<Series> {
+    let series: Series = runs
         .iter()
         .map(|(label, recs)| {
             let pts = recs
@@ -104,6 +102,11 @@ pub fn render_curves(
             bail!("run {label:?}: no {split} records with \"{metric}\"");
         }
     }
+    Ok(series)
+}
+
+/// x and y ranges over all points, never empty, y padded by 5%.
+fn axis_ranges(series: &Series) -> (f64, f64, f64, f64) {
     let all = series.iter().flat_map(|(_, p)| p.iter());
     let (x0, x1) = all
         .clone()
@@ -119,6 +122,22 @@ pub fn render_curves(
     );
     let pad = (y1 - y0) * 0.05;
     let (y0, y1) = (y0 - pad, y1 + pad);
+    (x0, x1, y0, y1)
+}
+
+/// Draws `metric` of several runs on one axes (x = step, or epoch when
+/// `by_epoch`), only records of `split`, into a PNG.
+pub fn render_curves(
+    out: &Path,
+    runs: &[(String, Vec<MetricRecord>)],
+    metric: &str,
+    split: &str,
+    by_epoch: bool,
+    title: &str,
+) -> anyhow::Result<()> {
+    init_font();
+    let series = curve_series(runs, metric, split, by_epoch)?;
+    let (x0, x1, y0, y1) = axis_ranges(&series);
     let (w, h) = (900u32, 560u32);
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {

@@ -78,6 +78,23 @@ pub fn render_plan_figure(out: &Path, f: &PlanFigure) -> anyhow::Result<()> {
         .filter_map(|(_, p)| p.first().copied())
         .collect();
     let goals: Vec<(u16, u16)> = f.goal.into_iter().collect();
+    let mut panels = layer_panels(f, &starts, &goals);
+    panels.extend(plan_panels(f, &starts, &goals));
+    let ncols = if panels.len() <= 4 {
+        panels.len()
+    } else {
+        panels.len().div_ceil(2)
+    };
+    render_panels(out, &f.title, h, w, &panels, ncols)
+}
+
+/// One panel per map layer, the first with the paths and markers.
+fn layer_panels<'a>(
+    f: &PlanFigure<'a>,
+    starts: &[(u16, u16)],
+    goals: &[(u16, u16)],
+) -> Vec<Panel<'a>> {
+    let n = f.height * f.width;
     let mut panels = Vec::new();
     for (i, ch) in f.channels.iter().enumerate() {
         let (cmap, range) = Colormap::for_channel(*ch);
@@ -88,16 +105,27 @@ pub fn render_plan_figure(out: &Path, f: &PlanFigure) -> anyhow::Result<()> {
         };
         if i == 0 {
             p.paths = f.paths.clone();
-            p.starts = starts.clone();
-            p.goals = goals.clone();
+            p.starts = starts.to_vec();
+            p.goals = goals.to_vec();
         }
         panels.push(p);
     }
+    panels
+}
+
+/// The cost, reward, value and policy panels that the figure has data for.
+fn plan_panels<'a>(
+    f: &PlanFigure<'a>,
+    starts: &[(u16, u16)],
+    goals: &[(u16, u16)],
+) -> Vec<Panel<'a>> {
+    let n = f.height * f.width;
+    let mut panels = Vec::new();
     if let Some(c) = f.cost {
         panels.push(Panel {
             title: "hidden expert cost".into(),
             field: Some((c, Colormap::Inferno, None)),
-            goals: goals.clone(),
+            goals: goals.to_vec(),
             ..Default::default()
         });
     }
@@ -105,7 +133,7 @@ pub fn render_plan_figure(out: &Path, f: &PlanFigure) -> anyhow::Result<()> {
         panels.push(Panel {
             title: "reward R".into(),
             field: Some((r, Colormap::Viridis, None)),
-            goals: goals.clone(),
+            goals: goals.to_vec(),
             ..Default::default()
         });
     }
@@ -114,8 +142,8 @@ pub fn render_plan_figure(out: &Path, f: &PlanFigure) -> anyhow::Result<()> {
             title: "value V_k".into(),
             field: Some((v, Colormap::Viridis, None)),
             paths: f.paths.clone(),
-            starts: starts.clone(),
-            goals: goals.clone(),
+            starts: starts.to_vec(),
+            goals: goals.to_vec(),
             ..Default::default()
         });
     }
@@ -134,14 +162,9 @@ pub fn render_plan_figure(out: &Path, f: &PlanFigure) -> anyhow::Result<()> {
             title: "greedy policy".into(),
             field,
             policy: Some(pol),
-            goals: goals.clone(),
+            goals: goals.to_vec(),
             ..Default::default()
         });
     }
-    let ncols = if panels.len() <= 4 {
-        panels.len()
-    } else {
-        panels.len().div_ceil(2)
-    };
-    render_panels(out, &f.title, h, w, &panels, ncols)
+    panels
 }

@@ -241,9 +241,9 @@ pub fn write_dataset_bytes(ds: &Dataset, out: &mut impl Write) -> anyhow::Result
     Ok(())
 }
 
-/// Parses and validates a dataset file's bytes. Errors say what is wrong
-/// (without the file name; [`load_dataset`] adds it).
-pub fn read_dataset_bytes(bytes: &[u8]) -> anyhow::Result<Dataset> {
+/// The header of a dataset file with its length, whether the CRC matches and the
+/// stored CRC (the CRC is only an error once the sizes are known to be right).
+fn read_header(bytes: &[u8]) -> anyhow::Result<(FileHeader, usize, bool, u32)> {
     if bytes.len() < 8 || &bytes[..8] != MAGIC {
         bail!("not a dataset file (bad magic; expected \"SVINDSET\")");
     }
@@ -270,6 +270,38 @@ pub fn read_dataset_bytes(bytes: &[u8]) -> anyhow::Result<Dataset> {
         Err(e) if crc_ok => bail!("header does not decode: {e}"),
         Err(_) => bail!("corrupted or truncated: CRC mismatch and the header does not decode"),
     };
+    Ok((header, hl, crc_ok, stored))
+}
+
+/// Decodes `count` maps of `c` layers plus the cost, `n` cells each, from the blob.
+fn decode_maps(blob: &[u8], encs: &[Encoding], c: usize, n: usize, count: usize) -> Vec<Map> {
+    let map_bytes: usize = encs.iter().map(|e| e.size() * n).sum();
+    blob.par_chunks_exact(map_bytes.max(1))
+        .take(count)
+        .map(|b| {
+            let mut layers = vec![0f32; c * n];
+            let mut cost = vec![0f32; n];
+            let mut off = 0;
+            for (k, e) in encs.iter().enumerate() {
+                let len = e.size() * n;
+                let dst = if k < c {
+                    &mut layers[k * n..(k + 1) * n]
+                } else {
+                    &mut cost[..]
+                };
+                e.decode(&b[off..off + len], dst);
+                off += len;
+            }
+            Map { layers, cost }
+        })
+        .collect()
+}
+
+/// Parses and validates a dataset file's bytes. Errors say what is wrong
+/// (without the file name; [`load_dataset`] adds it).
+pub fn read_dataset_bytes(bytes: &[u8]) -> anyhow::Result<Dataset> {
+    let (header, hl, crc_ok, stored) = read_header(bytes)?;
+    let body_end = bytes.len() - 4;
     let (h, w) = (header.meta.height, header.meta.width);
     let c = header.meta.map_channels.len();
     if !(1..=u16::MAX as usize).contains(&h) || !(1..=u16::MAX as usize).contains(&w) {
@@ -312,26 +344,7 @@ pub fn read_dataset_bytes(bytes: &[u8]) -> anyhow::Result<Dataset> {
         bail!("corrupted: CRC-32 mismatch (stored {stored:#010x})");
     }
     let blob = &bytes[PREFIX + hl..body_end];
-    let maps: Vec<Map> = blob
-        .par_chunks_exact(map_bytes.max(1))
-        .take(header.maps as usize)
-        .map(|b| {
-            let mut layers = vec![0f32; c * n];
-            let mut cost = vec![0f32; n];
-            let mut off = 0;
-            for (k, e) in encs.iter().enumerate() {
-                let len = e.size() * n;
-                let dst = if k < c {
-                    &mut layers[k * n..(k + 1) * n]
-                } else {
-                    &mut cost[..]
-                };
-                e.decode(&b[off..off + len], dst);
-                off += len;
-            }
-            Map { layers, cost }
-        })
-        .collect();
+    let maps = decode_maps(blob, &encs, c, n, header.maps as usize);
     let ds = Dataset {
         meta: header.meta,
         maps,

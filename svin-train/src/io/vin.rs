@@ -182,20 +182,7 @@ fn chain_split(
     let first_map = maps.len();
     for i in 0..n {
         let (obs, gimg) = planes(i);
-        let as_int = |v: f64, what: &str| -> anyhow::Result<usize> {
-            if v.fract() != 0.0 || v < 0.0 {
-                bail!("entry {i}: {what} {v} is not a cell index");
-            }
-            Ok(v as usize)
-        };
-        let (r, c) = (as_int(sp.s1[i], "S1")?, as_int(sp.s2[i], "S2")?);
-        if r >= h || c >= w {
-            bail!("entry {i}: state ({r}, {c}) outside the {h}x{w} grid");
-        }
-        let label = as_int(sp.labels[i], "label")?;
-        if label >= 8 {
-            bail!("entry {i}: label {label} is not one of VIN's 8 actions");
-        }
+        let (r, c, label) = entry_state(sp, i, h, w)?;
         let same_x = cur_obs.as_ref() == Some(&obs) && cur_goal_img.as_ref() == Some(&gimg);
         if !path.is_empty() {
             if !same_x || expected != Some((r as u16, c as u16)) {
@@ -209,24 +196,9 @@ fn chain_split(
             if obs.iter().any(|v| !v.is_finite()) || gimg.iter().any(|v| !v.is_finite()) {
                 bail!("entry {i}: X holds a non-finite value");
             }
-            let gcells: Vec<usize> = (0..hw).filter(|&k| gimg[k] != 0.0).collect();
-            if gcells.len() != 1 || gimg[gcells[0]] < 0.0 {
-                bail!(
-                    "entry {i}: the goal image has {} nonzero cells, expected one positive cell",
-                    gcells.len()
-                );
-            }
-            goal = ((gcells[0] / w) as u16, (gcells[0] % w) as u16);
+            goal = goal_of(i, &gimg, w)?;
             if cur_obs.as_ref() != Some(&obs) || maps.len() == first_map {
-                let layers: Vec<f32> = obs
-                    .iter()
-                    .map(|&v| if v > 0.5 { 1.0 } else { 0.0 })
-                    .collect();
-                let cost = layers
-                    .iter()
-                    .map(|&o| if o > 0.5 { f32::INFINITY } else { 1.0 })
-                    .collect();
-                maps.push(Map { layers, cost });
+                maps.push(obstacle_map(&obs));
             }
             cur_obs = Some(obs);
             cur_goal_img = Some(gimg);
@@ -255,6 +227,50 @@ fn chain_split(
         );
     }
     Ok(demos)
+}
+
+/// State `(S1, S2)` and VIN label of entry `i`, checked.
+fn entry_state(sp: &Split, i: usize, h: usize, w: usize) -> anyhow::Result<(usize, usize, usize)> {
+    let as_int = |v: f64, what: &str| -> anyhow::Result<usize> {
+        if v.fract() != 0.0 || v < 0.0 {
+            bail!("entry {i}: {what} {v} is not a cell index");
+        }
+        Ok(v as usize)
+    };
+    let (r, c) = (as_int(sp.s1[i], "S1")?, as_int(sp.s2[i], "S2")?);
+    if r >= h || c >= w {
+        bail!("entry {i}: state ({r}, {c}) outside the {h}x{w} grid");
+    }
+    let label = as_int(sp.labels[i], "label")?;
+    if label >= 8 {
+        bail!("entry {i}: label {label} is not one of VIN's 8 actions");
+    }
+    Ok((r, c, label))
+}
+
+/// The goal cell of entry `i`'s goal image: its one positive cell.
+fn goal_of(i: usize, gimg: &[f64], w: usize) -> anyhow::Result<(u16, u16)> {
+    let gcells: Vec<usize> = (0..gimg.len()).filter(|&k| gimg[k] != 0.0).collect();
+    if gcells.len() != 1 || gimg[gcells[0]] < 0.0 {
+        bail!(
+            "entry {i}: the goal image has {} nonzero cells, expected one positive cell",
+            gcells.len()
+        );
+    }
+    Ok(((gcells[0] / w) as u16, (gcells[0] % w) as u16))
+}
+
+/// A grid-world map from an obstacle image: obstacles (> 0.5) impassable, cost 1 elsewhere.
+fn obstacle_map(obs: &[f64]) -> Map {
+    let layers: Vec<f32> = obs
+        .iter()
+        .map(|&v| if v > 0.5 { 1.0 } else { 0.0 })
+        .collect();
+    let cost = layers
+        .iter()
+        .map(|&o| if o > 0.5 { f32::INFINITY } else { 1.0 })
+        .collect();
+    Map { layers, cost }
 }
 
 fn next_of(s: (u16, u16), a: usize) -> Option<(u16, u16)> {

@@ -201,8 +201,8 @@ pub fn target(h: usize, w: usize, r: usize, c: usize, a: usize) -> Option<(usize
     }
 }
 
-/// Runs the whole contract: reward net, k updates, Q_k, greedy policy, rollout.
-pub fn run<A: Arith>(model: &RefModel, input: &RefInput, ar: &mut A) -> Result<RefOutputs> {
+/// Checks the input against the model: shapes, finite map values, goal and start.
+fn check_input(model: &RefModel, input: &RefInput) -> Result<()> {
     let (h, w) = (input.height, input.width);
     ensure!(h > 0 && w > 0, "empty grid");
     ensure!(
@@ -223,39 +223,81 @@ pub fn run<A: Arith>(model: &RefModel, input: &RefInput, ar: &mut A) -> Result<R
         input.start.0 < h && input.start.1 < w,
         "start outside the grid"
     );
+    Ok(())
+}
 
-    // Parameters, converted once (Q16.16: f32_to_q16, each conversion may saturate).
-    let gamma = ar.param(model.gamma);
-    let beta = ar.param(model.beta);
-    let l: Vec<A::N> = model.step_weights.iter().map(|&x| ar.param(x)).collect();
+/// The planning parameters, converted once (Q16.16: f32_to_q16, each conversion may
+/// saturate): gamma, beta, l_a.
+struct Params<N> {
+    gamma: N,
+    beta: N,
+    l: Vec<N>,
+}
 
-    // Input layers: map layers in order, then the goal layer (exactly 0 / 1, not converted).
+/// Runs the whole contract: reward net, k updates, Q_k, greedy policy, rollout.
+pub fn run<A: Arith>(model: &RefModel, input: &RefInput, ar: &mut A) -> Result<RefOutputs> {
+    check_input(model, input)?;
+    let (h, w) = (input.height, input.width);
+    let params = Params {
+        gamma: ar.param(model.gamma),
+        beta: ar.param(model.beta),
+        l: model.step_weights.iter().map(|&x| ar.param(x)).collect(),
+    };
+    let reward = reward_net(model, input, ar)?;
+    let v = value_iteration(model, &params, &reward, h, w, ar)?;
+    let (q_all, policy) = greedy(model, &params, &reward, &v, h, w, ar)?;
+    let (path, outcome) = rollout(&policy, h, w, input.goal, input.start, input.max_rollout);
+    Ok(RefOutputs {
+        backend: A::BACKEND,
+        height: h,
+        width: w,
+        reward: reward.iter().map(|&x| A::bits(x)).collect(),
+        value: v.iter().map(|&x| A::bits(x)).collect(),
+        q: q_all,
+        policy,
+        path,
+        outcome,
+        saturations: ar.saturations(),
+    })
+}
+
+/// The reward map: map layers in order, then the goal layer (exactly 0 / 1, not
+/// converted), through the int8 layers.
+fn reward_net<A: Arith>(model: &RefModel, input: &RefInput, ar: &mut A) -> Result<Vec<A::N>> {
+    let (h, w) = (input.height, input.width);
     let mut x: Vec<A::N> = input.maps.iter().map(|&v| ar.param(v)).collect();
     for cell in 0..h * w {
         let is_goal = cell == input.goal.0 * w + input.goal.1;
         x.push(if is_goal { A::one() } else { A::zero() });
     }
-
-    // Reward network.
     for layer in &model.layers {
         x = conv_layer(layer, &x, h, w, ar);
     }
-    let reward = x;
-    if !reward.iter().all(|&v| A::is_finite(v)) {
+    if !x.iter().all(|&v| A::is_finite(v)) {
         bail!("reward map is not finite");
     }
+    Ok(x)
+}
 
-    // Value iteration: V_0 = 0, k Jacobi updates.
+/// Value iteration: V_0 = 0, k Jacobi updates.
+fn value_iteration<A: Arith>(
+    model: &RefModel,
+    p: &Params<A::N>,
+    reward: &[A::N],
+    h: usize,
+    w: usize,
+    ar: &mut A,
+) -> Result<Vec<A::N>> {
     let mut v = vec![A::zero(); h * w];
     for _ in 0..model.iterations {
         let mut next = vec![A::zero(); h * w];
         for r in 0..h {
             for c in 0..w {
-                let q = q_values(model, &l, gamma, &reward, &v, h, w, r, c, ar);
+                let q = q_values(model, &p.l, p.gamma, reward, &v, h, w, r, c, ar);
                 next[r * w + c] = if model.hard {
                     max_q(&q)
                 } else {
-                    soft_value(&q, beta, ar)
+                    soft_value(&q, p.beta, ar)
                 };
             }
         }
@@ -264,13 +306,24 @@ pub fn run<A: Arith>(model: &RefModel, input: &RefInput, ar: &mut A) -> Result<R
         }
         v = next;
     }
+    Ok(v)
+}
 
-    // Q_k and the greedy policy.
+/// Q_k (raw bits, `cell * 9 + a`, invalid actions 0) and the greedy policy.
+fn greedy<A: Arith>(
+    model: &RefModel,
+    p: &Params<A::N>,
+    reward: &[A::N],
+    v: &[A::N],
+    h: usize,
+    w: usize,
+    ar: &mut A,
+) -> Result<(Vec<u32>, Vec<u8>)> {
     let mut q_all = vec![0u32; h * w * 9];
     let mut policy = vec![0u8; h * w];
     for r in 0..h {
         for c in 0..w {
-            let q = q_values(model, &l, gamma, &reward, &v, h, w, r, c, ar);
+            let q = q_values(model, &p.l, p.gamma, reward, v, h, w, r, c, ar);
             let mut best = 0usize;
             let mut best_q = q[0].expect("stay is always valid");
             for (a, qa) in q.iter().enumerate() {
@@ -288,20 +341,7 @@ pub fn run<A: Arith>(model: &RefModel, input: &RefInput, ar: &mut A) -> Result<R
             policy[r * w + c] = best as u8;
         }
     }
-
-    let (path, outcome) = rollout(&policy, h, w, input.goal, input.start, input.max_rollout);
-    Ok(RefOutputs {
-        backend: A::BACKEND,
-        height: h,
-        width: w,
-        reward: reward.iter().map(|&x| A::bits(x)).collect(),
-        value: v.iter().map(|&x| A::bits(x)).collect(),
-        q: q_all,
-        policy,
-        path,
-        outcome,
-        saturations: ar.saturations(),
-    })
+    Ok((q_all, policy))
 }
 
 /// One convolution layer over the whole grid, stride 1, "same" size, taps outside the grid
