@@ -93,21 +93,49 @@ impl Workspaces {
     }
 
     /// [`value_map`] with the workspace of `arith`.
-    #[allow(clippy::too_many_arguments)]
     pub fn value_map(
         &mut self,
         arith: Arithmetic,
-        model: &Model,
-        h: usize,
-        w: usize,
-        maps: &[f32],
-        goal: (usize, usize),
+        query: &Query,
         out: &mut Vec<f32>,
     ) -> Result<PlanReport> {
         match arith {
-            Arithmetic::F32 => value_map(&mut self.f32, model, h, w, maps, goal, out),
-            Arithmetic::Q16 => value_map(&mut self.q16, model, h, w, maps, goal, out),
+            Arithmetic::F32 => value_map(&mut self.f32, query, out),
+            Arithmetic::Q16 => value_map(&mut self.q16, query, out),
         }
+    }
+}
+
+/// One planning problem for svin-core: a parsed model, its map layers and the goal.
+#[derive(Debug, Clone, Copy)]
+pub struct Query<'a> {
+    /// The model.
+    pub model: &'a Model<'a>,
+    /// The map layers in the model's channel order.
+    pub map: MapInput<'a>,
+    /// Goal cell `(row, col)`.
+    pub goal: (usize, usize),
+}
+
+impl<'a> Query<'a> {
+    /// A query on an `h x w` grid.
+    pub fn new(
+        model: &'a Model<'a>,
+        h: usize,
+        w: usize,
+        maps: &'a [f32],
+        goal: (usize, usize),
+    ) -> Self {
+        Query {
+            model,
+            map: MapInput::new(h, w, maps),
+            goal,
+        }
+    }
+
+    /// Grid cells.
+    fn cells(&self) -> usize {
+        self.map.height * self.map.width
     }
 }
 
@@ -117,37 +145,26 @@ fn cell((r, c): (usize, usize)) -> Cell {
 }
 
 /// One svin-core plan with the default options, errors naming the backend.
-fn plan<S: RawBits>(
-    ws: &mut Ws<S>,
-    model: &Model,
-    h: usize,
-    w: usize,
-    maps: &[f32],
-    goal: (usize, usize),
-) -> Result<PlanReport> {
+fn plan<S: RawBits>(ws: &mut Ws<S>, query: &Query) -> Result<PlanReport> {
     ws.plan(
-        model,
-        &MapInput::new(h, w, maps),
-        cell(goal),
+        query.model,
+        &query.map,
+        cell(query.goal),
         &PlanOptions::default(),
     )
     .map_err(|e| anyhow!("svin-core {} plan: {e:?}", S::BACKEND.name()))
 }
 
-#[allow(clippy::too_many_arguments)]
 /// Plans with svin-core and rolls out, returning the same outputs the reference returns
 /// (`q` left empty: svin-core's policy map is the output that matters).
 pub fn run_core<S: RawBits>(
     ws: &mut Ws<S>,
-    model: &Model,
-    h: usize,
-    w: usize,
-    maps: &[f32],
-    goal: (usize, usize),
+    query: &Query,
     start: (usize, usize),
     max_rollout: usize,
 ) -> Result<RefOutputs> {
-    let report = plan(ws, model, h, w, maps, goal)?;
+    let report = plan(ws, query)?;
+    let (h, w) = (query.map.height, query.map.width);
     let mut reward = vec![S::ZERO; h * w];
     let mut value = vec![S::ZERO; h * w];
     let mut policy = vec![0u8; h * w];
@@ -179,16 +196,9 @@ pub fn run_core<S: RawBits>(
 }
 
 /// Plans with svin-core and returns only the greedy policy map and the saturation count.
-pub fn core_policy<S: RawBits>(
-    ws: &mut Ws<S>,
-    model: &Model,
-    h: usize,
-    w: usize,
-    maps: &[f32],
-    goal: (usize, usize),
-) -> Result<(Vec<u8>, u32)> {
-    let report = plan(ws, model, h, w, maps, goal)?;
-    let mut policy = vec![0u8; h * w];
+pub fn core_policy<S: RawBits>(ws: &mut Ws<S>, query: &Query) -> Result<(Vec<u8>, u32)> {
+    let report = plan(ws, query)?;
+    let mut policy = vec![0u8; query.cells()];
     ws.copy_policy_map(&mut policy)
         .map_err(|e| anyhow!("svin-core policy: {e:?}"))?;
     Ok((policy, report.saturations))
@@ -197,15 +207,11 @@ pub fn core_policy<S: RawBits>(
 /// Plans with svin-core and appends the value map V_k (`row * w + col`, as f32) to `out`.
 pub fn value_map<S: RawBits>(
     ws: &mut Ws<S>,
-    model: &Model,
-    h: usize,
-    w: usize,
-    maps: &[f32],
-    goal: (usize, usize),
+    query: &Query,
     out: &mut Vec<f32>,
 ) -> Result<PlanReport> {
-    let report = plan(ws, model, h, w, maps, goal)?;
-    let mut value = vec![S::ZERO; h * w];
+    let report = plan(ws, query)?;
+    let mut value = vec![S::ZERO; query.cells()];
     ws.copy_value_map(&mut value)
         .map_err(|e| anyhow!("svin-core value map: {e:?}"))?;
     out.extend(value.iter().map(|v| v.to_f32()));
@@ -214,15 +220,9 @@ pub fn value_map<S: RawBits>(
 
 /// Plans with svin-core and returns Q_k of every cell (as f32, for the loss) with
 /// svin-core's own greedy policy (so Q16.16 ties break exactly as on the rover).
-pub fn q_and_policy<S: RawBits>(
-    ws: &mut Ws<S>,
-    model: &Model,
-    h: usize,
-    w: usize,
-    maps: &[f32],
-    goal: (usize, usize),
-) -> Result<PlanOut> {
-    plan(ws, model, h, w, maps, goal)?;
+pub fn q_and_policy<S: RawBits>(ws: &mut Ws<S>, query: &Query) -> Result<PlanOut> {
+    plan(ws, query)?;
+    let (h, w) = (query.map.height, query.map.width);
     let mut q = Vec::with_capacity(9 * h * w);
     let mut policy = Vec::with_capacity(h * w);
     for r in 0..h {

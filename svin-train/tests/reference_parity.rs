@@ -103,13 +103,10 @@ fn reference_matches_svin_core_bit_for_bit_on_random_models() {
         };
         for backend in [Backend::F32, Backend::Q16] {
             let r = reference::run_backend(backend, &refm, &input);
+            let query = deployed::Query::new(&core, h, w, &maps, goal);
             let k = match backend {
-                Backend::F32 => {
-                    deployed::run_core(&mut wf, &core, h, w, &maps, goal, start, max_rollout)
-                }
-                Backend::Q16 => {
-                    deployed::run_core(&mut wq, &core, h, w, &maps, goal, start, max_rollout)
-                }
+                Backend::F32 => deployed::run_core(&mut wf, &query, start, max_rollout),
+                Backend::Q16 => deployed::run_core(&mut wq, &query, start, max_rollout),
             };
             match (r, k) {
                 (Ok(r), Ok(k)) => {

@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use std::time::Instant;
 use svin_core::model::{MapChannel, ModelFile, UpdateRule, MODEL_CRC};
 use svin_core::Model;
-use svin_train::deployed::{self, Workspaces};
+use svin_train::deployed::{self, Query, Workspaces};
 use svin_train::float_plan::{float_value_map, Setup};
 use svin_train::model::FloatModel;
 
@@ -157,9 +157,8 @@ impl Planner {
         let mut stats = match src {
             Source::Core { bytes, arith } => {
                 let model = Model::parse(bytes).map_err(|e| anyhow::anyhow!("model: {e}"))?;
-                let rep = self
-                    .workspaces
-                    .value_map(*arith, &model, h, w, layers, goal, out)?;
+                let query = Query::new(&model, h, w, layers, goal);
+                let rep = self.workspaces.value_map(*arith, &query, out)?;
                 PlanStats {
                     iterations: rep.iterations as u32,
                     saturations: rep.saturations,

@@ -6,7 +6,7 @@
 //! the rover.
 
 use crate::data::{Dataset, Demo};
-use crate::deployed::{self, Arithmetic, RawBits, CAP};
+use crate::deployed::{self, Arithmetic, Query, RawBits, CAP};
 use crate::metrics::{evaluate_with, EvalResult};
 use anyhow::{anyhow, ensure, Result};
 use svin_core::{Model, I16F16};
@@ -40,6 +40,6 @@ fn evaluate_on<S: RawBits>(model: &Model, data: &Dataset, demos: &[Demo]) -> Res
     let (h, w) = (data.meta.height, data.meta.width);
     evaluate_with(data, demos, |req| {
         let mut ws = deployed::workspace::<S>();
-        deployed::q_and_policy(&mut ws, model, h, w, &req.map.layers, req.goal)
+        deployed::q_and_policy(&mut ws, &Query::new(model, h, w, &req.map.layers, req.goal))
     })
 }

@@ -121,21 +121,17 @@ fn plan_panels<'a>(
 ) -> Vec<Panel<'a>> {
     let n = f.height * f.width;
     let mut panels = Vec::new();
+    let field_panel = |title: &str, data, cmap| Panel {
+        title: title.into(),
+        field: Some((data, cmap, None)),
+        goals: goals.to_vec(),
+        ..Default::default()
+    };
     if let Some(c) = f.cost {
-        panels.push(Panel {
-            title: "hidden expert cost".into(),
-            field: Some((c, Colormap::Inferno, None)),
-            goals: goals.to_vec(),
-            ..Default::default()
-        });
+        panels.push(field_panel("hidden expert cost", c, Colormap::Inferno));
     }
     if let Some(r) = f.reward {
-        panels.push(Panel {
-            title: "reward R".into(),
-            field: Some((r, Colormap::Viridis, None)),
-            goals: goals.to_vec(),
-            ..Default::default()
-        });
+        panels.push(field_panel("reward R", r, Colormap::Viridis));
     }
     if let Some(v) = f.value {
         panels.push(Panel {

@@ -4,7 +4,7 @@
 
 use super::card::CardMetrics;
 use crate::data::{Dataset, Demo};
-use crate::deployed;
+use crate::deployed::{self, Query};
 use crate::float_plan::{float_value_map, Setup};
 use crate::metrics::{evaluate_float, evaluate_with, PlanOut};
 use crate::model::FloatModel;
@@ -65,8 +65,9 @@ fn plan_held_out(
                 let goal = (g.0 as usize, g.1 as usize);
                 let q = float_value_map(&setup, &params, &map.layers, goal).q_map(&setup);
                 let float = q.chunks_exact(9).map(|x| argmax9(x) as u8).collect();
-                let (f32p, _) = deployed::core_policy(wf, core, h, w, &map.layers, goal)?;
-                let (q16p, sats) = deployed::core_policy(wq, core, h, w, &map.layers, goal)?;
+                let query = Query::new(core, h, w, &map.layers, goal);
+                let (f32p, _) = deployed::core_policy(wf, &query)?;
+                let (q16p, sats) = deployed::core_policy(wq, &query)?;
                 pb.inc(1);
                 Ok(DemoPolicies {
                     float,

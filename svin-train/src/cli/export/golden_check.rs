@@ -1,6 +1,6 @@
 //! The export's gate: svin-core must reproduce every golden case bit for bit.
 
-use crate::deployed;
+use crate::deployed::{self, Query};
 use anyhow::{Context, Result};
 use svin_core::golden::{self, Backend};
 use svin_core::{Model, I16F16};
@@ -20,9 +20,10 @@ pub fn check_golden_with_core(model_bytes: &[u8], golden_bytes: &[u8]) -> Result
         let goal = (usize::from(case.goal.0), usize::from(case.goal.1));
         let start = (usize::from(case.start.0), usize::from(case.start.1));
         let mr = usize::from(case.max_rollout);
+        let query = Query::new(&model, h, w, &maps, goal);
         let out = match case.backend {
-            Backend::F32 => deployed::run_core(&mut wf, &model, h, w, &maps, goal, start, mr),
-            Backend::Q16 => deployed::run_core(&mut wq, &model, h, w, &maps, goal, start, mr),
+            Backend::F32 => deployed::run_core(&mut wf, &query, start, mr),
+            Backend::Q16 => deployed::run_core(&mut wq, &query, start, mr),
         }
         .with_context(|| format!("case {i} ({})", case.name))?;
         golden::compare(case, &out).map_err(|m| {
