@@ -280,21 +280,6 @@ pub struct NetWorkspace {
     gwt: Vec<f32>,
 }
 
-/// The reward map of a float model on one input (no gradient).
-/// Convolutions work on any grid size, so `h x w` need not be the trained one.
-pub fn reward_map(m: &FloatModel, input: &[f32], h: usize, w: usize) -> Result<Vec<f32>> {
-    let net = Net::from_model(m)?;
-    ensure!(
-        input.len() == net.in_channels() * h * w,
-        "input has {} values, the model needs {} channels of {h}x{w}",
-        input.len(),
-        net.in_channels()
-    );
-    let params = net.params_of(m);
-    let mut ws = NetWorkspace::default();
-    Ok(net.forward(&params, input, h, w, &mut ws).to_vec())
-}
-
 /// Network input: the map layers followed by the one-hot goal layer.
 pub fn make_input(layers: &[f32], h: usize, w: usize, goal: (usize, usize), out: &mut Vec<f32>) {
     out.clear();
