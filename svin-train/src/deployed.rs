@@ -1,17 +1,44 @@
-//! Runs svin-core (the deployed planner) from the trainer: model metrics of the
-//! exported backends and the reference-vs-core parity check.
+//! The one std-side adapter that runs svin-core (the deployed planner): the
+//! evaluator, the exporter (card metrics, golden check), the reference parity
+//! test and the simulator all plan through it, with one host workspace size
+//! and one backend choice ([`Arithmetic`]).
 
+use crate::metrics::PlanOut;
 use crate::reference::RefOutputs;
 use anyhow::{anyhow, Result};
-use svin_core::{Cell, MapInput, Model, PlanOptions, PlanReport, Workspace};
+use serde::Serialize;
+use svin_core::{Cell, MapInput, Model, PlanOptions, PlanReport, Workspace, I16F16};
+use svin_golden::Backend;
 pub use svin_golden::RawBits;
 
-/// Grid capacity of the trainer's workspaces (the largest shipped grid).
+/// Grid capacity of the host workspaces (the largest shipped grid).
 pub const CAP: usize = 64;
-/// Line-buffer capacity (svin-core's bench-net figure, covers every preset).
+/// Line-buffer capacity: svin-core's bench-net figure, the largest model family, so
+/// that one host workspace type runs grid-world, terrain and bench models alike
+/// (svin-core's `GridWorld*`/`Terrain*` aliases are the smaller flight sizes).
 pub const LINES: usize = svin_core::BENCH_LINES;
 /// Longest rollout the trainer asks svin-core for.
 pub const MAX_PATH: usize = CAP * CAP;
+
+/// Which svin-core arithmetic runs an exported model.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Arithmetic {
+    /// svin-core's f32 backend.
+    F32,
+    /// svin-core's Q16.16 fixed-point backend.
+    Q16,
+}
+
+impl Arithmetic {
+    /// The golden backend tag of this arithmetic.
+    pub fn backend(self) -> Backend {
+        match self {
+            Arithmetic::F32 => f32::BACKEND,
+            Arithmetic::Q16 => I16F16::BACKEND,
+        }
+    }
+}
 
 /// A heap-allocated svin-core workspace for backend `S`.
 pub type Ws<S> = Workspace<S, CAP, CAP, LINES>;
@@ -21,43 +48,100 @@ pub fn workspace<S: RawBits>() -> Box<Ws<S>> {
     Box::new(Workspace::new())
 }
 
+/// One host workspace per arithmetic, for callers that choose it at run time.
+pub struct Workspaces {
+    f32: Box<Ws<f32>>,
+    q16: Box<Ws<I16F16>>,
+}
+
+impl Default for Workspaces {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Workspaces {
+    /// Fresh workspaces (boxed: ~110 KiB each).
+    pub fn new() -> Self {
+        Workspaces {
+            f32: workspace(),
+            q16: workspace(),
+        }
+    }
+
+    /// [`value_map`] with the workspace of `arith`.
+    pub fn value_map(
+        &mut self,
+        arith: Arithmetic,
+        query: &Query,
+        out: &mut Vec<f32>,
+    ) -> Result<PlanReport> {
+        match arith {
+            Arithmetic::F32 => value_map(&mut self.f32, query, out),
+            Arithmetic::Q16 => value_map(&mut self.q16, query, out),
+        }
+    }
+}
+
+/// One planning problem for svin-core: a parsed model, its map layers and the goal.
+#[derive(Debug, Clone, Copy)]
+pub struct Query<'a> {
+    /// The model.
+    pub model: &'a Model<'a>,
+    /// The map layers in the model's channel order.
+    pub map: MapInput<'a>,
+    /// Goal cell `(row, col)`.
+    pub goal: (usize, usize),
+}
+
+impl<'a> Query<'a> {
+    /// A query on an `h x w` grid.
+    pub fn new(
+        model: &'a Model<'a>,
+        h: usize,
+        w: usize,
+        maps: &'a [f32],
+        goal: (usize, usize),
+    ) -> Self {
+        Query {
+            model,
+            map: MapInput::new(h, w, maps),
+            goal,
+        }
+    }
+
+    /// Grid cells.
+    fn cells(&self) -> usize {
+        self.map.height * self.map.width
+    }
+}
+
 /// `(row, col)` as a svin-core cell (grids are at most `CAP` wide, so it fits).
 fn cell((r, c): (usize, usize)) -> Cell {
     Cell::new(r as u16, c as u16)
 }
 
 /// One svin-core plan with the default options, errors naming the backend.
-fn plan<S: RawBits>(
-    ws: &mut Ws<S>,
-    model: &Model,
-    h: usize,
-    w: usize,
-    maps: &[f32],
-    goal: (usize, usize),
-) -> Result<PlanReport> {
+fn plan<S: RawBits>(ws: &mut Ws<S>, query: &Query) -> Result<PlanReport> {
     ws.plan(
-        model,
-        &MapInput::new(h, w, maps),
-        cell(goal),
+        query.model,
+        &query.map,
+        cell(query.goal),
         &PlanOptions::default(),
     )
     .map_err(|e| anyhow!("svin-core {} plan: {e:?}", S::BACKEND.name()))
 }
 
-#[allow(clippy::too_many_arguments)]
 /// Plans with svin-core and rolls out, returning the same outputs the reference returns
 /// (`q` left empty: svin-core's policy map is the output that matters).
 pub fn run_core<S: RawBits>(
     ws: &mut Ws<S>,
-    model: &Model,
-    h: usize,
-    w: usize,
-    maps: &[f32],
-    goal: (usize, usize),
+    query: &Query,
     start: (usize, usize),
     max_rollout: usize,
 ) -> Result<RefOutputs> {
-    let report = plan(ws, model, h, w, maps, goal)?;
+    let report = plan(ws, query)?;
+    let (h, w) = (query.map.height, query.map.width);
     let mut reward = vec![S::ZERO; h * w];
     let mut value = vec![S::ZERO; h * w];
     let mut policy = vec![0u8; h * w];
@@ -84,17 +168,43 @@ pub fn run_core<S: RawBits>(
 }
 
 /// Plans with svin-core and returns only the greedy policy map and the saturation count.
-pub fn core_policy<S: RawBits>(
-    ws: &mut Ws<S>,
-    model: &Model,
-    h: usize,
-    w: usize,
-    maps: &[f32],
-    goal: (usize, usize),
-) -> Result<(Vec<u8>, u32)> {
-    let report = plan(ws, model, h, w, maps, goal)?;
-    let mut policy = vec![0u8; h * w];
+pub fn core_policy<S: RawBits>(ws: &mut Ws<S>, query: &Query) -> Result<(Vec<u8>, u32)> {
+    let report = plan(ws, query)?;
+    let mut policy = vec![0u8; query.cells()];
     ws.copy_policy_map(&mut policy)
         .map_err(|e| anyhow!("svin-core policy: {e:?}"))?;
     Ok((policy, report.saturations))
+}
+
+/// Plans with svin-core and appends the value map V_k (`row * w + col`, as f32) to `out`.
+pub fn value_map<S: RawBits>(
+    ws: &mut Ws<S>,
+    query: &Query,
+    out: &mut Vec<f32>,
+) -> Result<PlanReport> {
+    let report = plan(ws, query)?;
+    let mut value = vec![S::ZERO; query.cells()];
+    ws.copy_value_map(&mut value)
+        .map_err(|e| anyhow!("svin-core value map: {e:?}"))?;
+    out.extend(value.iter().map(|v| v.to_f32()));
+    Ok(report)
+}
+
+/// Plans with svin-core and returns Q_k of every cell (as f32, for the loss) with
+/// svin-core's own greedy policy (so Q16.16 ties break exactly as on the rover).
+pub fn q_and_policy<S: RawBits>(ws: &mut Ws<S>, query: &Query) -> Result<PlanOut> {
+    plan(ws, query)?;
+    let (h, w) = (query.map.height, query.map.width);
+    let mut q = Vec::with_capacity(9 * h * w);
+    let mut policy = Vec::with_capacity(h * w);
+    for r in 0..h {
+        for c in 0..w {
+            let qv = ws
+                .q_values(cell((r, c)))
+                .map_err(|e| anyhow!("svin-core q_values: {e}"))?;
+            q.extend((0..9).map(|a| qv.get(a).map_or(f32::NEG_INFINITY, |v| v.to_f32())));
+            policy.push(qv.greedy());
+        }
+    }
+    Ok(PlanOut::with_q(q, policy))
 }
