@@ -10,10 +10,49 @@ use firmware_sim::sim::traverse::LoopConfig;
 use firmware_sim::sim::{self, MethodSpec, SimSetup, STEP_WEIGHTS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use svin_core::model::{
+    ActionModel, Activation, LayerSpec, MapChannel, ModelConfig, ModelFile, UpdateRule, MODEL_CRC,
+    MODEL_FORMAT_VERSION, MODEL_MAGIC,
+};
 use svin_core::ACTIONS;
 
+/// A tiny hand-set terrain model (1x1 net on the orbital image and the goal layer:
+/// `R = 0.47 * image + 10 * goal - 1.5`, soft update), so that these tests do not depend on
+/// shipped weights.
+fn synthetic_model(grid: u16, k: u16) -> Vec<u8> {
+    let scale = 10.0f32 / 127.0;
+    let w = [6i8 as u8, 127i8 as u8];
+    let file = ModelFile {
+        magic: MODEL_MAGIC,
+        version: MODEL_FORMAT_VERSION,
+        config: ModelConfig {
+            grid_height: grid,
+            grid_width: grid,
+            map_channels: heapless::Vec::from_slice(&[MapChannel::OrbitalImage])
+                .expect("one channel fits"),
+            gamma: 0.98,
+            iterations: k,
+            beta: 1.0,
+            step_weights: STEP_WEIGHTS,
+            update: UpdateRule::Soft,
+            action_model: ActionModel::KingWithStay,
+        },
+        layers: heapless::Vec::from_slice(&[LayerSpec {
+            in_channels: 2,
+            out_channels: 1,
+            kernel: 1,
+            activation: Activation::Identity,
+            weights: &w,
+            scales: heapless::Vec::from_slice(&[scale]).expect("one scale fits"),
+            biases: heapless::Vec::from_slice(&[-1.5]).expect("one bias fits"),
+        }])
+        .expect("one layer fits"),
+    };
+    postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).expect("encoding a small model")
+}
+
 fn setup(seed: u64, scenarios: usize) -> SimSetup {
-    let bytes = sim::synthetic_model(16, 24);
+    let bytes = synthetic_model(16, 24);
     SimSetup {
         methods: vec![
             MethodSpec {
@@ -282,7 +321,7 @@ fn local_planner_is_optimal_on_small_windows() {
         let goal = (rng.random_range(0..h), rng.random_range(0..w));
         let hv: Vec<f64> = (0..h * w).map(|_| rng.random_range(0.0..6.0)).collect();
         let term = |c: (usize, usize)| Some(hv[c.0 * w + c.1]);
-        let plan = local::plan(&cost, &win, &STEP_WEIGHTS, goal, &term, None);
+        let plan = local::plan_window(&cost, &win, &STEP_WEIGHTS, goal, &term, None);
         let mut best = f64::INFINITY;
         brute(
             &cost,
@@ -343,7 +382,7 @@ fn missing_and_corrupt_weights_name_the_file() {
     assert!(e.contains("nope.svin") && e.contains("not found"), "{e}");
 
     let corrupt = dir.join("corrupt.svin");
-    let mut b = sim::synthetic_model(16, 8);
+    let mut b = synthetic_model(16, 8);
     let n = b.len();
     b[n / 2] ^= 0x55;
     std::fs::write(&corrupt, &b).unwrap();
@@ -355,7 +394,7 @@ fn missing_and_corrupt_weights_name_the_file() {
     );
 
     let good = dir.join("good.svin");
-    std::fs::write(&good, sim::synthetic_model(16, 8)).unwrap();
+    std::fs::write(&good, synthetic_model(16, 8)).unwrap();
     let args = Cli::parse_from([
         "x",
         "--model",

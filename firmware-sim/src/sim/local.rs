@@ -78,12 +78,158 @@ pub struct Revisit<'a> {
     pub per_visit: f64,
 }
 
+/// The window's bounding box, with dense per-cell bookkeeping of the search.
+struct Search {
+    /// World row and column of the box's top-left cell.
+    row0: usize,
+    col0: usize,
+    /// World row and column of the box's bottom-right cell (inclusive).
+    row1: usize,
+    col1: usize,
+    /// World columns (to turn world cells into indices).
+    world_w: usize,
+    /// Shortest planning cost from the rover per box cell (infinite = not reached).
+    dist: Vec<f64>,
+    /// World index of each box cell's predecessor on its shortest path.
+    prev: Vec<usize>,
+}
+
+impl Search {
+    fn new(window: &Window) -> Search {
+        let r = window.radius;
+        let (row0, col0) = (
+            window.center.0.saturating_sub(r),
+            window.center.1.saturating_sub(r),
+        );
+        let (row1, col1) = (
+            (window.center.0 + r).min(window.world_h - 1),
+            (window.center.1 + r).min(window.world_w - 1),
+        );
+        let cells = (row1 - row0 + 1) * (col1 - col0 + 1);
+        Search {
+            row0,
+            col0,
+            row1,
+            col1,
+            world_w: window.world_w,
+            dist: vec![f64::INFINITY; cells],
+            prev: vec![usize::MAX; cells],
+        }
+    }
+
+    /// Box index of a world cell inside the box.
+    fn idx(&self, row: usize, col: usize) -> usize {
+        (row - self.row0) * (self.col1 - self.col0 + 1) + (col - self.col0)
+    }
+
+    /// Box index of a world index.
+    fn at(&self, cell: usize) -> usize {
+        self.idx(cell / self.world_w, cell % self.world_w)
+    }
+
+    /// Dijkstra from the rover over the window's passable cells.
+    fn run(
+        &mut self,
+        cost: &[f32],
+        window: &Window,
+        step_weights: &[f32; 9],
+        revisit: Option<Revisit<'_>>,
+    ) {
+        let ww = self.world_w;
+        let s0 = window.center.0 * ww + window.center.1;
+        let mut heap = BinaryHeap::new();
+        let i0 = self.at(s0);
+        self.dist[i0] = 0.0;
+        heap.push(Entry {
+            cost: 0.0,
+            cell: s0,
+        });
+        while let Some(Entry { cost: d, cell }) = heap.pop() {
+            let (ur, uc) = (cell / ww, cell % ww);
+            if d > self.dist[self.idx(ur, uc)] {
+                continue;
+            }
+            let cu = cost[cell] as f64;
+            for (a, &(dr, dc)) in ACTIONS.iter().enumerate().skip(1) {
+                let (vr, vc) = (ur as isize + dr as isize, uc as isize + dc as isize);
+                if !window.contains(vr, vc) {
+                    continue;
+                }
+                let (vr, vc) = (vr as usize, vc as usize);
+                if !cost[vr * ww + vc].is_finite() {
+                    continue;
+                }
+                let mut nd = d + step_weights[a] as f64 * cu;
+                if let Some(rv) = &revisit {
+                    nd += rv.per_visit * rv.visits[vr * ww + vc] as f64;
+                }
+                let vi = self.idx(vr, vc);
+                if nd < self.dist[vi] {
+                    self.dist[vi] = nd;
+                    self.prev[vi] = cell;
+                    heap.push(Entry {
+                        cost: nd,
+                        cell: vr * ww + vc,
+                    });
+                }
+            }
+        }
+    }
+
+    /// The reached terminal minimising `D(t) + T(t)`, scanned in world-index order
+    /// (deterministic ties): `(objective, world index, is the goal)`.
+    fn best_terminal(
+        &self,
+        window: &Window,
+        goal: (usize, usize),
+        terminal: &dyn Fn((usize, usize)) -> Option<f64>,
+    ) -> Option<(f64, usize, bool)> {
+        let mut best: Option<(f64, usize, bool)> = None;
+        for row in self.row0..=self.row1 {
+            for col in self.col0..=self.col1 {
+                let d = self.dist[self.idx(row, col)];
+                if !d.is_finite() {
+                    continue;
+                }
+                let is_goal = (row, col) == goal;
+                let t = if is_goal {
+                    Some(0.0)
+                } else if window.is_horizon(row, col) {
+                    terminal((row, col))
+                } else {
+                    None
+                };
+                if let Some(t) = t {
+                    let j = d + t;
+                    if best.is_none_or(|(bj, _, _)| j < bj) {
+                        best = Some((j, row * self.world_w + col, is_goal));
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// World cells of the shortest path from world index `start` to world index `end`.
+    fn path(&self, start: usize, end: usize) -> Vec<(usize, usize)> {
+        let ww = self.world_w;
+        let mut path = vec![(end / ww, end % ww)];
+        let mut cur = end;
+        while cur != start {
+            cur = self.prev[self.at(cur)];
+            path.push((cur / ww, cur % ww));
+        }
+        path.reverse();
+        path
+    }
+}
+
 /// Plans over `window` on the true `cost` (`row * world_w + col`, infinite = impassable).
 /// `terminal(cell)` gives `T` of a horizon cell (`None` = not a terminal). Returns `None`
 /// when no terminal is reachable (the rover is walled in inside its window) or the rover's
 /// own cell is impassable. With `revisit = None` the result is the exact optimum of
 /// `D(t) + T(t)`.
-pub fn plan(
+pub fn plan_window(
     cost: &[f32],
     window: &Window,
     step_weights: &[f32; 9],
@@ -97,92 +243,12 @@ pub fn plan(
     if !cost[s0].is_finite() {
         return None;
     }
-    // Dense bookkeeping over the window's bounding box.
-    let r = window.radius;
-    let (br0, bc0) = (
-        window.center.0.saturating_sub(r),
-        window.center.1.saturating_sub(r),
-    );
-    let (br1, bc1) = (
-        (window.center.0 + r).min(wh - 1),
-        (window.center.1 + r).min(ww - 1),
-    );
-    let bw = bc1 - bc0 + 1;
-    let bh = br1 - br0 + 1;
-    let idx = |row: usize, col: usize| (row - br0) * bw + (col - bc0);
-    let mut dist = vec![f64::INFINITY; bh * bw];
-    let mut prev = vec![usize::MAX; bh * bw];
-    let mut heap = BinaryHeap::new();
-    dist[idx(window.center.0, window.center.1)] = 0.0;
-    heap.push(Entry {
-        cost: 0.0,
-        cell: s0,
-    });
-    while let Some(Entry { cost: d, cell }) = heap.pop() {
-        let (ur, uc) = (cell / ww, cell % ww);
-        if d > dist[idx(ur, uc)] {
-            continue;
-        }
-        let cu = cost[cell] as f64;
-        for (a, &(dr, dc)) in ACTIONS.iter().enumerate().skip(1) {
-            let (vr, vc) = (ur as isize + dr as isize, uc as isize + dc as isize);
-            if !window.contains(vr, vc) {
-                continue;
-            }
-            let (vr, vc) = (vr as usize, vc as usize);
-            if !cost[vr * ww + vc].is_finite() {
-                continue;
-            }
-            let mut nd = d + step_weights[a] as f64 * cu;
-            if let Some(rv) = &revisit {
-                nd += rv.per_visit * rv.visits[vr * ww + vc] as f64;
-            }
-            let vi = idx(vr, vc);
-            if nd < dist[vi] {
-                dist[vi] = nd;
-                prev[vi] = cell;
-                heap.push(Entry {
-                    cost: nd,
-                    cell: vr * ww + vc,
-                });
-            }
-        }
-    }
-    // Best terminal, scanned in world-index order (deterministic ties).
-    let mut best: Option<(f64, usize, bool)> = None;
-    for row in br0..=br1 {
-        for col in bc0..=bc1 {
-            let d = dist[idx(row, col)];
-            if !d.is_finite() {
-                continue;
-            }
-            let is_goal = (row, col) == goal;
-            let t = if is_goal {
-                Some(0.0)
-            } else if window.is_horizon(row, col) {
-                terminal((row, col))
-            } else {
-                None
-            };
-            if let Some(t) = t {
-                let j = d + t;
-                if best.is_none_or(|(bj, _, _)| j < bj) {
-                    best = Some((j, row * ww + col, is_goal));
-                }
-            }
-        }
-    }
-    let (objective, end, reaches_goal) = best?;
-    let mut path = vec![(end / ww, end % ww)];
-    let mut cur = end;
-    while cur != s0 {
-        cur = prev[idx(cur / ww, cur % ww)];
-        path.push((cur / ww, cur % ww));
-    }
-    path.reverse();
+    let mut search = Search::new(window);
+    search.run(cost, window, step_weights, revisit);
+    let (objective, end, reaches_goal) = search.best_terminal(window, goal, terminal)?;
     Some(LocalPlan {
-        path_cost: dist[idx(end / ww, end % ww)],
-        path,
+        path_cost: search.dist[search.at(end)],
+        path: search.path(s0, end),
         objective,
         reaches_goal,
     })

@@ -36,40 +36,75 @@ pub fn render_traverse(
     res: &TraverseResult,
 ) -> Result<()> {
     init_font();
-    let world = &scn.world;
-    let (h, w) = (world.height, world.width);
-    let s = PANEL as f32 / h.max(w) as f32;
-    let width = MARGIN * 3 + PANEL * 2;
-    let height = TOP + PANEL + BOTTOM;
-    let mut buf = vec![255u8; (width * height * 3) as usize];
-    let put = |buf: &mut [u8], x: u32, y: u32, c: (u8, u8, u8)| {
-        let i = ((y * width + x) * 3) as usize;
-        buf[i] = c.0;
-        buf[i + 1] = c.1;
-        buf[i + 2] = c.2;
-    };
-    // Panel 1: orbital image, hidden hazards blended in red.
-    let (x1, y1) = (MARGIN, TOP);
-    for py in 0..PANEL {
-        for px in 0..PANEL {
-            let (r, c) = ((py as f32 / s) as usize, (px as f32 / s) as usize);
-            if r >= h || c >= w {
-                continue;
-            }
-            let g = (world.image[r * w + c].clamp(0.0, 1.0) * 255.0) as u8;
-            let col = if world.cost[r * w + c].is_finite() {
-                (g, g, g)
-            } else {
-                let b = |a: u8, h: u8| ((a as u16 * 2 + h as u16 * 3) / 5) as u8;
-                (b(g, HAZARD.0), b(g, HAZARD.1), b(g, HAZARD.2))
-            };
-            put(&mut buf, x1 + px, y1 + py, col);
+    let mut canvas = Canvas::new(MARGIN * 3 + PANEL * 2, TOP + PANEL + BOTTOM);
+    canvas.raster_world(scn);
+    if let Some((tile, v, _)) = &res.last_tile {
+        canvas.raster_value_map(scn, tile, v);
+    }
+    let (width, height) = (canvas.width, canvas.height);
+    {
+        let root = BitMapBackend::with_buffer(&mut canvas.buf, (width, height)).into_drawing_area();
+        let e = |e| anyhow!("drawing: {e:?}");
+        draw_paths(&root, scn, res).map_err(e)?;
+        draw_labels(&root, title, scn, res.last_tile.is_some()).map_err(e)?;
+        draw_legend(&root).map_err(e)?;
+        root.present().map_err(e)?;
+    }
+    write_png(out, width, height, &canvas.buf)
+}
+
+/// Left edge of the value-map panel.
+const X2: u32 = MARGIN * 2 + PANEL;
+
+/// The figure's RGB buffer, into which cells are rastered before plotters draws over it.
+struct Canvas {
+    width: u32,
+    height: u32,
+    buf: Vec<u8>,
+}
+
+impl Canvas {
+    fn new(width: u32, height: u32) -> Canvas {
+        Canvas {
+            width,
+            height,
+            buf: vec![255u8; (width * height * 3) as usize],
         }
     }
-    // Panel 2: last tile's value map.
-    let x2 = MARGIN * 2 + PANEL;
-    let tile_info = res.last_tile.as_ref();
-    if let Some((tile, v, _)) = tile_info {
+
+    fn put(&mut self, x: u32, y: u32, c: (u8, u8, u8)) {
+        let i = ((y * self.width + x) * 3) as usize;
+        self.buf[i] = c.0;
+        self.buf[i + 1] = c.1;
+        self.buf[i + 2] = c.2;
+    }
+
+    /// Panel 1: orbital image, hidden hazards blended in red.
+    fn raster_world(&mut self, scn: &Scenario) {
+        let world = &scn.world;
+        let (h, w) = (world.height, world.width);
+        let s = world_scale(scn);
+        for py in 0..PANEL {
+            for px in 0..PANEL {
+                let (r, c) = ((py as f32 / s) as usize, (px as f32 / s) as usize);
+                if r >= h || c >= w {
+                    continue;
+                }
+                let g = (world.image[r * w + c].clamp(0.0, 1.0) * 255.0) as u8;
+                let col = if world.cost[r * w + c].is_finite() {
+                    (g, g, g)
+                } else {
+                    let b = |a: u8, h: u8| ((a as u16 * 2 + h as u16 * 3) / 5) as u8;
+                    (b(g, HAZARD.0), b(g, HAZARD.1), b(g, HAZARD.2))
+                };
+                self.put(MARGIN + px, TOP + py, col);
+            }
+        }
+    }
+
+    /// Panel 2: the last tile's value map `v`, truly impassable cells darkened.
+    fn raster_value_map(&mut self, scn: &Scenario, tile: &Tile, v: &[f32]) {
+        let w = scn.world.width;
         let (lo, hi) = finite_range(v);
         let span = if hi > lo { hi - lo } else { 1.0 };
         let ts = PANEL as f32 / tile.h.max(tile.w) as f32;
@@ -81,98 +116,116 @@ pub fn render_traverse(
                 }
                 let mut col = viridis((v[r * tile.w + c] - lo) / span);
                 let (wr, wc) = tile.world((r, c));
-                if !world.cost[wr * w + wc].is_finite() {
+                if !scn.world.cost[wr * w + wc].is_finite() {
                     col = (col.0 / 3, col.1 / 3, col.2 / 3);
                 }
-                put(&mut buf, x2 + px, y1 + py, col);
+                self.put(X2 + px, TOP + py, col);
             }
         }
     }
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
-        let e = |e| anyhow!("drawing: {e:?}");
-        let to1 = |p: &(usize, usize)| {
-            (
-                (x1 as f32 + (p.1 as f32 + 0.5) * s) as i32,
-                (y1 as f32 + (p.0 as f32 + 0.5) * s) as i32,
-            )
-        };
-        let expert: Vec<(i32, i32)> = scn.expert_path.iter().map(to1).collect();
-        let driven: Vec<(i32, i32)> = res.path.iter().map(to1).collect();
-        root.draw(&PathElement::new(expert, EXPERT.stroke_width(2)))
-            .map_err(e)?;
-        root.draw(&PathElement::new(driven, DRIVEN.stroke_width(2)))
-            .map_err(e)?;
-        if let Some((tile, _, tg)) = tile_info {
-            let a = to1(&(tile.row0, tile.col0));
-            let b = to1(&(tile.row0 + tile.h - 1, tile.col0 + tile.w - 1));
-            root.draw(&Rectangle::new([a, b], TILE.stroke_width(2)))
-                .map_err(e)?;
-            draw_tile_overlay(&root, tile, *tg, scn, res, x2, y1).map_err(e)?;
-        }
-        let st = to1(&scn.start);
-        let gl = to1(&scn.goal);
-        root.draw(&Circle::new(st, 6, RGBColor(40, 220, 40).filled()))
-            .map_err(e)?;
-        root.draw(&Rectangle::new(
-            [(gl.0 - 6, gl.1 - 6), (gl.0 + 6, gl.1 + 6)],
-            RGBColor(255, 230, 0).filled(),
-        ))
-        .map_err(e)?;
-        let text = |size: f64| TextStyle::from((FONT, size).into_font()).color(&BLACK);
-        root.draw_text(title, &text(18.0), (MARGIN as i32, 8))
-            .map_err(e)?;
-        root.draw_text(
-            &format!("{h}x{w} world: orbital image, hidden impassable cells in red"),
-            &text(14.0),
-            (x1 as i32, (TOP - 20) as i32),
-        )
-        .map_err(e)?;
-        let right = if tile_info.is_some() {
-            "last tile: value map V (dark = truly impassable)"
-        } else {
-            "no value map: straight-line heuristic at the horizon"
-        };
-        root.draw_text(right, &text(14.0), (x2 as i32, (TOP - 20) as i32))
-            .map_err(e)?;
-        // Legend.
-        let ly = (TOP + PANEL + 12) as i32;
-        let mut lx = MARGIN as i32;
-        for (c, label) in [
-            (DRIVEN, "driven"),
-            (EXPERT, "expert (optimal, true cost)"),
-            (TILE, "last tile"),
-        ] {
-            root.draw(&PathElement::new(
-                vec![(lx, ly + 7), (lx + 24, ly + 7)],
-                c.stroke_width(3),
-            ))
-            .map_err(e)?;
-            root.draw_text(label, &text(13.0), (lx + 30, ly))
-                .map_err(e)?;
-            lx += 60 + 7 * label.len() as i32;
-        }
-        root.draw(&Circle::new(
-            (lx + 6, ly + 7),
-            5,
-            RGBColor(40, 220, 40).filled(),
-        ))
-        .map_err(e)?;
-        root.draw_text("start", &text(13.0), (lx + 16, ly))
-            .map_err(e)?;
-        lx += 70;
-        root.draw(&Rectangle::new(
-            [(lx, ly + 2), (lx + 10, ly + 12)],
-            RGBColor(255, 230, 0).filled(),
-        ))
-        .map_err(e)?;
-        root.draw_text("goal / tile goal", &text(13.0), (lx + 16, ly))
-            .map_err(e)?;
-        root.present().map_err(e)?;
-    }
-    write_png(out, width, height, &buf)
 }
 
+/// Pixels per world cell in panel 1.
+fn world_scale(scn: &Scenario) -> f32 {
+    PANEL as f32 / scn.world.height.max(scn.world.width) as f32
+}
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// Expert and driven path, the last tile (outline and overlay), start and goal.
+fn draw_paths<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    scn: &Scenario,
+    res: &TraverseResult,
+) -> DrawResult<DB> {
+    let s = world_scale(scn);
+    let to1 = |p: &(usize, usize)| {
+        (
+            (MARGIN as f32 + (p.1 as f32 + 0.5) * s) as i32,
+            (TOP as f32 + (p.0 as f32 + 0.5) * s) as i32,
+        )
+    };
+    let expert: Vec<(i32, i32)> = scn.expert_path.iter().map(to1).collect();
+    let driven: Vec<(i32, i32)> = res.path.iter().map(to1).collect();
+    root.draw(&PathElement::new(expert, EXPERT.stroke_width(2)))?;
+    root.draw(&PathElement::new(driven, DRIVEN.stroke_width(2)))?;
+    if let Some((tile, _, tg)) = &res.last_tile {
+        let a = to1(&(tile.row0, tile.col0));
+        let b = to1(&(tile.row0 + tile.h - 1, tile.col0 + tile.w - 1));
+        root.draw(&Rectangle::new([a, b], TILE.stroke_width(2)))?;
+        draw_tile_overlay(root, tile, *tg, scn, res, X2, TOP)?;
+    }
+    let st = to1(&scn.start);
+    let gl = to1(&scn.goal);
+    root.draw(&Circle::new(st, 6, RGBColor(40, 220, 40).filled()))?;
+    root.draw(&Rectangle::new(
+        [(gl.0 - 6, gl.1 - 6), (gl.0 + 6, gl.1 + 6)],
+        RGBColor(255, 230, 0).filled(),
+    ))?;
+    Ok(())
+}
+
+fn text(size: f64) -> TextStyle<'static> {
+    TextStyle::from((FONT, size).into_font()).color(&BLACK)
+}
+
+/// The title and the two panels' captions.
+fn draw_labels<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    scn: &Scenario,
+    has_tile: bool,
+) -> DrawResult<DB> {
+    let (h, w) = (scn.world.height, scn.world.width);
+    root.draw_text(title, &text(18.0), (MARGIN as i32, 8))?;
+    root.draw_text(
+        &format!("{h}x{w} world: orbital image, hidden impassable cells in red"),
+        &text(14.0),
+        (MARGIN as i32, (TOP - 20) as i32),
+    )?;
+    let right = if has_tile {
+        "last tile: value map V (dark = truly impassable)"
+    } else {
+        "no value map: straight-line heuristic at the horizon"
+    };
+    root.draw_text(right, &text(14.0), (X2 as i32, (TOP - 20) as i32))?;
+    Ok(())
+}
+
+/// The legend below the panels.
+fn draw_legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+) -> DrawResult<DB> {
+    let ly = (TOP + PANEL + 12) as i32;
+    let mut lx = MARGIN as i32;
+    for (c, label) in [
+        (DRIVEN, "driven"),
+        (EXPERT, "expert (optimal, true cost)"),
+        (TILE, "last tile"),
+    ] {
+        root.draw(&PathElement::new(
+            vec![(lx, ly + 7), (lx + 24, ly + 7)],
+            c.stroke_width(3),
+        ))?;
+        root.draw_text(label, &text(13.0), (lx + 30, ly))?;
+        lx += 60 + 7 * label.len() as i32;
+    }
+    root.draw(&Circle::new(
+        (lx + 6, ly + 7),
+        5,
+        RGBColor(40, 220, 40).filled(),
+    ))?;
+    root.draw_text("start", &text(13.0), (lx + 16, ly))?;
+    lx += 70;
+    root.draw(&Rectangle::new(
+        [(lx, ly + 2), (lx + 10, ly + 12)],
+        RGBColor(255, 230, 0).filled(),
+    ))?;
+    root.draw_text("goal / tile goal", &text(13.0), (lx + 16, ly))?;
+    Ok(())
+}
+
+/// Paths and the tile goal over the value-map panel (top-left at `x0`, `y0`).
 fn draw_tile_overlay<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     tile: &Tile,
@@ -181,7 +234,7 @@ fn draw_tile_overlay<DB: DrawingBackend>(
     res: &TraverseResult,
     x0: u32,
     y0: u32,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+) -> DrawResult<DB> {
     let ts = PANEL as f32 / tile.h.max(tile.w) as f32;
     let to = |l: (usize, usize)| {
         (

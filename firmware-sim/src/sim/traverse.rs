@@ -1,34 +1,20 @@
-//! One traverse: the closed replanning loop, and the value-scale calibration.
+//! One traverse: the closed replanning loop.
 //!
 //! Each cycle: cut the orbital tile around the rover ([`Tile::around`]), pick the tile goal
 //! ([`tile_goal`]), compute the value map V (svin-core or the float model), run the local
 //! planner on the true cost of the sensor window with terminal cost
 //! `T(t) = max(0, scale * (V(tile goal) - V(t)))` at the horizon, drive the first
-//! `drive_steps` cells of the chosen path, replan.
-//!
-//! Units: V is in reward units (whatever the reward net learned, discounted and with the soft
-//! update's entropy bonus); the local planner works in true cost units (time per metre times
-//! l_a). `scale` converts one into the other; it is the slope of an affine least-squares fit
-//! `true cost-to-go(s) ~ a + scale * (V(goal) - V(s))` over every reachable cell of a fixed
-//! set of calibration tiles (their own world, seed [`CALIBRATION_SEED`], never a test
-//! scenario), made once per method with that method's own value maps. The offset `a` is the
-//! same for every horizon cell, so it cannot change which one wins and is dropped.
+//! `drive_steps` cells of the chosen path, replan. `scale` converts V's reward units into the
+//! planner's cost units ([`super::calibrate`]).
 
-use super::backend::{Planner, Source};
-use super::local::{self, octile, Window};
+use super::backend::{ModelInfo, Planner, Source};
+use super::local::{self, octile, LocalPlan, Window};
 use super::tile::{tile_goal, Tile};
 use super::world::Scenario;
 use anyhow::{bail, Result};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
-use svin_train::data::terrain::{generate_world, tile_layers, TerrainParams};
-use svin_train::planner;
-
-/// Seed of the calibration world (fixed: the scale is a property of the model).
-pub const CALIBRATION_SEED: u64 = 0x5EED_CA1B;
-/// Calibration tiles per method.
-pub const CALIBRATION_TILES: usize = 6;
+use svin_train::data::terrain::{tile_layers, TerrainWorld};
+use svin_train::planner as expert;
 
 /// Loop settings shared by every method.
 #[derive(Debug, Clone, PartialEq)]
@@ -92,38 +78,76 @@ pub struct TraverseResult {
     pub last_tile: Option<(Tile, Vec<f32>, (usize, usize))>,
 }
 
-/// Drives one traverse of `scn` with `guide`.
-pub fn run(
+/// Where the rover is and has been.
+struct Rover {
+    /// Current cell.
+    cell: (usize, usize),
+    /// Cells driven, start first.
+    path: Vec<(usize, usize)>,
+    /// Times each world cell was entered (`row * world_w + col`), for the revisit penalty.
+    visits: Vec<u16>,
+    /// Smallest octile distance to the goal so far.
+    best_dist: f64,
+    /// Cells driven since `best_dist` last shrank.
+    since_best: usize,
+}
+
+impl Rover {
+    fn new(scn: &Scenario) -> Rover {
+        let ww = scn.world.width;
+        let mut visits = vec![0u16; scn.world.height * ww];
+        visits[scn.start.0 * ww + scn.start.1] = 1;
+        Rover {
+            cell: scn.start,
+            path: vec![scn.start],
+            visits,
+            best_dist: octile(scn.start, scn.goal),
+            since_best: 0,
+        }
+    }
+
+    /// Drives up to `steps` cells of `plan` (after its first, the rover's own), stopping at
+    /// the goal; returns the impassable cells entered.
+    fn drive(&mut self, plan: &[(usize, usize)], steps: usize, scn: &Scenario) -> usize {
+        let ww = scn.world.width;
+        let mut hazards = 0;
+        for &cell in plan.iter().skip(1).take(steps) {
+            if !scn.world.cost[cell.0 * ww + cell.1].is_finite() {
+                hazards += 1;
+            }
+            self.cell = cell;
+            self.path.push(cell);
+            let vc = &mut self.visits[cell.0 * ww + cell.1];
+            *vc = vc.saturating_add(1);
+            let d = octile(cell, scn.goal);
+            if d < self.best_dist {
+                self.best_dist = d;
+                self.since_best = 0;
+            } else {
+                self.since_best += 1;
+            }
+            if cell == scn.goal {
+                break;
+            }
+        }
+        hazards
+    }
+}
+
+/// Drives one traverse of `scn` with `guide`; `backend` computes the value maps.
+pub fn drive(
     scn: &Scenario,
     guide: &Guide,
     cfg: &LoopConfig,
-    planner: &mut Planner,
+    backend: &mut Planner,
 ) -> Result<TraverseResult> {
-    let world = &scn.world;
-    let (wh, ww) = (world.height, world.width);
     let info = match guide {
         Guide::Value { source, .. } => Some(source.info()),
         Guide::StraightLine => None,
     };
-    if let Some(i) = &info {
-        let (gh, gw) = i.grid;
-        if gh > wh || gw > ww {
-            bail!("tile {gh}x{gw} larger than the {wh}x{ww} world");
-        }
-        if cfg.sensor_radius + 1 > gh.min(gw) / 2 {
-            bail!(
-                "sensor radius {} too large for {gh}x{gw} tiles (at most {})",
-                cfg.sensor_radius,
-                gh.min(gw) / 2 - 1
-            );
-        }
-    }
-    if cfg.sensor_radius < 2 || cfg.drive_steps == 0 {
-        bail!("sensor radius must be >= 2 and drive steps >= 1");
-    }
+    check_sizes(info.as_ref(), cfg, &scn.world)?;
     let max_steps = ((cfg.max_steps_factor * scn.expert_path.len() as f64).ceil() as usize).max(20);
-    let mut rover = scn.start;
-    let mut path = vec![rover];
+    let mut rover = Rover::new(scn);
     let mut r = TraverseResult {
         path: Vec::new(),
         success: false,
@@ -139,186 +163,143 @@ pub fn run(
         last_tile: None,
     };
     let mut v = Vec::new();
-    let mut visits = vec![0u16; wh * ww];
-    visits[rover.0 * ww + rover.1] = 1;
-    let mut best_dist = octile(rover, scn.goal);
-    let mut since_best = 0usize;
-    while rover != scn.goal && path.len() - 1 < max_steps {
-        if since_best > cfg.stall_cells {
+    while rover.cell != scn.goal && rover.path.len() - 1 < max_steps {
+        if rover.since_best > cfg.stall_cells {
             r.end = "stalled";
             break;
         }
         let t0 = Instant::now();
         r.replans += 1;
-        let revisit = (cfg.revisit_penalty > 0.0).then_some(local::Revisit {
-            visits: &visits,
-            per_visit: cfg.revisit_penalty,
-        });
-        let window = Window {
-            center: rover,
-            radius: cfg.sensor_radius,
-            world_h: wh,
-            world_w: ww,
-        };
-        // Terminal cost-to-go at the sensor horizon: from the value map, or the
-        // straight-line distance.
-        let terminal: Box<dyn Fn((usize, usize)) -> Option<f64> + '_> = match (guide, &info) {
+        let plan = match (guide, &info) {
             (Guide::Value { source, scale }, Some(info)) => {
-                let (gh, gw) = info.grid;
-                let tile = Tile::around(rover, gh, gw, wh, ww);
-                let tg = tile_goal(&tile, scn.goal, &world.slope_deg, ww, cfg.safe_slope_deg);
-                let layers = tile_layers(world, tile.row0, tile.col0, gh, gw, &info.channels);
-                let st = planner.value_map(source, &layers, gh, gw, tg, &mut v)?;
-                r.value_seconds += st.seconds;
-                r.iterations += st.iterations as u64;
-                r.cell_updates += st.cell_updates;
-                r.saturations += st.saturations as u64;
-                let vg = v[tg.0 * gw + tg.1] as f64;
-                r.last_tile = Some((tile, v.clone(), tg));
-                let vref = &v;
-                Box::new(move |c: (usize, usize)| {
-                    debug_assert!(tile.contains(c));
-                    let (lr, lc) = tile.local(c);
-                    Some((scale * (vg - vref[lr * gw + lc] as f64)).max(0.0))
-                })
+                let cycle = ValueCycle {
+                    source,
+                    info,
+                    scale: *scale,
+                };
+                cycle.plan(scn, cfg, &rover, backend, &mut v, &mut r)?
             }
             _ => {
                 let goal = scn.goal;
-                Box::new(move |c: (usize, usize)| Some(octile(c, goal)))
+                local_plan(scn, cfg, &rover, &|c| Some(octile(c, goal)))
             }
         };
-        let plan = local::plan(
-            &world.cost,
-            &window,
-            &cfg.step_weights,
-            scn.goal,
-            &*terminal,
-            revisit,
-        );
         r.cycle_seconds += t0.elapsed().as_secs_f64();
         let Some(plan) = plan else {
             r.end = "walled in";
             break;
         };
-        for &cell in plan.path.iter().skip(1).take(cfg.drive_steps) {
-            if !world.cost[cell.0 * ww + cell.1].is_finite() {
-                r.hazard_entries += 1;
-            }
-            rover = cell;
-            path.push(cell);
-            let vc = &mut visits[cell.0 * ww + cell.1];
-            *vc = vc.saturating_add(1);
-            let d = octile(rover, scn.goal);
-            if d < best_dist {
-                best_dist = d;
-                since_best = 0;
-            } else {
-                since_best += 1;
-            }
-            if cell == scn.goal {
-                break;
-            }
-        }
+        r.hazard_entries += rover.drive(&plan.path, cfg.drive_steps, scn);
     }
-    r.success = rover == scn.goal;
+    r.success = rover.cell == scn.goal;
     if r.success {
         r.end = "goal";
     }
-    r.cost = planner::path_cost(&world.cost, ww, &path, &cfg.step_weights);
-    r.path = path;
+    r.cost = expert::path_cost(
+        &scn.world.cost,
+        scn.world.width,
+        &rover.path,
+        &cfg.step_weights,
+    );
+    r.path = rover.path;
     Ok(r)
 }
 
-/// Result of the value-scale calibration.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Calibration {
-    /// Cost units per value unit (slope of the fit).
-    pub scale: f64,
-    /// Offset of the fit (cost units; unused by the planner).
-    pub offset: f64,
-    /// Coefficient of determination of the fit.
-    pub r2: f64,
-    /// Cells used.
-    pub cells: usize,
+/// The tile must fit the world and hold the sensor disk; the loop needs a sensor and steps.
+fn check_sizes(info: Option<&ModelInfo>, cfg: &LoopConfig, world: &TerrainWorld) -> Result<()> {
+    let (wh, ww) = (world.height, world.width);
+    if let Some(i) = info {
+        let (gh, gw) = i.grid;
+        if gh > wh || gw > ww {
+            bail!("tile {gh}x{gw} larger than the {wh}x{ww} world");
+        }
+        if cfg.sensor_radius + 1 > gh.min(gw) / 2 {
+            bail!(
+                "sensor radius {} too large for {gh}x{gw} tiles (at most {})",
+                cfg.sensor_radius,
+                gh.min(gw) / 2 - 1
+            );
+        }
+    }
+    if cfg.sensor_radius < 2 || cfg.drive_steps == 0 {
+        bail!("sensor radius must be >= 2 and drive steps >= 1");
+    }
+    Ok(())
 }
 
-/// Fits the value scale of `source` (see the module docs). Tile goals: one interior cell and
-/// border-ring cells (as the tile goal projection produces), all passable.
-pub fn calibrate(source: &Source, cfg: &LoopConfig, planner: &mut Planner) -> Result<Calibration> {
-    let info = source.info();
-    let (gh, gw) = info.grid;
-    let size = 2 * gh.max(gw);
-    let mut rng = ChaCha8Rng::seed_from_u64(CALIBRATION_SEED);
-    let world = generate_world(size, size, &TerrainParams::default(), &mut rng);
-    let (mut sx, mut sy, mut sxx, mut sxy, mut syy, mut n) = (0f64, 0f64, 0f64, 0f64, 0f64, 0usize);
-    let mut v = Vec::new();
-    for i in 0..CALIBRATION_TILES {
-        let tile = Tile {
-            row0: rng.random_range(0..=size - gh),
-            col0: rng.random_range(0..=size - gw),
-            h: gh,
-            w: gw,
+/// The local plan from the rover's cell over its sensor window, with terminal cost-to-go
+/// `terminal` at the horizon and the revisit penalty of the loop settings.
+fn local_plan(
+    scn: &Scenario,
+    cfg: &LoopConfig,
+    rover: &Rover,
+    terminal: &dyn Fn((usize, usize)) -> Option<f64>,
+) -> Option<LocalPlan> {
+    let revisit = (cfg.revisit_penalty > 0.0).then_some(local::Revisit {
+        visits: &rover.visits,
+        per_visit: cfg.revisit_penalty,
+    });
+    let window = Window {
+        center: rover.cell,
+        radius: cfg.sensor_radius,
+        world_h: scn.world.height,
+        world_w: scn.world.width,
+    };
+    local::plan_window(
+        &scn.world.cost,
+        &window,
+        &cfg.step_weights,
+        scn.goal,
+        terminal,
+        revisit,
+    )
+}
+
+/// One cycle guided by a value map.
+struct ValueCycle<'a> {
+    source: &'a Source,
+    info: &'a ModelInfo,
+    /// Cost units per value unit.
+    scale: f64,
+}
+
+impl ValueCycle<'_> {
+    /// Cuts the tile around the rover, computes its value map into `v` (accounting the
+    /// compute in `r`, keeping it as `r.last_tile`) and plans with
+    /// `T(t) = max(0, scale * (V(tile goal) - V(t)))` at the horizon.
+    fn plan(
+        &self,
+        scn: &Scenario,
+        cfg: &LoopConfig,
+        rover: &Rover,
+        backend: &mut Planner,
+        v: &mut Vec<f32>,
+        r: &mut TraverseResult,
+    ) -> Result<Option<LocalPlan>> {
+        let world = &scn.world;
+        let (gh, gw) = self.info.grid;
+        let tile = Tile::around(rover.cell, gh, gw, world.height, world.width);
+        let tg = tile_goal(
+            &tile,
+            scn.goal,
+            &world.slope_deg,
+            world.width,
+            cfg.safe_slope_deg,
+        );
+        let layers = tile_layers(world, tile.row0, tile.col0, gh, gw, &self.info.channels);
+        let st = backend.value_map(self.source, &layers, gh, gw, tg, v)?;
+        r.value_seconds += st.seconds;
+        r.iterations += st.iterations as u64;
+        r.cell_updates += st.cell_updates;
+        r.saturations += st.saturations as u64;
+        let vg = v[tg.0 * gw + tg.1] as f64;
+        r.last_tile = Some((tile, v.clone(), tg));
+        let scale = self.scale;
+        let terminal = |c: (usize, usize)| {
+            debug_assert!(tile.contains(c));
+            let (lr, lc) = tile.local(c);
+            Some((scale * (vg - v[lr * gw + lc] as f64)).max(0.0))
         };
-        let cost: Vec<f32> = (0..gh)
-            .flat_map(|r| {
-                world.cost[(tile.row0 + r) * size + tile.col0..][..gw]
-                    .iter()
-                    .copied()
-            })
-            .collect();
-        // A passable goal: interior for the first tile, on the ring for the others.
-        let mut goal = None;
-        for _ in 0..1000 {
-            let g = if i == 0 {
-                (
-                    rng.random_range(gh / 4..3 * gh / 4),
-                    rng.random_range(gw / 4..3 * gw / 4),
-                )
-            } else {
-                tile.ring_cell(rng.random_range(0..tile.ring_len()))
-            };
-            if cost[g.0 * gw + g.1].is_finite() {
-                goal = Some(g);
-                break;
-            }
-        }
-        let Some(goal) = goal else { continue };
-        let ctg = planner::cost_to_go(&cost, gh, gw, goal, &cfg.step_weights);
-        let layers = tile_layers(&world, tile.row0, tile.col0, gh, gw, &info.channels);
-        planner.value_map(source, &layers, gh, gw, goal, &mut v)?;
-        let vg = v[goal.0 * gw + goal.1] as f64;
-        for (s, &y) in ctg.iter().enumerate() {
-            if y.is_finite() {
-                let x = vg - v[s] as f64;
-                sx += x;
-                sy += y;
-                sxx += x * x;
-                sxy += x * y;
-                syy += y * y;
-                n += 1;
-            }
-        }
+        Ok(local_plan(scn, cfg, rover, &terminal))
     }
-    if n < 2 {
-        bail!("calibration: no reachable cells");
-    }
-    let nf = n as f64;
-    let vx = sxx - sx * sx / nf;
-    let vy = syy - sy * sy / nf;
-    let cxy = sxy - sx * sy / nf;
-    if vx <= 0.0 {
-        bail!("calibration: the value map is flat");
-    }
-    let scale = cxy / vx;
-    let offset = (sy - scale * sx) / nf;
-    let r2 = if vy > 0.0 { cxy * cxy / (vx * vy) } else { 0.0 };
-    if !(scale.is_finite() && scale > 0.0) {
-        bail!("calibration: value does not decrease with true cost-to-go (slope {scale:.3e}); the model is not usable as a guide");
-    }
-    Ok(Calibration {
-        scale,
-        offset,
-        r2,
-        cells: n,
-    })
 }

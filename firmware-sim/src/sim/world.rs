@@ -6,7 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use svin_train::data::gridworld::free_components;
 use svin_train::data::terrain::{generate_world, TerrainParams, TerrainWorld};
-use svin_train::planner;
+use svin_train::planner as expert;
 
 /// One traverse problem. Every field is a pure function of (`seed`, `index`, `size`).
 #[derive(Debug, Clone)]
@@ -73,9 +73,9 @@ pub fn make_scenario(
             if d2 < min_d2 {
                 continue;
             }
-            let ctg = planner::cost_to_go(&world.cost, size, size, (gr, gc), step_weights);
+            let ctg = expert::cost_to_go(&world.cost, size, size, (gr, gc), step_weights);
             let Some(expert_path) =
-                planner::expert_path(&world.cost, &ctg, size, size, (sr, sc), step_weights)
+                expert::expert_path(&world.cost, &ctg, size, size, (sr, sc), step_weights)
             else {
                 continue;
             };

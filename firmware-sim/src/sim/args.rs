@@ -1,0 +1,189 @@
+//! The simulator's command line: options, where the shipped models are found, reading them
+//! into the method set, and turning the options into a batch.
+
+use super::batch::SimSetup;
+use super::methods::{self, MethodSpec};
+use super::traverse::LoopConfig;
+use super::STEP_WEIGHTS;
+use anyhow::{bail, Result};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Built-in seed of the default run.
+pub const DEFAULT_SEED: u64 = 2026;
+
+/// Options of the simulator (`firmware-sim` with no subcommand, or `firmware-sim sim`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// Print the summary as one JSON object on stdout (nothing else on stdout).
+    #[arg(long)]
+    pub json: bool,
+    /// Scenarios (seeded worlds), each driven by every method.
+    #[arg(long, default_value_t = 3)]
+    pub scenarios: usize,
+    /// Batch seed; scenario i is the same for any batch size.
+    #[arg(long, default_value_t = DEFAULT_SEED)]
+    pub seed: u64,
+    /// World side (cells, >= the model's tile).
+    #[arg(long, default_value_t = 256)]
+    pub size: usize,
+    /// Folder of the shipped models [default: ./weights, else the repository's weights/].
+    #[arg(long)]
+    pub weights: Option<PathBuf>,
+    /// Terrain SVIN model file [default: <weights>/terrain-svin.svin].
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Float model JSON for `svin_float` [default: <weights>/terrain-svin.float.json, skipped if absent].
+    #[arg(long)]
+    pub float_model: Option<PathBuf>,
+    /// Terrain VIN model file for `vin_q16` [default: <weights>/terrain-vin.svin; if absent,
+    /// `hard_vi_q16` (the SVIN reward net with the hard update) stands in].
+    #[arg(long)]
+    pub vin_model: Option<PathBuf>,
+    /// Methods to run, comma separated [default: all available].
+    #[arg(long, value_delimiter = ',')]
+    pub methods: Option<Vec<String>>,
+    /// Output folder for the PNGs and summary.json.
+    #[arg(long, default_value = "out/sim")]
+    pub out: PathBuf,
+    /// No PNGs (summary only).
+    #[arg(long)]
+    pub no_png: bool,
+    /// Sensor radius of the local planner (cells).
+    #[arg(long, default_value_t = 10)]
+    pub sensor_radius: usize,
+    /// Cells driven per replan.
+    #[arg(long, default_value_t = 5)]
+    pub drive_steps: usize,
+    /// Give up after this many cells driven without getting closer to the goal.
+    #[arg(long, default_value_t = 150)]
+    pub stall_cells: usize,
+    /// Local-planner cost added per earlier visit of a cell (cost units; 0 = off).
+    #[arg(long, default_value_t = 2.0)]
+    pub revisit_penalty: f64,
+    /// Largest orbital slope a tile goal may have (degrees).
+    #[arg(long, default_value_t = 15.0)]
+    pub safe_slope: f32,
+    /// Worker threads [default: all cores]; results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Reads a model file; a missing file names the flag that points elsewhere.
+fn read_model(path: &Path, what: &str, flag: &str) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            anyhow::anyhow!(
+                "{}: file not found ({what}; pass another path with {flag} FILE)",
+                path.display()
+            )
+        } else {
+            anyhow::anyhow!("{}: cannot read: {e}", path.display())
+        }
+    })
+}
+
+/// `--weights`, else `./weights` when it exists, else the repository's `weights/`.
+fn weights_dir(args: &Args) -> PathBuf {
+    if let Some(w) = &args.weights {
+        return w.clone();
+    }
+    let local = PathBuf::from("weights");
+    if local.is_dir() {
+        return local;
+    }
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../weights");
+    if repo.is_dir() {
+        repo
+    } else {
+        local
+    }
+}
+
+/// Builds the methods of the command line: always `svin_q16`, `svin_f32` and
+/// `straight_line`; `svin_float` when a float model is found; `vin_q16` when a terrain VIN is
+/// found, else `hard_vi_q16`. Returns the skipped ones with the reason.
+pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, String>)> {
+    let dir = weights_dir(args);
+    let model_path = args
+        .model
+        .clone()
+        .unwrap_or_else(|| dir.join("terrain-svin.svin"));
+    let mname = model_path.display().to_string();
+    let bytes = read_model(&model_path, "the shipped terrain SVIN model", "--model")?;
+    let mut all = methods::svin_core(&bytes, &mname)?;
+    let mut skipped = BTreeMap::new();
+    let float_path = args
+        .float_model
+        .clone()
+        .unwrap_or_else(|| dir.join("terrain-svin.float.json"));
+    if args.float_model.is_some() || float_path.exists() {
+        let m = svin_train::train::load_float_model(&float_path)?;
+        all.push(methods::svin_float(m, &float_path.display().to_string())?);
+    } else {
+        let why = format!(
+            "{}: not found (pass --float-model FILE)",
+            float_path.display()
+        );
+        skipped.insert("svin_float".into(), why);
+    }
+    let vin_path = args
+        .vin_model
+        .clone()
+        .unwrap_or_else(|| dir.join("terrain-vin.svin"));
+    if args.vin_model.is_some() || vin_path.exists() {
+        let b = read_model(&vin_path, "a terrain VIN model", "--vin-model")?;
+        all.push(methods::vin_q16(b, &vin_path.display().to_string())?);
+    } else {
+        let why = format!(
+            "{}: not found (no terrain VIN shipped); hard_vi_q16 stands in",
+            vin_path.display()
+        );
+        skipped.insert("vin_q16".into(), why);
+        all.push(methods::hard_vi_q16(&bytes, &mname)?);
+    }
+    all.push(methods::straight_line());
+    if let Some(want) = &args.methods {
+        all = methods::select(all, &skipped, want)?;
+    }
+    Ok((all, skipped))
+}
+
+/// The batch the options describe, checked against the methods' tile size.
+pub fn batch_setup(args: &Args, methods: Vec<MethodSpec>) -> Result<SimSetup> {
+    let setup = SimSetup {
+        methods,
+        scenarios: args.scenarios,
+        seed: args.seed,
+        size: args.size,
+        min_dist_fraction: 0.6,
+        loop_cfg: LoopConfig {
+            sensor_radius: args.sensor_radius,
+            drive_steps: args.drive_steps,
+            max_steps_factor: 4.0,
+            stall_cells: args.stall_cells,
+            revisit_penalty: args.revisit_penalty,
+            safe_slope_deg: args.safe_slope,
+            step_weights: STEP_WEIGHTS,
+        },
+        png_dir: (!args.no_png).then(|| args.out.clone()),
+        progress: !args.quiet,
+    };
+    if setup.scenarios == 0 {
+        bail!("--scenarios must be at least 1");
+    }
+    if let Some(info) = methods::first_model_info(&setup.methods) {
+        if args.size < info.grid.0.max(info.grid.1) {
+            bail!(
+                "--size {} is smaller than the model's {}x{} tile",
+                args.size,
+                info.grid.0,
+                info.grid.1
+            );
+        }
+    }
+    Ok(setup)
+}

@@ -1,0 +1,97 @@
+//! The compared methods: each is a name, a description and a value-map source (or none, for
+//! the straight-line baseline). The names are the JSON keys of the summary.
+
+use super::backend::{self, Arith, ModelInfo, Source};
+use anyhow::{bail, Result};
+use std::collections::BTreeMap;
+use svin_train::model::FloatModel;
+
+/// A method of the comparison.
+pub struct MethodSpec {
+    /// Short name (JSON key).
+    pub name: String,
+    /// What it is.
+    pub description: String,
+    /// Value-map source; `None` = straight-line heuristic.
+    pub source: Option<Source>,
+}
+
+/// `svin_q16` and `svin_f32`: svin-core in both arithmetics on the terrain SVIN model file
+/// `bytes` (`name` is its path).
+pub fn svin_core(bytes: &[u8], name: &str) -> Result<Vec<MethodSpec>> {
+    Ok(vec![
+        MethodSpec {
+            name: "svin_q16".into(),
+            description: format!("SVIN loop, svin-core Q16.16 on {name}"),
+            source: Some(Source::core(bytes.to_vec(), Arith::Q16, name)?),
+        },
+        MethodSpec {
+            name: "svin_f32".into(),
+            description: format!("SVIN loop, svin-core f32 on {name}"),
+            source: Some(Source::core(bytes.to_vec(), Arith::F32, name)?),
+        },
+    ])
+}
+
+/// `svin_float`: svin-train's float forward pass of the float model read from `name`.
+pub fn svin_float(model: FloatModel, name: &str) -> Result<MethodSpec> {
+    Ok(MethodSpec {
+        name: "svin_float".into(),
+        description: format!("SVIN loop, svin-train float model {name}"),
+        source: Some(Source::float(model, name)?),
+    })
+}
+
+/// `vin_q16`: svin-core Q16.16 on a terrain VIN model file.
+pub fn vin_q16(bytes: Vec<u8>, name: &str) -> Result<MethodSpec> {
+    Ok(MethodSpec {
+        name: "vin_q16".into(),
+        description: format!("VIN loop (hard max), svin-core Q16.16 on {name}"),
+        source: Some(Source::core(bytes, Arith::Q16, name)?),
+    })
+}
+
+/// `hard_vi_q16`: the stand-in when no terrain VIN is shipped, the terrain SVIN's reward net
+/// with the hard (VIN) update, svin-core Q16.16.
+pub fn hard_vi_q16(svin_bytes: &[u8], name: &str) -> Result<MethodSpec> {
+    let hard = backend::with_hard_update(svin_bytes, name)?;
+    Ok(MethodSpec {
+        name: "hard_vi_q16".into(),
+        description: format!("ablation: reward net of {name} with the hard (VIN) update, Q16.16"),
+        source: Some(Source::core(hard, Arith::Q16, name)?),
+    })
+}
+
+/// `straight_line`: the local planner alone, no value map.
+pub fn straight_line() -> MethodSpec {
+    MethodSpec {
+        name: "straight_line".into(),
+        description:
+            "local planner alone, octile straight-line distance to the goal at the horizon".into(),
+        source: None,
+    }
+}
+
+/// Keeps the methods named in `want` (in `methods`' order); a name that is neither available
+/// nor `skipped` is an error.
+pub fn select(
+    mut methods: Vec<MethodSpec>,
+    skipped: &BTreeMap<String, String>,
+    want: &[String],
+) -> Result<Vec<MethodSpec>> {
+    for w in want {
+        if !methods.iter().any(|m| &m.name == w) && !skipped.contains_key(w) {
+            bail!("unknown method {w:?}");
+        }
+    }
+    methods.retain(|m| want.contains(&m.name));
+    Ok(methods)
+}
+
+/// The model parameters of the first method with a value map: the tile and k the summary
+/// reports and the world size is checked against.
+pub fn first_model_info(methods: &[MethodSpec]) -> Option<ModelInfo> {
+    methods
+        .iter()
+        .find_map(|m| m.source.as_ref().map(|s| s.info()))
+}
