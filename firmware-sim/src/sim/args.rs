@@ -103,6 +103,22 @@ fn weights_dir(args: &Args) -> PathBuf {
     }
 }
 
+/// An optional model file: `flag` when given, else `<weights>/default` when it exists;
+/// `Err(default path)` when neither (its method is skipped).
+fn optional_model(flag: &Option<PathBuf>, dir: &Path, default: &str) -> Result<PathBuf, PathBuf> {
+    match flag {
+        Some(path) => Ok(path.clone()),
+        None => {
+            let path = dir.join(default);
+            if path.exists() {
+                Ok(path)
+            } else {
+                Err(path)
+            }
+        }
+    }
+}
+
 /// Builds the methods of the command line: always `svin_q16`, `svin_f32` and
 /// `straight_line`; `svin_float` when a float model is found; `vin_q16` when a terrain VIN is
 /// found, else `hard_vi_q16`. Returns the skipped ones with the reason.
@@ -116,34 +132,29 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
     let bytes = read_model(&model_path, "the shipped terrain SVIN model", "--model")?;
     let mut all = methods::svin_core(&bytes, &mname)?;
     let mut skipped = BTreeMap::new();
-    let float_path = args
-        .float_model
-        .clone()
-        .unwrap_or_else(|| dir.join("terrain-svin.float.json"));
-    if args.float_model.is_some() || float_path.exists() {
-        let m = svin_train::train::load_float_model(&float_path)?;
-        all.push(methods::svin_float(m, &float_path.display().to_string())?);
-    } else {
-        let why = format!(
-            "{}: not found (pass --float-model FILE)",
-            float_path.display()
-        );
-        skipped.insert("svin_float".into(), why);
+    match optional_model(&args.float_model, &dir, "terrain-svin.float.json") {
+        Ok(path) => {
+            let m = svin_train::train::load_float_model(&path)?;
+            all.push(methods::svin_float(m, &path.display().to_string())?);
+        }
+        Err(missing) => {
+            let why = format!("{}: not found (pass --float-model FILE)", missing.display());
+            skipped.insert("svin_float".into(), why);
+        }
     }
-    let vin_path = args
-        .vin_model
-        .clone()
-        .unwrap_or_else(|| dir.join("terrain-vin.svin"));
-    if args.vin_model.is_some() || vin_path.exists() {
-        let b = read_model(&vin_path, "a terrain VIN model", "--vin-model")?;
-        all.push(methods::vin_q16(b, &vin_path.display().to_string())?);
-    } else {
-        let why = format!(
-            "{}: not found (no terrain VIN shipped); hard_vi_q16 stands in",
-            vin_path.display()
-        );
-        skipped.insert("vin_q16".into(), why);
-        all.push(methods::hard_vi_q16(&bytes, &mname)?);
+    match optional_model(&args.vin_model, &dir, "terrain-vin.svin") {
+        Ok(path) => {
+            let b = read_model(&path, "a terrain VIN model", "--vin-model")?;
+            all.push(methods::vin_q16(b, &path.display().to_string())?);
+        }
+        Err(missing) => {
+            let why = format!(
+                "{}: not found (no terrain VIN shipped); hard_vi_q16 stands in",
+                missing.display()
+            );
+            skipped.insert("vin_q16".into(), why);
+            all.push(methods::hard_vi_q16(&bytes, &mname)?);
+        }
     }
     all.push(methods::straight_line());
     if let Some(want) = &args.methods {
