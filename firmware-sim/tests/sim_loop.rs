@@ -283,7 +283,7 @@ fn local_planner_is_optimal_on_small_windows() {
         let goal = (rng.random_range(0..h), rng.random_range(0..w));
         let hv: Vec<f64> = (0..h * w).map(|_| rng.random_range(0.0..6.0)).collect();
         let term = |c: (usize, usize)| Some(hv[c.0 * w + c.1]);
-        let plan = local::plan(&cost, &win, &STEP_WEIGHTS, goal, &term, None);
+        let plan = local::plan_window(&cost, &win, &STEP_WEIGHTS, goal, &term, None);
         let mut best = f64::INFINITY;
         brute(
             &cost,
