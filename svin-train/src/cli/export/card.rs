@@ -3,7 +3,7 @@
 use crate::metrics::EvalResult;
 use crate::model::FloatModel;
 use serde::Serialize;
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 
 /// Training facts for the card, from the checkpoint.
 #[derive(Serialize, Debug, Clone)]
@@ -125,7 +125,7 @@ pub struct Card {
     /// int8 weights in the file.
     pub weights: usize,
     /// Held-out metrics: float model, f32 backend, Q16.16 backend.
-    pub metrics: Option<HashMap<String, CardMetrics>>,
+    pub metrics: Option<BTreeMap<String, CardMetrics>>,
     /// Golden cases.
     pub golden: Vec<CardCase>,
 }

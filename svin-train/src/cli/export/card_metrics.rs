@@ -12,7 +12,7 @@ use crate::vi::argmax9;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use svin_core::{Model, I16F16};
 
 /// The greedy policies of one held-out (map, goal).
@@ -113,10 +113,10 @@ pub fn deployed_metrics(
     model_bytes: &[u8],
     data: &Dataset,
     demos: &[Demo],
-) -> Result<HashMap<String, CardMetrics>> {
+) -> Result<BTreeMap<String, CardMetrics>> {
     let core = Model::parse(model_bytes).map_err(|e| anyhow::anyhow!("exported model: {e}"))?;
     let plans = plan_held_out(m, &core, data, demos)?;
-    let mut out = HashMap::new();
+    let mut out = BTreeMap::new();
     out.insert(
         "float".to_string(),
         CardMetrics::from_eval(&evaluate_float(m, data, demos)?),
