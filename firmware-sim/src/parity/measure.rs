@@ -137,8 +137,15 @@ pub fn measurements(fw: &FirmwareReport, s: &Sizes) -> String {
             q16_ws + q16_stack
         );
     }
+    cost(&mut out, fw);
+    out
+}
+
+/// The cost lines: instructions per plan + rollout, per model and backend, from the
+/// calibrated SysTick ticks (nothing without a calibration line).
+fn cost(out: &mut String, fw: &FirmwareReport) {
     let Some(f) = fw.instructions_per_tick else {
-        return out;
+        return;
     };
     outln!(
         out,
@@ -162,5 +169,4 @@ pub fn measurements(fw: &FirmwareReport, s: &Sizes) -> String {
             }
         }
     }
-    out
 }

@@ -123,8 +123,26 @@ impl<'a> Model<'a> {
     }
 }
 
+/// The semantic checks, in [`ModelError`] order: configuration, then each layer in turn.
 fn validate(file: &ModelFile<'_>) -> Result<(), ModelError> {
     let c = &file.config;
+    validate_config(c)?;
+    if file.layers.is_empty() {
+        return Err(ModelError::NoLayers);
+    }
+    // map_channels.len() <= MAX_MAP_CHANNELS (8), so + 1 fits in u8.
+    let mut expected_in = (c.map_channels.len() + 1) as u8;
+    let last = file.layers.len() - 1;
+    for (i, l) in file.layers.iter().enumerate() {
+        validate_layer_shape(l, i, i == last, expected_in)?;
+        validate_layer_params(l, i as u8)?;
+        expected_in = l.out_channels;
+    }
+    Ok(())
+}
+
+/// Grid, gamma, k, beta and step weights of the configuration.
+fn validate_config(c: &ModelConfig) -> Result<(), ModelError> {
     if c.grid_height == 0 || c.grid_width == 0 {
         return Err(ModelError::EmptyGrid);
     }
@@ -144,88 +162,95 @@ fn validate(file: &ModelFile<'_>) -> Result<(), ModelError> {
             return Err(ModelError::BadStepWeight { action: a, value });
         }
     }
-    if file.layers.is_empty() {
-        return Err(ModelError::NoLayers);
+    Ok(())
+}
+
+/// Layer `i`'s channel counts, its place in the chain (`expected_in` inputs), kernel, the
+/// last layer's single output and the weight count.
+fn validate_layer_shape(
+    l: &LayerSpec<'_>,
+    i: usize,
+    is_last: bool,
+    expected_in: u8,
+) -> Result<(), ModelError> {
+    let layer = i as u8; // i < MAX_LAYERS
+    if l.in_channels == 0
+        || l.out_channels == 0
+        || usize::from(l.in_channels) > MAX_CHANNELS
+        || usize::from(l.out_channels) > MAX_CHANNELS
+    {
+        return Err(ModelError::BadChannelCount {
+            layer,
+            in_channels: l.in_channels,
+            out_channels: l.out_channels,
+        });
     }
-    // map_channels.len() <= MAX_MAP_CHANNELS (8), so + 1 fits in u8.
-    let mut expected_in = (c.map_channels.len() + 1) as u8;
-    let last = file.layers.len() - 1;
-    for (i, l) in file.layers.iter().enumerate() {
-        let layer = i as u8; // i < MAX_LAYERS
-        if l.in_channels == 0
-            || l.out_channels == 0
-            || usize::from(l.in_channels) > MAX_CHANNELS
-            || usize::from(l.out_channels) > MAX_CHANNELS
-        {
-            return Err(ModelError::BadChannelCount {
-                layer,
-                in_channels: l.in_channels,
-                out_channels: l.out_channels,
-            });
-        }
-        if l.in_channels != expected_in {
-            return Err(if i == 0 {
-                ModelError::FirstLayerInputs {
-                    expected: expected_in,
-                    found: l.in_channels,
-                }
-            } else {
-                ModelError::LayerChain {
-                    layer,
-                    expected: expected_in,
-                    found: l.in_channels,
-                }
-            });
-        }
-        if l.kernel == 0 || l.kernel % 2 == 0 || l.kernel > MAX_KERNEL {
-            return Err(ModelError::BadKernel {
-                layer,
-                kernel: l.kernel,
-            });
-        }
-        if i == last && l.out_channels != 1 {
-            return Err(ModelError::LastLayerOutputs {
-                found: l.out_channels,
-            });
-        }
-        let k = usize::from(l.kernel);
-        let expected = usize::from(l.out_channels) * usize::from(l.in_channels) * k * k;
-        if l.weights.len() != expected {
-            return Err(ModelError::WeightCount {
-                layer,
-                expected,
-                found: l.weights.len(),
-            });
-        }
-        let out = usize::from(l.out_channels);
-        if l.scales.len() != out {
-            return Err(ModelError::ScaleCount {
-                layer,
-                expected: out,
-                found: l.scales.len(),
-            });
-        }
-        if l.biases.len() != out {
-            return Err(ModelError::BiasCount {
-                layer,
-                expected: out,
-                found: l.biases.len(),
-            });
-        }
-        for (ch, &s) in (0u8..).zip(l.scales.iter()) {
-            if !s.is_finite() {
-                return Err(ModelError::NonFiniteScale { layer, channel: ch });
+    if l.in_channels != expected_in {
+        return Err(if i == 0 {
+            ModelError::FirstLayerInputs {
+                expected: expected_in,
+                found: l.in_channels,
             }
-            if s <= 0.0 {
-                return Err(ModelError::NonPositiveScale { layer, channel: ch });
+        } else {
+            ModelError::LayerChain {
+                layer,
+                expected: expected_in,
+                found: l.in_channels,
             }
+        });
+    }
+    if l.kernel == 0 || l.kernel % 2 == 0 || l.kernel > MAX_KERNEL {
+        return Err(ModelError::BadKernel {
+            layer,
+            kernel: l.kernel,
+        });
+    }
+    if is_last && l.out_channels != 1 {
+        return Err(ModelError::LastLayerOutputs {
+            found: l.out_channels,
+        });
+    }
+    let k = usize::from(l.kernel);
+    let expected = usize::from(l.out_channels) * usize::from(l.in_channels) * k * k;
+    if l.weights.len() != expected {
+        return Err(ModelError::WeightCount {
+            layer,
+            expected,
+            found: l.weights.len(),
+        });
+    }
+    Ok(())
+}
+
+/// One scale and one bias per output channel; scales finite and > 0, biases finite.
+fn validate_layer_params(l: &LayerSpec<'_>, layer: u8) -> Result<(), ModelError> {
+    let out = usize::from(l.out_channels);
+    if l.scales.len() != out {
+        return Err(ModelError::ScaleCount {
+            layer,
+            expected: out,
+            found: l.scales.len(),
+        });
+    }
+    if l.biases.len() != out {
+        return Err(ModelError::BiasCount {
+            layer,
+            expected: out,
+            found: l.biases.len(),
+        });
+    }
+    for (ch, &s) in (0u8..).zip(l.scales.iter()) {
+        if !s.is_finite() {
+            return Err(ModelError::NonFiniteScale { layer, channel: ch });
         }
-        for (ch, &b) in (0u8..).zip(l.biases.iter()) {
-            if !b.is_finite() {
-                return Err(ModelError::NonFiniteBias { layer, channel: ch });
-            }
+        if s <= 0.0 {
+            return Err(ModelError::NonPositiveScale { layer, channel: ch });
         }
-        expected_in = l.out_channels;
+    }
+    for (ch, &b) in (0u8..).zip(l.biases.iter()) {
+        if !b.is_finite() {
+            return Err(ModelError::NonFiniteBias { layer, channel: ch });
+        }
     }
     Ok(())
 }
