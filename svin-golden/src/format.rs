@@ -233,7 +233,7 @@ impl GoldenCase<'_> {
             && self.reward.len() == cells * 4
             && self.value.len() == cells * 4
             && self.policy.len() == cells
-            && self.path.len().is_multiple_of(4)
+            && self.path.len() % 4 == 0
             && usize::from(self.max_rollout) <= MAX_GOLDEN_PATH
             && self.path_len() <= usize::from(self.max_rollout);
         if !ok {
