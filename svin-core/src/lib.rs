@@ -152,6 +152,7 @@
 
 pub mod arith;
 pub mod golden;
+mod kernels;
 pub mod model;
 mod plan;
 pub mod scalar;

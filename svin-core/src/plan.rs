@@ -1,7 +1,9 @@
 //! The caller-owned workspace and the planner: streaming reward-net inference, value
 //! iteration, Q values, policy and rollout. Every algorithm is written once over [`Scalar`].
 
-use crate::model::{Capacity, LayerSpec, Model, ModelError, UpdateRule};
+use crate::kernels::vi_fast;
+use crate::kernels::vi_reference::{q_of, ViParams};
+use crate::model::{Capacity, LayerSpec, Model, ModelError};
 use crate::scalar::Scalar;
 use crate::ACTIONS;
 
@@ -267,70 +269,6 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Default
     }
 }
 
-/// Per-cell work of one value-iteration update: returns V_{n+1}(s).
-#[inline]
-fn backup<S: Scalar>(q: &[S; 9], valid: &[bool; 9], rule: UpdateRule, beta: S, sat: &mut u32) -> S {
-    // m = max over valid actions, a increasing (stay is always valid).
-    let mut m = q[0];
-    for (&qa, &ok) in q.iter().zip(valid.iter()).skip(1) {
-        if ok && qa > m {
-            m = qa;
-        }
-    }
-    match rule {
-        UpdateRule::Hard => m,
-        UpdateRule::Soft => {
-            let mut se = S::ZERO;
-            let mut sq = S::ZERO;
-            for (&qa, &ok) in q.iter().zip(valid.iter()) {
-                if ok {
-                    let d = qa.sub(m, sat);
-                    let e = beta.mul(d, sat).exp(sat);
-                    se = se.add(e, sat);
-                    sq = sq.add(e.mul(d, sat), sat);
-                }
-            }
-            m.add(sq.div(se, sat), sat)
-        }
-    }
-}
-
-/// Q_n(s, .) from reward `r_s = R(s)` and value map `v`:
-/// `q_a = (l_a * R(s)) + (gamma * V(s + d_a))` for actions inside the `h x w` grid.
-#[inline]
-#[allow(clippy::too_many_arguments)]
-fn q_of<S: Scalar, const W: usize>(
-    v: &[[S; W]],
-    h: usize,
-    w: usize,
-    row: usize,
-    col: usize,
-    r_s: S,
-    gamma: S,
-    step: &[S; 9],
-    sat: &mut u32,
-) -> ([S; 9], [bool; 9]) {
-    let mut q = [S::ZERO; 9];
-    let mut valid = [false; 9];
-    for (a, &(dr, dc)) in ACTIONS.iter().enumerate() {
-        let nr = row.wrapping_add_signed(isize::from(dr));
-        let nc = col.wrapping_add_signed(isize::from(dc));
-        if nr >= h || nc >= w {
-            continue;
-        }
-        if let (Some(vn), Some(&la), Some(qa), Some(ok)) = (
-            v.get(nr).and_then(|r| r.get(nc)),
-            step.get(a),
-            q.get_mut(a),
-            valid.get_mut(a),
-        ) {
-            *qa = la.mul(r_s, sat).add(gamma.mul(*vn, sat), sat);
-            *ok = true;
-        }
-    }
-    (q, valid)
-}
-
 impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S, H, W, LINES> {
     /// Grid and line capacity of this workspace type.
     pub const CAPACITY: Capacity = Capacity {
@@ -428,86 +366,33 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             }
         }
 
-        // Value iteration, Jacobi: V_0 = 0 in buffer 0; update n reads buffer cur, writes the
-        // other. Loop bound: k <= MAX_ITERATIONS.
-        for row in self.value[0].iter_mut().take(h) {
-            for v in row.iter_mut().take(w) {
-                *v = S::ZERO;
-            }
-        }
-        let mut cur = 0usize;
-        let mut done = 0u16;
-        let mut early = false;
-        let [v0, v1] = &mut self.value;
-        for _ in 0..cfg.iterations {
-            let (src, dst) = if cur == 0 {
-                (&*v0, &mut *v1)
-            } else {
-                (&*v1, &mut *v0)
-            };
-            let mut max_diff = S::ZERO;
-            for (row, (dst_row, r_row)) in
-                dst.iter_mut().zip(self.reward.iter()).take(h).enumerate()
-            {
-                for (col, (d, &r_s)) in dst_row.iter_mut().zip(r_row.iter()).take(w).enumerate() {
-                    let (q, valid) = q_of(&src[..], h, w, row, col, r_s, gamma, &step, &mut sat);
-                    let v = backup(&q, &valid, cfg.update, beta, &mut sat);
-                    if !v.is_finite() {
-                        return Err(PlanError::NonFinite {
-                            stage: Stage::ValueIteration,
-                        });
-                    }
-                    if tol.is_some() {
-                        let old = src
-                            .get(row)
-                            .and_then(|r| r.get(col))
-                            .copied()
-                            .unwrap_or(S::ZERO);
-                        let diff = v.abs_diff(old, &mut sat);
-                        if diff > max_diff {
-                            max_diff = diff;
-                        }
-                    }
-                    *d = v;
-                }
-            }
-            cur = 1 - cur;
-            done += 1;
-            if let Some(t) = tol {
-                if max_diff <= t {
-                    early = done < cfg.iterations;
-                    break;
-                }
-            }
-        }
-
-        // Greedy policy from Q_k.
-        let vk: &[[S; W]; H] = if cur == 0 { v0 } else { v1 };
-        for (row, (p_row, r_row)) in self
-            .policy
-            .iter_mut()
-            .zip(self.reward.iter())
-            .take(h)
-            .enumerate()
-        {
-            for (col, (p, &r_s)) in p_row.iter_mut().zip(r_row.iter()).take(w).enumerate() {
-                let (q, valid) = q_of(&vk[..], h, w, row, col, r_s, gamma, &step, &mut sat);
-                if q.iter()
-                    .zip(valid.iter())
-                    .any(|(x, &ok)| ok && !x.is_finite())
-                {
-                    return Err(PlanError::NonFinite {
-                        stage: Stage::Policy,
-                    });
-                }
-                *p = QValues {
-                    q,
-                    valid,
-                    saturations: 0,
-                }
-                .greedy();
-            }
-        }
+        let params = ViParams {
+            height: h,
+            width: w,
+            gamma,
+            beta,
+            step,
+            rule: cfg.update,
+            iterations: cfg.iterations,
+            tol,
+        };
+        let vi = vi_fast::value_iteration(
+            &params,
+            &self.reward,
+            &mut self.value,
+            &mut self.lines,
+            &mut sat,
+        )?;
+        let (cur, done, early) = (vi.cur, vi.done, vi.early);
+        let vk = self.value.get(cur).ok_or(PlanError::Internal)?;
+        vi_fast::policy_map(
+            &params,
+            &self.reward,
+            vk,
+            &mut self.policy,
+            &mut self.lines,
+            &mut sat,
+        )?;
 
         self.state = State {
             planned: true,

@@ -22,7 +22,9 @@ pub(crate) fn count(count: &mut u32, hit: bool) {
 }
 
 /// Number type of a planner backend (sealed: `f32`, and `I16F16` with feature `fixed`).
-pub trait Scalar: Copy + PartialOrd + core::fmt::Debug + sealed::Sealed {
+pub trait Scalar:
+    Copy + PartialOrd + core::fmt::Debug + sealed::Sealed + crate::kernels::vi_ops::ViOps
+{
     /// Additive identity.
     const ZERO: Self;
     /// Multiplicative identity.

@@ -1,0 +1,228 @@
+//! The literal value-iteration kernels: the readable specification of the crate docs'
+//! "Value iteration" and "Outputs" sections, one backup per cell with every product
+//! recomputed. The fast kernels ([`super::vi_fast`]) must agree with these bit for bit
+//! (property test in `vi_tests`); plans fall back to them where the fast path's
+//! preconditions do not hold.
+
+use crate::model::UpdateRule;
+use crate::scalar::Scalar;
+use crate::{PlanError, QValues, Stage, ACTIONS};
+
+/// Parameters of one value iteration, converted to the backend once per plan.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ViParams<S> {
+    /// Runtime grid rows (1..=capacity).
+    pub height: usize,
+    /// Runtime grid columns (1..=capacity).
+    pub width: usize,
+    /// Discount.
+    pub gamma: S,
+    /// Softmax inverse temperature (soft rule).
+    pub beta: S,
+    /// l_a per action.
+    pub step: [S; 9],
+    /// Soft or hard backup.
+    pub rule: UpdateRule,
+    /// k, the most updates to run.
+    pub iterations: u16,
+    /// Early-stop tolerance, converted.
+    pub tol: Option<S>,
+}
+
+/// What a value iteration did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct ViOutcome {
+    /// Which of the two value buffers holds V_k.
+    pub cur: usize,
+    /// Updates performed.
+    pub done: u16,
+    /// True when early stop ended the loop before k updates.
+    pub early: bool,
+}
+
+/// Per-cell work of one value-iteration update: returns V_{n+1}(s).
+#[inline]
+pub(crate) fn backup<S: Scalar>(
+    q: &[S; 9],
+    valid: &[bool; 9],
+    rule: UpdateRule,
+    beta: S,
+    sat: &mut u32,
+) -> S {
+    // m = max over valid actions, a increasing (stay is always valid).
+    let mut m = q[0];
+    for (&qa, &ok) in q.iter().zip(valid.iter()).skip(1) {
+        if ok && qa > m {
+            m = qa;
+        }
+    }
+    match rule {
+        UpdateRule::Hard => m,
+        UpdateRule::Soft => {
+            let mut se = S::ZERO;
+            let mut sq = S::ZERO;
+            for (&qa, &ok) in q.iter().zip(valid.iter()) {
+                if ok {
+                    let d = qa.sub(m, sat);
+                    let e = beta.mul(d, sat).exp(sat);
+                    se = se.add(e, sat);
+                    sq = sq.add(e.mul(d, sat), sat);
+                }
+            }
+            m.add(sq.div(se, sat), sat)
+        }
+    }
+}
+
+/// Q_n(s, .) from reward `r_s = R(s)` and value map `v`:
+/// `q_a = (l_a * R(s)) + (gamma * V(s + d_a))` for actions inside the `h x w` grid.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn q_of<S: Scalar, const W: usize>(
+    v: &[[S; W]],
+    h: usize,
+    w: usize,
+    row: usize,
+    col: usize,
+    r_s: S,
+    gamma: S,
+    step: &[S; 9],
+    sat: &mut u32,
+) -> ([S; 9], [bool; 9]) {
+    let mut q = [S::ZERO; 9];
+    let mut valid = [false; 9];
+    for (a, &(dr, dc)) in ACTIONS.iter().enumerate() {
+        let nr = row.wrapping_add_signed(isize::from(dr));
+        let nc = col.wrapping_add_signed(isize::from(dc));
+        if nr >= h || nc >= w {
+            continue;
+        }
+        if let (Some(vn), Some(&la), Some(qa), Some(ok)) = (
+            v.get(nr).and_then(|r| r.get(nc)),
+            step.get(a),
+            q.get_mut(a),
+            valid.get_mut(a),
+        ) {
+            *qa = la.mul(r_s, sat).add(gamma.mul(*vn, sat), sat);
+            *ok = true;
+        }
+    }
+    (q, valid)
+}
+
+/// One Jacobi update V_{n+1} = backup(Q_n) over the grid; returns `max |V_{n+1} - V_n|`
+/// when early stop is on (zero otherwise).
+pub(crate) fn sweep<S: Scalar, const W: usize>(
+    p: &ViParams<S>,
+    reward: &[[S; W]],
+    src: &[[S; W]],
+    dst: &mut [[S; W]],
+    sat: &mut u32,
+) -> Result<S, PlanError> {
+    let (h, w) = (p.height, p.width);
+    let mut max_diff = S::ZERO;
+    for (row, (dst_row, r_row)) in dst.iter_mut().zip(reward.iter()).take(h).enumerate() {
+        for (col, (d, &r_s)) in dst_row.iter_mut().zip(r_row.iter()).take(w).enumerate() {
+            let (q, valid) = q_of(src, h, w, row, col, r_s, p.gamma, &p.step, sat);
+            let v = backup(&q, &valid, p.rule, p.beta, sat);
+            if !v.is_finite() {
+                return Err(PlanError::NonFinite {
+                    stage: Stage::ValueIteration,
+                });
+            }
+            if p.tol.is_some() {
+                let old = src
+                    .get(row)
+                    .and_then(|r| r.get(col))
+                    .copied()
+                    .unwrap_or(S::ZERO);
+                let diff = v.abs_diff(old, sat);
+                if diff > max_diff {
+                    max_diff = diff;
+                }
+            }
+            *d = v;
+        }
+    }
+    Ok(max_diff)
+}
+
+/// Value iteration, Jacobi: V_0 = 0 in buffer 0; update n reads buffer `cur`, writes the
+/// other, until k updates or early stop. `sweep_fn` is one update (the reference
+/// [`sweep`] or a fast kernel with the same results). Loop bound: k <= MAX_ITERATIONS.
+pub(crate) fn iterate<S: Scalar, const H: usize, const W: usize>(
+    p: &ViParams<S>,
+    value: &mut [[[S; W]; H]; 2],
+    sat: &mut u32,
+    mut sweep_fn: impl FnMut(&[[S; W]], &mut [[S; W]], &mut u32) -> Result<S, PlanError>,
+) -> Result<ViOutcome, PlanError> {
+    let [v0, v1] = value;
+    for row in v0.iter_mut().take(p.height) {
+        for v in row.iter_mut().take(p.width) {
+            *v = S::ZERO;
+        }
+    }
+    let mut cur = 0usize;
+    let mut done = 0u16;
+    let mut early = false;
+    for _ in 0..p.iterations {
+        let (src, dst) = if cur == 0 {
+            (&*v0, &mut *v1)
+        } else {
+            (&*v1, &mut *v0)
+        };
+        let max_diff = sweep_fn(&src[..], &mut dst[..], sat)?;
+        cur = 1 - cur;
+        done += 1;
+        if let Some(t) = p.tol {
+            if max_diff <= t {
+                early = done < p.iterations;
+                break;
+            }
+        }
+    }
+    Ok(ViOutcome { cur, done, early })
+}
+
+/// The reference value iteration: [`iterate`] with the literal [`sweep`].
+pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
+    p: &ViParams<S>,
+    reward: &[[S; W]; H],
+    value: &mut [[[S; W]; H]; 2],
+    sat: &mut u32,
+) -> Result<ViOutcome, PlanError> {
+    iterate(p, value, sat, |src, dst, sat| {
+        sweep(p, reward, src, dst, sat)
+    })
+}
+
+/// The reference greedy policy map from Q_k (V_k in `vk`).
+pub(crate) fn policy_map<S: Scalar, const H: usize, const W: usize>(
+    p: &ViParams<S>,
+    reward: &[[S; W]; H],
+    vk: &[[S; W]; H],
+    policy: &mut [[u8; W]; H],
+    sat: &mut u32,
+) -> Result<(), PlanError> {
+    let (h, w) = (p.height, p.width);
+    for (row, (p_row, r_row)) in policy.iter_mut().zip(reward.iter()).take(h).enumerate() {
+        for (col, (a, &r_s)) in p_row.iter_mut().zip(r_row.iter()).take(w).enumerate() {
+            let (q, valid) = q_of(&vk[..], h, w, row, col, r_s, p.gamma, &p.step, sat);
+            if q.iter()
+                .zip(valid.iter())
+                .any(|(x, &ok)| ok && !x.is_finite())
+            {
+                return Err(PlanError::NonFinite {
+                    stage: Stage::Policy,
+                });
+            }
+            *a = QValues {
+                q,
+                valid,
+                saturations: 0,
+            }
+            .greedy();
+        }
+    }
+    Ok(())
+}

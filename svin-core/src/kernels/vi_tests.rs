@@ -1,0 +1,192 @@
+//! Property test: the fast value iteration and policy map agree bit for bit with the
+//! reference on random reward maps, grids from 1x1 to 64x64, goals anywhere (borders
+//! included), both rules, both backends, early stop on and off, and Q16.16 inputs that
+//! saturate (the saturation count must agree too).
+
+extern crate std;
+
+use super::vi_fast;
+use super::vi_reference::{self as reference, ViOutcome, ViParams};
+use crate::model::UpdateRule;
+use crate::scalar::Scalar;
+use crate::{PlanError, I16F16};
+use proptest::prelude::*;
+use std::boxed::Box;
+use std::vec;
+use std::vec::Vec;
+
+const N: usize = 64;
+
+type Grid<S> = [[S; N]; N];
+
+/// Exact bits of a backend value.
+trait Bits: Scalar {
+    fn bits(self) -> u32;
+}
+impl Bits for f32 {
+    fn bits(self) -> u32 {
+        self.to_bits()
+    }
+}
+impl Bits for I16F16 {
+    fn bits(self) -> u32 {
+        self.to_bits() as u32
+    }
+}
+
+/// Everything a plan's VI stage produces: outcome, V_k bits, policy, saturations.
+type Run = Result<(ViOutcome, Vec<u32>, Vec<u8>, u32), PlanError>;
+
+fn run<S: Bits>(p: &ViParams<S>, reward: &Grid<S>, lines: usize, fast: bool, sat0: u32) -> Run {
+    let mut value: Box<[Grid<S>; 2]> = Box::new([[[S::ZERO; N]; N]; 2]);
+    let mut policy: Box<[[u8; N]; N]> = Box::new([[0; N]; N]);
+    let mut scratch = vec![[S::ONE; N]; lines];
+    let mut sat = sat0;
+    let vi = if fast {
+        vi_fast::value_iteration(p, reward, &mut value, &mut scratch, &mut sat)?
+    } else {
+        reference::value_iteration(p, reward, &mut value, &mut sat)?
+    };
+    let vk = value.get(vi.cur).ok_or(PlanError::Internal)?;
+    if fast {
+        vi_fast::policy_map(p, reward, vk, &mut policy, &mut scratch, &mut sat)?;
+    } else {
+        reference::policy_map(p, reward, vk, &mut policy, &mut sat)?;
+    }
+    let (h, w) = (p.height, p.width);
+    let bits = vk
+        .iter()
+        .take(h)
+        .flat_map(|r| r.iter().take(w).map(|x| x.bits()));
+    let pol = policy
+        .iter()
+        .take(h)
+        .flat_map(|r| r.iter().take(w).copied());
+    Ok((vi, bits.collect(), pol.collect(), sat))
+}
+
+/// One random case, as f32 inputs (converted per backend like a plan converts them).
+#[derive(Debug, Clone)]
+struct Case {
+    h: usize,
+    w: usize,
+    reward: Vec<f32>,
+    goal: (usize, usize),
+    goal_reward: f32,
+    gamma: f32,
+    beta: f32,
+    step: [f32; 9],
+    soft: bool,
+    k: u16,
+    tol: Option<f32>,
+    lines: usize,
+}
+
+fn side() -> impl Strategy<Value = usize> {
+    prop_oneof![1usize..=4, 1usize..=12, 1usize..=64]
+}
+
+fn step_weights() -> impl Strategy<Value = [f32; 9]> {
+    let s2 = core::f32::consts::SQRT_2;
+    prop_oneof![
+        Just([1.0, 1.0, s2, 1.0, s2, 1.0, s2, 1.0, s2]),
+        Just([1.0; 9]),
+        Just([-0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        (0.0f32..3.0, 0.0f32..3.0, 0.0f32..3.0).prop_map(|(a, b, c)| [a, b, c, b, c, b, c, b, c]),
+        prop::array::uniform9(0.0f32..3.0),
+    ]
+}
+
+fn reward_value(scale: f32) -> impl Strategy<Value = f32> {
+    prop_oneof![
+        4 => -1.0f32..1.0,
+        1 => Just(0.0f32),
+        1 => Just(-0.0f32),
+    ]
+    .prop_map(move |x| x * scale)
+}
+
+fn case() -> impl Strategy<Value = Case> {
+    let scale = prop_oneof![Just(1.0f32), Just(8.0), Just(3000.0), Just(40000.0)];
+    (side(), side(), scale).prop_flat_map(|(h, w, scale)| {
+        let rest = (
+            prop_oneof![Just(1.0f32), Just(0.98), 0.01f32..=1.0],
+            prop_oneof![Just(1.0f32), Just(0.5), Just(4.0), 0.05f32..20.0],
+            step_weights(),
+            any::<bool>(),
+            1u16..=10,
+            prop_oneof![Just(None), Just(Some(0.0f32)), (0.0f32..2.0).prop_map(Some)],
+            prop_oneof![Just(0usize), Just(3), Just(5)],
+        );
+        let goal = prop_oneof![
+            (0..h, 0..w),
+            (Just(0), 0..w),
+            (Just(h - 1), 0..w),
+            (0..h, Just(0)),
+            (0..h, Just(w - 1))
+        ];
+        (
+            prop::collection::vec(reward_value(scale), h * w),
+            goal,
+            prop_oneof![Just(1.0f32), 0.0f32..10.0, Just(1.0e30)],
+            rest,
+        )
+            .prop_map(move |(reward, goal, goal_reward, r)| Case {
+                h,
+                w,
+                reward,
+                goal,
+                goal_reward,
+                gamma: r.0,
+                beta: r.1,
+                step: r.2,
+                soft: r.3,
+                k: r.4,
+                tol: r.5,
+                lines: r.6,
+            })
+    })
+}
+
+fn check<S: Bits>(c: &Case) -> Result<(), TestCaseError> {
+    let mut sat = 0u32;
+    let mut reward: Box<Grid<S>> = Box::new([[S::ZERO; N]; N]);
+    for (i, &x) in c.reward.iter().enumerate() {
+        reward[i / c.w][i % c.w] = S::from_f32(x, &mut sat);
+    }
+    reward[c.goal.0][c.goal.1] = S::from_f32(c.goal_reward, &mut sat);
+    if !reward.iter().flatten().all(|x| x.is_finite()) {
+        return Ok(()); // the plan refuses such a reward map before value iteration
+    }
+    let mut step = [S::ZERO; 9];
+    for (s, &l) in step.iter_mut().zip(&c.step) {
+        *s = S::from_f32(l, &mut sat);
+    }
+    let p = ViParams {
+        height: c.h,
+        width: c.w,
+        gamma: S::from_f32(c.gamma, &mut sat),
+        beta: S::from_f32(c.beta, &mut sat),
+        step,
+        rule: if c.soft {
+            UpdateRule::Soft
+        } else {
+            UpdateRule::Hard
+        },
+        iterations: c.k,
+        tol: c.tol.map(|t| S::from_f32(t, &mut sat)),
+    };
+    let want = run(&p, &reward, c.lines, false, sat);
+    let got = run(&p, &reward, c.lines, true, sat);
+    prop_assert_eq!(got, want, "{} {:?}", S::NAME, c);
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+    #[test]
+    fn fast_vi_matches_reference_bit_for_bit(c in case()) {
+        check::<f32>(&c)?;
+        check::<I16F16>(&c)?;
+    }
+}
