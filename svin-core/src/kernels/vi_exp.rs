@@ -57,7 +57,21 @@ static EXP_HI: [u32; HI_LEN] = to_q31(powers_q64::<HI_LEN>(exp_neg_q64(1 << 58))
 /// round(e^(-b/65536) * 2^31), b = 0..1024 (4 KiB, flash).
 static EXP_LO: [u32; LO_LEN] = to_q31(powers_q64::<LO_LEN>(exp_neg_q64(1 << 48)));
 
-/// `exp_q16(x).0` for `x <= 0` (never saturates there); not meaningful for `x > 0`.
+/// The rare near-tie case of [`exp_q16_nonpos`], kept out of the hot loop.
+#[cold]
+#[inline(never)]
+fn exp_slow(x: i32) -> i32 {
+    exp_q16(x).0
+}
+
+/// The rare wide case of [`div_q16_nonpos`], kept out of the hot loop.
+#[cold]
+#[inline(never)]
+fn div_slow(a: i32, b: i32) -> i32 {
+    div_q16(a, b).0
+}
+
+/// `exp_q16(x).0` for `x <= 0` (never saturates there); 0 for `x > 0` (not its domain).
 ///
 /// `e^(x/65536) = EXP_HI[u >> 10] * EXP_LO[u & 1023]` with `u = -x`: the exact Q62 product of
 /// the two Q31 entries differs from the true value by at most 2^31 + 1 (each entry is within
@@ -67,18 +81,20 @@ static EXP_LO: [u32; LO_LEN] = to_q31(powers_q64::<LO_LEN>(exp_neg_q64(1 << 48))
 /// table) the result is 0, as in `exp_q16`.
 #[inline(always)]
 pub(crate) fn exp_q16_nonpos(x: i32) -> i32 {
-    let u = x.unsigned_abs();
+    let u = (x as u32).wrapping_neg(); // -x for x <= 0
     let (Some(&hi), Some(&lo)) = (
         EXP_HI.get((u >> 10) as usize),
         EXP_LO.get((u & 1023) as usize),
     ) else {
         return 0;
     };
-    let top = ((u64::from(hi) * u64::from(lo)) >> 32) as u32;
-    if (top & 0x3fff).wrapping_sub(0x1fff) <= 1 {
-        return exp_q16(x).0;
+    // Q30 top word; rounding adds 2^13, the extra 1 makes both tie neighbours 0x1fff and
+    // 0x2000 land on bits 13..1 == 0 (and leaves the result of every other case unchanged).
+    let t = (((u64::from(hi) * u64::from(lo)) >> 32) as u32) + 0x2001;
+    if (t >> 1) & 0x1fff == 0 {
+        return exp_slow(x);
     }
-    ((top + 0x2000) >> 14) as i32
+    (t >> 14) as i32
 }
 
 /// `div_q16(a, b).0` for `a <= 0` and `b >= 1`, with 32-bit divisions when
@@ -92,7 +108,7 @@ pub(crate) fn exp_q16_nonpos(x: i32) -> i32 {
 pub(crate) fn div_q16_nonpos(a: i32, b: i32) -> i32 {
     let u = a.unsigned_abs();
     if a > 0 || u >= 1 << 21 || !(1..=9 << 16).contains(&b) {
-        return div_q16(a, b).0;
+        return div_slow(a, b);
     }
     let b = b as u32;
     let d = b << 1;
@@ -118,7 +134,7 @@ mod tests {
             let top = ((u64::from(EXP_HI.get((u >> 10) as usize).copied().unwrap_or(0))
                 * u64::from(EXP_LO[(u & 1023) as usize]))
                 >> 32) as u32;
-            slow += usize::from((top & 0x3fff).wrapping_sub(0x1fff) <= 1);
+            slow += usize::from(((top + 0x2001) >> 1) & 0x1fff == 0);
         }
         assert_eq!(exp_q16_nonpos(i32::MIN), 0);
         // The tie escape is rare (it costs a full exp_q16).

@@ -50,14 +50,10 @@ impl<S: Scalar> Prepared<S> {
     }
 }
 
-/// `l * r`, skipping the product when `l` is 1 (exactly `r` in both backends).
+/// `l * r` as the backend computes it best (the same bits as `l.mul(r)`).
 #[inline(always)]
 fn scaled<S: Scalar>(l: S, r: S) -> S {
-    if l.same_bits(S::ONE) {
-        r
-    } else {
-        l.mul_u(r)
-    }
+    S::step_times(l, r)
 }
 
 /// First maximum in slice order, replacing only on strictly greater (the reference's scan).
@@ -72,6 +68,18 @@ fn first_max<S: Scalar>(q: &[S]) -> S {
     m
 }
 
+/// One term of the soft sums: `(se + e, sq + e * d)` with `d = q - m`, `e = exp(beta * d)`.
+#[inline(always)]
+fn soft_term<S: Scalar>((se, sq): (S, S), q: S, m: S, beta: Option<S>) -> (S, S) {
+    let d = q.sub_u(m);
+    let x = match beta {
+        None => d,
+        Some(b) => b.mul_u(d),
+    };
+    let e = x.exp_nonpos();
+    (se.add_u(e), sq.add_u(e.mul_u(d)))
+}
+
 /// The reference backup over the valid Q values `q` (in action order), unchecked ops.
 #[inline(always)]
 fn backup<S: Scalar>(q: &[S], rule: UpdateRule, beta: Option<S>) -> S {
@@ -79,21 +87,29 @@ fn backup<S: Scalar>(q: &[S], rule: UpdateRule, beta: Option<S>) -> S {
     match rule {
         UpdateRule::Hard => m,
         UpdateRule::Soft => {
-            let mut se = S::ZERO;
-            let mut sq = S::ZERO;
-            for &qa in q {
-                let d = qa.sub_u(m);
-                let x = match beta {
-                    None => d,
-                    Some(b) => b.mul_u(d),
-                };
-                let e = x.exp_nonpos();
-                se = se.add_u(e);
-                sq = sq.add_u(e.mul_u(d));
-            }
+            let (se, sq) = q
+                .iter()
+                .fold((S::ZERO, S::ZERO), |acc, &qa| soft_term(acc, qa, m, beta));
             m.add_u(sq.div_nonpos(se))
         }
     }
+}
+
+/// [`backup`] (soft) of an interior cell, its nine terms unrolled so Q stays in registers.
+#[inline(always)]
+fn soft9<S: Scalar>(q: [S; 9], beta: Option<S>) -> S {
+    let m = first_max(&q);
+    let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = q;
+    let mut acc = soft_term((S::ZERO, S::ZERO), q0, m, beta);
+    acc = soft_term(acc, q1, m, beta);
+    acc = soft_term(acc, q2, m, beta);
+    acc = soft_term(acc, q3, m, beta);
+    acc = soft_term(acc, q4, m, beta);
+    acc = soft_term(acc, q5, m, beta);
+    acc = soft_term(acc, q6, m, beta);
+    acc = soft_term(acc, q7, m, beta);
+    acc = soft_term(acc, q8, m, beta);
+    m.add_u(acc.1.div_nonpos(acc.0))
 }
 
 /// W rows above, at and below the current row (`None` outside the grid).
@@ -171,6 +187,7 @@ fn row_update<S: Scalar>(
 ) -> (S, S) {
     let w = cx.p.width;
     let [up, mid, dn] = rows.map(|x| x.and_then(|x| x.get(..w)));
+    let mut fin = S::ZERO;
     if let (Some([l0, ls, ld]), Some(up), Some(mid), Some(dn), true) =
         (cx.groups, up, mid, dn, w >= 3)
     {
@@ -182,26 +199,26 @@ fn row_update<S: Scalar>(
             ls,
             ld,
         };
-        match cx.p.rule {
+        fin = match cx.p.rule {
             UpdateRule::Soft => g.soft(cx, rew, out),
             UpdateRule::Hard => g.hard(cx, rows, rew, out),
-        }
+        };
         for c in [0, w - 1] {
             if let (Some(o), Some(&r)) = (out.get_mut(c), rew.get(c)) {
                 *o = cell_generic(cx.p, rows, c, r, cx.beta);
+                fin = S::finite_acc(fin, *o);
             }
         }
     } else {
         for (c, (o, &r)) in out.iter_mut().zip(rew.iter()).take(w).enumerate() {
             *o = cell_generic(cx.p, rows, c, r, cx.beta);
+            fin = S::finite_acc(fin, *o);
         }
     }
     let mut max_diff = S::ZERO;
-    let mut fin = S::ZERO;
-    let mut sat = 0u32;
-    for (&v, &o) in out.iter().zip(old.iter()).take(w) {
-        fin = S::finite_acc(fin, v);
-        if track {
+    if track {
+        let mut sat = 0u32; // never counts: the sweep's bound covers |V_{n+1} - V_n|
+        for (&v, &o) in out.iter().zip(old.iter()).take(w) {
             let d = v.abs_diff(o, &mut sat);
             if d > max_diff {
                 max_diff = d;
@@ -223,8 +240,10 @@ struct Interior<'a, S> {
 }
 
 impl<S: Scalar> Interior<'_, S> {
-    /// Soft backup of columns 1..w-1, all nine actions valid, in action order.
-    fn soft(&self, cx: &RowCtx<'_, S>, rew: &[S], out: &mut [S]) {
+    /// Soft backup of columns 1..w-1, all nine actions valid, in action order; returns the
+    /// finiteness accumulator.
+    fn soft(&self, cx: &RowCtx<'_, S>, rew: &[S], out: &mut [S]) -> S {
+        let mut fin = S::ZERO;
         let (up, mid, dn) = (self.up, self.mid, self.dn);
         let cells = up.windows(3).zip(mid.windows(3)).zip(dn.windows(3));
         for (((u, m), d), (o, &r)) in cells.zip(out.iter_mut().skip(1).zip(rew.iter().skip(1))) {
@@ -243,18 +262,22 @@ impl<S: Scalar> Interior<'_, S> {
                 ls.add_u(m0),
                 ld.add_u(u0),
             ];
-            *o = backup(&q, UpdateRule::Soft, cx.beta);
+            *o = soft9(q, cx.beta);
+            fin = S::finite_acc(fin, *o);
         }
+        fin
     }
 
-    /// Hard backup of columns 1..w-1 with the factored max and a sliding column max.
-    fn hard(&self, cx: &RowCtx<'_, S>, rows: &Rows<'_, S>, rew: &[S], out: &mut [S]) {
+    /// Hard backup of columns 1..w-1 with the factored max and a sliding column max; returns
+    /// the finiteness accumulator.
+    fn hard(&self, cx: &RowCtx<'_, S>, rows: &Rows<'_, S>, rew: &[S], out: &mut [S]) -> S {
+        let mut fin = S::ZERO;
         let (up, mid, dn) = (self.up, self.mid, self.dn);
         let vmax = |a: S, b: S| if b > a { b } else { a };
         let merged = self.l0.same_bits(self.ls);
         let (mut vprev, mut vcur) = match (up, dn) {
             ([u0, u1, ..], [d0, d1, ..]) => (vmax(*u0, *d0), vmax(*u1, *d1)),
-            _ => return,
+            _ => return fin,
         };
         let rest = up.iter().skip(2).zip(dn.iter().skip(2));
         let cols = rest
@@ -279,9 +302,11 @@ impl<S: Scalar> Interior<'_, S> {
             } else {
                 best
             };
+            fin = S::finite_acc(fin, *o);
             vprev = vcur;
             vcur = vnext;
         }
+        fin
     }
 }
 

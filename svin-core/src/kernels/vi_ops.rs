@@ -14,6 +14,8 @@ pub trait ViOps: Copy + PartialOrd {
     fn sub_u(self, rhs: Self) -> Self;
     /// `self * rhs`.
     fn mul_u(self, rhs: Self) -> Self;
+    /// `l * r` for a step weight `l`, the cheapest exact way (Q16.16: `r` itself when `l` is 1).
+    fn step_times(l: Self, r: Self) -> Self;
     /// The backend's exp for `self <= 0`.
     fn exp_nonpos(self) -> Self;
     /// `self / se` for `self <= 0` and `se >= 1` (the soft backup's division).
@@ -44,6 +46,10 @@ impl ViOps for f32 {
     #[inline(always)]
     fn mul_u(self, rhs: Self) -> Self {
         self * rhs
+    }
+    #[inline(always)]
+    fn step_times(l: Self, r: Self) -> Self {
+        l * r
     }
     #[inline(always)]
     fn exp_nonpos(self) -> Self {
@@ -96,6 +102,15 @@ mod q16 {
             // mul_q16 without the clamp: (a * b + 2^15) >> 16 on the exact product.
             let p = i64::from(self.to_bits()) * i64::from(rhs.to_bits());
             I16F16::from_bits(((p + (1 << 15)) >> 16) as i32)
+        }
+        #[inline(always)]
+        fn step_times(l: Self, r: Self) -> Self {
+            // mul_q16(1.0, r) == r exactly.
+            if l == I16F16::ONE {
+                r
+            } else {
+                l.mul_u(r)
+            }
         }
         #[inline(always)]
         fn exp_nonpos(self) -> Self {
