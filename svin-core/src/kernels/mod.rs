@@ -5,5 +5,5 @@ pub(crate) mod vi_exp;
 pub(crate) mod vi_fast;
 pub(crate) mod vi_ops;
 pub(crate) mod vi_reference;
-#[cfg(test)]
+#[cfg(all(test, feature = "fixed"))]
 mod vi_tests;

@@ -30,7 +30,7 @@ const fn exp_neg_q64(t: u128) -> u128 {
     let mut term: u128 = 1 << 64;
     let mut n = 1u128;
     while n < 16 {
-        term = (term * t >> 64) / n;
+        term = ((term * t) >> 64) / n;
         if n % 2 == 1 {
             neg += term;
         } else {

@@ -472,17 +472,7 @@ pub(crate) fn policy_map<S: Scalar, const H: usize, const W: usize>(
         let around = rows.around(r);
         for (c, (a, &r_s)) in p_row.iter_mut().zip(r_row.iter()).take(p.width).enumerate() {
             let (q, valid) = q_valid(&around, c, p.width, r_s, &p.step);
-            if q.iter().zip(valid).any(|(x, ok)| ok && !x.is_finite()) {
-                return Err(PlanError::NonFinite {
-                    stage: Stage::Policy,
-                });
-            }
-            *a = crate::QValues {
-                q,
-                valid,
-                saturations: 0,
-            }
-            .greedy();
+            *a = reference::greedy_of(q, valid)?;
         }
     }
     Ok(())

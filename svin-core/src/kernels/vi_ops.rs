@@ -68,6 +68,7 @@ impl ViOps for f32 {
         self.to_bits() == other.to_bits()
     }
     #[inline(always)]
+    #[allow(clippy::eq_op)] // v - v is 0 for finite v and NaN otherwise: the point
     fn finite_acc(acc: Self, v: Self) -> Self {
         acc + (v - v)
     }

@@ -208,21 +208,24 @@ pub(crate) fn policy_map<S: Scalar, const H: usize, const W: usize>(
     for (row, (p_row, r_row)) in policy.iter_mut().zip(reward.iter()).take(h).enumerate() {
         for (col, (a, &r_s)) in p_row.iter_mut().zip(r_row.iter()).take(w).enumerate() {
             let (q, valid) = q_of(&vk[..], h, w, row, col, r_s, p.gamma, &p.step, sat);
-            if q.iter()
-                .zip(valid.iter())
-                .any(|(x, &ok)| ok && !x.is_finite())
-            {
-                return Err(PlanError::NonFinite {
-                    stage: Stage::Policy,
-                });
-            }
-            *a = QValues {
-                q,
-                valid,
-                saturations: 0,
-            }
-            .greedy();
+            *a = greedy_of(q, valid)?;
         }
     }
     Ok(())
+}
+
+/// The greedy action of one cell's Q_k; the f32 backend refuses an inf/NaN valid Q.
+#[inline]
+pub(crate) fn greedy_of<S: Scalar>(q: [S; 9], valid: [bool; 9]) -> Result<u8, PlanError> {
+    if q.iter().zip(valid).any(|(x, ok)| ok && !x.is_finite()) {
+        return Err(PlanError::NonFinite {
+            stage: Stage::Policy,
+        });
+    }
+    Ok(QValues {
+        q,
+        valid,
+        saturations: 0,
+    }
+    .greedy())
 }
