@@ -152,6 +152,7 @@
 
 pub mod arith;
 mod error;
+mod kernels;
 pub mod model;
 mod net;
 mod plan;

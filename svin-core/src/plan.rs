@@ -28,12 +28,25 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         check_plan_inputs(model, map, goal, opts, Self::CAPACITY)?;
         let (h, w) = (map.height, map.width);
         let mut sat = 0u32;
-        let params = Params::convert(model.config(), opts, &mut sat);
+        let params = Params::convert(model.config(), opts, h, w, &mut sat);
         self.infer(model.layers(), map, goal, &mut sat)?;
         self.check_reward(h, w)?;
-        let sweeps = value_iteration(&mut self.value, &self.reward, &params, h, w, &mut sat)?;
+        let sweeps = value_iteration(
+            &params,
+            &self.reward,
+            &mut self.value,
+            &mut self.lines,
+            &mut sat,
+        )?;
         let vk = self.value.get(sweeps.cur).ok_or(PlanError::Internal)?;
-        greedy_policy(&mut self.policy, &self.reward, vk, &params, h, w, &mut sat)?;
+        greedy_policy(
+            &params,
+            &self.reward,
+            vk,
+            &mut self.policy,
+            &mut self.lines,
+            &mut sat,
+        )?;
         self.keep_state(h, w, goal, &params, &sweeps);
         Ok(PlanReport {
             iterations: sweeps.done,
