@@ -9,16 +9,18 @@ cd "$(dirname "$0")/.."
 step() { printf '\n==> %s\n' "$*"; }
 
 step "set-up: Rust targets"
-for target in thumbv7em-none-eabihf powerpc-unknown-linux-gnu; do
+for target in thumbv7em-none-eabihf powerpc-unknown-linux-gnu riscv64gc-unknown-linux-gnu; do
     rustup target list --installed | grep -qx "$target" || rustup target add "$target"
 done
 
-step "set-up: Debian packages (QEMU for Cortex-M4F and PowerPC, PowerPC linker)"
+step "set-up: Debian packages (QEMU for Cortex-M4F, PowerPC and RISC-V, their linkers)"
 # command -> package; apt-get update runs once, only when something is missing.
 missing=()
 command -v qemu-system-arm >/dev/null || missing+=(qemu-system-arm)
 command -v powerpc-linux-gnu-gcc >/dev/null || missing+=(gcc-powerpc-linux-gnu)
+command -v riscv64-linux-gnu-gcc >/dev/null || missing+=(gcc-riscv64-linux-gnu)
 command -v qemu-ppc >/dev/null || missing+=(qemu-user)
+command -v qemu-riscv64 >/dev/null || missing+=(qemu-user)
 if ((${#missing[@]})); then
     echo "installing: ${missing[*]}"
     apt-get update -qq
@@ -26,6 +28,7 @@ if ((${#missing[@]})); then
 fi
 qemu-system-arm --version | head -n 1
 qemu-ppc --version | head -n 1
+qemu-riscv64 --version | head -n 1
 
 step "format"
 cargo fmt --all -- --check
@@ -77,5 +80,11 @@ cargo test --release --target powerpc-unknown-linux-gnu -p svin-core --features 
 
 step "big-endian PowerPC (qemu-ppc): golden parity, x86-64-written fixture and shipped files"
 SVIN_GOLDEN_DIRS="$fixture" cargo test --release --target powerpc-unknown-linux-gnu -p rover-svin --test parity_golden
+
+step "RISC-V 64 (qemu-riscv64): svin-core tests"
+cargo test --release --target riscv64gc-unknown-linux-gnu -p svin-core --features fixed
+
+step "RISC-V 64 (qemu-riscv64): golden parity, x86-64-written fixture and shipped files"
+SVIN_GOLDEN_DIRS="$fixture" cargo test --release --target riscv64gc-unknown-linux-gnu -p rover-svin --test parity_golden
 
 step "all tests passed"

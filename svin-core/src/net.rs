@@ -2,7 +2,8 @@
 //! ring of line buffers, so no layer's whole activation map is ever held.
 
 use crate::error::PlanError;
-use crate::model::{Activation, LayerSpec, MAX_LAYERS};
+use crate::kernels::conv::{conv_channel_row, ConvRows, Epilogue};
+use crate::model::{LayerSpec, MAX_LAYERS};
 use crate::scalar::Scalar;
 use crate::types::{Cell, MapInput};
 use crate::workspace::Workspace;
@@ -199,7 +200,6 @@ fn conv_channel<S: Scalar, const W: usize>(
     sat: &mut u32,
 ) -> Result<(), PlanError> {
     let k = usize::from(layer.kernel);
-    let p = k / 2;
     let cin = usize::from(layer.in_channels);
     let kk = k * k;
     let scale = layer.scales.get(co).copied().ok_or(PlanError::Internal)?;
@@ -210,32 +210,18 @@ fn conv_channel<S: Scalar, const W: usize>(
         .weights
         .get(co * cin * kk..(co + 1) * cin * kk)
         .ok_or(PlanError::Internal)?;
-    for (x, d) in dst.iter_mut().take(w).enumerate() {
-        let mut acc = S::ACC_ZERO;
-        for (ci, wci) in wco.chunks_exact(kk.max(1)).enumerate() {
-            for (ky, wrow) in wci.chunks_exact(k.max(1)).enumerate() {
-                let yy = (o + ky).wrapping_sub(p);
-                if yy >= h {
-                    continue;
-                }
-                let slot = yy.checked_rem(k).ok_or(PlanError::Internal)? * cin + ci;
-                let srow = src.get(slot).ok_or(PlanError::Internal)?;
-                for (kx, &wb) in wrow.iter().enumerate() {
-                    let xx = (x + kx).wrapping_sub(p);
-                    if xx >= w {
-                        continue;
-                    }
-                    if let Some(&v) = srow.get(xx) {
-                        acc = S::mac(acc, wb as i8, v);
-                    }
-                }
-            }
-        }
-        let y = S::finish(acc, scale, bias, sat);
-        *d = match layer.activation {
-            Activation::Relu => y.relu(),
-            Activation::Identity => y,
-        };
-    }
-    Ok(())
+    let rows = ConvRows {
+        pool: src,
+        in_channels: cin,
+        kernel: k,
+        out_row: o,
+        height: h,
+        width: w,
+    };
+    let epilogue = Epilogue {
+        scale,
+        bias,
+        activation: layer.activation,
+    };
+    conv_channel_row(&rows, wco, &epilogue, dst, sat)
 }

@@ -1,6 +1,7 @@
 //! Hot kernels of the planner, each a set of free functions over slices and arrays, beside
 //! the literal reference they must match bit for bit.
 
+pub(crate) mod conv;
 pub(crate) mod vi_exp;
 pub(crate) mod vi_fast;
 pub(crate) mod vi_ops;

@@ -1,0 +1,246 @@
+//! One output row of one output channel of a reward-net layer: the hot loop of the net.
+//!
+//! Same results as the contract's literal loop (crate docs, "Reward network"; the literal
+//! form is kept as `reference` for the tests): every output keeps its own accumulator and
+//! its own order ci, ky, kx, and taps outside the grid are skipped, never added as zeros.
+//! What changes is only how outputs are grouped:
+//! - columns go a tile at a time ([`TILE`] columns), the taps left of the
+//!   first tile and right of the last one skipped at compile time: each weight is
+//!   loaded (and, in f32, converted) once for the whole tile, each input once per tap row,
+//!   and the tile's accumulators live in registers;
+//! - grids too narrow for that (fewer than a tile plus `2 * (K / 2)` columns) go one column at a
+//!   time over its in-grid kx range.
+//!
+//! Rows outside the grid are skipped for a whole output row at once (they are the same for
+//! every column).
+//!
+//! On the Cortex-M4F the f32 tile compiles to VMLA.F32, which rounds the product before the
+//! add (like VMUL then VADD), so it keeps the contract's bits. `thumbv7em-none-eabihf` builds
+//! for a generic ARMv7E-M CPU, for which LLVM emits VMLA already; with `-C
+//! target-cpu=cortex-m4` it would avoid VMLA unless also given `-C
+//! target-feature=-slowfpvmlx`.
+
+use crate::model::{Activation, MAX_KERNEL};
+use crate::{PlanError, Scalar};
+
+#[cfg(test)]
+mod reference;
+
+/// Output columns computed together. 8 f32 accumulators fit the Cortex-M4F's 32
+/// single-precision registers beside the tap window; for Q16.16 (i64 accumulators, which
+/// partly spill) 8 measured faster than 2, 4, 12 or 16.
+const TILE: usize = 8;
+
+/// The inputs of one output row of a layer.
+pub(crate) struct ConvRows<'a, S, const W: usize> {
+    /// The layer's ring of input rows: row `y`, channel `ci` at `((y % kernel) * in + ci)`.
+    pub pool: &'a [[S; W]],
+    /// Input channels.
+    pub in_channels: usize,
+    /// Odd kernel side.
+    pub kernel: usize,
+    /// Output row being computed.
+    pub out_row: usize,
+    /// Runtime grid rows.
+    pub height: usize,
+    /// Runtime grid columns (<= W).
+    pub width: usize,
+}
+
+/// What follows the sum for each output value: scale and bias, then the activation.
+pub(crate) struct Epilogue<S: Scalar> {
+    /// The channel's scale in backend form.
+    pub scale: S::Scale,
+    /// The channel's bias.
+    pub bias: S,
+    /// The layer's activation.
+    pub activation: Activation,
+}
+
+impl<S: Scalar> Epilogue<S> {
+    /// `finish(acc, scale, bias)`, then the activation.
+    #[inline]
+    fn apply(&self, acc: S::Acc, sat: &mut u32) -> S {
+        let y = S::finish(acc, self.scale, self.bias, sat);
+        match self.activation {
+            Activation::Relu => y.relu(),
+            Activation::Identity => y,
+        }
+    }
+}
+
+/// The in-grid tap rows of one output row: `ky` in `ky_lo..ky_hi`, ring offset `ring[ky]`.
+struct TapRows {
+    ky_lo: usize,
+    ky_hi: usize,
+    ring: [usize; MAX_KERNEL as usize],
+}
+
+impl TapRows {
+    fn new<S, const W: usize>(rows: &ConvRows<'_, S, W>) -> Self {
+        let (k, o) = (rows.kernel, rows.out_row);
+        let p = k / 2;
+        let ky_lo = p.saturating_sub(o);
+        let ky_hi = k.min((rows.height + p).saturating_sub(o));
+        let mut ring = [0usize; MAX_KERNEL as usize];
+        for (ky, slot) in ring.iter_mut().enumerate().take(ky_hi).skip(ky_lo) {
+            // o + ky >= p here; k > 0 for every validated layer.
+            *slot = ((o + ky - p) % k.max(1)) * rows.in_channels;
+        }
+        Self { ky_lo, ky_hi, ring }
+    }
+}
+
+/// Computes output row `rows.out_row` of one output channel into `dst[..width]`.
+/// `weights` are the channel's `in * k * k` int8 weights, layout `[ci][ky][kx]`.
+pub(crate) fn conv_channel_row<S: Scalar, const W: usize>(
+    rows: &ConvRows<'_, S, W>,
+    weights: &[u8],
+    epilogue: &Epilogue<S>,
+    dst: &mut [S; W],
+    sat: &mut u32,
+) -> Result<(), PlanError> {
+    let t = &TapRows::new(rows);
+    let (wt, e) = (weights, epilogue);
+    match rows.kernel {
+        1 => tiled_row::<S, W, 1, TILE, TILE>(rows, t, wt, e, dst, sat),
+        3 => tiled_row::<S, W, 3, TILE, { TILE + 2 }>(rows, t, wt, e, dst, sat),
+        5 => tiled_row::<S, W, 5, TILE, { TILE + 4 }>(rows, t, wt, e, dst, sat),
+        7 => tiled_row::<S, W, 7, TILE, { TILE + 6 }>(rows, t, wt, e, dst, sat),
+        _ => Err(PlanError::Internal),
+    }
+}
+
+/// Which taps of a tile fall outside the grid (compile-time, so the tile loop has no tests).
+const INTERIOR: u8 = 0;
+/// The tile starts at column 0: taps left of the grid are skipped.
+const LEFT: u8 = 1;
+/// The tile ends at the last column: taps right of the grid are skipped.
+const RIGHT: u8 = 2;
+
+/// The row for kernel side `K`, `T` columns per tile (`N = T + K - 1` input columns). Tiles go
+/// left to right: the first starts at column 0 ([`LEFT`]), the last ends at the last column
+/// ([`RIGHT`]) and may overlap the one before it, in which case only its columns not yet
+/// written are finished (so each output is finished, and its saturations counted, exactly
+/// once). Grids narrower than `T + 2 * (K / 2)` go column by column.
+fn tiled_row<S: Scalar, const W: usize, const K: usize, const T: usize, const N: usize>(
+    rows: &ConvRows<'_, S, W>,
+    taps: &TapRows,
+    weights: &[u8],
+    epilogue: &Epilogue<S>,
+    dst: &mut [S; W],
+    sat: &mut u32,
+) -> Result<(), PlanError> {
+    let (w, p) = (rows.width.min(W), K / 2);
+    if w < T + 2 * p {
+        for (x, d) in dst.iter_mut().enumerate().take(w) {
+            let acc = column::<S, W>(rows, taps, weights, x).ok_or(PlanError::Internal)?;
+            *d = epilogue.apply(acc, sat);
+        }
+        return Ok(());
+    }
+    let mut next = 0;
+    while next < w {
+        let (start, acc) = if next == 0 {
+            (0, tile::<S, W, K, T, N, LEFT>(rows, taps, weights, 0))
+        } else if next + T + p <= w {
+            (
+                next,
+                tile::<S, W, K, T, N, INTERIOR>(rows, taps, weights, next),
+            )
+        } else if next + T < w {
+            // More than a tile left, but its last taps would leave the grid: end p early.
+            let start = w - T - p;
+            (
+                start,
+                tile::<S, W, K, T, N, INTERIOR>(rows, taps, weights, start),
+            )
+        } else {
+            (
+                w - T,
+                tile::<S, W, K, T, N, RIGHT>(rows, taps, weights, w - T),
+            )
+        };
+        let acc = acc.ok_or(PlanError::Internal)?;
+        let out = dst.get_mut(start..start + T).ok_or(PlanError::Internal)?;
+        for (d, &a) in out.iter_mut().zip(acc.iter()).skip(next - start) {
+            *d = epilogue.apply(a, sat);
+        }
+        next = start + T;
+    }
+    Ok(())
+}
+
+/// Accumulators of the `T` outputs from column `start` (`T + 2 * (K / 2) <= width`; `start >= K / 2`
+/// unless `EDGE` is [`LEFT`]; `start + T + K / 2 <= width` unless it is [`RIGHT`]).
+#[inline]
+fn tile<
+    S: Scalar,
+    const W: usize,
+    const K: usize,
+    const T: usize,
+    const N: usize,
+    const EDGE: u8,
+>(
+    rows: &ConvRows<'_, S, W>,
+    taps: &TapRows,
+    weights: &[u8],
+    start: usize,
+) -> Option<[S::Acc; T]> {
+    let p = K / 2;
+    // Input columns start - p .. start + T + p (N of them), clipped to the grid; tap (j, kx)
+    // reads the window's column j + kx, minus p after a left clip.
+    let span = match EDGE {
+        LEFT => 0..T + p,
+        RIGHT => start - p..start + T,
+        _ => start - p..start - p + N,
+    };
+    let mut acc = [S::ACC_ZERO; T];
+    for ci in 0..rows.in_channels {
+        let w_ci = weights.get(ci * K * K..(ci + 1) * K * K)?;
+        for ky in taps.ky_lo..taps.ky_hi {
+            let w_row: &[u8; K] = w_ci.get(ky * K..ky * K + K)?.try_into().ok()?;
+            let src = rows.pool.get(taps.ring.get(ky)? + ci)?;
+            let win = src.get(span.clone())?;
+            for (j, a) in acc.iter_mut().enumerate() {
+                for (kx, &wb) in w_row.iter().enumerate() {
+                    let v = j + kx;
+                    let tap = match EDGE {
+                        LEFT => v.checked_sub(p),
+                        RIGHT => (v < T + p).then_some(v),
+                        _ => Some(v),
+                    };
+                    if let Some(i) = tap {
+                        *a = S::mac(*a, wb as i8, *win.get(i)?);
+                    }
+                }
+            }
+        }
+    }
+    Some(acc)
+}
+
+/// Accumulator of output column `x` over its in-grid taps (any column, any grid width).
+fn column<S: Scalar, const W: usize>(
+    rows: &ConvRows<'_, S, W>,
+    taps: &TapRows,
+    weights: &[u8],
+    x: usize,
+) -> Option<S::Acc> {
+    let k = rows.kernel;
+    let p = k / 2;
+    let kx_lo = p.saturating_sub(x);
+    let kx_hi = k.min((rows.width + p).saturating_sub(x));
+    let mut acc = S::ACC_ZERO;
+    for (ci, w_ci) in weights.chunks_exact((k * k).max(1)).enumerate() {
+        let tap_rows = w_ci.chunks_exact(k.max(1)).zip(taps.ring.iter());
+        for (w_row, &ring) in tap_rows.take(taps.ky_hi).skip(taps.ky_lo) {
+            let src = rows.pool.get(ring + ci)?;
+            let xs = src.get(x + kx_lo - p..x + kx_hi - p)?;
+            for (&wb, &v) in w_row.get(kx_lo..kx_hi)?.iter().zip(xs.iter()) {
+                acc = S::mac(acc, wb as i8, v);
+            }
+        }
+    }
+    Some(acc)
+}

@@ -1,0 +1,181 @@
+//! The contract's literal convolution (one output at a time, every tap tested against the
+//! grid), and the property test that the fast kernel matches it bit for bit.
+
+use super::{conv_channel_row, ConvRows, Epilogue};
+use crate::model::Activation;
+use crate::{PlanError, Scalar};
+
+/// Output row `rows.out_row` of one channel, literally as the crate docs state it.
+pub(crate) fn reference_channel_row<S: Scalar, const W: usize>(
+    rows: &ConvRows<'_, S, W>,
+    weights: &[u8],
+    epilogue: &Epilogue<S>,
+    dst: &mut [S; W],
+    sat: &mut u32,
+) -> Result<(), PlanError> {
+    let (k, o, h, w, cin) = (
+        rows.kernel,
+        rows.out_row,
+        rows.height,
+        rows.width,
+        rows.in_channels,
+    );
+    let p = k / 2;
+    for (x, d) in dst.iter_mut().take(w).enumerate() {
+        let mut acc = S::ACC_ZERO;
+        for (ci, wci) in weights.chunks_exact((k * k).max(1)).enumerate() {
+            for (ky, wrow) in wci.chunks_exact(k.max(1)).enumerate() {
+                let yy = (o + ky).wrapping_sub(p);
+                if yy >= h {
+                    continue;
+                }
+                let slot = yy.checked_rem(k).ok_or(PlanError::Internal)? * cin + ci;
+                let srow = rows.pool.get(slot).ok_or(PlanError::Internal)?;
+                for (kx, &wb) in wrow.iter().enumerate() {
+                    let xx = (x + kx).wrapping_sub(p);
+                    if xx >= w {
+                        continue;
+                    }
+                    if let Some(&v) = srow.get(xx) {
+                        acc = S::mac(acc, wb as i8, v);
+                    }
+                }
+            }
+        }
+        *d = epilogue.apply(acc, sat);
+    }
+    Ok(())
+}
+
+#[cfg(all(test, feature = "fixed"))]
+mod tests {
+    use super::*;
+    use fixed::types::I16F16;
+    use proptest::prelude::*;
+    extern crate std;
+    use std::vec;
+    use std::vec::Vec;
+
+    /// Widest grid the test uses: several tiles plus a partial one.
+    const CAP: usize = 40;
+
+    /// One random layer, ring and output row.
+    #[derive(Debug, Clone)]
+    struct Case {
+        kernel: usize,
+        cin: usize,
+        height: usize,
+        width: usize,
+        out_row: usize,
+        weights: Vec<u8>,
+        scale: f32,
+        bias: f32,
+        relu: bool,
+        /// Raw ring values: f32 input and, as bits, Q16.16 input.
+        pool: Vec<u32>,
+    }
+
+    fn case() -> impl Strategy<Value = Case> {
+        let dims = (
+            prop::sample::select(vec![1usize, 3, 5, 7]),
+            1usize..=5,
+            1usize..=12,
+            prop_oneof![1usize..=10, 1usize..=CAP],
+        );
+        dims.prop_flat_map(|(kernel, cin, height, width)| {
+            let n_w = cin * kernel * kernel;
+            let n_pool = kernel * cin * CAP;
+            (
+                0..height,
+                prop::collection::vec(any::<u8>(), n_w),
+                prop_oneof![1e-4f32..0.1, 0.1f32..4.0, 1e3f32..1e5],
+                -8.0f32..8.0,
+                any::<bool>(),
+                prop::collection::vec(any::<u32>(), n_pool),
+            )
+                .prop_map(move |(out_row, weights, scale, bias, relu, pool)| Case {
+                    kernel,
+                    cin,
+                    height,
+                    width,
+                    out_row,
+                    weights,
+                    scale,
+                    bias,
+                    relu,
+                    pool,
+                })
+        })
+    }
+
+    /// Runs the fast and the reference kernel on `pool`; returns (fast, reference) outputs
+    /// with their saturation counts.
+    fn both<S: Scalar>(c: &Case, pool: &[[S; CAP]]) -> ((Vec<S>, u32), (Vec<S>, u32)) {
+        let rows = ConvRows {
+            pool,
+            in_channels: c.cin,
+            kernel: c.kernel,
+            out_row: c.out_row,
+            height: c.height,
+            width: c.width,
+        };
+        let mut s = 0;
+        let epilogue = Epilogue {
+            scale: S::scale_from_f32(c.scale, &mut s),
+            bias: S::from_f32(c.bias, &mut s),
+            activation: if c.relu {
+                Activation::Relu
+            } else {
+                Activation::Identity
+            },
+        };
+        let run = |f: fn(
+            &ConvRows<'_, S, CAP>,
+            &[u8],
+            &Epilogue<S>,
+            &mut [S; CAP],
+            &mut u32,
+        ) -> Result<(), PlanError>| {
+            let mut dst = [S::ZERO; CAP];
+            let mut sat = 0;
+            f(&rows, &c.weights, &epilogue, &mut dst, &mut sat).unwrap();
+            (dst[..c.width].to_vec(), sat)
+        };
+        (run(conv_channel_row), run(reference_channel_row))
+    }
+
+    fn rings<T: Copy + Default>(c: &Case, conv: impl Fn(u32) -> T) -> Vec<[T; CAP]> {
+        c.pool
+            .chunks_exact(CAP)
+            .map(|r| {
+                let mut row = [T::default(); CAP];
+                for (d, &x) in row.iter_mut().zip(r) {
+                    *d = conv(x);
+                }
+                row
+            })
+            .collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// f32: inputs of every magnitude a layer sees (activations up to ~1e3, signed).
+        #[test]
+        fn fast_conv_matches_reference_f32(c in case()) {
+            let pool = rings(&c, |x| (x as i32 as f32) * 1e-6);
+            let ((fast, _), (reference, _)) = both::<f32>(&c, &pool);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&fast), bits(&reference));
+        }
+
+        /// Q16.16 on raw bit patterns (any magnitude up to saturation): outputs and saturation
+        /// counts equal.
+        #[test]
+        fn fast_conv_matches_reference_q16(c in case()) {
+            let pool = rings(&c, |x| I16F16::from_bits(x as i32));
+            let (fast, reference) = both::<I16F16>(&c, &pool);
+            prop_assert_eq!(fast, reference);
+        }
+    }
+}
