@@ -1,0 +1,540 @@
+//! Plan calls: plan on caller map layers into a workspace, then read reward, value, Q values
+//! and greedy actions per cell, copy whole maps out, roll out a path. `_f32` calls serve the
+//! f32 kinds, `_q16` calls the Q16.16 kinds (raw `int32_t`, value = raw / 65536); the others
+//! serve both.
+
+use core::ffi::c_void;
+use core::mem::{align_of, size_of};
+
+use svin_core::{Cell, MapInput, PlanOptions, QValues, RolloutOutcome, Scalar, I16F16};
+
+use crate::memory::{self, SvinModel};
+use crate::status::{status_of, SvinStatus};
+use crate::workspace::{self, AnyMut, AnyRef, Path, Planner, SVIN_MAX_PATH};
+
+/// A grid cell; row 0 is the top row.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SvinCell {
+    /// Row, 0 at the top.
+    pub row: u16,
+    /// Column, 0 at the left.
+    pub col: u16,
+}
+
+impl From<SvinCell> for Cell {
+    fn from(c: SvinCell) -> Self {
+        Cell::new(c.row, c.col)
+    }
+}
+
+/// Map layers of one plan: `layers[(ch * height + row) * width + col]`, channels in the
+/// model's order, the goal layer not included; `layers_len` must be
+/// `map_channels * height * width`, every value finite.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct SvinMap {
+    /// Channel-major, then row-major values (caller-owned, read during `svin_plan` only).
+    pub layers: *const f32,
+    /// Number of floats at `layers`.
+    pub layers_len: usize,
+    /// Grid rows (1..=workspace capacity).
+    pub height: usize,
+    /// Grid columns (1..=workspace capacity).
+    pub width: usize,
+}
+
+/// Options of one plan; pass NULL for the defaults (exactly the model's k updates).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SvinPlanOptions {
+    /// Non-zero: stop after the first update whose largest value change is <= the tolerance.
+    pub early_stop: u8,
+    /// Early-stop tolerance (finite, >= 0), used when `early_stop` is non-zero.
+    pub early_stop_tol: f32,
+}
+
+/// What a successful plan did.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SvinPlanReport {
+    /// Q16.16: saturated (clamped) primitive operations during the plan; 0 for f32.
+    pub saturations: u32,
+    /// Value-iteration updates performed.
+    pub iterations: u16,
+    /// 1 when early stop ended value iteration before k updates, else 0.
+    pub early_stopped: u8,
+}
+
+/// Q_k of one cell, f32 kinds.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SvinQF32 {
+    /// Q value per action (0 for invalid actions), in action order: stay, N, NE, E, SE, S,
+    /// SW, W, NW.
+    pub q: [f32; 9],
+    /// 1 where the action stays on the grid, else 0.
+    pub valid: [u8; 9],
+}
+
+/// Q_k of one cell, Q16.16 kinds (raw values).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SvinQQ16 {
+    /// Raw Q16.16 Q value per action (0 for invalid actions), in action order.
+    pub q: [i32; 9],
+    /// 1 where the action stays on the grid, else 0.
+    pub valid: [u8; 9],
+    /// Saturated operations while computing these values.
+    pub saturations: u32,
+}
+
+/// How a rollout ended.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SvinOutcome {
+    /// The last cell of the path is the goal.
+    Reached = 0,
+    /// The next greedy cell is already on the path: the policy would cycle.
+    Loop = 1,
+    /// The greedy action at the last cell (not the goal) is "stay".
+    Blocked = 2,
+    /// The path reached its maximum length before the goal.
+    MaxLength = 3,
+}
+
+/// Length and outcome of a rollout.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SvinRollout {
+    /// Cells written to the path, start first.
+    pub len: usize,
+    /// How the rollout ended.
+    pub outcome: SvinOutcome,
+}
+
+impl From<RolloutOutcome> for SvinOutcome {
+    fn from(o: RolloutOutcome) -> Self {
+        match o {
+            RolloutOutcome::Reached => Self::Reached,
+            RolloutOutcome::Loop => Self::Loop,
+            RolloutOutcome::Blocked => Self::Blocked,
+            RolloutOutcome::MaxLength => Self::MaxLength,
+        }
+    }
+}
+
+/// A backend number and the C type that carries it (same size and alignment).
+trait CScalar: Scalar {
+    type C: Copy;
+    fn to_c(self) -> Self::C;
+}
+
+impl CScalar for f32 {
+    type C = f32;
+    fn to_c(self) -> f32 {
+        self
+    }
+}
+
+impl CScalar for I16F16 {
+    type C = i32;
+    fn to_c(self) -> i32 {
+        self.to_bits()
+    }
+}
+
+const _: () = assert!(size_of::<I16F16>() == size_of::<i32>());
+const _: () = assert!(align_of::<I16F16>() == align_of::<i32>());
+
+/// Plans on `map` with the goal `goal` into the workspace `ws`: reward net, value iteration,
+/// greedy policy. `options` and `report` may be NULL. On error the workspace holds no plan.
+/// Errors: NULL_POINTER, MISALIGNED, BAD_LENGTH, BAD_WORKSPACE, BAD_MODEL, MODEL_GRID_TOO_LARGE,
+/// MODEL_LINE_BUFFERS_TOO_SMALL, EMPTY_GRID, GRID_TOO_LARGE, MAP_SIZE, NON_FINITE_INPUT,
+/// GOAL_OUT_OF_BOUNDS, BAD_TOLERANCE, NON_FINITE_* (f32 overflow).
+///
+/// # Safety
+/// `ws`: NULL or a buffer set up by `svin_workspace_init`, used by no other call meanwhile.
+/// `model`: NULL or readable `svin_model` storage (its file bytes still valid). `map`: NULL or
+/// one readable `svin_map` whose `layers` is NULL or points to `layers_len` floats.
+/// `options`: NULL or one readable `svin_plan_options`. `report`: NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn svin_plan(
+    ws: *mut c_void,
+    model: *const SvinModel,
+    map: *const SvinMap,
+    goal: SvinCell,
+    options: *const SvinPlanOptions,
+    report: *mut SvinPlanReport,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    status_of(unsafe { plan(ws, model, map, goal, options, report) })
+}
+
+/// # Safety
+/// As [`svin_plan`].
+unsafe fn plan(
+    ws: *mut c_void,
+    model: *const SvinModel,
+    map: *const SvinMap,
+    goal: SvinCell,
+    options: *const SvinPlanOptions,
+    report: *mut SvinPlanReport,
+) -> Result<(), SvinStatus> {
+    // SAFETY: forwarded contract (each pointer as documented on `svin_plan`).
+    let (ws, model, map) = unsafe {
+        let ws = workspace::workspace_mut(ws)?;
+        let model = memory::model_ref(model)?;
+        let map = *memory::slice_in(map, 1)?
+            .first()
+            .ok_or(SvinStatus::Internal)?;
+        (ws, model, map)
+    };
+    // SAFETY: forwarded contract.
+    let layers = unsafe { memory::slice_in(map.layers, map.layers_len)? };
+    let opts = if options.is_null() {
+        PlanOptions::default()
+    } else {
+        // SAFETY: non-null, so one readable `svin_plan_options` (caller contract).
+        let o = unsafe {
+            *memory::slice_in(options, 1)?
+                .first()
+                .ok_or(SvinStatus::Internal)?
+        };
+        PlanOptions {
+            early_stop_tol: (o.early_stop != 0).then_some(o.early_stop_tol),
+        }
+    };
+    let input = MapInput::new(map.height, map.width, layers);
+    let r = match ws {
+        AnyMut::F32(w) => w.plan(model, &input, goal.into(), &opts)?,
+        AnyMut::Q16(w) => w.plan(model, &input, goal.into(), &opts)?,
+    };
+    if report.is_null() {
+        return Ok(());
+    }
+    let value = SvinPlanReport {
+        saturations: r.saturations,
+        iterations: r.iterations,
+        early_stopped: u8::from(r.early_stopped),
+    };
+    // SAFETY: non-null, so writable (caller contract).
+    unsafe { memory::write_out(report, value) }
+}
+
+/// Checks `ws` and reads one value out of its f32 or Q16.16 planner.
+///
+/// # Safety
+/// `ws` as documented on the query calls; `out` NULL or valid for one write.
+unsafe fn query<T>(
+    ws: *const c_void,
+    out: *mut T,
+    get: impl FnOnce(AnyRef<'_>) -> Result<T, SvinStatus>,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    let r = unsafe { workspace::workspace_ref(ws).and_then(get) };
+    // SAFETY: forwarded contract.
+    status_of(r.and_then(|v| unsafe { memory::write_out(out, v) }))
+}
+
+fn reward_of<S: CScalar>(p: &dyn Planner<S>, c: SvinCell) -> Result<S::C, SvinStatus> {
+    Ok(p.reward(c.into())?.to_c())
+}
+
+fn value_of<S: CScalar>(p: &dyn Planner<S>, c: SvinCell) -> Result<S::C, SvinStatus> {
+    Ok(p.value(c.into())?.to_c())
+}
+
+fn q_of<S: CScalar>(p: &dyn Planner<S>, c: SvinCell) -> Result<(QValues<S>, [u8; 9]), SvinStatus> {
+    let q = p.q_values(c.into())?;
+    Ok((q, q.valid.map(u8::from)))
+}
+
+/// R(cell) of the last plan, f32 kinds. Errors: NULL_POINTER, MISALIGNED, BAD_WORKSPACE,
+/// WRONG_KIND, NOT_PLANNED, CELL_OUT_OF_BOUNDS.
+///
+/// # Safety
+/// `ws`: NULL or a buffer set up by `svin_workspace_init`, written by no call meanwhile;
+/// `out`: NULL or valid for one write (the same holds for every query call).
+#[no_mangle]
+pub unsafe extern "C" fn svin_reward_f32(
+    ws: *const c_void,
+    cell: SvinCell,
+    out: *mut f32,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe { query(ws, out, |w| reward_of(w.f32()?, cell)) }
+}
+
+/// R(cell) of the last plan, Q16.16 kinds (raw). Errors as `svin_reward_f32`.
+///
+/// # Safety
+/// As `svin_reward_f32`.
+#[no_mangle]
+pub unsafe extern "C" fn svin_reward_q16(
+    ws: *const c_void,
+    cell: SvinCell,
+    out: *mut i32,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe { query(ws, out, |w| reward_of(w.q16()?, cell)) }
+}
+
+/// V_k(cell) of the last plan, f32 kinds. Errors as `svin_reward_f32`.
+///
+/// # Safety
+/// As `svin_reward_f32`.
+#[no_mangle]
+pub unsafe extern "C" fn svin_value_f32(
+    ws: *const c_void,
+    cell: SvinCell,
+    out: *mut f32,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe { query(ws, out, |w| value_of(w.f32()?, cell)) }
+}
+
+/// V_k(cell) of the last plan, Q16.16 kinds (raw). Errors as `svin_reward_f32`.
+///
+/// # Safety
+/// As `svin_reward_f32`.
+#[no_mangle]
+pub unsafe extern "C" fn svin_value_q16(
+    ws: *const c_void,
+    cell: SvinCell,
+    out: *mut i32,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe { query(ws, out, |w| value_of(w.q16()?, cell)) }
+}
+
+/// Q_k(cell, .) of the last plan, f32 kinds. Errors as `svin_reward_f32`.
+///
+/// # Safety
+/// As `svin_reward_f32`.
+#[no_mangle]
+pub unsafe extern "C" fn svin_q_values_f32(
+    ws: *const c_void,
+    cell: SvinCell,
+    out: *mut SvinQF32,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe {
+        query(ws, out, |w| {
+            let (q, valid) = q_of(w.f32()?, cell)?;
+            Ok(SvinQF32 { q: q.q, valid })
+        })
+    }
+}
+
+/// Q_k(cell, .) of the last plan, Q16.16 kinds (raw). Errors as `svin_reward_f32`.
+///
+/// # Safety
+/// As `svin_reward_f32`.
+#[no_mangle]
+pub unsafe extern "C" fn svin_q_values_q16(
+    ws: *const c_void,
+    cell: SvinCell,
+    out: *mut SvinQQ16,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe {
+        query(ws, out, |w| {
+            let (q, valid) = q_of(w.q16()?, cell)?;
+            Ok(SvinQQ16 {
+                q: q.q.map(I16F16::to_bits),
+                valid,
+                saturations: q.saturations,
+            })
+        })
+    }
+}
+
+/// Greedy action (0..=8: stay, N, NE, E, SE, S, SW, W, NW) at `cell`, any kind. Errors: NULL_POINTER,
+/// MISALIGNED, BAD_WORKSPACE, NOT_PLANNED, CELL_OUT_OF_BOUNDS.
+///
+/// # Safety
+/// As `svin_reward_f32`.
+#[no_mangle]
+pub unsafe extern "C" fn svin_greedy_action(
+    ws: *const c_void,
+    cell: SvinCell,
+    out: *mut u8,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe {
+        query(ws, out, |w| {
+            Ok(match w {
+                AnyRef::F32(p) => p.greedy_action(cell.into())?,
+                AnyRef::Q16(p) => p.greedy_action(cell.into())?,
+            })
+        })
+    }
+}
+
+/// Checks `ws` and copies one whole map into the caller's array `out[0..len]`.
+///
+/// # Safety
+/// `ws` as documented on the copy calls; `out` NULL or valid for `len` writes of `T`.
+unsafe fn copy_out<T>(
+    ws: *const c_void,
+    out: *mut T,
+    len: usize,
+    copy: impl FnOnce(AnyRef<'_>, &mut [T]) -> Result<(), SvinStatus>,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    let r =
+        unsafe { workspace::workspace_ref(ws).and_then(|w| Ok((w, memory::slice_out(out, len)?))) };
+    status_of(r.and_then(|(w, dst)| copy(w, dst)))
+}
+
+/// Copies the reward map of the last plan (row-major, `len` = height * width), f32 kinds.
+/// Errors: NULL_POINTER, MISALIGNED, BAD_LENGTH, BAD_WORKSPACE, WRONG_KIND, NOT_PLANNED,
+/// OUTPUT_SIZE.
+///
+/// # Safety
+/// `ws`: NULL or a buffer set up by `svin_workspace_init`, written by no call meanwhile;
+/// `out`: NULL or valid for `len` writes, not overlapping `ws` (same for every copy call).
+#[no_mangle]
+pub unsafe extern "C" fn svin_copy_reward_map_f32(
+    ws: *const c_void,
+    out: *mut f32,
+    len: usize,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe { copy_out(ws, out, len, |w, dst| Ok(w.f32()?.copy_reward_map(dst)?)) }
+}
+
+/// Copies the reward map, Q16.16 kinds (raw). Errors as `svin_copy_reward_map_f32`.
+///
+/// # Safety
+/// As `svin_copy_reward_map_f32`.
+#[no_mangle]
+pub unsafe extern "C" fn svin_copy_reward_map_q16(
+    ws: *const c_void,
+    out: *mut i32,
+    len: usize,
+) -> SvinStatus {
+    // SAFETY: I16F16 is `#[repr(transparent)]` over i32 (documented by `fixed`; size and
+    // alignment asserted above), valid for every bit pattern; rest forwarded.
+    unsafe {
+        copy_out(ws, out.cast::<I16F16>(), len, |w, dst| {
+            Ok(w.q16()?.copy_reward_map(dst)?)
+        })
+    }
+}
+
+/// Copies V_k of the last plan (row-major), f32 kinds. Errors as `svin_copy_reward_map_f32`.
+///
+/// # Safety
+/// As `svin_copy_reward_map_f32`.
+#[no_mangle]
+pub unsafe extern "C" fn svin_copy_value_map_f32(
+    ws: *const c_void,
+    out: *mut f32,
+    len: usize,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe { copy_out(ws, out, len, |w, dst| Ok(w.f32()?.copy_value_map(dst)?)) }
+}
+
+/// Copies V_k, Q16.16 kinds (raw). Errors as `svin_copy_reward_map_f32`.
+///
+/// # Safety
+/// As `svin_copy_reward_map_f32`.
+#[no_mangle]
+pub unsafe extern "C" fn svin_copy_value_map_q16(
+    ws: *const c_void,
+    out: *mut i32,
+    len: usize,
+) -> SvinStatus {
+    // SAFETY: as in `svin_copy_reward_map_q16`.
+    unsafe {
+        copy_out(ws, out.cast::<I16F16>(), len, |w, dst| {
+            Ok(w.q16()?.copy_value_map(dst)?)
+        })
+    }
+}
+
+/// Copies the greedy policy map (action 0..=8 per cell, row-major), any kind. Errors as
+/// `svin_copy_reward_map_f32` except WRONG_KIND.
+///
+/// # Safety
+/// As `svin_copy_reward_map_f32`.
+#[no_mangle]
+pub unsafe extern "C" fn svin_copy_policy_map(
+    ws: *const c_void,
+    out: *mut u8,
+    len: usize,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe {
+        copy_out(ws, out, len, |w, dst| match w {
+            AnyRef::F32(p) => Ok(p.copy_policy_map(dst)?),
+            AnyRef::Q16(p) => Ok(p.copy_policy_map(dst)?),
+        })
+    }
+}
+
+/// Follows the greedy policy of the last plan from `start`, writing the visited cells (start
+/// first) into `path`: at most `min(max_len, path_cap, SVIN_MAX_PATH)` cells. Stops at the
+/// goal (REACHED), at a "stay" action (BLOCKED), before revisiting a cell (LOOP) or when full
+/// (MAX_LENGTH). Errors: NULL_POINTER, MISALIGNED, BAD_LENGTH, BAD_WORKSPACE, NOT_PLANNED,
+/// CELL_OUT_OF_BOUNDS.
+///
+/// # Safety
+/// `ws`: NULL or a buffer set up by `svin_workspace_init`, written by no call meanwhile;
+/// `path`: NULL or valid for `path_cap` writes; `result`: NULL or valid for one write.
+#[no_mangle]
+pub unsafe extern "C" fn svin_rollout(
+    ws: *const c_void,
+    start: SvinCell,
+    max_len: usize,
+    path: *mut SvinCell,
+    path_cap: usize,
+    result: *mut SvinRollout,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    status_of(unsafe { rollout(ws, start, max_len, path, path_cap, result) })
+}
+
+/// # Safety
+/// As [`svin_rollout`].
+unsafe fn rollout(
+    ws: *const c_void,
+    start: SvinCell,
+    max_len: usize,
+    path: *mut SvinCell,
+    path_cap: usize,
+    result: *mut SvinRollout,
+) -> Result<(), SvinStatus> {
+    // SAFETY: forwarded contract.
+    let (ws, dst) = unsafe {
+        (
+            workspace::workspace_ref(ws)?,
+            memory::slice_out(path, path_cap)?,
+        )
+    };
+    if result.is_null() {
+        return Err(SvinStatus::NullPointer);
+    }
+    let limit = max_len.min(path_cap).min(SVIN_MAX_PATH);
+    let mut cells = Path::new();
+    let outcome = match ws {
+        AnyRef::F32(p) => p.rollout(start.into(), limit, &mut cells),
+        AnyRef::Q16(p) => p.rollout(start.into(), limit, &mut cells),
+    }
+    .map_err(SvinStatus::from)?;
+    for (d, c) in dst.iter_mut().zip(cells.iter()) {
+        *d = SvinCell {
+            row: c.row,
+            col: c.col,
+        };
+    }
+    let value = SvinRollout {
+        len: cells.len(),
+        outcome: outcome.into(),
+    };
+    // SAFETY: forwarded contract.
+    unsafe { memory::write_out(result, value) }
+}

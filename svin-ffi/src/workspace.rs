@@ -1,0 +1,318 @@
+//! Workspace kinds: the four svin-core workspace types a C caller can put in its own memory,
+//! their sizes and alignment, `svin_workspace_init`, and the dispatch from a checked buffer
+//! to the workspace behind it.
+
+use core::ffi::c_void;
+use core::mem::{align_of, size_of};
+
+use svin_core::{
+    Cell, GridWorldF32, GridWorldQ16, MapInput, Model, ModelError, PlanError, PlanOptions,
+    PlanReport, QValues, RolloutOutcome, Scalar, TerrainF32, TerrainQ16, Workspace, I16F16,
+};
+
+use crate::memory::{self, WsSlot, SVIN_ALIGN};
+use crate::status::{status_of, SvinStatus};
+
+/// The workspace types a C caller can use (pass the value as `uint32_t kind`).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SvinWorkspaceKind {
+    /// Grid world: grids up to 32x32, the shipped grid-world nets (18 line rows), f32.
+    GridWorldF32 = 1,
+    /// Grid world, Q16.16 fixed point.
+    GridWorldQ16 = 2,
+    /// Terrain: grids up to 64x64, the shipped terrain nets (119 line rows), f32.
+    TerrainF32 = 3,
+    /// Terrain, Q16.16 fixed point: the flight configuration.
+    TerrainQ16 = 4,
+}
+
+/// Bytes of a grid-world workspace buffer (both backends), an upper bound on every target;
+/// `svin_workspace_layout` gives this build's exact figure.
+pub const SVIN_WS_GRID_WORLD_SIZE: usize = 15744;
+/// Bytes of a terrain workspace buffer (both backends), an upper bound on every target.
+pub const SVIN_WS_TERRAIN_SIZE: usize = 83840;
+/// Most cells `svin_rollout` writes into a path (the rollout keeps its path on the stack).
+pub const SVIN_MAX_PATH: usize = 512;
+
+const _: () = assert!(size_of::<WsSlot<GridWorldF32>>() <= SVIN_WS_GRID_WORLD_SIZE);
+const _: () = assert!(size_of::<WsSlot<GridWorldQ16>>() <= SVIN_WS_GRID_WORLD_SIZE);
+const _: () = assert!(size_of::<WsSlot<TerrainF32>>() <= SVIN_WS_TERRAIN_SIZE);
+const _: () = assert!(size_of::<WsSlot<TerrainQ16>>() <= SVIN_WS_TERRAIN_SIZE);
+const _: () = assert!(align_of::<WsSlot<TerrainF32>>() <= SVIN_ALIGN);
+const _: () = assert!(align_of::<WsSlot<TerrainQ16>>() <= SVIN_ALIGN);
+
+/// Size and alignment, in bytes, of a workspace buffer.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SvinLayout {
+    /// Bytes the buffer must have at least (0 for an unknown kind).
+    pub size: usize,
+    /// Alignment the buffer must have (`SVIN_ALIGN`; 0 for an unknown kind).
+    pub align: usize,
+}
+
+/// First 8 bytes of an initialised workspace buffer.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct WsHeader {
+    tag: u32,
+    kind: u32,
+}
+
+/// Tag of an initialised workspace ("SvWs" in memory).
+const WS_TAG: u32 = u32::from_le_bytes(*b"SvWs");
+
+/// The rollout path buffer.
+pub(crate) type Path = heapless::Vec<Cell, SVIN_MAX_PATH>;
+
+fn layout_of<T>() -> SvinLayout {
+    SvinLayout {
+        size: size_of::<WsSlot<T>>(),
+        align: SVIN_ALIGN,
+    }
+}
+
+fn fits<S: Scalar, const H: usize, const W: usize, const L: usize>(
+    model: &Model<'_>,
+) -> Result<(), ModelError> {
+    model.check_capacity(Workspace::<S, H, W, L>::CAPACITY)
+}
+
+impl SvinWorkspaceKind {
+    pub(crate) fn from_u32(kind: u32) -> Option<Self> {
+        use SvinWorkspaceKind::*;
+        [GridWorldF32, GridWorldQ16, TerrainF32, TerrainQ16]
+            .into_iter()
+            .find(|&k| k as u32 == kind)
+    }
+
+    /// This build's exact buffer layout.
+    pub(crate) fn layout(self) -> SvinLayout {
+        match self {
+            Self::GridWorldF32 => layout_of::<GridWorldF32>(),
+            Self::GridWorldQ16 => layout_of::<GridWorldQ16>(),
+            Self::TerrainF32 => layout_of::<TerrainF32>(),
+            Self::TerrainQ16 => layout_of::<TerrainQ16>(),
+        }
+    }
+
+    /// Whether `model` fits this kind's grid and line buffers.
+    pub(crate) fn fits(self, model: &Model<'_>) -> Result<(), ModelError> {
+        match self {
+            Self::GridWorldF32 => fits::<f32, 32, 32, { svin_core::GRID_WORLD_LINES }>(model),
+            Self::GridWorldQ16 => fits::<I16F16, 32, 32, { svin_core::GRID_WORLD_LINES }>(model),
+            Self::TerrainF32 => fits::<f32, 64, 64, { svin_core::TERRAIN_LINES }>(model),
+            Self::TerrainQ16 => fits::<I16F16, 64, 64, { svin_core::TERRAIN_LINES }>(model),
+        }
+    }
+}
+
+/// The calls of one workspace, over its backend `S` whatever its capacity.
+pub(crate) trait Planner<S> {
+    fn plan(
+        &mut self,
+        model: &Model<'_>,
+        map: &MapInput<'_>,
+        goal: Cell,
+        opts: &PlanOptions,
+    ) -> Result<PlanReport, PlanError>;
+    fn reward(&self, c: Cell) -> Result<S, PlanError>;
+    fn value(&self, c: Cell) -> Result<S, PlanError>;
+    fn q_values(&self, c: Cell) -> Result<QValues<S>, PlanError>;
+    fn greedy_action(&self, c: Cell) -> Result<u8, PlanError>;
+    fn copy_reward_map(&self, out: &mut [S]) -> Result<(), PlanError>;
+    fn copy_value_map(&self, out: &mut [S]) -> Result<(), PlanError>;
+    fn copy_policy_map(&self, out: &mut [u8]) -> Result<(), PlanError>;
+    fn rollout(
+        &self,
+        start: Cell,
+        max_len: usize,
+        path: &mut Path,
+    ) -> Result<RolloutOutcome, PlanError>;
+}
+
+impl<S: Scalar, const H: usize, const W: usize, const L: usize> Planner<S>
+    for Workspace<S, H, W, L>
+{
+    fn plan(
+        &mut self,
+        model: &Model<'_>,
+        map: &MapInput<'_>,
+        goal: Cell,
+        opts: &PlanOptions,
+    ) -> Result<PlanReport, PlanError> {
+        Workspace::plan(self, model, map, goal, opts)
+    }
+    fn reward(&self, c: Cell) -> Result<S, PlanError> {
+        Workspace::reward(self, c)
+    }
+    fn value(&self, c: Cell) -> Result<S, PlanError> {
+        Workspace::value(self, c)
+    }
+    fn q_values(&self, c: Cell) -> Result<QValues<S>, PlanError> {
+        Workspace::q_values(self, c)
+    }
+    fn greedy_action(&self, c: Cell) -> Result<u8, PlanError> {
+        Workspace::greedy_action(self, c)
+    }
+    fn copy_reward_map(&self, out: &mut [S]) -> Result<(), PlanError> {
+        Workspace::copy_reward_map(self, out)
+    }
+    fn copy_value_map(&self, out: &mut [S]) -> Result<(), PlanError> {
+        Workspace::copy_value_map(self, out)
+    }
+    fn copy_policy_map(&self, out: &mut [u8]) -> Result<(), PlanError> {
+        Workspace::copy_policy_map(self, out)
+    }
+    fn rollout(
+        &self,
+        start: Cell,
+        max_len: usize,
+        path: &mut Path,
+    ) -> Result<RolloutOutcome, PlanError> {
+        Workspace::rollout(self, start, max_len, path)
+    }
+}
+
+/// A checked workspace, by backend, for writing.
+pub(crate) enum AnyMut<'a> {
+    F32(&'a mut dyn Planner<f32>),
+    Q16(&'a mut dyn Planner<I16F16>),
+}
+
+/// A checked workspace, by backend, for reading.
+#[derive(Clone, Copy)]
+pub(crate) enum AnyRef<'a> {
+    F32(&'a dyn Planner<f32>),
+    Q16(&'a dyn Planner<I16F16>),
+}
+
+impl<'a> AnyRef<'a> {
+    pub(crate) fn f32(self) -> Result<&'a dyn Planner<f32>, SvinStatus> {
+        match self {
+            AnyRef::F32(p) => Ok(p),
+            AnyRef::Q16(_) => Err(SvinStatus::WrongKind),
+        }
+    }
+    pub(crate) fn q16(self) -> Result<&'a dyn Planner<I16F16>, SvinStatus> {
+        match self {
+            AnyRef::Q16(p) => Ok(p),
+            AnyRef::F32(_) => Err(SvinStatus::WrongKind),
+        }
+    }
+}
+
+/// The kind of an initialised workspace buffer.
+///
+/// # Safety
+/// Unless NULL or misaligned, `buf` must be readable for 8 bytes.
+unsafe fn kind_of(buf: *const c_void) -> Result<SvinWorkspaceKind, SvinStatus> {
+    // SAFETY: forwarded contract.
+    let h = unsafe { memory::header(buf.cast())? };
+    match SvinWorkspaceKind::from_u32(h.kind) {
+        Some(k) if h.tag == WS_TAG => Ok(k),
+        _ => Err(SvinStatus::BadWorkspace),
+    }
+}
+
+/// The workspace in a buffer, for planning.
+///
+/// # Safety
+/// Unless NULL or misaligned, `buf` must be readable for 8 bytes and, if it holds a workspace
+/// header, be the buffer `svin_workspace_init` set up, not accessed by anything else during
+/// the returned borrow.
+pub(crate) unsafe fn workspace_mut<'a>(buf: *mut c_void) -> Result<AnyMut<'a>, SvinStatus> {
+    // SAFETY (all arms): the header names the type `svin_workspace_init` wrote; exclusive
+    // access is the caller's contract.
+    let ws = unsafe {
+        match kind_of(buf)? {
+            SvinWorkspaceKind::GridWorldF32 => {
+                AnyMut::F32(memory::slot_mut::<GridWorldF32>(buf.cast()))
+            }
+            SvinWorkspaceKind::GridWorldQ16 => {
+                AnyMut::Q16(memory::slot_mut::<GridWorldQ16>(buf.cast()))
+            }
+            SvinWorkspaceKind::TerrainF32 => {
+                AnyMut::F32(memory::slot_mut::<TerrainF32>(buf.cast()))
+            }
+            SvinWorkspaceKind::TerrainQ16 => {
+                AnyMut::Q16(memory::slot_mut::<TerrainQ16>(buf.cast()))
+            }
+        }
+    };
+    Ok(ws)
+}
+
+/// The workspace in a buffer, for queries.
+///
+/// # Safety
+/// As [`workspace_mut`], except that others may read (not write) the buffer meanwhile.
+pub(crate) unsafe fn workspace_ref<'a>(buf: *const c_void) -> Result<AnyRef<'a>, SvinStatus> {
+    // SAFETY (all arms): the header names the type `svin_workspace_init` wrote; no writer
+    // during the call is the caller's contract.
+    let ws = unsafe {
+        match kind_of(buf)? {
+            SvinWorkspaceKind::GridWorldF32 => {
+                AnyRef::F32(memory::slot_ref::<GridWorldF32>(buf.cast()))
+            }
+            SvinWorkspaceKind::GridWorldQ16 => {
+                AnyRef::Q16(memory::slot_ref::<GridWorldQ16>(buf.cast()))
+            }
+            SvinWorkspaceKind::TerrainF32 => {
+                AnyRef::F32(memory::slot_ref::<TerrainF32>(buf.cast()))
+            }
+            SvinWorkspaceKind::TerrainQ16 => {
+                AnyRef::Q16(memory::slot_ref::<TerrainQ16>(buf.cast()))
+            }
+        }
+    };
+    Ok(ws)
+}
+
+/// Size and alignment of a workspace buffer of `kind` in this build (at most
+/// `SVIN_WS_GRID_WORLD_SIZE` / `SVIN_WS_TERRAIN_SIZE`); `{0, 0}` for an unknown kind.
+#[no_mangle]
+pub extern "C" fn svin_workspace_layout(kind: u32) -> SvinLayout {
+    SvinWorkspaceKind::from_u32(kind).map_or(SvinLayout { size: 0, align: 0 }, |k| k.layout())
+}
+
+/// Sets up a workspace of `kind` (a `svin_workspace_kind` value) in the caller's buffer
+/// `buf` of `len` bytes (at least `svin_workspace_layout(kind).size`, aligned to
+/// `SVIN_ALIGN`). The buffer then holds no plan. Call it again to reuse the buffer for
+/// another kind. Errors: NULL_POINTER, MISALIGNED, BAD_KIND, BUFFER_TOO_SMALL.
+///
+/// # Safety
+/// `buf` must be NULL or valid for writes of `len` bytes, and not used by another call
+/// meanwhile.
+#[no_mangle]
+pub unsafe extern "C" fn svin_workspace_init(
+    buf: *mut c_void,
+    len: usize,
+    kind: u32,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    status_of(unsafe { init(buf.cast(), len, kind) })
+}
+
+/// # Safety
+/// As [`svin_workspace_init`].
+unsafe fn init(buf: *mut u8, len: usize, kind: u32) -> Result<(), SvinStatus> {
+    let kind = SvinWorkspaceKind::from_u32(kind).ok_or(SvinStatus::BadKind)?;
+    memory::check_buffer(buf, len, kind)?;
+    let header = WsHeader {
+        tag: WS_TAG,
+        kind: kind as u32,
+    };
+    // SAFETY (all arms): the buffer passed `check_buffer` for this kind, whose layout is that
+    // of the slot type written; exclusive access is the caller's contract.
+    unsafe {
+        match kind {
+            SvinWorkspaceKind::GridWorldF32 => memory::init_slot(buf, header, GridWorldF32::new()),
+            SvinWorkspaceKind::GridWorldQ16 => memory::init_slot(buf, header, GridWorldQ16::new()),
+            SvinWorkspaceKind::TerrainF32 => memory::init_slot(buf, header, TerrainF32::new()),
+            SvinWorkspaceKind::TerrainQ16 => memory::init_slot(buf, header, TerrainQ16::new()),
+        }
+    }
+    Ok(())
+}
