@@ -26,13 +26,13 @@ mod status;
 mod workspace;
 
 pub use memory::{SvinModel, SVIN_ALIGN, SVIN_MODEL_SIZE, SVIN_MODEL_WORDS};
-pub use model_api::{svin_model_check_kind, svin_model_info, svin_model_parse, SvinModelInfo};
+pub use model_api::{svin_model_check_kind, svin_model_info, svin_model_parse, SvinModelConfig};
 pub use plan_api::{
     svin_copy_policy_map, svin_copy_reward_map_f32, svin_copy_reward_map_q16,
     svin_copy_value_map_f32, svin_copy_value_map_q16, svin_greedy_action, svin_plan,
     svin_q_values_f32, svin_q_values_q16, svin_reward_f32, svin_reward_q16, svin_rollout,
     svin_value_f32, svin_value_q16, SvinCell, SvinMap, SvinOutcome, SvinPlanOptions,
-    SvinPlanReport, SvinQF32, SvinQQ16, SvinRollout,
+    SvinPlanReport, SvinQF32, SvinQQ16, SvinRolloutResult,
 };
 pub use status::{svin_error_message, SvinStatus};
 pub use workspace::{

@@ -8,7 +8,7 @@ use crate::workspace::SvinWorkspaceKind;
 /// What a parsed model needs from its inputs and workspace.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct SvinModelInfo {
+pub struct SvinModelConfig {
     /// Grid rows the model was built for (most rows of a map it accepts on a workspace of
     /// that capacity).
     pub grid_height: u32,
@@ -51,7 +51,7 @@ pub unsafe extern "C" fn svin_model_parse(
 #[no_mangle]
 pub unsafe extern "C" fn svin_model_info(
     model: *const SvinModel,
-    info: *mut SvinModelInfo,
+    info: *mut SvinModelConfig,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
     status_of(unsafe { model_info(model, info) })
@@ -59,12 +59,15 @@ pub unsafe extern "C" fn svin_model_info(
 
 /// # Safety
 /// As [`svin_model_info`].
-unsafe fn model_info(model: *const SvinModel, info: *mut SvinModelInfo) -> Result<(), SvinStatus> {
+unsafe fn model_info(
+    model: *const SvinModel,
+    info: *mut SvinModelConfig,
+) -> Result<(), SvinStatus> {
     // SAFETY: forwarded contract.
     let m = unsafe { memory::model_ref(model)? };
     let c = m.config();
     let to_u32 = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
-    let value = SvinModelInfo {
+    let value = SvinModelConfig {
         grid_height: u32::from(c.grid_height),
         grid_width: u32::from(c.grid_width),
         map_channels: to_u32(m.map_channels()),

@@ -106,7 +106,7 @@ pub enum SvinOutcome {
 /// Length and outcome of a rollout.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SvinRollout {
+pub struct SvinRolloutResult {
     /// Cells written to the path, start first.
     pub len: usize,
     /// How the rollout ended.
@@ -492,7 +492,7 @@ pub unsafe extern "C" fn svin_rollout(
     max_len: usize,
     path: *mut SvinCell,
     path_cap: usize,
-    result: *mut SvinRollout,
+    result: *mut SvinRolloutResult,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
     status_of(unsafe { rollout(ws, start, max_len, path, path_cap, result) })
@@ -506,7 +506,7 @@ unsafe fn rollout(
     max_len: usize,
     path: *mut SvinCell,
     path_cap: usize,
-    result: *mut SvinRollout,
+    result: *mut SvinRolloutResult,
 ) -> Result<(), SvinStatus> {
     // SAFETY: forwarded contract.
     let (ws, dst) = unsafe {
@@ -531,7 +531,7 @@ unsafe fn rollout(
             col: c.col,
         };
     }
-    let value = SvinRollout {
+    let value = SvinRolloutResult {
         len: cells.len(),
         outcome: outcome.into(),
     };
