@@ -10,7 +10,7 @@ use svin_core::{Cell, MapInput, PlanOptions, QValues, RolloutOutcome, Scalar, I1
 
 use crate::memory::{self, SvinModel};
 use crate::status::{status_of, SvinStatus};
-use crate::workspace::{self, AnyMut, AnyRef, Path, Planner, SVIN_MAX_PATH};
+use crate::workspace::{self, AnyMut, AnyRef, Planner, SVIN_MAX_PATH};
 
 /// A grid cell; row 0 is the top row.
 #[repr(C)]
@@ -519,7 +519,7 @@ unsafe fn rollout(
         return Err(SvinStatus::NullPointer);
     }
     let limit = max_len.min(path_cap).min(SVIN_MAX_PATH);
-    let mut cells = Path::new();
+    let mut cells = heapless::Vec::<Cell, SVIN_MAX_PATH>::new();
     let outcome = match ws {
         AnyRef::F32(p) => p.rollout(start.into(), limit, &mut cells),
         AnyRef::Q16(p) => p.rollout(start.into(), limit, &mut cells),

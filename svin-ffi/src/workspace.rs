@@ -63,9 +63,6 @@ pub(crate) struct WsHeader {
 /// Tag of an initialised workspace ("SvWs" in memory).
 const WS_TAG: u32 = u32::from_le_bytes(*b"SvWs");
 
-/// The rollout path buffer.
-pub(crate) type Path = heapless::Vec<Cell, SVIN_MAX_PATH>;
-
 fn layout_of<T>() -> SvinLayout {
     SvinLayout {
         size: size_of::<WsSlot<T>>(),
@@ -128,7 +125,7 @@ pub(crate) trait Planner<S> {
         &self,
         start: Cell,
         max_len: usize,
-        path: &mut Path,
+        path: &mut heapless::Vec<Cell, SVIN_MAX_PATH>,
     ) -> Result<RolloutOutcome, PlanError>;
 }
 
@@ -169,7 +166,7 @@ impl<S: Scalar, const H: usize, const W: usize, const L: usize> Planner<S>
         &self,
         start: Cell,
         max_len: usize,
-        path: &mut Path,
+        path: &mut heapless::Vec<Cell, SVIN_MAX_PATH>,
     ) -> Result<RolloutOutcome, PlanError> {
         Workspace::rollout(self, start, max_len, path)
     }

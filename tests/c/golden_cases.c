@@ -1,7 +1,7 @@
 /* Every golden case through the C API of svin-core, checked bit for bit: reward, value and
  * policy maps (copied out and read per cell), Q values against the policy, the rollout path
  * and outcome, and the saturation count. The cases come from the flat case file embedded by
- * cases.S (svin-ffi/examples/c_cases.rs writes it from weights/golden/*.golden). Built for the
+ * cases.S (svin-ffi/examples/c_cases.rs writes it from the files in weights/golden). Built for the
  * host (cc) and for the Cortex-M4F (arm-none-eabi-gcc, semihosting) by scripts/test-c-api.sh;
  * prints "N/N golden cases match (C API, <target>)" and exits 0 only if all match. */
 #include <stdint.h>

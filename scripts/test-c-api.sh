@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# svin-core from C: checks that include/svin.h is current, converts the golden files into
+# the C test's case file, builds the svin-ffi static library and tests/c/golden_cases.c for
+# the host (cc) and for the Cortex-M4F (arm-none-eabi-gcc + newlib semihosting, run under
+# QEMU mps2-an386), and runs both. Installs what it needs when missing. Standard output is
+# exactly two lines:
+#   N/N golden cases match (C API, host)
+#   N/N golden cases match (C API, Cortex-M4F)
+# Build logs and the firmware's flash/RAM figures go to standard error.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+log() { printf '%s\n' "$*" >&2; }
+out=target/c-api
+mkdir -p "$out"
+thumb=thumbv7em-none-eabihf
+
+# --- set-up: Rust target, Debian packages, cbindgen (each only when missing) ---
+rustup target list --installed | grep -qx "$thumb" || rustup target add "$thumb" >&2
+missing=()
+command -v cc >/dev/null || missing+=(gcc)
+command -v arm-none-eabi-gcc >/dev/null || missing+=(gcc-arm-none-eabi)
+[[ -f /usr/lib/arm-none-eabi/newlib/thumb/v7e-m+fp/hard/librdimon.a ]] || missing+=(libnewlib-arm-none-eabi)
+command -v qemu-system-arm >/dev/null || missing+=(qemu-system-arm)
+if ((${#missing[@]})); then
+    log "installing: ${missing[*]}"
+    apt-get update -qq >&2
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >&2
+fi
+command -v cbindgen >/dev/null || cargo install -q cbindgen >&2
+
+# --- the header must be what cbindgen makes of svin-ffi today ---
+cbindgen -q --config svin-ffi/cbindgen.toml --crate svin-ffi --output "$out/svin.h" 2>/dev/null
+if ! cmp -s "$out/svin.h" include/svin.h; then
+    diff -u include/svin.h "$out/svin.h" >&2 || true
+    log "include/svin.h is stale: regenerate it with"
+    log "  cbindgen --config svin-ffi/cbindgen.toml --crate svin-ffi --output include/svin.h"
+    exit 1
+fi
+
+# --- the golden cases as a flat, C-friendly file ---
+cargo run --release -q -p svin-ffi --example c_cases -- weights "$out/cases.bin" >&2
+
+# --- the static library: only the staticlib crate type, so the c-lib profile's LTO applies ---
+cargo rustc -q -p svin-ffi --lib --profile c-lib --crate-type staticlib >&2
+cargo rustc -q -p svin-ffi --lib --profile c-lib --crate-type staticlib --target "$thumb" >&2
+
+cflags=(-std=c11 -O2 -Wall -Wextra -Werror -Iinclude "-DSVIN_CASES_FILE=\"$out/cases.bin\"")
+srcs=(tests/c/golden_cases.c tests/c/cases.S)
+
+# --- host ---
+cc "${cflags[@]}" "${srcs[@]}" target/c-lib/libsvin_ffi.a -lpthread -ldl -lm -o "$out/golden_cases_host"
+"$out/golden_cases_host"
+
+# --- Cortex-M4F under QEMU (memory map and flags as firmware-sim/firmware) ---
+m4=(-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)
+elf="$out/golden_cases_m4f.elf"
+arm-none-eabi-gcc "${m4[@]}" "${cflags[@]}" '-DSVIN_TARGET_NAME="Cortex-M4F"' \
+    -ffunction-sections -fdata-sections --specs=rdimon.specs -nostartfiles \
+    -T tests/c/m4f/mps2-an386.ld -Wl,--gc-sections -Wl,-Map="$out/golden_cases_m4f.map" \
+    "${srcs[@]}" tests/c/m4f/startup.c "target/$thumb/c-lib/libsvin_ffi.a" -lm -o "$elf"
+arm-none-eabi-size -A "$elf" | grep -E '^\.(vectors|text|rodata|data|bss) ' >&2 || true
+timeout 1200 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
+    -serial none -semihosting-config enable=on,target=native -kernel "$elf"
