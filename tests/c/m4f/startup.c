@@ -25,3 +25,8 @@ __attribute__((section(".vectors"), used)) static void (*const vectors[16])(void
     fault_handler, fault_handler, 0, 0, 0, 0, fault_handler, fault_handler, 0, fault_handler,
     fault_handler,
 };
+
+/* newlib's exit() runs __libc_fini_array, which calls _fini (from crti.o, not linked
+ * with -nostartfiles); nothing to finalise here. */
+void _init(void) {}
+void _fini(void) {}
