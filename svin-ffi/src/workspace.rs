@@ -105,6 +105,31 @@ impl SvinWorkspaceKind {
     }
 }
 
+/// Fills `out` (row-major, `height * width` of the last plan) from per-cell reads, with the
+/// errors of svin-core's `copy_*_map`. Those are not called: their row split
+/// `chunks_exact_mut(width)` keeps a panic path (the optimizer cannot see `width != 0`),
+/// which the no-panic proof (firmware-sim/nopanic) refuses.
+fn fill<S: Scalar, T, const H: usize, const W: usize, const L: usize>(
+    ws: &Workspace<S, H, W, L>,
+    out: &mut [T],
+    get: impl Fn(Cell) -> Result<T, PlanError>,
+) -> Result<(), PlanError> {
+    let (h, w) = ws.grid()?;
+    let expected = h.saturating_mul(w);
+    if out.len() != expected {
+        return Err(PlanError::OutputSize {
+            expected,
+            found: out.len(),
+        });
+    }
+    for (row, cells) in out.chunks_mut(w.max(1)).enumerate() {
+        for (col, d) in cells.iter_mut().enumerate() {
+            *d = get(Cell::new(row as u16, col as u16))?;
+        }
+    }
+    Ok(())
+}
+
 /// The calls of one workspace, over its backend `S` whatever its capacity.
 pub(crate) trait Planner<S> {
     fn plan(
@@ -154,13 +179,13 @@ impl<S: Scalar, const H: usize, const W: usize, const L: usize> Planner<S>
         Workspace::greedy_action(self, c)
     }
     fn copy_reward_map(&self, out: &mut [S]) -> Result<(), PlanError> {
-        Workspace::copy_reward_map(self, out)
+        fill(self, out, |c| Workspace::reward(self, c))
     }
     fn copy_value_map(&self, out: &mut [S]) -> Result<(), PlanError> {
-        Workspace::copy_value_map(self, out)
+        fill(self, out, |c| Workspace::value(self, c))
     }
     fn copy_policy_map(&self, out: &mut [u8]) -> Result<(), PlanError> {
-        Workspace::copy_policy_map(self, out)
+        fill(self, out, |c| Workspace::greedy_action(self, c))
     }
     fn rollout(
         &self,

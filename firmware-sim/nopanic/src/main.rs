@@ -3,7 +3,7 @@
 //! This binary calls `Model::parse`, `Workspace::plan` on both backends, the
 //! output queries and `Workspace::rollout`, plus the golden-file parser,
 //! runner, digest and comparison, on inputs hidden from the optimizer by
-//! `core::hint::black_box`. Its `#[panic_handler]` calls
+//! `core::hint::black_box`, and every C function of svin-ffi (`ffi.rs`). Its `#[panic_handler]` calls
 //! `svin_core_panic_path_reached`, a function that exists nowhere: if any
 //! panic path survives optimisation, the panic handler is referenced and the
 //! link fails with an undefined symbol. A successful release link of this
@@ -16,6 +16,8 @@
 use core::hint::black_box;
 
 use cortex_m_rt::entry;
+
+mod ffi;
 use svin_core::golden::{self, GoldenFile, GoldenRunner};
 use svin_core::{Cell, MapInput, Model, PlanOptions, TerrainF32, TerrainQ16};
 
@@ -76,6 +78,10 @@ fn main() -> ! {
     };
     let split = black_box(2048).min(BLOB.len());
     let (model_bytes, golden_bytes) = black_box(BLOB.split_at(split));
+    ffi::exercise(
+        model_bytes,
+        MAPS.get(..black_box(3 * 64 * 64)).unwrap_or(&[]),
+    );
     if let Ok(model) = Model::parse(model_bytes) {
         exercise(ws_f32, &model);
         exercise(ws_q16, &model);

@@ -1,0 +1,92 @@
+//! Every C function of svin-ffi, called as C firmware would, on inputs hidden from the
+//! optimizer: the no-panic proof covers the C ABI too.
+
+use core::ffi::c_void;
+use core::hint::black_box;
+use core::ptr::addr_of_mut;
+
+use svin_ffi::*;
+
+/// One workspace buffer for every kind (as the C test uses it) and one model storage.
+static mut WS: [u64; SVIN_WS_TERRAIN_SIZE / 8] = [0; SVIN_WS_TERRAIN_SIZE / 8];
+static mut MODEL: SvinModel = SvinModel {
+    opaque: [0; SVIN_MODEL_WORDS],
+};
+static mut MAP_OUT: [f32; 64 * 64] = [0.0; 64 * 64];
+static mut POLICY_OUT: [u8; 64 * 64] = [0; 64 * 64];
+
+/// Parses, plans (kind, grid and cells opaque) and reads every output through the C ABI.
+pub fn exercise(model_bytes: &[u8], layers: &[f32]) {
+    let ws = addr_of_mut!(WS).cast::<c_void>();
+    let model = addr_of_mut!(MODEL);
+    let map_out = addr_of_mut!(MAP_OUT).cast::<f32>();
+    let policy_out = addr_of_mut!(POLICY_OUT).cast::<u8>();
+    let cell = SvinCell {
+        row: black_box(3),
+        col: black_box(7),
+    };
+    let n = black_box(64 * 64);
+    let mut report = SvinPlanReport::default();
+    let mut config = SvinModelConfig::default();
+    let (mut f, mut q, mut a) = (0f32, 0i32, 0u8);
+    let (mut qf, mut qq) = (SvinQF32::default(), SvinQQ16::default());
+    let mut path = [SvinCell::default(); 64];
+    let mut roll = SvinRolloutResult {
+        len: 0,
+        outcome: SvinOutcome::Reached,
+    };
+    let map = SvinMap {
+        layers: black_box(layers.as_ptr()),
+        layers_len: black_box(layers.len()),
+        height: black_box(64),
+        width: black_box(64),
+    };
+    let opts = SvinPlanOptions {
+        early_stop: black_box(1),
+        early_stop_tol: black_box(0.001),
+    };
+    // SAFETY: every pointer is NULL-free and points to memory of the stated size that
+    // nothing else uses (the statics are only used here, once); the model bytes are static.
+    unsafe {
+        black_box(svin_model_parse(
+            model,
+            model_bytes.as_ptr(),
+            model_bytes.len(),
+        ));
+        black_box(svin_model_info(model, &mut config));
+        black_box(svin_model_check_kind(model, black_box(4)));
+        let kind = black_box(3);
+        black_box(svin_workspace_layout(kind));
+        black_box(svin_workspace_init(ws, SVIN_WS_TERRAIN_SIZE, kind));
+        black_box(svin_plan(
+            ws,
+            model,
+            &map,
+            cell,
+            black_box(&opts),
+            &mut report,
+        ));
+        black_box(svin_reward_f32(ws, cell, &mut f));
+        black_box(svin_reward_q16(ws, cell, &mut q));
+        black_box(svin_value_f32(ws, cell, &mut f));
+        black_box(svin_value_q16(ws, cell, &mut q));
+        black_box(svin_q_values_f32(ws, cell, &mut qf));
+        black_box(svin_q_values_q16(ws, cell, &mut qq));
+        black_box(svin_greedy_action(ws, cell, &mut a));
+        black_box(svin_copy_reward_map_f32(ws, map_out, n));
+        black_box(svin_copy_reward_map_q16(ws, map_out.cast(), n));
+        black_box(svin_copy_value_map_f32(ws, map_out, n));
+        black_box(svin_copy_value_map_q16(ws, map_out.cast(), n));
+        black_box(svin_copy_policy_map(ws, policy_out, n));
+        black_box(svin_rollout(
+            ws,
+            cell,
+            black_box(400),
+            path.as_mut_ptr(),
+            64,
+            &mut roll,
+        ));
+        black_box(svin_error_message(black_box(62)));
+    }
+    black_box((&report, &config, f, q, a, &qf, &qq, &path, &roll));
+}
