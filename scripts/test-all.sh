@@ -60,13 +60,16 @@ step "parity: Cortex-M4F firmware under QEMU mps2-an386 (flash, RAM, stack, cost
 # `cargo run --release -p firmware-sim -- qemu`); print its report.
 cat firmware-sim/firmware/target/qemu-report.txt
 
+step "C API: every golden case from C on the host and on the Cortex-M4F (QEMU), header current"
+bash scripts/test-c-api.sh
+
 step "firmware crate lints (thumbv7em-none-eabihf)"
 [[ -d weights/golden ]] && ls weights/golden/*.golden >/dev/null 2>&1 || export SVIN_FW_DATA="$fixture"
 (cd firmware-sim/firmware && cargo clippy --release -- -D warnings)
 (cd firmware-sim/nopanic && cargo clippy --release --features locate -- -D warnings)
 unset SVIN_FW_DATA
 
-step "no-panic proof: svin-core parse/plan/rollout link with an undefined panic handler"
+step "no-panic proof: svin-core parse/plan/rollout and the svin-ffi C functions link with an undefined panic handler"
 (cd firmware-sim/nopanic && cargo build --release) || {
     echo "no-panic build failed: a panic path remains; list it with scripts/nopanic-locate.sh (see NOPANIC.md)" >&2
     exit 1

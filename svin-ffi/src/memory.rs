@@ -144,6 +144,8 @@ pub(crate) unsafe fn parse_into(
 /// Unless NULL or misaligned, `storage` must be valid for reads of `SVIN_MODEL_SIZE` bytes
 /// (any contents), not written during the call; a parsed model's file bytes must still be
 /// valid.
+// Not inlined: one copy serves every C function (flash of the C layer).
+#[inline(never)]
 pub(crate) unsafe fn model_ref<'a>(storage: *const SvinModel) -> Result<&'a Model<'a>, SvinStatus> {
     check_handle(storage)?;
     let slot = storage.cast::<ModelSlot>();

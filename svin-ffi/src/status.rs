@@ -224,6 +224,8 @@ impl SvinStatus {
 }
 
 impl From<ModelError> for SvinStatus {
+    // Not inlined: one copy serves every C function (flash of the C layer).
+    #[inline(never)]
     fn from(e: ModelError) -> Self {
         use ModelError as E;
         match e {
@@ -257,6 +259,8 @@ impl From<ModelError> for SvinStatus {
 }
 
 impl From<PlanError> for SvinStatus {
+    // Not inlined: one copy serves every C function (flash of the C layer).
+    #[inline(never)]
     fn from(e: PlanError) -> Self {
         use PlanError as E;
         match e {

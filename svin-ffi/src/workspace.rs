@@ -244,6 +244,8 @@ unsafe fn kind_of(buf: *const c_void) -> Result<SvinWorkspaceKind, SvinStatus> {
 /// Unless NULL or misaligned, `buf` must be readable for 8 bytes and, if it holds a workspace
 /// header, be the buffer `svin_workspace_init` set up, not accessed by anything else during
 /// the returned borrow.
+// Not inlined: one copy serves every C function (flash of the C layer).
+#[inline(never)]
 pub(crate) unsafe fn workspace_mut<'a>(buf: *mut c_void) -> Result<AnyMut<'a>, SvinStatus> {
     // SAFETY (all arms): the header names the type `svin_workspace_init` wrote; exclusive
     // access is the caller's contract.
@@ -270,6 +272,8 @@ pub(crate) unsafe fn workspace_mut<'a>(buf: *mut c_void) -> Result<AnyMut<'a>, S
 ///
 /// # Safety
 /// As [`workspace_mut`], except that others may read (not write) the buffer meanwhile.
+// Not inlined: one copy serves every C function (flash of the C layer).
+#[inline(never)]
 pub(crate) unsafe fn workspace_ref<'a>(buf: *const c_void) -> Result<AnyRef<'a>, SvinStatus> {
     // SAFETY (all arms): the header names the type `svin_workspace_init` wrote; no writer
     // during the call is the caller's contract.

@@ -318,7 +318,7 @@ fn uninitialised_workspace_and_wrong_kind() {
         unsafe { svin_model_check_kind(&*t, terrain) },
         SvinStatus::Ok
     );
-    let t_layers = vec![0.0f32; 3 * 16];
+    let t_layers = [0.0f32; 3 * 16];
     let map = SvinMap {
         layers: t_layers.as_ptr(),
         layers_len: t_layers.len(),

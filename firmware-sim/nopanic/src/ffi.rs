@@ -90,3 +90,63 @@ pub fn exercise(model_bytes: &[u8], layers: &[f32]) {
     }
     black_box((&report, &config, f, q, a, &qf, &qq, &path, &roll));
 }
+
+/// The same work as [`exercise`] through the Rust API (the four workspace kinds, core's map
+/// copies): built instead of it with `--features locate,measure-direct`, so that the flash
+/// of the C layer is the `.text` difference of the `measure-ffi` and `measure-direct`
+/// builds (scripts/test-c-api.sh prints it). core's `copy_*_map` keep a panic path, hence
+/// `locate`.
+#[cfg(feature = "measure-direct")]
+pub fn exercise_direct(model_bytes: &[u8], layers: &[f32]) {
+    use svin_core::{GridWorldF32, GridWorldQ16, Model, TerrainF32, TerrainQ16};
+    static mut GW_F32: GridWorldF32 = GridWorldF32::new();
+    static mut GW_Q16: GridWorldQ16 = GridWorldQ16::new();
+    static mut T_F32: TerrainF32 = TerrainF32::new();
+    static mut T_Q16: TerrainQ16 = TerrainQ16::new();
+    let Ok(model) = Model::parse(model_bytes) else {
+        return;
+    };
+    black_box((model.config(), model.line_rows()));
+    black_box(model.check_capacity(TerrainQ16::CAPACITY));
+    // SAFETY: the only references to these statics, taken once.
+    unsafe {
+        match black_box(3u32) {
+            1 => direct(&mut *addr_of_mut!(GW_F32), &model, layers),
+            2 => direct(&mut *addr_of_mut!(GW_Q16), &model, layers),
+            3 => direct(&mut *addr_of_mut!(T_F32), &model, layers),
+            _ => direct(&mut *addr_of_mut!(T_Q16), &model, layers),
+        }
+    }
+}
+
+#[cfg(feature = "measure-direct")]
+fn direct<S: svin_core::Scalar, const H: usize, const W: usize, const L: usize>(
+    ws: &mut svin_core::Workspace<S, H, W, L>,
+    model: &svin_core::Model<'_>,
+    layers: &[f32],
+) {
+    use svin_core::{Cell, MapInput, PlanOptions};
+    let map = MapInput::new(black_box(64), black_box(64), black_box(layers));
+    let opts = PlanOptions {
+        early_stop_tol: black_box(Some(0.001)),
+    };
+    let at = Cell::new(black_box(3), black_box(7));
+    let _ = black_box(ws.plan(model, &map, at, &opts));
+    let _ = black_box((
+        ws.reward(at),
+        ws.value(at),
+        ws.q_values(at),
+        ws.greedy_action(at),
+    ));
+    let mut out = [S::ZERO; 64 * 64];
+    let n = black_box(64 * 64);
+    let _ = black_box(ws.copy_reward_map(&mut out[..n]));
+    let _ = black_box(ws.copy_value_map(&mut out[..n]));
+    black_box(&out);
+    // SAFETY: the only reference to this static, taken once.
+    let policy = unsafe { &mut *addr_of_mut!(POLICY_OUT) };
+    let _ = black_box(ws.copy_policy_map(&mut policy[..n]));
+    let mut path: heapless::Vec<Cell, 64> = heapless::Vec::new();
+    let _ = black_box(ws.rollout(at, black_box(400), &mut path));
+    black_box(&path);
+}

@@ -78,10 +78,12 @@ fn main() -> ! {
     };
     let split = black_box(2048).min(BLOB.len());
     let (model_bytes, golden_bytes) = black_box(BLOB.split_at(split));
-    ffi::exercise(
-        model_bytes,
-        MAPS.get(..black_box(3 * 64 * 64)).unwrap_or(&[]),
-    );
+    let layers = MAPS.get(..black_box(3 * 64 * 64)).unwrap_or(&[]);
+    #[cfg(not(feature = "measure-direct"))]
+    ffi::exercise(model_bytes, layers);
+    #[cfg(feature = "measure-direct")]
+    ffi::exercise_direct(model_bytes, layers);
+    #[cfg(not(any(feature = "measure-ffi", feature = "measure-direct")))]
     if let Ok(model) = Model::parse(model_bytes) {
         exercise(ws_f32, &model);
         exercise(ws_q16, &model);
