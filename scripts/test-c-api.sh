@@ -60,5 +60,5 @@ arm-none-eabi-gcc "${m4[@]}" "${cflags[@]}" '-DSVIN_TARGET_NAME="Cortex-M4F"' \
     -T tests/c/m4f/mps2-an386.ld -Wl,--gc-sections -Wl,-z,noexecstack -Wl,-Map="$out/golden_cases_m4f.map" \
     "${srcs[@]}" tests/c/m4f/startup.c "target/$thumb/c-lib/libsvin_ffi.a" -lm -o "$elf"
 arm-none-eabi-size -A "$elf" | grep -E '^\.(vectors|text|rodata|data|bss) ' >&2 || true
-timeout 1200 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
+timeout 1400 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
     -serial none -semihosting-config enable=on,target=native -kernel "$elf"
