@@ -23,6 +23,7 @@ mod memory;
 mod model_api;
 mod plan_api;
 mod status;
+mod types;
 mod workspace;
 
 pub use memory::{SvinModel, SVIN_ALIGN, SVIN_MODEL_SIZE, SVIN_MODEL_WORDS};
@@ -31,10 +32,13 @@ pub use plan_api::{
     svin_copy_policy_map, svin_copy_reward_map_f32, svin_copy_reward_map_q16,
     svin_copy_value_map_f32, svin_copy_value_map_q16, svin_greedy_action, svin_plan,
     svin_q_values_f32, svin_q_values_q16, svin_reward_f32, svin_reward_q16, svin_rollout,
-    svin_value_f32, svin_value_q16, SvinCell, SvinMap, SvinOutcome, SvinPlanOptions,
-    SvinPlanReport, SvinQF32, SvinQQ16, SvinRolloutResult,
+    svin_value_f32, svin_value_q16,
 };
 pub use status::{svin_error_message, SvinStatus};
+pub use types::{
+    SvinCell, SvinMap, SvinOutcome, SvinPlanOptions, SvinPlanReport, SvinQF32, SvinQQ16,
+    SvinRolloutResult,
+};
 pub use workspace::{
     svin_workspace_init, svin_workspace_layout, SvinLayout, SvinWorkspaceKind, SVIN_MAX_PATH,
     SVIN_WS_GRID_WORLD_SIZE, SVIN_WS_TERRAIN_SIZE,

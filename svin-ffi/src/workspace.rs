@@ -63,17 +63,39 @@ pub(crate) struct WsHeader {
 /// Tag of an initialised workspace ("SvWs" in memory).
 const WS_TAG: u32 = u32::from_le_bytes(*b"SvWs");
 
+/// `$f32` or `$q16` (by backend, or `$any` for both) with `$T` standing for the workspace type of `$kind`: the
+/// one place that maps kinds to svin-core types.
+macro_rules! by_kind {
+    ($kind:expr, $T:ident => $any:expr) => {
+        by_kind!($kind, $T => $any, $any)
+    };
+    ($kind:expr, $T:ident => $f32:expr, $q16:expr) => {
+        match $kind {
+            SvinWorkspaceKind::GridWorldF32 => {
+                type $T = GridWorldF32;
+                $f32
+            }
+            SvinWorkspaceKind::GridWorldQ16 => {
+                type $T = GridWorldQ16;
+                $q16
+            }
+            SvinWorkspaceKind::TerrainF32 => {
+                type $T = TerrainF32;
+                $f32
+            }
+            SvinWorkspaceKind::TerrainQ16 => {
+                type $T = TerrainQ16;
+                $q16
+            }
+        }
+    };
+}
+
 fn layout_of<T>() -> SvinLayout {
     SvinLayout {
         size: size_of::<WsSlot<T>>(),
         align: SVIN_ALIGN,
     }
-}
-
-fn fits<S: Scalar, const H: usize, const W: usize, const L: usize>(
-    model: &Model<'_>,
-) -> Result<(), ModelError> {
-    model.check_capacity(Workspace::<S, H, W, L>::CAPACITY)
 }
 
 impl SvinWorkspaceKind {
@@ -86,22 +108,12 @@ impl SvinWorkspaceKind {
 
     /// This build's exact buffer layout.
     pub(crate) fn layout(self) -> SvinLayout {
-        match self {
-            Self::GridWorldF32 => layout_of::<GridWorldF32>(),
-            Self::GridWorldQ16 => layout_of::<GridWorldQ16>(),
-            Self::TerrainF32 => layout_of::<TerrainF32>(),
-            Self::TerrainQ16 => layout_of::<TerrainQ16>(),
-        }
+        by_kind!(self, T => layout_of::<T>())
     }
 
     /// Whether `model` fits this kind's grid and line buffers.
     pub(crate) fn fits(self, model: &Model<'_>) -> Result<(), ModelError> {
-        match self {
-            Self::GridWorldF32 => fits::<f32, 32, 32, { svin_core::GRID_WORLD_LINES }>(model),
-            Self::GridWorldQ16 => fits::<I16F16, 32, 32, { svin_core::GRID_WORLD_LINES }>(model),
-            Self::TerrainF32 => fits::<f32, 64, 64, { svin_core::TERRAIN_LINES }>(model),
-            Self::TerrainQ16 => fits::<I16F16, 64, 64, { svin_core::TERRAIN_LINES }>(model),
-        }
+        by_kind!(self, T => model.check_capacity(T::CAPACITY))
     }
 }
 
@@ -250,20 +262,9 @@ pub(crate) unsafe fn workspace_mut<'a>(buf: *mut c_void) -> Result<AnyMut<'a>, S
     // SAFETY (all arms): the header names the type `svin_workspace_init` wrote; exclusive
     // access is the caller's contract.
     let ws = unsafe {
-        match kind_of(buf)? {
-            SvinWorkspaceKind::GridWorldF32 => {
-                AnyMut::F32(memory::slot_mut::<GridWorldF32>(buf.cast()))
-            }
-            SvinWorkspaceKind::GridWorldQ16 => {
-                AnyMut::Q16(memory::slot_mut::<GridWorldQ16>(buf.cast()))
-            }
-            SvinWorkspaceKind::TerrainF32 => {
-                AnyMut::F32(memory::slot_mut::<TerrainF32>(buf.cast()))
-            }
-            SvinWorkspaceKind::TerrainQ16 => {
-                AnyMut::Q16(memory::slot_mut::<TerrainQ16>(buf.cast()))
-            }
-        }
+        by_kind!(kind_of(buf)?, T =>
+            AnyMut::F32(memory::slot_mut::<T>(buf.cast())),
+            AnyMut::Q16(memory::slot_mut::<T>(buf.cast())))
     };
     Ok(ws)
 }
@@ -278,20 +279,9 @@ pub(crate) unsafe fn workspace_ref<'a>(buf: *const c_void) -> Result<AnyRef<'a>,
     // SAFETY (all arms): the header names the type `svin_workspace_init` wrote; no writer
     // during the call is the caller's contract.
     let ws = unsafe {
-        match kind_of(buf)? {
-            SvinWorkspaceKind::GridWorldF32 => {
-                AnyRef::F32(memory::slot_ref::<GridWorldF32>(buf.cast()))
-            }
-            SvinWorkspaceKind::GridWorldQ16 => {
-                AnyRef::Q16(memory::slot_ref::<GridWorldQ16>(buf.cast()))
-            }
-            SvinWorkspaceKind::TerrainF32 => {
-                AnyRef::F32(memory::slot_ref::<TerrainF32>(buf.cast()))
-            }
-            SvinWorkspaceKind::TerrainQ16 => {
-                AnyRef::Q16(memory::slot_ref::<TerrainQ16>(buf.cast()))
-            }
-        }
+        by_kind!(kind_of(buf)?, T =>
+            AnyRef::F32(memory::slot_ref::<T>(buf.cast())),
+            AnyRef::Q16(memory::slot_ref::<T>(buf.cast())))
     };
     Ok(ws)
 }
@@ -332,13 +322,6 @@ unsafe fn init(buf: *mut u8, len: usize, kind: u32) -> Result<(), SvinStatus> {
     };
     // SAFETY (all arms): the buffer passed `check_buffer` for this kind, whose layout is that
     // of the slot type written; exclusive access is the caller's contract.
-    unsafe {
-        match kind {
-            SvinWorkspaceKind::GridWorldF32 => memory::init_slot(buf, header, GridWorldF32::new()),
-            SvinWorkspaceKind::GridWorldQ16 => memory::init_slot(buf, header, GridWorldQ16::new()),
-            SvinWorkspaceKind::TerrainF32 => memory::init_slot(buf, header, TerrainF32::new()),
-            SvinWorkspaceKind::TerrainQ16 => memory::init_slot(buf, header, TerrainQ16::new()),
-        }
-    }
+    unsafe { by_kind!(kind, T => memory::init_slot(buf, header, T::new())) }
     Ok(())
 }
