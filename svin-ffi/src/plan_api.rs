@@ -57,6 +57,15 @@ unsafe fn plan(
             .ok_or(SvinStatus::Internal)?;
         (ws, model, map)
     };
+    // Never a slice longer than the plan reads: a longer claimed length is MAP_SIZE at once
+    // (svin-core's checks, in its order, see the rest).
+    let needed = model
+        .map_channels()
+        .saturating_mul(map.height)
+        .saturating_mul(map.width);
+    if map.layers_len > needed {
+        return Err(SvinStatus::MapSize);
+    }
     // SAFETY: forwarded contract.
     let layers = unsafe { memory::slice_in(map.layers, map.layers_len)? };
     let opts = if options.is_null() {
@@ -250,8 +259,18 @@ unsafe fn copy_out<T>(
     copy: impl FnOnce(AnyRef<'_>, &mut [T]) -> Result<(), SvinStatus>,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    let r =
-        unsafe { workspace::workspace_ref(ws).and_then(|w| Ok((w, memory::slice_out(out, len)?))) };
+    let r = unsafe { workspace::workspace_ref(ws) }.and_then(|w| {
+        // A wrong length is refused before any slice is made of the caller's buffer.
+        let (h, wd) = match w {
+            AnyRef::F32(p) => p.grid()?,
+            AnyRef::Q16(p) => p.grid()?,
+        };
+        if len != h.saturating_mul(wd) {
+            return Err(SvinStatus::OutputSize);
+        }
+        // SAFETY: forwarded contract.
+        Ok((w, unsafe { memory::slice_out(out, len)? }))
+    });
     status_of(r.and_then(|(w, dst)| copy(w, dst)))
 }
 
@@ -379,13 +398,14 @@ unsafe fn rollout(
     let (ws, dst) = unsafe {
         (
             workspace::workspace_ref(ws)?,
-            memory::slice_out(path, path_cap)?,
+            // Only the part of the path buffer the rollout may fill.
+            memory::slice_out(path, max_len.min(path_cap).min(SVIN_MAX_PATH))?,
         )
     };
     if result.is_null() {
         return Err(SvinStatus::NullPointer);
     }
-    let limit = max_len.min(path_cap).min(SVIN_MAX_PATH);
+    let limit = dst.len();
     let mut cells = heapless::Vec::<Cell, SVIN_MAX_PATH>::new();
     let outcome = match ws {
         AnyRef::F32(p) => p.rollout(start.into(), limit, &mut cells),

@@ -151,6 +151,7 @@ pub(crate) trait Planner<S> {
         goal: Cell,
         opts: &PlanOptions,
     ) -> Result<PlanReport, PlanError>;
+    fn grid(&self) -> Result<(usize, usize), PlanError>;
     fn reward(&self, c: Cell) -> Result<S, PlanError>;
     fn value(&self, c: Cell) -> Result<S, PlanError>;
     fn q_values(&self, c: Cell) -> Result<QValues<S>, PlanError>;
@@ -177,6 +178,9 @@ impl<S: Scalar, const H: usize, const W: usize, const L: usize> Planner<S>
         opts: &PlanOptions,
     ) -> Result<PlanReport, PlanError> {
         Workspace::plan(self, model, map, goal, opts)
+    }
+    fn grid(&self) -> Result<(usize, usize), PlanError> {
+        Workspace::grid(self)
     }
     fn reward(&self, c: Cell) -> Result<S, PlanError> {
         Workspace::reward(self, c)

@@ -219,6 +219,15 @@ fn wrong_lengths() {
     let mut ws = workspace(GW_F32);
     let layers = map4();
     assert_eq!(plan4(&mut ws, &m, &layers[..15]), SvinStatus::MapSize);
+    // A claimed length beyond the map is refused without reading past it.
+    let long = SvinMap {
+        layers: layers.as_ptr(),
+        layers_len: 1 << 40,
+        height: 4,
+        width: 4,
+    };
+    let s = unsafe { svin_plan(ws.ptr(), &*m, &long, cell(3, 3), null(), null_mut()) };
+    assert_eq!(s, SvinStatus::MapSize);
     assert_eq!(plan4(&mut ws, &m, &layers), SvinStatus::Ok);
     let mut out = [0f32; 16];
     let mut policy = [0u8; 16];
@@ -231,13 +240,16 @@ fn wrong_lengths() {
             svin_copy_policy_map(ws.ptr(), policy.as_mut_ptr(), 17),
             SvinStatus::OutputSize
         );
+        // Longer than the buffer: refused before the buffer is touched (Miri checks this).
         assert_eq!(
             svin_copy_reward_map_f32(ws.ptr(), out.as_mut_ptr(), usize::MAX / 2),
-            SvinStatus::BadLength
+            SvinStatus::OutputSize
         );
         let mut fresh = SvinModel {
             opaque: [0; SVIN_MODEL_WORDS],
         };
+        let s = svin_model_parse(&mut fresh, GRID_MODEL.as_ptr(), usize::MAX);
+        assert_eq!(s, SvinStatus::BadLength);
         assert_eq!(
             svin_model_parse(&mut fresh, GRID_MODEL.as_ptr(), 8),
             SvinStatus::ModelTooShort
@@ -318,7 +330,9 @@ fn uninitialised_workspace_and_wrong_kind() {
         unsafe { svin_model_check_kind(&*t, terrain) },
         SvinStatus::Ok
     );
-    let t_layers = [0.0f32; 3 * 16];
+    let mut config = SvinModelConfig::default();
+    assert_eq!(unsafe { svin_model_info(&*t, &mut config) }, SvinStatus::Ok);
+    let t_layers = vec![0.0f32; config.map_channels as usize * 16];
     let map = SvinMap {
         layers: t_layers.as_ptr(),
         layers_len: t_layers.len(),
