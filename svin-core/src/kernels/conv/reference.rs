@@ -129,13 +129,7 @@ mod tests {
                 Activation::Identity
             },
         };
-        let run = |f: fn(
-            &ConvRows<'_, S, CAP>,
-            &[u8],
-            &Epilogue<S>,
-            &mut [S; CAP],
-            &mut u32,
-        ) -> Result<(), PlanError>| {
+        let run = |f: RowKernel<S>| {
             let mut dst = [S::ZERO; CAP];
             let mut sat = 0;
             f(&rows, &c.weights, &epilogue, &mut dst, &mut sat).unwrap();
@@ -143,6 +137,15 @@ mod tests {
         };
         (run(conv_channel_row), run(reference_channel_row))
     }
+
+    /// A conv row kernel: the fast one or the literal one.
+    type RowKernel<S> = fn(
+        &ConvRows<'_, S, CAP>,
+        &[u8],
+        &Epilogue<S>,
+        &mut [S; CAP],
+        &mut u32,
+    ) -> Result<(), PlanError>;
 
     fn rings<T: Copy + Default>(c: &Case, conv: impl Fn(u32) -> T) -> Vec<[T; CAP]> {
         c.pool
