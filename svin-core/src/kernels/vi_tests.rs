@@ -3,17 +3,14 @@
 //! included), both rules, both backends, early stop on and off, and Q16.16 inputs that
 //! saturate (the saturation count must agree too).
 
-extern crate std;
-
 use super::vi_fast;
 use super::vi_reference::{self as reference, ViOutcome, ViParams};
 use crate::model::UpdateRule;
 use crate::scalar::Scalar;
 use crate::{PlanError, I16F16};
 use proptest::prelude::*;
-use std::boxed::Box;
-use std::vec;
-use std::vec::Vec;
+// proptest's re-exports of alloc types: this crate stays `no_std` even in its tests.
+use proptest::std_facade::{vec, Box, Vec};
 
 const N: usize = 64;
 

@@ -52,9 +52,8 @@ mod tests {
     use super::*;
     use fixed::types::I16F16;
     use proptest::prelude::*;
-    extern crate std;
-    use std::vec;
-    use std::vec::Vec;
+    // proptest's re-exports of alloc types: this crate stays `no_std` even in its tests.
+    use proptest::std_facade::{vec, Vec};
 
     /// Widest grid the test uses: several tiles plus a partial one.
     const CAP: usize = 40;
