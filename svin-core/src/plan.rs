@@ -7,7 +7,7 @@ use crate::policy::greedy_policy;
 use crate::scalar::Scalar;
 use crate::types::{Cell, MapInput, PlanOptions, PlanReport};
 use crate::validate::check_plan_inputs;
-use crate::vi::{value_iteration, Params, Sweeps};
+use crate::vi::{value_iteration, ViOutcome, ViParams};
 use crate::workspace::{State, Workspace};
 
 impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S, H, W, LINES> {
@@ -28,7 +28,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         check_plan_inputs(model, map, goal, opts, Self::CAPACITY)?;
         let (h, w) = (map.height, map.width);
         let mut sat = 0u32;
-        let params = Params::convert(model.config(), opts, h, w, &mut sat);
+        let params = ViParams::convert(model.config(), opts, h, w, &mut sat);
         self.infer(model.layers(), map, goal, &mut sat)?;
         self.check_reward(h, w)?;
         let sweeps = value_iteration(
@@ -68,7 +68,14 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     }
 
     /// Records what the queries and the rollout need from a successful plan.
-    fn keep_state(&mut self, h: usize, w: usize, goal: Cell, params: &Params<S>, sweeps: &Sweeps) {
+    fn keep_state(
+        &mut self,
+        h: usize,
+        w: usize,
+        goal: Cell,
+        params: &ViParams<S>,
+        sweeps: &ViOutcome,
+    ) {
         self.state = State {
             planned: true,
             height: h,

@@ -4,12 +4,12 @@
 use crate::error::PlanError;
 use crate::kernels::vi_fast;
 use crate::scalar::Scalar;
-use crate::vi::Params;
+use crate::vi::ViParams;
 
 /// Writes the greedy action of every cell from Q_k, computed from the final value map `vk`.
 /// `scratch` (the line buffers) holds the fast path's gamma-scaled value rows.
 pub(crate) fn greedy_policy<S: Scalar, const H: usize, const W: usize>(
-    p: &Params<S>,
+    p: &ViParams<S>,
     reward: &[[S; W]; H],
     vk: &[[S; W]; H],
     policy: &mut [[u8; W]; H],

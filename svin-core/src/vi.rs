@@ -6,12 +6,12 @@
 
 use crate::error::PlanError;
 use crate::kernels::vi_fast;
-pub(crate) use crate::kernels::vi_reference::{q_of, ViOutcome as Sweeps, ViParams as Params};
+pub(crate) use crate::kernels::vi_reference::{q_of, ViOutcome, ViParams};
 use crate::model::ModelConfig;
 use crate::scalar::Scalar;
 use crate::types::PlanOptions;
 
-impl<S: Scalar> Params<S> {
+impl<S: Scalar> ViParams<S> {
     /// Converts gamma, beta, every l_a, then the tolerance, in that order (the order their
     /// saturations are counted in), for an `h x w` grid.
     pub(crate) fn convert(
@@ -45,11 +45,11 @@ impl<S: Scalar> Params<S> {
 /// [`PlanOptions::early_stop_tol`]). `scratch` (the reward net's line buffers, free after
 /// inference) holds the fast path's ring of gamma-scaled value rows.
 pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
-    p: &Params<S>,
+    p: &ViParams<S>,
     reward: &[[S; W]; H],
     value: &mut [[[S; W]; H]; 2],
     scratch: &mut [[S; W]],
     sat: &mut u32,
-) -> Result<Sweeps, PlanError> {
+) -> Result<ViOutcome, PlanError> {
     vi_fast::value_iteration(p, reward, value, scratch, sat)
 }
