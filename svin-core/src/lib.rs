@@ -151,6 +151,7 @@
 #![warn(missing_docs)]
 
 pub mod arith;
+mod clock;
 mod error;
 mod kernels;
 pub mod model;
@@ -164,6 +165,7 @@ mod validate;
 mod vi;
 mod workspace;
 
+pub use clock::{NoClock, PlanStage, StageClock};
 pub use error::{PlanError, Stage};
 pub use model::{Model, ModelError};
 pub use scalar::Scalar;

@@ -1,6 +1,7 @@
 //! [`Workspace::plan`]: the planning pipeline, one named step per stage (validate, convert
 //! parameters, infer the reward map, check it, value iteration, policy, keep the state).
 
+use crate::clock::{NoClock, PlanStage, StageClock};
 use crate::error::{PlanError, Stage};
 use crate::model::Model;
 use crate::policy::greedy_policy;
@@ -24,13 +25,28 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         goal: Cell,
         opts: &PlanOptions,
     ) -> Result<PlanReport, PlanError> {
+        self.plan_timed(model, map, goal, opts, &mut NoClock)
+    }
+
+    /// [`Workspace::plan`], calling `clock.mark` at the end of each [`PlanStage`] so that the
+    /// caller can time the stages (the planner never reads a clock: same results as `plan`).
+    pub fn plan_timed(
+        &mut self,
+        model: &Model<'_>,
+        map: &MapInput<'_>,
+        goal: Cell,
+        opts: &PlanOptions,
+        clock: &mut impl StageClock,
+    ) -> Result<PlanReport, PlanError> {
         self.state.planned = false;
         check_plan_inputs(model, map, goal, opts, Self::CAPACITY)?;
         let (h, w) = (map.height, map.width);
         let mut sat = 0u32;
         let params = Params::convert(model.config(), opts, h, w, &mut sat);
+        clock.mark(PlanStage::Checked);
         self.infer(model.layers(), map, goal, &mut sat)?;
         self.check_reward(h, w)?;
+        clock.mark(PlanStage::RewardNet);
         let sweeps = value_iteration(
             &params,
             &self.reward,
@@ -38,6 +54,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             &mut self.lines,
             &mut sat,
         )?;
+        clock.mark(PlanStage::ValueIteration);
         let vk = self.value.get(sweeps.cur).ok_or(PlanError::Internal)?;
         greedy_policy(
             &params,
@@ -47,6 +64,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             &mut self.lines,
             &mut sat,
         )?;
+        clock.mark(PlanStage::Policy);
         self.keep_state(h, w, goal, &params, &sweeps);
         Ok(PlanReport {
             iterations: sweeps.done,

@@ -3,7 +3,10 @@
 
 use core::fmt;
 
-use svin_core::{Cell, MapInput, Model, PlanError, PlanOptions, RolloutOutcome, Workspace, I16F16};
+use svin_core::{
+    Cell, MapInput, Model, NoClock, PlanError, PlanOptions, RolloutOutcome, StageClock, Workspace,
+    I16F16,
+};
 
 use crate::bits::RawBits;
 use crate::digest::PlanOutputs;
@@ -93,9 +96,10 @@ fn plan_and_roll<S: RawBits, const H: usize, const W: usize, const L: usize>(
     map: &MapInput<'_>,
     case: &GoldenCase<'_>,
     path: &mut heapless::Vec<Cell, MAX_GOLDEN_PATH>,
+    clock: &mut impl StageClock,
 ) -> Result<(u32, RolloutOutcome), RunError> {
     let goal = Cell::new(case.goal.0, case.goal.1);
-    let report = ws.plan(model, map, goal, &PlanOptions::default())?;
+    let report = ws.plan_timed(model, map, goal, &PlanOptions::default(), clock)?;
     let start = Cell::new(case.start.0, case.start.1);
     let outcome = ws.rollout(start, usize::from(case.max_rollout), path)?;
     Ok((report.saturations, outcome))
@@ -120,6 +124,17 @@ impl<const H: usize, const W: usize, const L: usize, const M: usize> Runner<H, W
         model: &Model<'_>,
         case: &GoldenCase<'_>,
     ) -> Result<RunOutputs<'r, H, W, L>, RunError> {
+        self.run_timed(model, case, &mut NoClock)
+    }
+
+    /// [`Runner::run`] with the plan's stages marked on `clock`
+    /// ([`Workspace::plan_timed`]); the rollout follows [`svin_core::PlanStage::Policy`].
+    pub fn run_timed<'r>(
+        &'r mut self,
+        model: &Model<'_>,
+        case: &GoldenCase<'_>,
+        clock: &mut impl StageClock,
+    ) -> Result<RunOutputs<'r, H, W, L>, RunError> {
         if usize::from(case.map_channels) != model.map_channels() {
             return Err(RunError::MapChannels {
                 model: model.map_channels(),
@@ -139,11 +154,13 @@ impl<const H: usize, const W: usize, const L: usize, const M: usize> Runner<H, W
         let map = MapInput::new(usize::from(case.height), usize::from(case.width), maps);
         let (saturations, outcome, ws) = match case.backend {
             Backend::F32 => {
-                let (s, o) = plan_and_roll(&mut self.f32_ws, model, &map, case, &mut self.path)?;
+                let (s, o) =
+                    plan_and_roll(&mut self.f32_ws, model, &map, case, &mut self.path, clock)?;
                 (s, o, Ws::F32(&self.f32_ws))
             }
             Backend::Q16 => {
-                let (s, o) = plan_and_roll(&mut self.q16_ws, model, &map, case, &mut self.path)?;
+                let (s, o) =
+                    plan_and_roll(&mut self.q16_ws, model, &map, case, &mut self.path, clock)?;
                 (s, o, Ws::Q16(&self.q16_ws))
             }
         };

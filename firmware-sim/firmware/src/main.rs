@@ -11,6 +11,7 @@
 //! cases <name> <n>
 //! case <i> <backend> digest <hex> ok|MISMATCH
 //! measure <model> <i> <backend> ticks <t> stack_bytes <s> saturations <n>
+//! stages <model> <i> <backend> net <t> vi <t> rest <t> macs <n> cell_iterations <n> cells <n>
 //! error <text>                         (a file or case that could not run)
 //! mismatch <text>                      (after a MISMATCH line)
 //! stack_high_water <bytes>             (from reset: top of RAM - deepest SP)

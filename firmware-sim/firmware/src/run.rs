@@ -1,7 +1,7 @@
 //! Runs one embedded golden file on the target and prints its records.
 
-use svin_core::Model;
-use svin_golden::{self as golden, CaseMismatch, GoldenFile, GoldenRunner};
+use svin_core::{Model, PlanStage, StageClock};
+use svin_golden::{self as golden, CaseMismatch, GoldenCase, GoldenFile, GoldenRunner};
 
 use crate::{deepest, paint, sp, ticks, Out};
 
@@ -17,6 +17,49 @@ fn runner() -> &'static mut GoldenRunner {
 
 /// How far below the current stack pointer to paint before each plan.
 const PLAN_PAINT: usize = 256 * 1024;
+
+/// SysTick count at the end of each plan stage (index: `PlanStage as usize`).
+#[derive(Default)]
+struct StageTicks([u64; 4]);
+
+impl StageClock for StageTicks {
+    fn mark(&mut self, stage_done: PlanStage) {
+        if let Some(t) = self.0.get_mut(stage_done as usize) {
+            *t = ticks();
+        }
+    }
+}
+
+/// Prints the `stages` record of one case: ticks of the reward net, of value iteration and of
+/// the rest of `t0..t1` (input checks, map decoding, policy map, rollout), with the case's
+/// nominal MACs (sum over layers of h*w*cin*cout*k*k) and cell-iterations (h*w*k).
+fn print_stages(
+    out: &mut Out,
+    key: (&str, usize, &str),
+    model: &Model<'_>,
+    case: &GoldenCase<'_>,
+    clock: &StageTicks,
+    (t0, t1): (u64, u64),
+) {
+    let [checked, net, vi, _] = clock.0;
+    let cells = u64::from(case.height) * u64::from(case.width);
+    let macs: u64 = model
+        .layers()
+        .iter()
+        .map(|l| {
+            let k = u64::from(l.kernel);
+            cells * u64::from(l.in_channels) * u64::from(l.out_channels) * k * k
+        })
+        .sum();
+    let cell_iterations = cells * u64::from(model.config().iterations);
+    let (name, i, backend) = key;
+    out.line(format_args!(
+        "stages {name} {i} {backend} net {} vi {} rest {} macs {macs} cell_iterations {cell_iterations} cells {cells}",
+        net - checked,
+        vi - net,
+        (t1 - t0) - (vi - checked)
+    ));
+}
 
 /// Runs every case of one golden file; returns (cases, matched).
 pub fn run_file(
@@ -54,8 +97,9 @@ pub fn run_file(
         // the deepest word the run (and any SysTick exception) overwrote.
         let painted = paint(PLAN_PAINT);
         let base = sp();
+        let mut clock = StageTicks::default();
         let t0 = ticks();
-        let result = runner.run(&model, case);
+        let result = runner.run_timed(&model, case, &mut clock);
         let t1 = ticks();
         let stack = base.saturating_sub(deepest(painted));
         match result {
@@ -71,6 +115,7 @@ pub fn run_file(
                     t1 - t0,
                     golden::PlanOutputs::saturations(&outputs)
                 ));
+                print_stages(out, (name, i, backend), &model, case, &clock, (t0, t1));
                 match verdict {
                     Ok(()) => matched += 1,
                     Err(mismatch) => out.line(format_args!(

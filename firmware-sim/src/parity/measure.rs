@@ -138,6 +138,9 @@ pub fn measurements(fw: &FirmwareReport, s: &Sizes) -> String {
         );
     }
     cost(&mut out, fw);
+    if let Some(f) = fw.instructions_per_tick {
+        stage_lines(&mut out, fw, f);
+    }
     out
 }
 
@@ -167,6 +170,29 @@ fn cost(out: &mut String, fw: &FirmwareReport) {
                     ticks.len()
                 );
             }
+        }
+    }
+}
+
+/// One `stages <model> <backend>: ...` line per model and backend, from its largest case (most
+/// cells, then most instructions); `f` is instructions per tick.
+fn stage_lines(out: &mut String, fw: &FirmwareReport, f: f64) {
+    for model in fw.models.keys() {
+        for backend in ["f32", "q16"] {
+            let largest = fw
+                .stages
+                .iter()
+                .filter(|(k, _)| &k.0 == model && k.2 == backend)
+                .map(|(_, c)| c)
+                .max_by_key(|c| (c.cells, c.net + c.vi + c.rest));
+            let Some(c) = largest else { continue };
+            let (net, vi, rest) = (c.net as f64 * f, c.vi as f64 * f, c.rest as f64 * f);
+            outln!(
+                out,
+                "stages {model} {backend}: net {net:.0} instr ({:.2} per MAC), vi {vi:.0} instr ({:.1} per cell-iteration), rest {rest:.0} instr",
+                net / c.macs.max(1) as f64,
+                vi / c.cell_iterations.max(1) as f64
+            );
         }
     }
 }

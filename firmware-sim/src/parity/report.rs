@@ -27,6 +27,25 @@ pub struct FirmwareReport {
     pub sizes: Option<(u64, u64, u64)>,
     /// `matched/total` as the firmware counted.
     pub summary: Option<String>,
+    /// Case -> per-stage ticks and the case's work counts (`stages` lines).
+    pub stages: BTreeMap<CaseKey, StageCost>,
+}
+
+/// One `stages` record: SysTick ticks per stage and what each stage did.
+#[derive(Debug, Clone, Copy)]
+pub struct StageCost {
+    /// Ticks of the reward net.
+    pub net: u64,
+    /// Ticks of value iteration.
+    pub vi: u64,
+    /// Ticks of the rest of the run (checks, map decoding, policy map, rollout).
+    pub rest: u64,
+    /// Nominal reward-net MACs: sum over layers of h*w*cin*cout*k*k.
+    pub macs: u64,
+    /// h*w*iterations.
+    pub cell_iterations: u64,
+    /// h*w.
+    pub cells: u64,
 }
 
 fn kv<'a>(words: &[&'a str], key: &str) -> Option<&'a str> {
@@ -77,6 +96,21 @@ pub fn parse_output(text: &str) -> Result<FirmwareReport, String> {
                     (w[1].to_string(), index, w[3].to_string()),
                     (num("ticks")?, num("stack_bytes")?),
                 );
+            }
+            Some("stages") if w.len() >= 4 => {
+                let index = w[2]
+                    .parse()
+                    .map_err(|_| format!("bad stages line: {line}"))?;
+                let cost = StageCost {
+                    net: num("net")?,
+                    vi: num("vi")?,
+                    rest: num("rest")?,
+                    macs: num("macs")?,
+                    cell_iterations: num("cell_iterations")?,
+                    cells: num("cells")?,
+                };
+                r.stages
+                    .insert((w[1].to_string(), index, w[3].to_string()), cost);
             }
             Some("sizes") => {
                 r.sizes = Some((num("workspace_f32")?, num("workspace_q16")?, num("runner")?))
