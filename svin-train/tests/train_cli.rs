@@ -106,6 +106,15 @@ fn train_eval_plan_and_errors() {
     ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
+    // The tie analysis: this expert takes the lowest-index optimal action,
+    // which is exactly what the exact planner does.
+    let ties = &v["ties"];
+    assert_eq!(ties["exact_planner_accuracy"].as_f64(), Some(1.0));
+    let share = ties["tie_share"].as_f64().unwrap();
+    assert!(share > 0.0 && share < 1.0, "tie share {share}");
+    for key in ["accuracy_on_ties", "accuracy_off_ties", "move_accuracy"] {
+        assert!(ties[key].as_f64().is_some(), "missing ties.{key}");
+    }
 
     // plan --reward: value and policy files of the right shape.
     let r = dir.path().join("r.npy");

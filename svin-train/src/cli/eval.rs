@@ -6,7 +6,7 @@
 
 use crate::deployed::Arithmetic;
 use crate::io::{load_dataset, load_float_model};
-use crate::metrics::{evaluate_float, EvalResult};
+use crate::metrics::{evaluate_float, EvalResult, TieBreakdown};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -113,6 +113,25 @@ pub fn run(args: Args) -> Result<()> {
         println!("tie_aware_accuracy  {:.4}", result.tie_aware_accuracy);
         println!("rollout_success     {:.4}", result.rollout_success);
         println!("cost_ratio          {:.4}", result.cost_ratio);
+        print_ties(&result.ties);
     }
     Ok(())
+}
+
+/// The tie analysis lines of the table (see [`crate::metrics::ties`]).
+fn print_ties(t: &TieBreakdown) {
+    println!(
+        "tie_share           {:.4} ({} labels with more than one optimal action)",
+        t.tie_share, t.tie_labels
+    );
+    println!("accuracy_on_ties    {:.4}", t.accuracy_on_ties);
+    println!("accuracy_off_ties   {:.4}", t.accuracy_off_ties);
+    println!(
+        "move_accuracy       {:.4} (goal \"stay\" labels left out)",
+        t.move_accuracy
+    );
+    println!(
+        "exact_planner       {:.4} (on ties {:.4}): true cost, lowest index on ties",
+        t.exact_planner_accuracy, t.exact_planner_accuracy_on_ties
+    );
 }

@@ -95,6 +95,15 @@ pub struct MetricsLine {
     pub rollout_success: f64,
     /// Mean cost ratio over successful rollouts (null if none).
     pub cost_ratio: Option<f64>,
+    /// Accuracy on labels where the expert had several optimal actions.
+    #[serde(default)]
+    pub accuracy_on_ties: Option<f64>,
+    /// Accuracy on the other labels.
+    #[serde(default)]
+    pub accuracy_off_ties: Option<f64>,
+    /// Share of labels with several optimal actions.
+    #[serde(default)]
+    pub tie_share: Option<f64>,
     /// Wall-clock seconds since the run started (resumes included).
     pub wall_s: f64,
 }
@@ -109,10 +118,17 @@ impl MetricsLine {
             accuracy: e.accuracy,
             tie_aware_accuracy: e.tie_aware_accuracy,
             rollout_success: e.rollout_success,
-            cost_ratio: e.cost_ratio.is_finite().then_some(e.cost_ratio),
+            cost_ratio: finite(e.cost_ratio),
+            accuracy_on_ties: finite(e.ties.accuracy_on_ties),
+            accuracy_off_ties: finite(e.ties.accuracy_off_ties),
+            tie_share: finite(e.ties.tie_share),
             wall_s,
         }
     }
+}
+
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
 }
 
 fn first_n<T>(v: &[T], n: usize) -> &[T] {

@@ -15,6 +15,10 @@
 //! - *cost ratio*: mean over successful rollouts of true path cost of the
 //!   rollout over that of the demo (>= 1 up to float error, since the expert
 //!   is optimal); `null` in JSON (NaN) when no rollout succeeds.
+//! - *ties*: accuracy on labels where the expert had a choice and where it
+//!   had none, and the exact planner's score ([`ties`]).
+
+pub mod ties;
 
 use crate::data::{Dataset, Demo, Label, Map};
 use crate::float_plan::{float_value_map, Setup};
@@ -25,6 +29,7 @@ use crate::vi::argmax9;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
+pub use ties::{TieBreakdown, TieCounts};
 
 /// Metrics of a model on a set of demonstrations.
 #[derive(Serialize, Debug, Clone, PartialEq)]
@@ -43,6 +48,8 @@ pub struct EvalResult {
     pub rollout_success: f64,
     /// Mean rollout/demo true cost over successful rollouts (NaN if none).
     pub cost_ratio: f64,
+    /// Accuracy on tie and non-tie labels, and the exact planner's score.
+    pub ties: TieBreakdown,
 }
 
 #[derive(Default)]
@@ -51,6 +58,7 @@ struct DemoStats {
     loss: f64,
     correct: usize,
     tie_correct: usize,
+    ties: TieCounts,
     success: bool,
     ratio: f64,
 }
@@ -144,6 +152,7 @@ fn demo_stats(data: &Dataset, demo: &Demo, labels: &[Label], out: &PlanOut) -> D
         st.correct += (best == a as usize) as usize;
         let opt = optimal_actions(&map.cost, &ctg, h, w, (cell / w, cell % w), l);
         st.tie_correct += (opt & (1 << best) != 0) as usize;
+        st.ties.add(opt, a as usize, best);
     }
     let start = (demo.path[0].0 as usize, demo.path[0].1 as usize);
     if let Some(path) = rollout(&out.policy, &map.cost, h, w, start, goal) {
@@ -182,8 +191,10 @@ where
         .collect::<Result<_>>()?;
     let mut states = 0;
     let (mut loss, mut correct, mut tie, mut succ, mut ratio) = (0.0, 0, 0, 0, 0.0);
+    let mut ties = TieCounts::default();
     for s in &stats {
         states += s.states;
+        ties.merge(&s.ties);
         loss += s.loss;
         correct += s.correct;
         tie += s.tie_correct;
@@ -205,6 +216,7 @@ where
         } else {
             f64::NAN
         },
+        ties: ties.breakdown(),
     })
 }
 
