@@ -41,6 +41,20 @@ fn same_seed_same_bytes_any_thread_count() {
             ],
         ),
         (
+            "grid-random-ties",
+            vec![
+                "gridworld",
+                "--seed",
+                "9",
+                "--maps",
+                "12",
+                "--demos-per-map",
+                "7",
+                "--ties",
+                "random",
+            ],
+        ),
+        (
             "terrain",
             vec![
                 "terrain",

@@ -3,15 +3,23 @@
 use svin_train::data::gridworld::{generate, GridParams};
 use svin_train::data::Dataset;
 use svin_train::planner;
+use svin_train::planner::TieRule;
 
-fn small() -> (GridParams, Dataset) {
+const RULES: [TieRule; 3] = [TieRule::Lowest, TieRule::Random, TieRule::Dijkstra];
+
+fn small_with(ties: TieRule) -> (GridParams, Dataset) {
     let p = GridParams {
         maps: 10,
         demos_per_map: 20,
+        ties,
         ..Default::default()
     };
     let ds = generate(&p, 7, &|| {});
     (p, ds)
+}
+
+fn small() -> (GridParams, Dataset) {
+    small_with(svin_train::data::gridworld::DEFAULT_TIE_RULE)
 }
 
 #[test]
@@ -41,7 +49,13 @@ fn maps_have_borders_and_consistent_layers() {
 
 #[test]
 fn demos_are_free_connected_distinct_and_optimal() {
-    let (p, ds) = small();
+    for rule in RULES {
+        demos_are_optimal_under(rule);
+    }
+}
+
+fn demos_are_optimal_under(rule: TieRule) {
+    let (p, ds) = small_with(rule);
     assert_eq!(ds.train.len() + ds.test.len(), 10 * 20);
     for d in ds.train.iter().chain(&ds.test) {
         let m = &ds.maps[d.map];
@@ -92,4 +106,40 @@ fn same_seed_same_maps_other_seed_differs() {
     let c = generate(&p, 2, &|| {});
     assert_eq!(a, b);
     assert_ne!(a.maps, c.maps);
+}
+
+#[test]
+fn tie_rules_share_maps_and_endpoints_and_differ_only_on_ties() {
+    let (_, lowest) = small_with(TieRule::Lowest);
+    for rule in [TieRule::Random, TieRule::Dijkstra] {
+        let (_, other) = small_with(rule);
+        assert_eq!(lowest.maps, other.maps, "{rule:?}: maps differ");
+        let pairs = |d: &Dataset| -> Vec<_> {
+            d.train
+                .iter()
+                .chain(&d.test)
+                .map(|d| (d.map, d.goal, d.path[0]))
+                .collect()
+        };
+        assert_eq!(pairs(&lowest), pairs(&other), "{rule:?}: endpoints differ");
+        let differ = lowest
+            .train
+            .iter()
+            .zip(&other.train)
+            .filter(|(a, b)| a.path != b.path)
+            .count();
+        assert!(
+            differ > lowest.train.len() / 4,
+            "{rule:?}: {differ} paths differ"
+        );
+    }
+    // The lowest-index rule is the planner's own expert path.
+    for d in &lowest.train {
+        let m = &lowest.maps[d.map];
+        let ctg = lowest.cost_to_go(d);
+        let (r, c) = (d.path[0].0 as usize, d.path[0].1 as usize);
+        let l = &lowest.meta.step_weights;
+        let want = planner::expert_path(&m.cost, &ctg, 32, 32, (r, c), l).unwrap();
+        assert_eq!(d.path_usize(), want);
+    }
 }

@@ -1,6 +1,7 @@
 //! `svin-train gen`: seeded dataset generation and VIN `.npz` import.
 
 use crate::data::{gridworld, terrain, Dataset};
+use crate::planner::TieRule;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -61,6 +62,12 @@ pub struct Args {
     /// Use the paper's plain kernel l_a = 1 for every action instead of sqrt(2) diagonals.
     #[arg(long)]
     pub unit_steps: bool,
+    /// Grid world: how the expert chooses among several optimal actions: `lowest`
+    /// index, `random` (uniform, seeded by --seed), or `dijkstra` (the successor the
+    /// reverse Dijkstra search settled first, like the public VIN generator's expert)
+    /// [default: see svin-train/README-data.md].
+    #[arg(long, value_enum)]
+    pub ties: Option<TieRule>,
     /// Import a VIN grid-world `.npz` (arr_0..arr_7) instead of generating.
     #[arg(long, conflicts_with = "kind")]
     pub import_npz: Option<PathBuf>,
@@ -107,6 +114,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         crate::data::DEFAULT_STEP_WEIGHTS
     };
+    if args.ties.is_some() && args.kind != Some(Kind::Gridworld) {
+        bail!("--ties is a grid-world option");
+    }
     if args.kind == Some(Kind::World) {
         return gen_world(&args);
     }
@@ -124,6 +134,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     size: args.size.unwrap_or(32),
                     test_fraction: args.test_fraction,
                     step_weights: steps,
+                    ties: args.ties.unwrap_or(gridworld::DEFAULT_TIE_RULE),
                     ..Default::default()
                 };
                 if p.size < 8 || p.maps == 0 || p.demos_per_map == 0 {

@@ -5,10 +5,13 @@
 //! The learner's input is one layer, [`MapChannel::Obstacle`] (1.0 obstacle,
 //! 0.0 free); the hidden expert cost is 1 on free cells and `f32::INFINITY`
 //! on obstacles. Expert paths come from [`crate::planner`] under the step
-//! weights in [`GridParams::step_weights`].
+//! weights in [`GridParams::step_weights`], with ties between optimal actions
+//! broken by [`GridParams::ties`].
 
 use super::{Dataset, DatasetKind, DatasetMeta, Demo, Map, DEFAULT_STEP_WEIGHTS};
 use crate::planner;
+use crate::planner::tie_rule::Expert;
+use crate::planner::TieRule;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use svin_core::model::MapChannel;
@@ -30,7 +33,12 @@ pub struct GridParams {
     pub test_fraction: f64,
     /// Per-action step weights l_a of the expert.
     pub step_weights: [f32; 9],
+    /// How the expert chooses among optimal actions.
+    pub ties: TieRule,
 }
+
+/// The default tie rule of the grid-world generator (why: svin-train/README-data.md).
+pub const DEFAULT_TIE_RULE: TieRule = TieRule::Lowest;
 
 impl Default for GridParams {
     fn default() -> Self {
@@ -42,6 +50,7 @@ impl Default for GridParams {
             max_obstacle_side: 4,
             test_fraction: 0.1,
             step_weights: DEFAULT_STEP_WEIGHTS,
+            ties: DEFAULT_TIE_RULE,
         }
     }
 }
@@ -125,11 +134,16 @@ pub fn obstacle_mask(p: &GridParams, rng: &mut impl Rng) -> Vec<bool> {
     obs
 }
 
+/// Stream offset of the tie draws: item `index` breaks random ties from stream
+/// `TIE_STREAM | index`, so maps, goals and starts are the same under every rule.
+const TIE_STREAM: u64 = 1 << 63;
+
 /// Generates grid-world map number `index` of a dataset seeded by `seed`.
 /// Maps whose largest free region is too small to host the demonstrations
 /// are redrawn (from the same item stream, so still deterministic).
 pub fn generate_item(p: &GridParams, seed: u64, index: u64) -> GridItem {
     let mut rng = item_rng(seed, index);
+    let mut tie_rng = item_rng(seed, TIE_STREAM | index);
     let n = p.size;
     loop {
         let obs = obstacle_mask(p, &mut rng);
@@ -149,7 +163,7 @@ pub fn generate_item(p: &GridParams, seed: u64, index: u64) -> GridItem {
         while demos.len() < p.demos_per_map {
             let g = region[rng.random_range(0..region.len())];
             let goal = (g / n, g % n);
-            let ctg = planner::cost_to_go(&cost, n, n, goal, &p.step_weights);
+            let expert = Expert::new(p.ties, &cost, n, n, goal, &p.step_weights);
             for _ in 0..5 {
                 if demos.len() == p.demos_per_map {
                     break;
@@ -160,7 +174,8 @@ pub fn generate_item(p: &GridParams, seed: u64, index: u64) -> GridItem {
                         break s;
                     }
                 };
-                let path = planner::expert_path(&cost, &ctg, n, n, (s / n, s % n), &p.step_weights)
+                let path = expert
+                    .path((s / n, s % n), &mut tie_rng)
                     .expect("start and goal are in one connected region");
                 demos.push(Demo {
                     map: 0,
@@ -211,8 +226,14 @@ pub fn assemble(meta: DatasetMeta, items: Vec<(Map, Vec<Demo>)>, test_fraction: 
     ds
 }
 
-/// Metadata of a grid-world dataset.
+/// Metadata of a grid-world dataset. The description names the tie rule
+/// unless it is [`TieRule::Lowest`], so such files keep the bytes they had
+/// before the rule was an option.
 pub fn meta(p: &GridParams, seed: u64) -> DatasetMeta {
+    let ties = match p.ties {
+        TieRule::Lowest => String::new(),
+        rule => format!(", ties {}", rule.name()),
+    };
     DatasetMeta {
         kind: DatasetKind::GridWorld,
         height: p.size,
@@ -221,7 +242,7 @@ pub fn meta(p: &GridParams, seed: u64) -> DatasetMeta {
         step_weights: p.step_weights,
         seed,
         generator: format!(
-            "gridworld v1: size {}, maps {}, demos/map {}, rectangles {}..={} of side 1..={}, border 1, test fraction {}",
+            "gridworld v1: size {}, maps {}, demos/map {}, rectangles {}..={} of side 1..={}, border 1, test fraction {}{ties}",
             p.size, p.maps, p.demos_per_map, p.obstacles.0, p.obstacles.1, p.max_obstacle_side, p.test_fraction
         ),
     }

@@ -5,6 +5,9 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use svin_core::ACTIONS;
 
+pub mod tie_rule;
+pub use tie_rule::TieRule;
+
 /// Relative tolerance when deciding whether an action is optimal.
 pub const OPTIMAL_TOLERANCE: f64 = 1e-9;
 
@@ -51,8 +54,26 @@ pub fn cost_to_go(
     goal: (usize, usize),
     step_weights: &[f32; 9],
 ) -> Vec<f64> {
+    reverse_dijkstra(cost, h, w, goal, step_weights).0
+}
+
+/// [`cost_to_go`] and, per cell, the Dijkstra tree's next cell toward the goal
+/// (`usize::MAX` at the goal and where it is unreachable): the neighbour whose
+/// settling first gave the cell its final cost. Among several optimal
+/// successors that is the one settled first, i.e. the one closest to the goal
+/// (a diagonal before a straight move), then the lowest cell index, up to
+/// float rounding of the summed costs: the rule of an expert that follows
+/// Dijkstra predecessors, like the public VIN generator's.
+pub fn reverse_dijkstra(
+    cost: &[f32],
+    h: usize,
+    w: usize,
+    goal: (usize, usize),
+    step_weights: &[f32; 9],
+) -> (Vec<f64>, Vec<usize>) {
     assert_eq!(cost.len(), h * w, "cost map size");
     let mut dist = vec![f64::INFINITY; h * w];
+    let mut next = vec![usize::MAX; h * w];
     let g = goal.0 * w + goal.1;
     dist[g] = 0.0;
     let mut heap = BinaryHeap::new();
@@ -78,11 +99,12 @@ pub fn cost_to_go(
             let nd = d + step_weights[a] as f64 * cu;
             if nd < dist[u] {
                 dist[u] = nd;
+                next[u] = cell;
                 heap.push(Entry { cost: nd, cell: u });
             }
         }
     }
-    dist
+    (dist, next)
 }
 
 /// The actions at `(row, col)` that are optimal under `ctg` (from
@@ -127,6 +149,23 @@ pub fn expert_path(
     start: (usize, usize),
     step_weights: &[f32; 9],
 ) -> Option<Vec<(usize, usize)>> {
+    expert_path_with(cost, ctg, h, w, start, step_weights, |_, set| {
+        (1..9).find(|a| set & (1 << a) != 0)
+    })
+}
+
+/// The expert path from `start` to the goal of `ctg` (both included): at each
+/// state `choose(cell, optimal_set)` picks the action among the optimal ones
+/// ([`optimal_actions`]); `None` if unreachable or `choose` gives up.
+pub fn expert_path_with(
+    cost: &[f32],
+    ctg: &[f64],
+    h: usize,
+    w: usize,
+    start: (usize, usize),
+    step_weights: &[f32; 9],
+    mut choose: impl FnMut((usize, usize), u16) -> Option<usize>,
+) -> Option<Vec<(usize, usize)>> {
     if !ctg[start.0 * w + start.1].is_finite() {
         return None;
     }
@@ -138,7 +177,7 @@ pub fn expert_path(
             return Some(path);
         }
         let set = optimal_actions(cost, ctg, h, w, cur, step_weights);
-        let a = (1..9).find(|a| set & (1 << a) != 0)?;
+        let a = choose(cur, set).filter(|&a| set & (1 << a) != 0)?;
         cur = step(h, w, cur.0, cur.1, a)?;
         path.push(cur);
     }
