@@ -15,6 +15,8 @@ pub mod nn;
 pub mod planner;
 pub mod quant;
 pub mod reference;
+pub mod schedule;
+pub mod selection;
 pub mod simd;
 pub mod train;
 pub mod vi;

@@ -14,13 +14,19 @@
 //! function of (seed, step) only: global item `i = step * batch + j` is
 //! item `i mod n` of epoch `i / n`'s permutation, drawn from ChaCha8(seed)
 //! on stream `epoch + 1` (stream 0 initializes the weights).
+//!
+//! Model selection: the run's [`ValidationSplit`] holds some training maps
+//! out ([`Trainer::validation_demos`]); the learning rate of each update
+//! follows the run's [`LrSchedule`].
 
-use crate::data::{Dataset, Label};
+use crate::data::{Dataset, Demo, Label};
 use crate::float_plan::{float_reward, FloatScratch, Setup};
 use crate::io::checkpoint::{Checkpoint, DatasetId};
 use crate::model::FloatModel;
 use crate::nn::presets::{new_model, NetPreset, PlanSettings};
 use crate::nn::Net;
+use crate::schedule::LrSchedule;
+use crate::selection::ValidationSplit;
 use crate::vi::ViTape;
 use anyhow::{bail, ensure, Result};
 use rand::seq::SliceRandom;
@@ -188,6 +194,10 @@ pub struct TrainConfig {
     pub hard: bool,
     /// Seed of initialization and batch order.
     pub seed: u64,
+    /// Learning rate per step (the base rate is `lr`).
+    pub schedule: LrSchedule,
+    /// Training maps held out for model selection.
+    pub validation: ValidationSplit,
 }
 
 /// The training state of a run.
@@ -201,6 +211,9 @@ pub struct Trainer {
     /// Steps taken.
     pub step: u64,
     labels: Vec<Vec<Label>>,
+    /// Indices into the dataset's training demos: trained on, and held out.
+    train_idx: Vec<usize>,
+    val_idx: Vec<usize>,
     dataset: DatasetId,
     perm: Option<(u64, Vec<usize>)>,
 }
@@ -270,7 +283,14 @@ impl Trainer {
         if adam.m.len() != params.len() || adam.v.len() != params.len() {
             bail!("optimizer state does not match the model");
         }
-        let labels = data.labels_of(&data.train)?;
+        ensure!(
+            (0.0..1.0).contains(&config.validation.fraction),
+            "validation fraction must be in [0, 1), got {}",
+            config.validation.fraction
+        );
+        let (train_idx, val_idx) = config.validation.carve(&data.train);
+        let train: Vec<Demo> = train_idx.iter().map(|&i| data.train[i].clone()).collect();
+        let labels = data.labels_of(&train)?;
         Ok(Trainer {
             config,
             model,
@@ -279,6 +299,8 @@ impl Trainer {
             adam,
             step,
             labels,
+            train_idx,
+            val_idx,
             dataset: DatasetId::of(data),
             perm: None,
         })
@@ -292,6 +314,16 @@ impl Trainer {
     /// Training demos per epoch.
     pub fn train_len(&self) -> usize {
         self.labels.len()
+    }
+
+    /// The demos trained on (the first `limit`; 0 = all), in dataset order.
+    pub fn training_demos(&self, data: &Dataset, limit: usize) -> Vec<Demo> {
+        pick(&data.train, &self.train_idx, limit)
+    }
+
+    /// The held-out validation demos (the first `limit`; 0 = all), in dataset order.
+    pub fn validation_demos(&self, data: &Dataset, limit: usize) -> Vec<Demo> {
+        pick(&data.train, &self.val_idx, limit)
     }
 
     fn item(&mut self, i: u64) -> usize {
@@ -319,7 +351,7 @@ impl Trainer {
         let samples: Vec<Sample> = idx
             .iter()
             .map(|&i| {
-                let d = &data.train[i];
+                let d = &data.train[self.train_idx[i]];
                 Sample {
                     layers: &data.maps[d.map].layers,
                     goal: (d.goal.0 as usize, d.goal.1 as usize),
@@ -328,6 +360,7 @@ impl Trainer {
             })
             .collect();
         let (loss, grad) = batch_loss_grad(&self.setup, &self.params, &samples);
+        self.adam.lr = self.config.schedule.lr_at(self.config.lr, self.step);
         self.adam.update(&mut self.params, &grad);
         self.step += 1;
         loss
@@ -356,6 +389,16 @@ impl Trainer {
             wall_s,
         }
     }
+}
+
+/// Clones of `demos[idx[..limit]]` (0 = all).
+fn pick(demos: &[Demo], idx: &[usize], limit: usize) -> Vec<Demo> {
+    let n = if limit == 0 {
+        idx.len()
+    } else {
+        limit.min(idx.len())
+    };
+    idx[..n].iter().map(|&i| demos[i].clone()).collect()
 }
 
 #[cfg(test)]

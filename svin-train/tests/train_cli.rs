@@ -53,12 +53,18 @@ fn train_eval_plan_and_errors() {
     common(&mut c);
     run_ok(c.args(["--steps", "8"]));
     let metrics = std::fs::read_to_string(out.join("metrics.jsonl")).unwrap();
-    // Evaluations at steps 0, 4, 8, two splits each.
+    // Evaluations at steps 0, 4, 8; validation (one of the 8 training maps),
+    // test and trained-on splits each.
     let lines: Vec<serde_json::Value> = metrics
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
-    assert_eq!(lines.len(), 6);
+    assert_eq!(lines.len(), 9);
+    let splits: Vec<&str> = lines[..3]
+        .iter()
+        .map(|l| l["split"].as_str().unwrap())
+        .collect();
+    assert_eq!(splits, ["val", "test", "train"]);
     for l in &lines {
         for key in [
             "step",
@@ -69,12 +75,29 @@ fn train_eval_plan_and_errors() {
             "tie_aware_accuracy",
             "rollout_success",
             "cost_ratio",
+            "accuracy_on_ties",
+            "lr",
             "wall_s",
         ] {
             assert!(l.get(key).is_some(), "missing {key} in {l}");
         }
     }
-    assert_eq!(lines[5]["step"], 8);
+    assert_eq!(lines[8]["step"], 8);
+    // The best model is the first evaluation with the highest validation accuracy.
+    let best: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("best.json")).unwrap()).unwrap();
+    let val: Vec<&serde_json::Value> = lines.iter().filter(|l| l["split"] == "val").collect();
+    let top = val
+        .iter()
+        .map(|l| l["accuracy"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    let first_top = val
+        .iter()
+        .find(|l| l["accuracy"].as_f64() == Some(top))
+        .unwrap();
+    assert_eq!(best["step"], first_top["step"]);
+    assert_eq!(best["split"], "val");
+    assert!(out.join("best-model.json").exists());
     // Resume to 12 steps appends after step 8.
     let mut c = bin();
     common(&mut c);
@@ -84,7 +107,7 @@ fn train_eval_plan_and_errors() {
         .unwrap()
         .lines()
         .count();
-    assert_eq!(n, 8);
+    assert_eq!(n, 12);
 
     let model = out.join("model.json");
     let js = run_ok(

@@ -74,6 +74,8 @@ fn svin_backends_track_the_float_model() {
         beta: 1.0,
         hard: false,
         seed: 2,
+        schedule: svin_train::schedule::LrSchedule::Constant,
+        validation: svin_train::selection::ValidationSplit::NONE,
     };
     let mut t = Trainer::new(config, &data).unwrap();
     for _ in 0..150 {

@@ -20,6 +20,8 @@ fn config(seed: u64) -> TrainConfig {
         beta: 1.0,
         hard: false,
         seed,
+        schedule: svin_train::schedule::LrSchedule::Constant,
+        validation: svin_train::selection::ValidationSplit::NONE,
     }
 }
 
@@ -125,4 +127,24 @@ fn model_json_round_trips_exactly() {
     let m = t.model();
     svin_train::io::save_float_model(&p, &m).unwrap();
     assert_eq!(svin_train::io::load_float_model(&p).unwrap(), m);
+}
+
+#[test]
+fn validation_maps_are_held_out_of_training() {
+    let data = tiny_gridworld(20, 5, 8, 8, 3);
+    let mut c = config(1);
+    c.validation = svin_train::selection::ValidationSplit {
+        fraction: 0.25,
+        seed: 7,
+    };
+    let t = Trainer::new(c, &data).unwrap();
+    let (train, val) = (t.training_demos(&data, 0), t.validation_demos(&data, 0));
+    assert_eq!(train.len() + val.len(), data.train.len());
+    assert_eq!(t.train_len(), train.len());
+    let maps = |d: &[svin_train::data::Demo]| -> std::collections::BTreeSet<usize> {
+        d.iter().map(|d| d.map).collect()
+    };
+    assert_eq!(maps(&val).len(), 4);
+    assert!(maps(&val).is_disjoint(&maps(&train)));
+    assert_eq!(t.validation_demos(&data, 3).len(), 3);
 }

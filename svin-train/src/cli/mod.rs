@@ -8,3 +8,4 @@ pub mod gen;
 pub mod plan;
 pub mod render;
 pub mod train;
+pub mod train_log;

@@ -1,23 +1,26 @@
 //! `svin-train train`: fits a reward net to a dataset's training demos.
 //!
-//! Writes into `--out`: `model.json` (the [`crate::model::FloatModel`] as
-//! JSON), `checkpoint` (see [`crate::io::Checkpoint`]) and
-//! `metrics.jsonl`, one JSON object per split at every evaluation:
-//! `{"step","epoch","split":"test"|"train","loss","accuracy",
-//! "tie_aware_accuracy","rollout_success","cost_ratio","wall_s"}`.
-//! All three are rewritten atomically at every evaluation (every
-//! `--eval-every` steps, at step 0 of a fresh run and at the end).
+//! A share of the training maps (`--val-fraction`, seeded by `--val-seed`)
+//! is held out as a validation split. Writes into `--out`: `model.json` (the
+//! [`crate::model::FloatModel`] as JSON), `checkpoint` (see
+//! [`crate::io::Checkpoint`]), `metrics.jsonl` (one line per split at every
+//! evaluation, [`super::train_log::MetricsLine`]), and, with a validation
+//! split, `best-model.json` and `best.json`: the model and metrics of the
+//! evaluation with the best validation accuracy. All are rewritten
+//! atomically at every evaluation (every `--eval-every` steps, at step 0 of
+//! a fresh run and at the end).
 
+use super::train_log::RunLog;
 use crate::data::{Dataset, DatasetKind};
 use crate::io::load_dataset;
-use crate::io::{save_float_model, Checkpoint};
-use crate::metrics::{evaluate_float, EvalResult};
+use crate::io::Checkpoint;
 use crate::nn::presets::NetPreset;
+use crate::schedule::{LrSchedule, ScheduleKind};
+use crate::selection::ValidationSplit;
 use crate::train::{TrainConfig, Trainer};
 use anyhow::{ensure, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Options of `svin-train train`.
@@ -44,6 +47,17 @@ pub struct Args {
     /// Adam learning rate [default: 0.005 grid world, 1e-4 terrain].
     #[arg(long)]
     pub lr: Option<f32>,
+    /// Learning-rate schedule over the planned steps: `constant`, `cosine` (down
+    /// to 1% of --lr at the last step) or `step` (x0.1 at half, x0.01 at three quarters).
+    #[arg(long, value_enum, default_value_t = ScheduleKind::Constant)]
+    pub lr_schedule: ScheduleKind,
+    /// Share of the training maps held out as the validation split that picks
+    /// best-model.json (0 = none; every training demo is trained on).
+    #[arg(long, default_value_t = 0.1)]
+    pub val_fraction: f64,
+    /// Seed of the choice of validation maps.
+    #[arg(long, default_value_t = 0)]
+    pub val_seed: u64,
     /// Demonstrations per step.
     #[arg(long, default_value_t = 20)]
     pub batch: usize,
@@ -62,7 +76,8 @@ pub struct Args {
     /// Evaluate, log and checkpoint every N steps [default: once per epoch].
     #[arg(long)]
     pub eval_every: Option<u64>,
-    /// Demos per split used by periodic evaluations (the first N of each; 0 = all).
+    /// Demos per split (validation, test, trained-on) used by periodic evaluations
+    /// (the first N of each; 0 = all).
     #[arg(long, default_value_t = 1000)]
     pub eval_limit: usize,
     /// Resume from this checkpoint (its hyper-parameters win over the flags).
@@ -74,69 +89,6 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
-}
-
-/// One line of `metrics.jsonl`.
-#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
-pub struct MetricsLine {
-    /// Optimizer steps taken.
-    pub step: u64,
-    /// Epochs done (fractional).
-    pub epoch: f64,
-    /// "test" or "train".
-    pub split: String,
-    /// Mean Eq. 7 loss.
-    pub loss: f64,
-    /// Paper accuracy.
-    pub accuracy: f64,
-    /// Tie-aware accuracy.
-    pub tie_aware_accuracy: f64,
-    /// Rollout success rate.
-    pub rollout_success: f64,
-    /// Mean cost ratio over successful rollouts (null if none).
-    pub cost_ratio: Option<f64>,
-    /// Accuracy on labels where the expert had several optimal actions.
-    #[serde(default)]
-    pub accuracy_on_ties: Option<f64>,
-    /// Accuracy on the other labels.
-    #[serde(default)]
-    pub accuracy_off_ties: Option<f64>,
-    /// Share of labels with several optimal actions.
-    #[serde(default)]
-    pub tie_share: Option<f64>,
-    /// Wall-clock seconds since the run started (resumes included).
-    pub wall_s: f64,
-}
-
-impl MetricsLine {
-    fn new(step: u64, epoch: f64, split: &str, e: &EvalResult, wall_s: f64) -> Self {
-        MetricsLine {
-            step,
-            epoch,
-            split: split.into(),
-            loss: e.loss,
-            accuracy: e.accuracy,
-            tie_aware_accuracy: e.tie_aware_accuracy,
-            rollout_success: e.rollout_success,
-            cost_ratio: finite(e.cost_ratio),
-            accuracy_on_ties: finite(e.ties.accuracy_on_ties),
-            accuracy_off_ties: finite(e.ties.accuracy_off_ties),
-            tie_share: finite(e.ties.tie_share),
-            wall_s,
-        }
-    }
-}
-
-fn finite(v: f64) -> Option<f64> {
-    v.is_finite().then_some(v)
-}
-
-fn first_n<T>(v: &[T], n: usize) -> &[T] {
-    if n == 0 {
-        v
-    } else {
-        &v[..n.min(v.len())]
-    }
 }
 
 /// Default hyper-parameters per dataset kind: (net, k, lr).
@@ -162,32 +114,19 @@ fn run_inner(args: Args) -> Result<()> {
         .with_context(|| format!("creating output folder {}", args.out.display()))?;
     let (mut trainer, wall0) = start_trainer(&args, &data)?;
     let per_epoch = trainer.train_len().div_ceil(trainer.config.batch) as u64;
-    let total = total_steps(&args, &trainer)?;
+    let total = total_steps(&args, trainer.train_len(), trainer.config.batch)?;
     let eval_every = args.eval_every.unwrap_or(per_epoch).max(1);
-    let metrics_path = args.out.join("metrics.jsonl");
-    let mut lines = if args.resume.is_some() {
-        read_metrics(&metrics_path, trainer.step)?
-    } else {
-        Vec::new()
-    };
+    let mut log = RunLog::open(
+        &args.out,
+        &data,
+        &trainer,
+        args.eval_limit,
+        args.resume.is_some(),
+    )?;
     let start = Instant::now();
     let wall = |s: &Instant| wall0 + s.elapsed().as_secs_f64();
-    let log = |t: &Trainer, lines: &mut Vec<MetricsLine>, wall_s: f64| -> Result<()> {
-        let model = t.model();
-        for (split, demos) in [("test", &data.test), ("train", &data.train)] {
-            let demos = first_n(demos, args.eval_limit);
-            if demos.is_empty() {
-                continue;
-            }
-            let e = evaluate_float(&model, &data, demos)?;
-            lines.push(MetricsLine::new(t.step, t.epoch(), split, &e, wall_s));
-        }
-        write_metrics(&metrics_path, lines)?;
-        save_float_model(&args.out.join("model.json"), &model)?;
-        t.checkpoint(wall_s).save(&args.out.join("checkpoint"))
-    };
     if args.resume.is_none() {
-        log(&trainer, &mut lines, wall(&start))?;
+        log.evaluate(&trainer, wall(&start))?;
     }
     let bar = progress_bar(args.quiet, total.saturating_sub(trainer.step));
     let mut ema = f64::NAN;
@@ -206,18 +145,8 @@ fn run_inner(args: Args) -> Result<()> {
         bar.set_message(format!("loss {ema:.4}"));
         bar.inc(1);
         if trainer.step % eval_every == 0 || trainer.step == total {
-            log(&trainer, &mut lines, wall(&start))?;
-            if let Some(last) = lines.iter().rev().find(|l| l.split == "test") {
-                bar.println(format!(
-                    "step {} epoch {:.2}: test loss {:.4} acc {:.4} tie-acc {:.4} success {:.4}",
-                    last.step,
-                    last.epoch,
-                    last.loss,
-                    last.accuracy,
-                    last.tie_aware_accuracy,
-                    last.rollout_success
-                ));
-            }
+            log.evaluate(&trainer, wall(&start))?;
+            bar.println(progress_line(&log));
         }
     }
     bar.finish_and_clear();
@@ -227,7 +156,30 @@ fn run_inner(args: Args) -> Result<()> {
         trainer.epoch(),
         args.out.display()
     );
+    if let Some((step, acc)) = log.best() {
+        eprintln!(
+            "best validation accuracy {acc:.4} at step {step}: {}",
+            args.out.join("best-model.json").display()
+        );
+    }
     Ok(())
+}
+
+/// One line per evaluation: validation and test metrics.
+fn progress_line(log: &RunLog) -> String {
+    let mut s = String::new();
+    for split in ["val", "test"] {
+        if let Some(l) = log.last(split) {
+            if s.is_empty() {
+                s = format!("step {} epoch {:.2}:", l.step, l.epoch);
+            }
+            s += &format!(
+                " {split} loss {:.4} acc {:.4} tie-acc {:.4} success {:.4};",
+                l.loss, l.accuracy, l.tie_aware_accuracy, l.rollout_success
+            );
+        }
+    }
+    s
 }
 
 /// A new run from the command line, or the run of `--resume`, with the wall-clock
@@ -243,6 +195,12 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64)> {
         }
         None => {
             let (net, k, lr) = defaults(data.meta.kind);
+            let validation = ValidationSplit {
+                fraction: args.val_fraction,
+                seed: args.val_seed,
+            };
+            let (train_idx, _) = validation.carve(&data.train);
+            let steps = total_steps(args, train_idx.len(), args.batch)?;
             let config = TrainConfig {
                 net: args.net.unwrap_or(net),
                 lr: args.lr.unwrap_or(lr),
@@ -252,6 +210,8 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64)> {
                 beta: args.beta,
                 hard: args.hard,
                 seed: args.seed,
+                schedule: LrSchedule::new(args.lr_schedule, steps),
+                validation,
             };
             let t = Trainer::new(config, data)
                 .with_context(|| format!("dataset {}", args.dataset.display()))?;
@@ -260,14 +220,15 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64)> {
     })
 }
 
-/// Steps to run in total: `--steps`, or `--epochs` (default 10) of training demos.
-fn total_steps(args: &Args, trainer: &Trainer) -> Result<u64> {
+/// Steps to run in total: `--steps`, or `--epochs` (default 10) of `train_len`
+/// training demos in batches of `batch`.
+fn total_steps(args: &Args, train_len: usize, batch: usize) -> Result<u64> {
     Ok(match (args.steps, args.epochs) {
         (Some(s), _) => s,
         (None, e) => {
             let e = e.unwrap_or(10.0);
             ensure!(e.is_finite() && e >= 0.0, "--epochs must be >= 0");
-            (e * trainer.train_len() as f64 / trainer.config.batch as f64).ceil() as u64
+            (e * train_len as f64 / batch.max(1) as f64).ceil() as u64
         }
     })
 }
@@ -286,35 +247,4 @@ fn progress_bar(quiet: bool, steps: u64) -> ProgressBar {
         .expect("valid template"),
     );
     bar
-}
-
-fn read_metrics(path: &Path, upto: u64) -> Result<Vec<MetricsLine>> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
-    };
-    let mut out = Vec::new();
-    for (i, l) in text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-    {
-        let m: MetricsLine = serde_json::from_str(l).with_context(|| {
-            format!("{}: line {} is not a metrics record", path.display(), i + 1)
-        })?;
-        if m.step <= upto {
-            out.push(m);
-        }
-    }
-    Ok(out)
-}
-
-fn write_metrics(path: &Path, lines: &[MetricsLine]) -> Result<()> {
-    let mut s = String::new();
-    for l in lines {
-        s.push_str(&serde_json::to_string(l).context("encoding metrics")?);
-        s.push('\n');
-    }
-    crate::io::atomic_write_bytes(path, s.as_bytes())
 }

@@ -39,8 +39,9 @@ impl DatasetId {
     }
 }
 
-/// Magic at the start of a checkpoint file.
-pub const CHECKPOINT_MAGIC: [u8; 8] = *b"SVINCKP1";
+/// Magic at the start of a checkpoint file (version 2: the run's learning-rate
+/// schedule and validation split are part of its configuration).
+pub const CHECKPOINT_MAGIC: [u8; 8] = *b"SVINCKP2";
 
 /// A resumable training state. File: [`CHECKPOINT_MAGIC`], then the postcard
 /// encoding of this struct, then a little-endian CRC-32 (ISO-HDLC) of all
