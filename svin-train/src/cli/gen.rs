@@ -65,7 +65,7 @@ pub struct Args {
     /// Grid world: how the expert chooses among several optimal actions: `lowest`
     /// index, `random` (uniform, seeded by --seed), or `dijkstra` (the successor the
     /// reverse Dijkstra search settled first, like the public VIN generator's expert)
-    /// [default: see svin-train/README-data.md].
+    /// [default: dijkstra; why: svin-train/README-data.md].
     #[arg(long, value_enum)]
     pub ties: Option<TieRule>,
     /// Import a VIN grid-world `.npz` (arr_0..arr_7) instead of generating.

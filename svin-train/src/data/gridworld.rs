@@ -38,7 +38,7 @@ pub struct GridParams {
 }
 
 /// The default tie rule of the grid-world generator (why: svin-train/README-data.md).
-pub const DEFAULT_TIE_RULE: TieRule = TieRule::Lowest;
+pub const DEFAULT_TIE_RULE: TieRule = TieRule::Dijkstra;
 
 impl Default for GridParams {
     fn default() -> Self {
