@@ -15,6 +15,9 @@ use Activation::{Identity, Relu};
 pub enum NetPreset {
     /// The paper's grid-world net: conv1x1(c->16)+ReLU, conv1x1(16->1).
     Gridworld,
+    /// A wider and deeper 1x1 grid-world net: conv1x1(c->64)+ReLU,
+    /// conv1x1(64->32)+ReLU, conv1x1(32->1) (issue 12's capacity try).
+    GridworldWide,
     /// Our terrain net, small enough for a microcontroller (4.7k weights for
     /// 3 inputs): conv5x5(c->16)+ReLU, conv3x3(16->16)+ReLU,
     /// conv3x3(16->8)+ReLU, conv1x1(8->1).
@@ -29,6 +32,9 @@ impl NetPreset {
     pub fn specs(self, cin: usize) -> Vec<(usize, usize, usize, Activation)> {
         match self {
             NetPreset::Gridworld => vec![(cin, 16, 1, Relu), (16, 1, 1, Identity)],
+            NetPreset::GridworldWide => {
+                vec![(cin, 64, 1, Relu), (64, 32, 1, Relu), (32, 1, 1, Identity)]
+            }
             NetPreset::Terrain => vec![
                 (cin, 16, 5, Relu),
                 (16, 16, 3, Relu),
