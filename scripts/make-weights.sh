@@ -35,18 +35,19 @@ mkdir -p "$DATA" "$RUNS" "$OUT/figures"
 step() { printf '\n==> %s\n' "$*"; }
 
 # The shipped models predate the expert tie rule and the validation split
-# (issue 12): until they are retrained on the new defaults, the script keeps
-# their settings (--ties lowest, --val-fraction 0), so it still reproduces them.
+# and the grid-world discount 1 (issue 12): until they are retrained on the new
+# defaults, the script keeps their settings (--ties lowest, --val-fraction 0,
+# --gamma 0.98), so it still reproduces them.
 step "datasets (full defaults)"
 [ -f "$DATA/gridworld.svds" ] || $BIN gen gridworld --seed 1 --ties lowest --out "$DATA/gridworld.svds"
 [ -f "$DATA/terrain.svds" ] || $BIN gen terrain --seed 2 --out "$DATA/terrain.svds"
 
 step "train grid-world SVIN ($GRID_SVIN_STEPS steps)"
 $BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-svin" --steps "$GRID_SVIN_STEPS" \
-    --seed 1 --eval-every "$GRID_EVAL_EVERY" --eval-limit 500 --threads "$THREADS" --val-fraction 0 --quiet
+    --seed 1 --gamma 0.98 --eval-every "$GRID_EVAL_EVERY" --eval-limit 500 --threads "$THREADS" --val-fraction 0 --quiet
 step "train grid-world VIN ($GRID_VIN_STEPS steps)"
 $BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-vin" --hard --steps "$GRID_VIN_STEPS" \
-    --seed 1 --eval-every "$GRID_EVAL_EVERY" --eval-limit 500 --threads "$THREADS" --val-fraction 0 --quiet
+    --seed 1 --gamma 0.98 --eval-every "$GRID_EVAL_EVERY" --eval-limit 500 --threads "$THREADS" --val-fraction 0 --quiet
 step "train terrain SVIN ($TERRAIN_STEPS steps, lr $TERRAIN_LR)"
 $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-svin" --steps "$TERRAIN_STEPS" \
     --lr "$TERRAIN_LR" --seed 1 --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 100 --threads "$THREADS" --val-fraction 0 --quiet

@@ -64,9 +64,9 @@ pub struct Args {
     /// Value-iteration updates [default: 64 grid world, 150 terrain].
     #[arg(long)]
     pub k: Option<usize>,
-    /// Discount.
-    #[arg(long, default_value_t = 0.98)]
-    pub gamma: f32,
+    /// Discount [default: 1 grid world, 0.98 terrain].
+    #[arg(long)]
+    pub gamma: Option<f32>,
     /// Soft-update inverse temperature.
     #[arg(long, default_value_t = 1.0)]
     pub beta: f32,
@@ -91,11 +91,37 @@ pub struct Args {
     pub quiet: bool,
 }
 
-/// Default hyper-parameters per dataset kind: (net, k, lr).
-pub fn defaults(kind: DatasetKind) -> (NetPreset, usize, f32) {
+/// Default hyper-parameters of a dataset kind.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KindDefaults {
+    /// Architecture.
+    pub net: NetPreset,
+    /// VI updates.
+    pub k: usize,
+    /// Adam learning rate.
+    pub lr: f32,
+    /// Discount. Grid world: 1, because with gamma < 1 the discount breaks
+    /// ties between equally long paths toward the one that puts its costly
+    /// (diagonal) moves last, against an expert that takes them first
+    /// (weights/RESULTS.md, issue 12).
+    pub gamma: f32,
+}
+
+/// Default hyper-parameters per dataset kind.
+pub fn defaults(kind: DatasetKind) -> KindDefaults {
     match kind {
-        DatasetKind::GridWorld => (NetPreset::Gridworld, 64, 5e-3),
-        DatasetKind::Terrain => (NetPreset::Terrain, 150, 1e-4),
+        DatasetKind::GridWorld => KindDefaults {
+            net: NetPreset::Gridworld,
+            k: 64,
+            lr: 5e-3,
+            gamma: 1.0,
+        },
+        DatasetKind::Terrain => KindDefaults {
+            net: NetPreset::Terrain,
+            k: 150,
+            lr: 1e-4,
+            gamma: 0.98,
+        },
     }
 }
 
@@ -194,7 +220,7 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64)> {
             (t, w)
         }
         None => {
-            let (net, k, lr) = defaults(data.meta.kind);
+            let d = defaults(data.meta.kind);
             let validation = ValidationSplit {
                 fraction: args.val_fraction,
                 seed: args.val_seed,
@@ -202,11 +228,11 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64)> {
             let (train_idx, _) = validation.carve(&data.train);
             let steps = total_steps(args, train_idx.len(), args.batch)?;
             let config = TrainConfig {
-                net: args.net.unwrap_or(net),
-                lr: args.lr.unwrap_or(lr),
+                net: args.net.unwrap_or(d.net),
+                lr: args.lr.unwrap_or(d.lr),
                 batch: args.batch,
-                k: args.k.unwrap_or(k),
-                gamma: args.gamma,
+                k: args.k.unwrap_or(d.k),
+                gamma: args.gamma.unwrap_or(d.gamma),
                 beta: args.beta,
                 hard: args.hard,
                 seed: args.seed,
