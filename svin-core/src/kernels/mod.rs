@@ -2,9 +2,11 @@
 //! the literal reference they must match bit for bit.
 
 pub(crate) mod conv;
+pub(crate) mod vi_arith;
 pub(crate) mod vi_exp;
 pub(crate) mod vi_fast;
 pub(crate) mod vi_ops;
 pub(crate) mod vi_reference;
+pub(crate) mod vi_rows;
 #[cfg(all(test, feature = "fixed"))]
 mod vi_tests;

@@ -1,7 +1,7 @@
 //! Backend operations of the fast value-iteration kernels: the same primitives as
 //! [`crate::Scalar`], without saturation counting. The f32 ones are the Scalar ones; the Q16.16
-//! ones are exact only while nothing saturates, which [`ViOps::sweep_is_unsaturated`]
-//! guarantees before a fast sweep runs (else the reference sweep runs and counts).
+//! ones are exact only while nothing saturates, which [`ViOps::proven_bound`] guarantees
+//! before a sweep uses them (else the sweep counts, [`super::vi_arith::Counting`]).
 
 /// Fast-kernel primitives (sealed through [`Scalar`]; implemented for f32 and Q16.16).
 pub trait ViOps: Copy + PartialOrd {
@@ -28,9 +28,10 @@ pub trait ViOps: Copy + PartialOrd {
     fn finite_acc(acc: Self, v: Self) -> Self;
     /// Magnitude bound as an integer (Q16.16: `|bits|`; f32: 0, unused).
     fn magnitude(self) -> u64;
-    /// True when, with |l_a R(s)| <= `lr_max` and |gamma V_n(s)| <= `w_max`, no primitive
-    /// of a sweep (and of the policy and the early-stop difference) can saturate.
-    fn sweep_is_unsaturated(lr_max: u64, w_max: u64, beta: Self) -> bool;
+    /// With |l_a R(s)| <= `lr_max` and |V_n(s)| <= `v_max` for every cell: `Some(bound on
+    /// |V_{n+1}|)` when no primitive of the sweep (its Q values, backups, policy and
+    /// early-stop differences) can saturate, `None` when that is not proven.
+    fn proven_bound(lr_max: u64, v_max: u64, gamma: Self, beta: Self, soft: bool) -> Option<u64>;
 }
 
 impl ViOps for f32 {
@@ -77,8 +78,8 @@ impl ViOps for f32 {
         0
     }
     #[inline(always)]
-    fn sweep_is_unsaturated(_lr_max: u64, _w_max: u64, _beta: Self) -> bool {
-        true
+    fn proven_bound(_: u64, _: u64, _: Self, _: Self, _: bool) -> Option<u64> {
+        Some(0)
     }
 }
 
@@ -137,13 +138,97 @@ mod q16 {
         fn magnitude(self) -> u64 {
             u64::from(self.to_bits().unsigned_abs())
         }
-        /// With A = lr_max + w_max bounding every |Q|: d = Q - m >= -2A; beta * d needs
-        /// beta * 2A < 2^47; the soft sum of 9 terms in [d, 0] is >= -18A; V = m + sq/se is
-        /// in [-19A, A] and |V_{n+1} - V_n| <= 20A. So 20A < 2^31 suffices.
-        fn sweep_is_unsaturated(lr_max: u64, w_max: u64, beta: Self) -> bool {
-            let a = lr_max + w_max;
-            let beta = u64::from(beta.to_bits().unsigned_abs());
-            20 * a < 1 << 31 && beta * 2 * a < 1 << 47
+        /// A = lr_max + |gamma V|max bounds every |Q| (mul_q16 rounds by at most one unit).
+        /// Hard: V_{n+1} is in [-A, A]. Soft: d = Q - m is in [-2A, 0] and beta * d needs
+        /// beta * 2A < 2^47; each |e * d| is at most 2A and at most [`soft_term_bound`], so
+        /// V_{n+1} = m + sq / se is within A + 9 * min(2A, that) of 0. The early-stop
+        /// difference adds |V_n|. Everything must stay below 2^31.
+        fn proven_bound(
+            lr_max: u64,
+            v_max: u64,
+            gamma: Self,
+            beta: Self,
+            soft: bool,
+        ) -> Option<u64> {
+            const LIMIT: u64 = 1 << 31;
+            let gamma = u64::from(gamma.to_bits().unsigned_abs());
+            let a = lr_max + ((gamma * v_max) >> 16) + 1;
+            let next = if soft {
+                let beta = u64::from(beta.to_bits().unsigned_abs());
+                if 2 * a >= LIMIT || beta * 2 * a >= (1 << 47) - (1 << 16) {
+                    return None;
+                }
+                a + 9 * soft_term_bound(beta).min(2 * a)
+            } else {
+                a
+            };
+            (next + v_max < LIMIT).then_some(next)
         }
+    }
+
+    /// Bound on |e * d| (Q16.16 bits) in a soft term with inverse temperature `beta` (bits
+    /// b > 0). With D = |d| bits: beta * d rounds to within half a unit, exp_q16 is within
+    /// half a unit and is 0 below -12, so |e * d| is at most
+    /// `D e^(-bD/2^32) (1 + 2^-16) + D / 2^16 + 1/2` with `bD / 2^32 <= 12 + 2^-17`. The
+    /// first term is at most 2^32 / (e b), the second at most (12 * 2^16 + 1) / b, and
+    /// 1.6e9 > 2^32 / 2.7 + 2^20.
+    pub(super) fn soft_term_bound(beta: u64) -> u64 {
+        1_600_000_000u64
+            .checked_div(beta)
+            .map_or(u64::MAX, |t| t + 3)
+    }
+}
+
+#[cfg(all(test, feature = "fixed"))]
+mod tests {
+    use crate::arith::{exp_q16, mul_q16};
+
+    /// Largest |e * d| (Q16.16 bits) of a soft term, d = -big, over the |d| that matter:
+    /// a dense range, every |d| around the analytic maximum 2^32 / beta, and a geometric
+    /// sweep up to 2^31.
+    fn worst_term(beta: i32) -> u64 {
+        let peak = (1i64 << 32) / i64::from(beta);
+        let dense = 0..1i64 << 16;
+        let near = (peak - 5000).max(0)..(peak + 5000).min(1 << 31);
+        let sweep = (0..310).map(|i| (1.07f64.powi(i)) as i64);
+        let mut worst = 0u64;
+        for big in dense.chain(near).chain(sweep).filter(|&d| d < 1 << 31) {
+            let d = -(big as i32);
+            let (x, _) = mul_q16(beta, d);
+            let (e, _) = exp_q16(x);
+            let (ed, _) = mul_q16(e, d);
+            worst = worst.max(u64::from(ed.unsigned_abs()));
+        }
+        worst
+    }
+
+    #[test]
+    fn soft_term_bound_holds() {
+        for beta in [
+            1,
+            7,
+            100,
+            3277,
+            32768,
+            65536,
+            65537,
+            10 << 16,
+            1 << 22,
+            i32::MAX,
+        ] {
+            let bound = super::q16::soft_term_bound(beta as u64);
+            let worst = worst_term(beta);
+            assert!(
+                worst <= bound,
+                "beta bits {beta}: |e d| = {worst} > {bound}"
+            );
+            // The bound is tight enough to matter: within 3x of the worst term.
+            assert!(
+                bound <= 3 * worst.max(1) + 3,
+                "beta bits {beta}: {bound} vs {worst}"
+            );
+        }
+        // beta = 1.0: |e d| <= 1/e (0.37), far below the 2A of the old bound.
+        assert!(super::q16::soft_term_bound(65536) < 25_000);
     }
 }
