@@ -57,7 +57,7 @@
 //! assert_eq!(path.as_slice(), &[Cell::new(0, 0), Cell::new(1, 1), Cell::new(2, 2), goal]);
 //! ```
 //!
-//! # Arithmetic contract (`docs/DESIGN.md` section 5)
+//! # Arithmetic contract, version 2 ([`CONTRACT_VERSION`]; `docs/DESIGN.md` section 7)
 //!
 //! This section is the specification a bit-exact reimplementation follows. "f32 op" means
 //! one IEEE-754 binary32 operation, round to nearest-even, no fused multiply-add, no
@@ -120,16 +120,23 @@
 //! - Rollout: see [`Workspace::rollout`]. "Blocked" means the greedy action at a non-goal
 //!   cell is stay; "Loop" means the next greedy cell is already on the path.
 //!
-//! ## exp
-//! - f32: [`arith::exp_f32`] (Cody-Waite range reduction, Cephes degree-5 polynomial, exact
-//!   2^n). Returns 0 below -86, +inf above 88. Worst relative error against f64 `exp`
-//!   measured by the `exp_f32_error_bound` test: 8.1e-8 (under 1 ulp = 1.19e-7) over [-86, 88].
-//! - Q16.16: [`arith::exp_q16`] (integer range reduction with ln 2 in Q56, degree-9 Horner in
-//!   Q30, rounded shift). Returns 0 below -12 (e^-12 < 0.5 LSB) and saturates at and above 11.
-//!   Measured over **every** Q16.16 input in [-12, 11) (test `exp_q16_error_bound`), against
-//!   the f64 value: at most 0.500 LSB (1 LSB = 2^-16) for x <= 0, the only arguments the
-//!   planner passes (beta * (Q - m) <= 0), i.e. correctly rounded there; at most 1.81 LSB
-//!   over every unsaturated input (x up to ln 32768 = 10.397).
+//! ## exp (contract v2)
+//! Both exps are table-driven so that the soft backup needs a few integer operations per
+//! action on a 32-bit core (contract v1, before 2026-12-15, used a Cephes polynomial in f32
+//! and a degree-9 Horner series in Q16.16). The tables are integers fixed by their formula
+//! (computed at compile time, checked entry by entry against f64 by the crate's tests).
+//! - f32: [`arith::exp_f32`]: `2^(t / 2^23)` with `t = trunc(x * 12102203)` (f32 product;
+//!   12102203 = log2(e) * 2^23 rounded), the power-of-two fraction interpolated linearly
+//!   between 512 knots `round(2^(k/512) * 2^23)`, the exponent placed from `t >> 23`.
+//!   Returns 0 below about -87.3, +inf from about 88.7; exactly 1 at 0; monotone. Relative
+//!   error against f64 `exp`: at most 3.3e-7 + |x| * 7.5e-8 (1.04e-6 worst on [-12, 12];
+//!   test `exp_f32_error_bound`).
+//! - Q16.16: [`arith::exp_q16`]: for x <= 0, with `u = -x`, 0 when `u > 12 * 2^16`, else
+//!   `(((HI[u >> 10] * LO[u & 1023]) >> 32) + 2^13) >> 14` with
+//!   `HI[a] = round(e^(-a/64) * 2^31)`, `LO[b] = round(e^(-b/65536) * 2^31)`. At most
+//!   0.500008 LSB from the exact value over **every** input in [-12, 0] (test
+//!   `exp_q16_error_bound`). x > 0 is never passed by the planner (beta > 0, d <= 0); it
+//!   returns 1.0, counted as a saturation.
 //!
 //! ## Q16.16 against f32
 //! The two backends differ by rounding; see the README's "Backend error bound" section for the
@@ -176,10 +183,15 @@ pub use workspace::Workspace;
 #[cfg(feature = "fixed")]
 pub use fixed::types::I16F16;
 
+/// Version of the arithmetic contract (crate docs) this build implements. Golden vectors and
+/// model cards name the version that made them; a change of any deployed bit bumps it.
+/// 1: the first contract (polynomial exps). 2 (2026-12-15): table-driven exps.
+pub const CONTRACT_VERSION: u32 = 2;
+
 /// Most value-iteration updates a model may ask for.
 pub const MAX_ITERATIONS: u16 = 1024;
 
-/// Action offsets (d_row, d_col) in `docs/DESIGN.md` section 3 order:
+/// Action offsets (d_row, d_col) in `docs/DESIGN.md` section 5 order:
 /// stay, N, NE, E, SE, S, SW, W, NW.
 pub const ACTIONS: [(i8, i8); 9] = [
     (0, 0),

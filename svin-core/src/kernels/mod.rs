@@ -3,7 +3,7 @@
 
 pub(crate) mod conv;
 pub(crate) mod vi_arith;
-pub(crate) mod vi_exp;
+pub(crate) mod vi_div;
 pub(crate) mod vi_fast;
 pub(crate) mod vi_ops;
 pub(crate) mod vi_reference;

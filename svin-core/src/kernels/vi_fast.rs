@@ -11,7 +11,7 @@
 //! - Each sweep runs [`Proven`] (unchecked, hard max factored) when a bound shows that
 //!   nothing can saturate ([`super::vi_ops::ViOps::proven_bound`]), else [`Counting`]
 //!   (the reference's saturating operations, each saturation counted once per use).
-//!   Exp and division: [`super::vi_exp`], equal to the reference's.
+//!   Exp and division: [`crate::arith::exp_q16_nonpos`] and [`super::vi_div`], equal to the reference's.
 //!
 //! Needs 3 free rows of scratch when gamma is not 1; with fewer, the reference runs.
 

@@ -18,6 +18,27 @@ pub trait ViOps: Copy + PartialOrd {
     fn step_times(l: Self, r: Self) -> Self;
     /// The backend's exp for `self <= 0`.
     fn exp_nonpos(self) -> Self;
+    /// What one action of a soft backup needs besides W: derived once per cell and group
+    /// from the group's `l_g R(s)` and the max `m` (f32: `l_g R(s)`; Q16.16: `m - l_g R(s)`).
+    type SoftGroup: Copy;
+    /// The running sums of a soft backup.
+    type SoftSums: Copy;
+    /// [`ViOps::SoftGroup`] of a cell.
+    fn soft_group(lr: Self, m: Self) -> Self::SoftGroup;
+    /// Empty sums.
+    const SOFT_START: Self::SoftSums;
+    /// Adds the term of the action with `Q = l_g R(s) + w`: `e = exp(beta * (Q - m))` to the
+    /// sum of e and `e * (Q - m)` to the other, bit for bit as the reference's unsaturated
+    /// sequence (beta `None` means 1).
+    fn soft_add(
+        sums: Self::SoftSums,
+        g: Self::SoftGroup,
+        w: Self,
+        m: Self,
+        beta: Option<Self>,
+    ) -> Self::SoftSums;
+    /// `m + sq / se`.
+    fn soft_value(sums: Self::SoftSums, m: Self) -> Self;
     /// `self / se` for `self <= 0` and `se >= 1` (the soft backup's division).
     fn div_nonpos(self, se: Self) -> Self;
     /// `self == 0` (either sign).
@@ -54,7 +75,24 @@ impl ViOps for f32 {
     }
     #[inline(always)]
     fn exp_nonpos(self) -> Self {
-        crate::arith::exp_f32(self)
+        crate::arith::exp_f32_unless_nan(self)
+    }
+    type SoftGroup = f32;
+    type SoftSums = (f32, f32);
+    #[inline(always)]
+    fn soft_group(lr: Self, _m: Self) -> f32 {
+        lr
+    }
+    const SOFT_START: (f32, f32) = (0.0, 0.0);
+    #[inline(always)]
+    fn soft_add((se, sq): (f32, f32), lr: f32, w: f32, m: f32, beta: Option<f32>) -> (f32, f32) {
+        let d = (lr + w) - m;
+        let e = beta.map_or(d, |b| b * d).exp_nonpos();
+        (se + e, sq + e * d)
+    }
+    #[inline(always)]
+    fn soft_value((se, sq): (f32, f32), m: f32) -> f32 {
+        m + sq / se
     }
     #[inline(always)]
     fn div_nonpos(self, se: Self) -> Self {
@@ -86,7 +124,8 @@ impl ViOps for f32 {
 #[cfg(feature = "fixed")]
 mod q16 {
     use super::ViOps;
-    use crate::kernels::vi_exp::{div_q16_nonpos, exp_q16_nonpos};
+    use crate::arith::{exp_q16_nonpos, exp_q16_of_neg};
+    use crate::kernels::vi_div::div_q16_nonpos;
     use fixed::types::I16F16;
 
     impl ViOps for I16F16 {
@@ -117,6 +156,41 @@ mod q16 {
         #[inline(always)]
         fn exp_nonpos(self) -> Self {
             I16F16::from_bits(exp_q16_nonpos(self.to_bits()))
+        }
+        /// `m - l_g R(s)`: then `u = -(Q - m) = (m - l_g R) - w` is one subtraction.
+        type SoftGroup = i32;
+        /// (sum of e, sum of -(e * d)), both >= 0.
+        type SoftSums = (i32, u32);
+        #[inline(always)]
+        fn soft_group(lr: Self, m: Self) -> i32 {
+            m.to_bits().wrapping_sub(lr.to_bits())
+        }
+        const SOFT_START: (i32, u32) = (0, 0);
+        /// With `u = -d >= 0` (no wrap under a proven bound): `-mul_q16(beta, d)` is
+        /// `(beta * u + 2^15 - 1) >> 16` and `-mul_q16(e, d)` is `(e * u + 2^15 - 1) >> 16`
+        /// (negating a floor of `(p + 2^15) / 2^16`), the latter split at bit 16 so that both
+        /// products fit 32 bits (e <= 2^16, u < 2^31).
+        #[inline(always)]
+        fn soft_add(
+            (se, su): (i32, u32),
+            g: i32,
+            w: Self,
+            _m: Self,
+            beta: Option<Self>,
+        ) -> (i32, u32) {
+            let u = g.wrapping_sub(w.to_bits()) as u32;
+            let x = match beta {
+                None => u,
+                Some(b) => ((u64::from(b.to_bits() as u32) * u64::from(u) + 0x7fff) >> 16) as u32,
+            };
+            let e = exp_q16_of_neg(x) as u32;
+            let t = e * (u >> 16) + ((e * (u & 0xffff) + 0x7fff) >> 16);
+            (se.wrapping_add(e as i32), su.wrapping_add(t))
+        }
+        #[inline(always)]
+        fn soft_value((se, su): (i32, u32), m: Self) -> Self {
+            let sq = I16F16::from_bits((su as i32).wrapping_neg());
+            m.add_u(sq.div_nonpos(I16F16::from_bits(se)))
         }
         #[inline(always)]
         fn div_nonpos(self, se: Self) -> Self {

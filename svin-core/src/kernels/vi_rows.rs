@@ -22,6 +22,17 @@ pub(crate) struct RowCtx<'a, S> {
     pub beta: Option<S>,
 }
 
+/// max(straight, stay) as the reference's scan finds it: the stay action comes first and
+/// wins ties, so the straight group must be strictly greater.
+#[inline(always)]
+fn l0_merge<S: Scalar>(straight: S, stay: S) -> S {
+    if straight > stay {
+        straight
+    } else {
+        stay
+    }
+}
+
 /// First maximum in slice order, replacing only on strictly greater (the reference's scan).
 #[inline(always)]
 fn first_max<S: Scalar>(q: &[S]) -> S {
@@ -163,7 +174,7 @@ pub(crate) fn row_update<S: Scalar>(
             ld,
         };
         fin = match cx.p.rule {
-            UpdateRule::Soft => g.soft(ar, cx, rew, out),
+            UpdateRule::Soft => g.soft(ar, cx, rows, rew, out),
             UpdateRule::Hard => g.hard(ar, cx, rows, rew, out),
         };
         for c in [0, w - 1] {
@@ -212,9 +223,16 @@ impl<S: Scalar> Interior<'_, S> {
         )
     }
 
-    /// Soft backup of columns 1..w-1, all nine actions valid, in action order; returns the
-    /// finiteness accumulator.
-    fn soft(&self, ar: &mut impl SweepArith<S>, cx: &RowCtx<'_, S>, rew: &[S], out: &mut [S]) -> S {
+    /// Columns 1..w-1, all nine actions valid: `backup` of each cell's Q values (in action
+    /// order) into `out`; returns the finiteness accumulator.
+    #[inline(always)]
+    fn each_cell<A: SweepArith<S>>(
+        &self,
+        ar: &mut A,
+        rew: &[S],
+        out: &mut [S],
+        backup: impl Fn(&mut A, [S; 9]) -> S,
+    ) -> S {
         let mut fin = S::ZERO;
         let (up, mid, dn) = (self.up, self.mid, self.dn);
         let cells = up.windows(3).zip(mid.windows(3)).zip(dn.windows(3));
@@ -234,7 +252,91 @@ impl<S: Scalar> Interior<'_, S> {
                 ar.add(ls, m0),
                 ar.add(ld, u0),
             ];
-            *o = soft9(ar, q, cx.beta);
+            *o = backup(ar, q);
+            fin = S::finite_acc(fin, *o);
+        }
+        fin
+    }
+
+    /// Soft backup of columns 1..w-1; returns the finiteness accumulator.
+    fn soft<A: SweepArith<S>>(
+        &self,
+        ar: &mut A,
+        cx: &RowCtx<'_, S>,
+        rows: &Rows<'_, S>,
+        rew: &[S],
+        out: &mut [S],
+    ) -> S {
+        if A::FACTOR {
+            return match cx.beta {
+                None => self.soft_factored(ar, cx, rows, rew, out, None),
+                Some(b) => self.soft_factored(ar, cx, rows, rew, out, Some(b)),
+            };
+        }
+        match cx.beta {
+            None => self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, None)),
+            Some(b) => self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, Some(b))),
+        }
+    }
+
+    /// Soft backup of columns 1..w-1 without saturation ([`SweepArith::FACTOR`]): the max
+    /// `m` factored over the stay, straight and diagonal groups with a sliding column max
+    /// (rounding is monotone, so it is the reference's value; an f32 zero is recomputed in
+    /// action order for its sign), then each action's term from its group constant and W.
+    #[inline(always)]
+    fn soft_factored(
+        &self,
+        ar: &mut impl SweepArith<S>,
+        cx: &RowCtx<'_, S>,
+        rows: &Rows<'_, S>,
+        rew: &[S],
+        out: &mut [S],
+        beta: Option<S>,
+    ) -> S {
+        let mut fin = S::ZERO;
+        let (up, mid, dn) = (self.up, self.mid, self.dn);
+        let vmax = |a: S, b: S| if b > a { b } else { a };
+        let (mut vprev, mut vcur) = match (up, dn) {
+            ([u0, u1, ..], [d0, d1, ..]) => (vmax(*u0, *d0), vmax(*u1, *d1)),
+            _ => return fin,
+        };
+        let cells = up.windows(3).zip(mid.windows(3)).zip(dn.windows(3));
+        let cols = cells.zip(out.iter_mut().skip(1).zip(rew.iter().skip(1)));
+        for (c, (((u, m), d), (o, &r))) in cols.enumerate() {
+            let (&[u0, u1, u2], &[m0, m1, m2], &[d0, d1, d2]) = (u, m, d) else {
+                continue;
+            };
+            let vnext = vmax(u2, d2);
+            let (l0, ls, ld) = self.group_rewards(ar, r);
+            let straight = l0_merge(ls.add_u(vmax(vmax(vcur, m0), m2)), l0.add_u(m1));
+            let mx = vmax(straight, ld.add_u(vmax(vprev, vnext)));
+            vprev = vcur;
+            vcur = vnext;
+            if S::SIGNED_ZERO && mx.is_zero() {
+                *o = cell_generic(ar, cx, rows, c + 1, r);
+                fin = S::finite_acc(fin, *o);
+                continue;
+            }
+            let (g0, gs, gd) = (
+                S::soft_group(l0, mx),
+                S::soft_group(ls, mx),
+                S::soft_group(ld, mx),
+            );
+            let mut sums = S::SOFT_START;
+            for (g, w) in [
+                (g0, m1),
+                (gs, u1),
+                (gd, u2),
+                (gs, m2),
+                (gd, d2),
+                (gs, d1),
+                (gd, d0),
+                (gs, m0),
+                (gd, u0),
+            ] {
+                sums = S::soft_add(sums, g, w, mx, beta);
+            }
+            *o = S::soft_value(sums, mx);
             fin = S::finite_acc(fin, *o);
         }
         fin
@@ -253,7 +355,7 @@ impl<S: Scalar> Interior<'_, S> {
         out: &mut [S],
     ) -> S {
         if !A::FACTOR {
-            return self.hard_per_action(ar, cx, rows, rew, out);
+            return self.hard_per_action(ar, rew, out);
         }
         let mut fin = S::ZERO;
         let (up, mid, dn) = (self.up, self.mid, self.dn);
@@ -295,21 +397,7 @@ impl<S: Scalar> Interior<'_, S> {
 
     /// Hard backup of columns 1..w-1 with each action's Q computed (and counted) as the
     /// reference does.
-    fn hard_per_action(
-        &self,
-        ar: &mut impl SweepArith<S>,
-        cx: &RowCtx<'_, S>,
-        rows: &Rows<'_, S>,
-        rew: &[S],
-        out: &mut [S],
-    ) -> S {
-        let mut fin = S::ZERO;
-        let w = cx.p.width;
-        for (c, (o, &r)) in out.iter_mut().zip(rew).enumerate().take(w - 1).skip(1) {
-            let (q, _) = q_valid(ar, rows, c, w, r, &cx.p.step);
-            *o = first_max(&q);
-            fin = S::finite_acc(fin, *o);
-        }
-        fin
+    fn hard_per_action(&self, ar: &mut impl SweepArith<S>, rew: &[S], out: &mut [S]) -> S {
+        self.each_cell(ar, rew, out, |_, q| first_max(&q))
     }
 }

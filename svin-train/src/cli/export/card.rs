@@ -2,11 +2,11 @@
 
 use crate::metrics::EvalResult;
 use crate::model::FloatModel;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// Training facts for the card, from the checkpoint.
-#[derive(Serialize, Debug, Clone)]
+#[derive(Serialize, Deserialize, Debug, Clone)]
 pub struct TrainingFacts {
     /// Optimizer steps.
     pub steps: u64,
@@ -124,6 +124,9 @@ pub struct Card {
     pub architecture: Vec<String>,
     /// int8 weights in the file.
     pub weights: usize,
+    /// svin-core's arithmetic contract version (`svin_core::CONTRACT_VERSION`) that made
+    /// the golden vectors and the deployed-backend metrics.
+    pub contract_version: u32,
     /// Held-out metrics: float model, f32 backend, Q16.16 backend.
     pub metrics: Option<BTreeMap<String, CardMetrics>>,
     /// Golden cases.
@@ -185,6 +188,10 @@ pub fn card_markdown(c: &Card) -> String {
             t.steps, t.epochs, t.batch, t.lr, t.seed, t.wall_s
         );
     }
+    s += &format!(
+        "- Arithmetic contract: v{} (svin-core crate docs); it made the golden vectors and the deployed metrics\n",
+        c.contract_version
+    );
     if let Some(m) = &c.metrics {
         s += "\n## Held-out metrics\n\n| planner | accuracy | tie-aware acc. | rollout success | cost ratio | greedy = float | Q16 saturations |\n|---|---|---|---|---|---|---|\n";
         for k in ["float", "f32", "q16"] {

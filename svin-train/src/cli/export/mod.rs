@@ -93,14 +93,16 @@ fn card_cases(golden_bytes: &[u8]) -> Result<Vec<CardCase>> {
         .collect())
 }
 
-/// Training facts from `--checkpoint`, or the `checkpoint` beside `--model` if present.
+/// Training facts from `--checkpoint`, else the `checkpoint` beside `--model`, else the card
+/// this export replaces (`NAME.json` beside `--out`: a re-export after an arithmetic-contract
+/// change keeps the facts of a training run whose checkpoint is gone).
 fn training_facts(args: &Args, data: &Dataset) -> Result<Option<TrainingFacts>> {
     let ck_path = args
         .checkpoint
         .clone()
         .or_else(|| Some(args.model.with_file_name("checkpoint")).filter(|p| p.exists()));
     let Some(p) = ck_path else {
-        return Ok(None);
+        return previous_training_facts(&args.out.with_extension("json"));
     };
     let ck = Checkpoint::load(&p)?;
     Ok(Some(TrainingFacts {
@@ -111,6 +113,22 @@ fn training_facts(args: &Args, data: &Dataset) -> Result<Option<TrainingFacts>> 
         batch: ck.config.batch,
         wall_s: ck.wall_s,
     }))
+}
+
+/// The `training` object of an existing card, if there is one.
+fn previous_training_facts(card: &Path) -> Result<Option<TrainingFacts>> {
+    #[derive(serde::Deserialize)]
+    struct Previous {
+        training: Option<TrainingFacts>,
+    }
+    if !card.exists() {
+        return Ok(None);
+    }
+    let text =
+        std::fs::read_to_string(card).with_context(|| format!("reading {}", card.display()))?;
+    let prev: Previous = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a model card", card.display()))?;
+    Ok(prev.training)
 }
 
 /// Everything of the card but its metrics, golden cases and training facts.
@@ -138,6 +156,7 @@ fn card_of(name: &str, args: &Args, m: &FloatModel, data: &Dataset, bytes: &[u8]
         inputs: m.map_channels.iter().map(|c| format!("{c:?}")).collect(),
         architecture: arch(m),
         weights: m.layers.iter().map(|l| l.weights.len()).sum(),
+        contract_version: svin_core::CONTRACT_VERSION,
         metrics: None,
         golden: Vec::new(),
     }

@@ -13,60 +13,9 @@
 /// 1.0 in Q16.16 bits.
 pub const Q16_ONE: i32 = 1 << 16;
 
-/// Below this argument [`exp_f32`] returns `0.0` (keeps every result a normal number).
-pub const EXP_F32_MIN_ARG: f32 = -86.0;
-/// Above this argument [`exp_f32`] returns `+inf`.
-pub const EXP_F32_MAX_ARG: f32 = 88.0;
-
-const LOG2E_F32: f32 = core::f32::consts::LOG2_E;
-// Cody-Waite split of ln 2: LN2_HI has 9 significant bits, so n * LN2_HI is exact for |n| < 2^15.
-const LN2_HI_F32: f32 = 0.693_359_4; // 0x3f31_8000 = 0.693359375
-const LN2_LO_F32: f32 = -2.121_944_4e-4;
-// Minimax coefficients for (e^r - 1 - r) / r^2 on [-ln2/2, ln2/2] (Cephes expf).
-const P0: f32 = 1.987_569_1e-4;
-const P1: f32 = 1.398_199_9e-3;
-const P2: f32 = 8.333_452e-3;
-const P3: f32 = 4.166_579_6e-2;
-const P4: f32 = 1.666_666_5e-1;
-const P5: f32 = 0.5; // Cephes 5.0000001201e-1, which rounds to exactly 0.5 in f32
-
-/// e^x in f32: the f32 backend's exp (crate docs, "exp").
-///
-/// Steps, each one IEEE-754 binary32 operation rounded to nearest-even, in this order:
-/// 1. `x` NaN: return `x`. `x > 88.0`: `+inf`. `x < -86.0`: `0.0`.
-/// 2. `t = x * LOG2_E + 0.5`; `n = floor(t)` (as an integer, exact).
-/// 3. `r = (x - n*LN2_HI) - n*LN2_LO` with `LN2_HI = 0.693359375`, `LN2_LO = -2.12194440e-4`.
-/// 4. `z = r*r`; `p = (((((P0*r + P1)*r + P2)*r + P3)*r + P4)*r + P5)*z + r + 1.0`
-///    (left to right; Cephes `expf` coefficients, see the source).
-/// 5. result `p * 2^n` (2^n built from its bits; n is in [-124, 127], so the result is normal).
-///
-/// `exp_f32(0.0) == 1.0` exactly. Relative error against f64 `exp`: see the crate docs
-/// (measured by the `exp_f32_error_bound` test).
-pub fn exp_f32(x: f32) -> f32 {
-    if x.is_nan() {
-        return x;
-    }
-    if x > EXP_F32_MAX_ARG {
-        return f32::INFINITY;
-    }
-    if x < EXP_F32_MIN_ARG {
-        return 0.0;
-    }
-    let t = x * LOG2E_F32 + 0.5;
-    // floor(t): `as` truncates toward zero (exact here, |t| < 128), then step down for negatives.
-    let mut n = t as i32;
-    if (n as f32) > t {
-        n -= 1;
-    }
-    let nf = n as f32;
-    let r = (x - nf * LN2_HI_F32) - nf * LN2_LO_F32;
-    let z = r * r;
-    let p = (((((P0 * r + P1) * r + P2) * r + P3) * r + P4) * r + P5) * z + r + 1.0;
-    // n in [-124, 127] for x in [-86, 88]; clamp anyway so the exponent field is always valid.
-    let n = n.clamp(-126, 127);
-    let two_n = f32::from_bits(((n + 127) as u32) << 23);
-    p * two_n
-}
+mod exp;
+pub use exp::{exp_f32, exp_q16, exp_q16_nonpos, EXP_F32_SCALE, EXP_Q16_MIN_ARG};
+pub(crate) use exp::{exp_f32_unless_nan, exp_q16_of_neg};
 
 /// ReLU as both backends apply it: `x` if `x > 0`, else zero (so `-0.0` and NaN give `+0.0`).
 pub fn relu_f32(x: f32) -> f32 {
@@ -175,8 +124,13 @@ pub fn sub_q16(a: i32, b: i32) -> (i32, bool) {
 /// Saturating Q16.16 multiplication: `(a * b + 2^15) >> 16` on the exact i64 product
 /// (arithmetic shift: round to nearest, ties toward +inf), saturated to i32.
 pub fn mul_q16(a: i32, b: i32) -> (i32, bool) {
+    // |a * b| <= 2^62, so the rounding add cannot overflow i64.
     let p = i64::from(a) * i64::from(b);
-    sat_i32(i128::from((p + (1 << 15)) >> 16))
+    let r = (p + (1 << 15)) >> 16;
+    match i32::try_from(r) {
+        Ok(v) => (v, false),
+        Err(_) => (if r > 0 { i32::MAX } else { i32::MIN }, true),
+    }
 }
 
 /// Q16.16 division for a positive divisor: `floor((2 * a * 2^16 + b) / (2 * b))` in i64, i.e.
@@ -192,63 +146,6 @@ pub fn div_q16(a: i32, b: i32) -> (i32, bool) {
         Some(q) => sat_i32(i128::from(q)),
         None => (0, true),
     }
-}
-
-/// Below this Q16.16 argument (-12.0) [`exp_q16`] returns 0: e^-12 * 65536 = 0.40 < 0.5 LSB.
-pub const EXP_Q16_MIN_ARG: i32 = -12 * Q16_ONE;
-/// At or above this Q16.16 argument (11.0) [`exp_q16`] saturates (e^11 > 32768).
-pub const EXP_Q16_MAX_ARG: i32 = 11 * Q16_ONE;
-/// round(2^32 / ln 2).
-const INV_LN2_Q32: i64 = 6_196_328_019;
-/// round(ln 2 * 2^56).
-const LN2_Q56: i64 = 49_946_518_145_322_874;
-/// round(2^30 / i!) for i = 0..=9.
-const EXP_COEF_Q30: [i64; 10] = [
-    1_073_741_824,
-    1_073_741_824,
-    536_870_912,
-    178_956_971,
-    44_739_243,
-    8_947_849,
-    1_491_308,
-    213_044,
-    26_631,
-    2_959,
-];
-
-/// e^x in Q16.16 bits: the Q16.16 backend's exp (crate docs, "exp"). All integer arithmetic:
-/// 1. `x < -12.0`: 0. `x >= 11.0`: `i32::MAX`, saturated.
-/// 2. `n = (x * INV_LN2_Q32 + 2^47) >> 48` (round(x / ln 2), ties toward +inf), in [-17, 16].
-/// 3. `r = ((x << 40) - n * LN2_Q56 + 2^25) >> 26`: x - n ln 2 in Q2.30, |r| <= 0.35.
-/// 4. Horner in Q30: `p = C9; for i = 8..=0: p = C_i + ((r * p + 2^29) >> 30)` with
-///    `C_i = round(2^30 / i!)`.
-/// 5. `s = 14 - n`; `s > 0`: `(p + 2^(s-1)) >> s`; else `p << -s`; saturate to i32.
-///
-/// Shifts are arithmetic (floor). The result is never negative. Worst error against f64:
-/// see the crate docs (measured over every input in [-12, 11) by the `exp_q16_error_bound` test).
-pub fn exp_q16(x: i32) -> (i32, bool) {
-    if x < EXP_Q16_MIN_ARG {
-        return (0, false);
-    }
-    if x >= EXP_Q16_MAX_ARG {
-        return (i32::MAX, true);
-    }
-    let x = i64::from(x);
-    let n = (x * INV_LN2_Q32 + (1i64 << 47)) >> 48;
-    let r = ((x << 40) - n * LN2_Q56 + (1i64 << 25)) >> 26;
-    let mut p = EXP_COEF_Q30[9];
-    for c in EXP_COEF_Q30[..9].iter().rev() {
-        p = c + ((r * p + (1i64 << 29)) >> 30);
-    }
-    let s = 14 - n; // in [-2, 31]
-    let y = if s > 0 {
-        let half = 1i64.checked_shl((s - 1) as u32).unwrap_or(0);
-        (p + half).checked_shr(s as u32).unwrap_or(0)
-    } else {
-        p.checked_shl((-s) as u32).unwrap_or(i64::MAX)
-    };
-    let (v, sat) = sat_i32(i128::from(y));
-    (v.max(0), sat)
 }
 
 #[cfg(test)]
@@ -301,11 +198,13 @@ mod tests {
     #[test]
     fn exp_exact_points() {
         assert_eq!(exp_f32(0.0), 1.0);
+        assert_eq!(exp_f32(-0.0), 1.0);
         assert_eq!(exp_q16(0), (Q16_ONE, false));
         assert_eq!(exp_f32(-100.0), 0.0);
         assert_eq!(exp_f32(100.0), f32::INFINITY);
         assert!(exp_f32(f32::NAN).is_nan());
         assert_eq!(exp_q16(i32::MIN), (0, false));
-        assert_eq!(exp_q16(i32::MAX), (i32::MAX, true));
+        assert_eq!(exp_q16(1), (Q16_ONE, true));
+        assert_eq!(exp_q16(i32::MAX), (Q16_ONE, true));
     }
 }

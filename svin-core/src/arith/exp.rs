@@ -1,0 +1,231 @@
+//! The backends' exp (arithmetic contract v2, crate docs "exp"): table-driven, so that the
+//! soft backup costs a few integer operations per action on a 32-bit core.
+//!
+//! The tables are computed at compile time in integer arithmetic (Q64 powers, truncated,
+//! then rounded once), so they are the same on every target; the tests check every entry
+//! against f64.
+
+/// Below this Q16.16 argument (-12.0) [`exp_q16`] returns 0: e^-12 * 65536 = 0.40 < 0.5 LSB.
+pub const EXP_Q16_MIN_ARG: i32 = -12 * super::Q16_ONE;
+
+/// round(ln 2 * 2^64).
+const LN2_Q64: u128 = 12_786_308_645_202_655_660;
+
+/// `base^i` for i = 0..N in Q64 (u128), by repeated multiplication truncated to Q64: the
+/// error after i steps is below (i + 1) * 2^-64, far under the rounding of the tables.
+const fn powers_q64<const N: usize>(base: u128) -> [u128; N] {
+    let mut out = [0u128; N];
+    let mut x: u128 = 1 << 64;
+    let mut i = 0;
+    while i < N {
+        out[i] = x;
+        x = (x * base) >> 64;
+        i += 1;
+    }
+    out
+}
+
+/// e^(-t) in Q64 for 0 <= t <= 1/64 given as Q64 (Taylor series to 2^-64).
+const fn exp_neg_q64(t: u128) -> u128 {
+    let mut pos: u128 = 1 << 64;
+    let mut neg: u128 = 0;
+    let mut term: u128 = 1 << 64;
+    let mut n = 1u128;
+    while n < 16 {
+        term = ((term * t) >> 64) / n;
+        if n % 2 == 1 {
+            neg += term;
+        } else {
+            pos += term;
+        }
+        n += 1;
+    }
+    pos - neg
+}
+
+/// Rounds Q64 values below 1 + 2^-33 to Q31 u32 words.
+const fn to_q31<const N: usize>(x: [u128; N]) -> [u32; N] {
+    let mut out = [0u32; N];
+    let mut i = 0;
+    while i < N {
+        out[i] = ((x[i] + (1 << 32)) >> 33) as u32;
+        i += 1;
+    }
+    out
+}
+
+/// `M[k] = round(2^(k/512) * 2^23) - 2^23`, k = 0..=512: the f32 mantissa field of 2^(k/512)
+/// (`M[512] = 2^23`), from `2^(k/512) = 2 * r^(512-k)` with `r = e^(-ln 2 / 512)`.
+const fn exp2_mantissas() -> [u32; 513] {
+    let p = powers_q64::<513>(exp_neg_q64(LN2_Q64 >> 9));
+    let mut out = [0u32; 513];
+    let mut k = 0;
+    while k <= 512 {
+        out[k] = (((p[512 - k] + (1 << 39)) >> 40) - (1 << 23)) as u32;
+        k += 1;
+    }
+    out
+}
+
+/// round(e^(-a/64) * 2^31), a = 0..=768 (3 KiB, flash).
+pub(crate) static EXP_HI: [u32; 769] = to_q31(powers_q64::<769>(exp_neg_q64(1 << 58)));
+/// round(e^(-b/65536) * 2^31), b = 0..1024 (4 KiB, flash).
+pub(crate) static EXP_LO: [u32; 1024] = to_q31(powers_q64::<1024>(exp_neg_q64(1 << 48)));
+/// [`exp2_mantissas`] (compile time only: the kernels use the folded tables below).
+const EXP2_MANT: [u32; 513] = exp2_mantissas();
+
+/// The f32 exp's knots folded for a 32-bit core (same results as the contract's formula):
+/// with `t = n * 2^23 + hi * 2^14 + lo`, the result bits `((n + 127) << 23) + M[hi] +
+/// ((S * lo) >> 14)`, `S = M[hi + 1] - M[hi]`, equal `t + BASE[hi] + ((SLOPE[hi] * lo) >> 14)`
+/// (arithmetic shift) with `BASE[hi] = M[hi] - hi * 2^14 + 127 * 2^23` and
+/// `SLOPE[hi] = S - 2^14`, because `lo` is an integer. 4 KiB of flash.
+static EXP2_BASE: [i32; 512] = folded(&EXP2_MANT).0;
+static EXP2_SLOPE: [i32; 512] = folded(&EXP2_MANT).1;
+
+const fn folded(m: &[u32; 513]) -> ([i32; 512], [i32; 512]) {
+    let mut base = [0i32; 512];
+    let mut slope = [0i32; 512];
+    let mut k = 0;
+    while k < 512 {
+        base[k] = m[k] as i32 - ((k as i32) << 14) + (127 << 23);
+        slope[k] = (m[k + 1] - m[k]) as i32 - (1 << 14);
+        k += 1;
+    }
+    (base, slope)
+}
+
+/// f32 `log2(e) * 2^23`, rounded to nearest: 12102203 (exact in f32).
+pub const EXP_F32_SCALE: f32 = 12_102_203.0;
+
+/// e^x in f32 (contract v2): `2^(t / 2^23)` with `t = trunc(x * 12102203)`, the fraction of
+/// the power of two interpolated linearly between 512 knots.
+///
+/// 1. `x` NaN: return `x`. `y = x * EXP_F32_SCALE` (one f32 op). `y >= 2^30`: `+inf`.
+///    `y < -126 * 2^23`: `0.0`.
+/// 2. `t = y` truncated toward zero (exact, |y| < 2^30); `n = t >> 23` (floor),
+///    `j = t & (2^23 - 1)`, `hi = j >> 14`, `lo = j & (2^14 - 1)`.
+/// 3. `mant = M[hi] + (((M[hi + 1] - M[hi]) * lo) >> 14)` with
+///    `M[k] = round(2^(k/512) * 2^23) - 2^23` (integers; `mant < 2^23`).
+/// 4. Result: the f32 with bits `((n + 127) << 23) | mant` (always normal).
+///
+/// `exp_f32(0.0) == exp_f32(-0.0) == 1.0` exactly; monotone. Relative error against f64
+/// `exp`: at most 3.3e-7 + |x| * 7.5e-8 (test `exp_f32_error_bound`).
+#[inline(always)]
+pub fn exp_f32(x: f32) -> f32 {
+    if x.is_nan() {
+        return x;
+    }
+    exp_f32_unless_nan(x)
+}
+
+/// [`exp_f32`] for every x but NaN (which gives 1.0 here): the soft backup's fast kernels
+/// call it because a NaN argument there comes from a NaN `d`, so `e * d` and the cell's
+/// value are NaN either way and the plan fails with the same error.
+#[inline(always)]
+pub(crate) fn exp_f32_unless_nan(x: f32) -> f32 {
+    let y = x * EXP_F32_SCALE;
+    // Saturating conversion; exact where it matters: |y| >= 2^23 is an integer, so the
+    // range tests on t equal those on y.
+    let t = y as i32;
+    if t.wrapping_add(126 << 23) as u32 >= 254 << 23 {
+        return if t < 0 { 0.0 } else { f32::INFINITY };
+    }
+    let hi = ((t >> 14) & 511) as usize;
+    let lo = t & 0x3fff;
+    let (Some(&base), Some(&slope)) = (EXP2_BASE.get(hi), EXP2_SLOPE.get(hi)) else {
+        return 0.0; // unreachable: hi <= 511
+    };
+    f32::from_bits((t + base + ((slope * lo) >> 14)) as u32)
+}
+
+/// e^x in Q16.16 bits (contract v2), `(e, saturated)`.
+///
+/// - `x > 0`: `(1.0, true)`, clamped (the planner never passes x > 0: beta > 0, d <= 0).
+/// - otherwise [`exp_q16_nonpos`].
+#[inline]
+pub fn exp_q16(x: i32) -> (i32, bool) {
+    if x > 0 {
+        return (super::Q16_ONE, true);
+    }
+    (exp_q16_nonpos(x), false)
+}
+
+/// e^x in Q16.16 bits for `x <= 0` (contract v2). With `u = -x`:
+/// 1. `u > 12 * 2^16` (x < -12): 0.
+/// 2. `p = HI[u >> 10] * LO[u & 1023]` (exact u64), `HI[a] = round(e^(-a/64) * 2^31)`,
+///    `LO[b] = round(e^(-b/65536) * 2^31)`.
+/// 3. Result `((p >> 32) + 2^13) >> 14` (= p / 2^46 rounded to nearest, ties up).
+///
+/// `exp_q16_nonpos(0) == 65536`. Within 0.5 + 2^-13 LSB of the exact value (exhaustive test
+/// `exp_q16_error_bound`). For `x > 0` it returns 0 (not its domain; see [`exp_q16`]).
+#[inline(always)]
+pub fn exp_q16_nonpos(x: i32) -> i32 {
+    exp_q16_of_neg(x.wrapping_neg() as u32)
+}
+
+/// `exp_q16_nonpos(-u)`: e^(-u / 65536) in Q16.16 bits, for the kernels that track -x.
+#[inline(always)]
+pub(crate) fn exp_q16_of_neg(u: u32) -> i32 {
+    if u > 12 << 16 {
+        return 0;
+    }
+    let (Some(&hi), Some(&lo)) = (
+        EXP_HI.get((u >> 10) as usize),
+        EXP_LO.get((u & 1023) as usize),
+    ) else {
+        return 0; // unreachable: u >> 10 <= 768
+    };
+    let top = ((u64::from(hi) * u64::from(lo)) >> 32) as u32;
+    ((top + (1 << 13)) >> 14) as i32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn q16_tables_are_rounded_exps() {
+        for (a, &e) in EXP_HI.iter().enumerate() {
+            let want = (-(a as f64) / 64.0).exp() * 2f64.powi(31);
+            assert!((f64::from(e) - want).abs() <= 0.5 + 1e-6, "hi {a}");
+        }
+        for (b, &e) in EXP_LO.iter().enumerate() {
+            let want = (-(b as f64) / 65536.0).exp() * 2f64.powi(31);
+            assert!((f64::from(e) - want).abs() <= 0.5 + 1e-6, "lo {b}");
+        }
+    }
+
+    #[test]
+    fn f32_mantissa_table_is_rounded_exp2() {
+        for (k, &m) in EXP2_MANT.iter().enumerate() {
+            let want = (k as f64 / 512.0).exp2() * 2f64.powi(23) - 2f64.powi(23);
+            assert!(
+                (f64::from(m) - want).abs() <= 0.5 + 1e-6,
+                "k {k}: {m} vs {want}"
+            );
+        }
+        assert_eq!(EXP2_MANT[0], 0);
+        // The folded tables give the contract's formula on every knot and both segment ends.
+        for hi in 0..512u32 {
+            for lo in [0u32, 1, 8191, 16383] {
+                let t = (hi << 14 | lo) as i32;
+                let (m0, m1) = (EXP2_MANT[hi as usize], EXP2_MANT[hi as usize + 1]);
+                let want = (127 << 23) + m0 + (((m1 - m0) * lo) >> 14);
+                let s = EXP2_SLOPE[hi as usize];
+                let got = (t + EXP2_BASE[hi as usize] + ((s * lo as i32) >> 14)) as u32;
+                assert_eq!(got, want, "hi {hi} lo {lo}");
+            }
+        }
+        assert_eq!(EXP2_MANT[512], 1 << 23);
+    }
+
+    #[test]
+    fn exp_edges() {
+        assert_eq!(exp_q16_nonpos(0), 65536);
+        assert_eq!(exp_q16_nonpos(i32::MIN), 0);
+        assert_eq!(exp_q16_nonpos(EXP_Q16_MIN_ARG - 1), 0);
+        assert_eq!(exp_f32(-1e-30), 1.0);
+        assert!(exp_f32(-87.0) > 0.0 && exp_f32(-87.5) == 0.0);
+        assert!(exp_f32(88.7) < f32::INFINITY && exp_f32(88.73) == f32::INFINITY);
+    }
+}
