@@ -1,7 +1,6 @@
 //! The streaming (line-buffer) reward net equals a plain whole-map convolution, bit for bit,
 //! in both backends; and the exp approximations meet their documented error bounds.
 #![allow(clippy::too_many_arguments)]
-use svin_core::arith;
 use svin_core::model::{Activation, MapChannel, UpdateRule};
 use svin_core::{BenchF32, Cell, MapInput, Model, PlanOptions, Scalar, Workspace, I16F16};
 use svin_testkit::*;
