@@ -163,6 +163,7 @@ pub mod scalar;
 mod types;
 mod validate;
 mod vi;
+mod view;
 mod workspace;
 
 pub use clock::{NoClock, PlanStage, StageClock};
@@ -170,6 +171,7 @@ pub use error::{PlanError, Stage};
 pub use model::{Model, ModelError};
 pub use scalar::Scalar;
 pub use types::{Cell, MapInput, PlanOptions, PlanReport, QValues, RolloutOutcome};
+pub use view::{PlanView, PolicyView};
 pub use workspace::Workspace;
 
 /// Q16.16 number type of the fixed-point backend (re-exported from the `fixed` crate).

@@ -3,15 +3,30 @@
 use crate::error::PlanError;
 use crate::scalar::Scalar;
 use crate::types::{Cell, RolloutOutcome};
+use crate::view::PolicyView;
 use crate::workspace::Workspace;
 use crate::ACTIONS;
 
 impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S, H, W, LINES> {
+    /// Follows the greedy policy from `start`: [`PolicyView::rollout`] on [`Workspace::view`].
+    pub fn rollout<const N: usize>(
+        &self,
+        start: Cell,
+        max_len: usize,
+        path: &mut heapless::Vec<Cell, N>,
+    ) -> Result<RolloutOutcome, PlanError> {
+        self.view().policy.rollout(start, max_len, path)
+    }
+}
+
+impl PolicyView<'_> {
     /// Follows the greedy policy from `start`, writing the visited cells (start first) into
     /// `path`, at most `min(max_len, N)` cells. At each cell, in this order: goal ->
     /// [`RolloutOutcome::Reached`]; greedy action stay -> `Blocked`; next cell already on the
     /// path -> `Loop`; path full -> `MaxLength`; else step. `max_len == 0` gives an empty path
     /// and `MaxLength`. Bound: at most `min(max_len, N)` steps, each scanning the path once.
+    // Not inlined: one copy serves both backends and every workspace capacity.
+    #[inline(never)]
     pub fn rollout<const N: usize>(
         &self,
         start: Cell,
@@ -20,7 +35,6 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     ) -> Result<RolloutOutcome, PlanError> {
         path.clear();
         self.check_cell(start)?;
-        let st = &self.state;
         let limit = max_len.min(N);
         if limit == 0 {
             return Ok(RolloutOutcome::MaxLength);
@@ -30,7 +44,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             return Ok(RolloutOutcome::MaxLength);
         }
         for _ in 0..limit {
-            if cur == st.goal {
+            if cur == self.goal {
                 return Ok(RolloutOutcome::Reached);
             }
             let a = self.greedy_action(cur)?;
@@ -51,7 +65,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             cur = next;
         }
         // limit cells pushed and the last is not the goal (checked above for all earlier ones).
-        Ok(if cur == st.goal {
+        Ok(if cur == self.goal {
             RolloutOutcome::Reached
         } else {
             RolloutOutcome::MaxLength

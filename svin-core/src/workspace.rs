@@ -5,7 +5,7 @@ use crate::error::PlanError;
 use crate::model::Capacity;
 use crate::scalar::Scalar;
 use crate::types::{Cell, QValues};
-use crate::vi::q_of;
+use crate::view::{PlanView, PolicyView};
 
 /// What the last plan left for the queries.
 #[derive(Debug, Clone, Copy)]
@@ -75,97 +75,57 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         }
     }
 
-    /// The state of the last successful plan, or [`PlanError::NotPlanned`].
-    pub(crate) fn planned(&self) -> Result<&State<S>, PlanError> {
-        if self.state.planned {
-            Ok(&self.state)
-        } else {
-            Err(PlanError::NotPlanned)
+    /// The results of the last plan, for reading (every query below delegates to it).
+    pub fn view(&self) -> PlanView<'_, S> {
+        let st = &self.state;
+        PlanView {
+            reward: self.reward.as_flattened(),
+            value: self.value.get(st.cur).map_or(&[][..], |v| v.as_flattened()),
+            state: st,
+            policy: PolicyView {
+                policy: self.policy.as_flattened(),
+                stride: W,
+                planned: st.planned,
+                height: st.height,
+                width: st.width,
+                goal: st.goal,
+            },
         }
-    }
-
-    /// `c` as (row, col) indices, checked against the last plan's grid.
-    pub(crate) fn check_cell(&self, c: Cell) -> Result<(usize, usize), PlanError> {
-        let st = self.planned()?;
-        let (r, col) = (usize::from(c.row), usize::from(c.col));
-        if r >= st.height || col >= st.width {
-            return Err(PlanError::CellOutOfBounds(c));
-        }
-        Ok((r, col))
     }
 
     /// (height, width) of the last successful plan.
     pub fn grid(&self) -> Result<(usize, usize), PlanError> {
-        self.planned().map(|s| (s.height, s.width))
+        self.view().policy.grid()
     }
 
     /// Goal of the last successful plan.
     pub fn goal(&self) -> Result<Cell, PlanError> {
-        self.planned().map(|s| s.goal)
+        self.view().policy.goal()
     }
 
     /// R(s) of the last plan.
     pub fn reward(&self, c: Cell) -> Result<S, PlanError> {
-        let (r, col) = self.check_cell(c)?;
-        self.reward
-            .get(r)
-            .and_then(|x| x.get(col))
-            .copied()
-            .ok_or(PlanError::Internal)
+        self.view().reward(c)
     }
 
     /// V_k(s) of the last plan.
     pub fn value(&self, c: Cell) -> Result<S, PlanError> {
-        let (r, col) = self.check_cell(c)?;
-        let v = self.value.get(self.state.cur).ok_or(PlanError::Internal)?;
-        v.get(r)
-            .and_then(|x| x.get(col))
-            .copied()
-            .ok_or(PlanError::Internal)
+        self.view().value(c)
     }
 
     /// Q_k(s, .) of the last plan (Q from V_k, as in training).
     pub fn q_values(&self, c: Cell) -> Result<QValues<S>, PlanError> {
-        let (r, col) = self.check_cell(c)?;
-        let st = &self.state;
-        let v = self.value.get(st.cur).ok_or(PlanError::Internal)?;
-        let r_s = self
-            .reward
-            .get(r)
-            .and_then(|x| x.get(col))
-            .copied()
-            .ok_or(PlanError::Internal)?;
-        let mut sat = 0;
-        let (q, valid) = q_of(
-            &v[..],
-            st.height,
-            st.width,
-            r,
-            col,
-            r_s,
-            st.gamma,
-            &st.step,
-            &mut sat,
-        );
-        Ok(QValues {
-            q,
-            valid,
-            saturations: sat,
-        })
+        self.view().q_values(c)
     }
 
     /// Greedy action at `c` (argmax_a Q_k, lowest index on ties), from the policy map.
     pub fn greedy_action(&self, c: Cell) -> Result<u8, PlanError> {
-        let (r, col) = self.check_cell(c)?;
-        self.policy
-            .get(r)
-            .and_then(|x| x.get(col))
-            .copied()
-            .ok_or(PlanError::Internal)
+        self.view().policy.greedy_action(c)
     }
 
     fn copy_map<T: Copy>(&self, grid: &[[T; W]; H], out: &mut [T]) -> Result<(), PlanError> {
-        let st = self.planned()?;
+        let st = &self.state;
+        self.grid()?;
         let expected = st.height * st.width;
         if out.len() != expected {
             return Err(PlanError::OutputSize {

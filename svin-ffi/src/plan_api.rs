@@ -4,7 +4,7 @@
 //! serve both.
 
 use core::ffi::c_void;
-use svin_core::{Cell, MapInput, PlanOptions, QValues, I16F16};
+use svin_core::{Cell, MapInput, PlanError, PlanOptions, PlanView, Scalar, I16F16};
 
 use crate::memory::{self, SvinModel};
 use crate::status::{status_of, SvinStatus};
@@ -12,7 +12,7 @@ use crate::types::{
     CScalar, SvinCell, SvinMap, SvinPlanOptions, SvinPlanReport, SvinQF32, SvinQQ16,
     SvinRolloutResult,
 };
-use crate::workspace::{self, AnyMut, AnyRef, Planner, SVIN_MAX_PATH};
+use crate::workspace::{self, View, SVIN_MAX_PATH};
 
 /// Plans on `map` with the goal `goal` into the workspace `ws`: reward net, value iteration,
 /// greedy policy. `options` and `report` may be NULL. On error the workspace holds no plan.
@@ -49,7 +49,7 @@ unsafe fn plan(
     report: *mut SvinPlanReport,
 ) -> Result<(), SvinStatus> {
     // SAFETY: forwarded contract (each pointer as documented on `svin_plan`).
-    let (ws, model, map) = unsafe {
+    let (mut ws, model, map) = unsafe {
         let ws = workspace::workspace_mut(ws)?;
         let model = memory::model_ref(model)?;
         let map = *memory::slice_in(map, 1)?
@@ -82,10 +82,7 @@ unsafe fn plan(
         }
     };
     let input = MapInput::new(map.height, map.width, layers);
-    let r = match ws {
-        AnyMut::F32(w) => w.plan(model, &input, goal.into(), &opts)?,
-        AnyMut::Q16(w) => w.plan(model, &input, goal.into(), &opts)?,
-    };
+    let r = ws.plan(model, &input, goal.into(), &opts)?;
     if report.is_null() {
         return Ok(());
     }
@@ -98,32 +95,51 @@ unsafe fn plan(
     unsafe { memory::write_out(report, value) }
 }
 
-/// Checks `ws` and reads one value out of its f32 or Q16.16 planner.
+/// Checks `ws` and writes one value read from its last plan to `*out`.
 ///
 /// # Safety
 /// `ws` as documented on the query calls; `out` NULL or valid for one write.
 unsafe fn query<T>(
     ws: *const c_void,
     out: *mut T,
-    get: impl FnOnce(AnyRef<'_>) -> Result<T, SvinStatus>,
+    get: impl FnOnce(View<'_>) -> Result<T, SvinStatus>,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    let r = unsafe { workspace::workspace_ref(ws).and_then(get) };
+    let r = unsafe { workspace::workspace_view(ws).and_then(get) };
     // SAFETY: forwarded contract.
     status_of(r.and_then(|v| unsafe { memory::write_out(out, v) }))
 }
 
-fn reward_of<S: CScalar>(p: &dyn Planner<S>, c: SvinCell) -> Result<S::C, SvinStatus> {
-    Ok(p.reward(c.into())?.to_c())
+/// The two maps of numbers a query or copy reads.
+#[derive(Clone, Copy)]
+enum Map {
+    Reward,
+    Value,
 }
 
-fn value_of<S: CScalar>(p: &dyn Planner<S>, c: SvinCell) -> Result<S::C, SvinStatus> {
-    Ok(p.value(c.into())?.to_c())
+impl Map {
+    fn at<S: Scalar>(self, v: PlanView<'_, S>, c: Cell) -> Result<S, PlanError> {
+        match self {
+            Map::Reward => v.reward(c),
+            Map::Value => v.value(c),
+        }
+    }
 }
 
-fn q_of<S: CScalar>(p: &dyn Planner<S>, c: SvinCell) -> Result<(QValues<S>, [u8; 9]), SvinStatus> {
-    let q = p.q_values(c.into())?;
-    Ok((q, q.valid.map(u8::from)))
+/// R or V_k at `cell` into `*out`: the one path of `svin_{reward,value}_{f32,q16}`.
+///
+/// # Safety
+/// As `svin_reward_f32`.
+// Not inlined: one copy per backend serves the reward and value calls (flash of the C layer).
+#[inline(never)]
+unsafe fn number_at<S: CScalar>(
+    ws: *const c_void,
+    cell: SvinCell,
+    map: Map,
+    out: *mut S::C,
+) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe { query(ws, out, |w| Ok(map.at(S::pick(w)?, cell.into())?.to_c())) }
 }
 
 /// R(cell) of the last plan, f32 kinds. Errors: NULL_POINTER, MISALIGNED, BAD_WORKSPACE,
@@ -139,7 +155,7 @@ pub unsafe extern "C" fn svin_reward_f32(
     out: *mut f32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { query(ws, out, |w| reward_of(w.f32()?, cell)) }
+    unsafe { number_at::<f32>(ws, cell, Map::Reward, out) }
 }
 
 /// R(cell) of the last plan, Q16.16 kinds (raw). Errors as `svin_reward_f32`.
@@ -153,7 +169,7 @@ pub unsafe extern "C" fn svin_reward_q16(
     out: *mut i32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { query(ws, out, |w| reward_of(w.q16()?, cell)) }
+    unsafe { number_at::<I16F16>(ws, cell, Map::Reward, out) }
 }
 
 /// V_k(cell) of the last plan, f32 kinds. Errors as `svin_reward_f32`.
@@ -167,7 +183,7 @@ pub unsafe extern "C" fn svin_value_f32(
     out: *mut f32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { query(ws, out, |w| value_of(w.f32()?, cell)) }
+    unsafe { number_at::<f32>(ws, cell, Map::Value, out) }
 }
 
 /// V_k(cell) of the last plan, Q16.16 kinds (raw). Errors as `svin_reward_f32`.
@@ -181,7 +197,20 @@ pub unsafe extern "C" fn svin_value_q16(
     out: *mut i32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { query(ws, out, |w| value_of(w.q16()?, cell)) }
+    unsafe { number_at::<I16F16>(ws, cell, Map::Value, out) }
+}
+
+/// Q_k(cell, .) into `*out`: the one path of `svin_q_values_{f32,q16}`.
+///
+/// # Safety
+/// As `svin_reward_f32`.
+unsafe fn q_values_at<S: CScalar>(ws: *const c_void, cell: SvinCell, out: *mut S::Q) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe {
+        query(ws, out, |w| {
+            Ok(S::q_to_c(S::pick(w)?.q_values(cell.into())?))
+        })
+    }
 }
 
 /// Q_k(cell, .) of the last plan, f32 kinds. Errors as `svin_reward_f32`.
@@ -195,12 +224,7 @@ pub unsafe extern "C" fn svin_q_values_f32(
     out: *mut SvinQF32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe {
-        query(ws, out, |w| {
-            let (q, valid) = q_of(w.f32()?, cell)?;
-            Ok(SvinQF32 { q: q.q, valid })
-        })
-    }
+    unsafe { q_values_at::<f32>(ws, cell, out) }
 }
 
 /// Q_k(cell, .) of the last plan, Q16.16 kinds (raw). Errors as `svin_reward_f32`.
@@ -214,16 +238,7 @@ pub unsafe extern "C" fn svin_q_values_q16(
     out: *mut SvinQQ16,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe {
-        query(ws, out, |w| {
-            let (q, valid) = q_of(w.q16()?, cell)?;
-            Ok(SvinQQ16 {
-                q: q.q.map(I16F16::to_bits),
-                valid,
-                saturations: q.saturations,
-            })
-        })
-    }
+    unsafe { q_values_at::<I16F16>(ws, cell, out) }
 }
 
 /// Greedy action (0..=8: stay, N, NE, E, SE, S, SW, W, NW) at `cell`, any kind. Errors: NULL_POINTER,
@@ -238,14 +253,7 @@ pub unsafe extern "C" fn svin_greedy_action(
     out: *mut u8,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe {
-        query(ws, out, |w| {
-            Ok(match w {
-                AnyRef::F32(p) => p.greedy_action(cell.into())?,
-                AnyRef::Q16(p) => p.greedy_action(cell.into())?,
-            })
-        })
-    }
+    unsafe { query(ws, out, |w| Ok(w.policy().greedy_action(cell.into())?)) }
 }
 
 /// Checks `ws` and copies one whole map into the caller's array `out[0..len]`.
@@ -256,15 +264,12 @@ unsafe fn copy_out<T>(
     ws: *const c_void,
     out: *mut T,
     len: usize,
-    copy: impl FnOnce(AnyRef<'_>, &mut [T]) -> Result<(), SvinStatus>,
+    copy: impl FnOnce(View<'_>, &mut [T]) -> Result<(), SvinStatus>,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    let r = unsafe { workspace::workspace_ref(ws) }.and_then(|w| {
+    let r = unsafe { workspace::workspace_view(ws) }.and_then(|w| {
         // A wrong length is refused before any slice is made of the caller's buffer.
-        let (h, wd) = match w {
-            AnyRef::F32(p) => p.grid()?,
-            AnyRef::Q16(p) => p.grid()?,
-        };
+        let (h, wd) = w.policy().grid()?;
         if len != h.saturating_mul(wd) {
             return Err(SvinStatus::OutputSize);
         }
@@ -272,6 +277,28 @@ unsafe fn copy_out<T>(
         Ok((w, unsafe { memory::slice_out(out, len)? }))
     });
     status_of(r.and_then(|(w, dst)| copy(w, dst)))
+}
+
+/// Copies the reward or value map: the one path of `svin_copy_{reward,value}_map_{f32,q16}`.
+///
+/// # Safety
+/// As `svin_copy_reward_map_f32`.
+// Not inlined: one copy per backend serves the reward and value calls (flash of the C layer).
+#[inline(never)]
+unsafe fn copy_numbers<S: CScalar>(
+    ws: *const c_void,
+    map: Map,
+    out: *mut S::C,
+    len: usize,
+) -> SvinStatus {
+    // SAFETY: `S::C` has the size and alignment of `S` (asserted in types.rs), and both
+    // backends' numbers are valid for every bit pattern; rest forwarded.
+    unsafe {
+        copy_out(ws, out.cast::<S>(), len, |w, dst| {
+            let v = S::pick(w)?;
+            Ok(workspace::fill(v.policy(), dst, |c| map.at(v, c))?)
+        })
+    }
 }
 
 /// Copies the reward map of the last plan (row-major, `len` = height * width), f32 kinds.
@@ -288,7 +315,7 @@ pub unsafe extern "C" fn svin_copy_reward_map_f32(
     len: usize,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { copy_out(ws, out, len, |w, dst| Ok(w.f32()?.copy_reward_map(dst)?)) }
+    unsafe { copy_numbers::<f32>(ws, Map::Reward, out, len) }
 }
 
 /// Copies the reward map, Q16.16 kinds (raw). Errors as `svin_copy_reward_map_f32`.
@@ -301,13 +328,8 @@ pub unsafe extern "C" fn svin_copy_reward_map_q16(
     out: *mut i32,
     len: usize,
 ) -> SvinStatus {
-    // SAFETY: I16F16 is `#[repr(transparent)]` over i32 (documented by `fixed`; size and
-    // alignment asserted above), valid for every bit pattern; rest forwarded.
-    unsafe {
-        copy_out(ws, out.cast::<I16F16>(), len, |w, dst| {
-            Ok(w.q16()?.copy_reward_map(dst)?)
-        })
-    }
+    // SAFETY: forwarded contract.
+    unsafe { copy_numbers::<I16F16>(ws, Map::Reward, out, len) }
 }
 
 /// Copies V_k of the last plan (row-major), f32 kinds. Errors as `svin_copy_reward_map_f32`.
@@ -321,7 +343,7 @@ pub unsafe extern "C" fn svin_copy_value_map_f32(
     len: usize,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { copy_out(ws, out, len, |w, dst| Ok(w.f32()?.copy_value_map(dst)?)) }
+    unsafe { copy_numbers::<f32>(ws, Map::Value, out, len) }
 }
 
 /// Copies V_k, Q16.16 kinds (raw). Errors as `svin_copy_reward_map_f32`.
@@ -334,12 +356,8 @@ pub unsafe extern "C" fn svin_copy_value_map_q16(
     out: *mut i32,
     len: usize,
 ) -> SvinStatus {
-    // SAFETY: as in `svin_copy_reward_map_q16`.
-    unsafe {
-        copy_out(ws, out.cast::<I16F16>(), len, |w, dst| {
-            Ok(w.q16()?.copy_value_map(dst)?)
-        })
-    }
+    // SAFETY: forwarded contract.
+    unsafe { copy_numbers::<I16F16>(ws, Map::Value, out, len) }
 }
 
 /// Copies the greedy policy map (action 0..=8 per cell, row-major), any kind. Errors as
@@ -355,9 +373,9 @@ pub unsafe extern "C" fn svin_copy_policy_map(
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
     unsafe {
-        copy_out(ws, out, len, |w, dst| match w {
-            AnyRef::F32(p) => Ok(p.copy_policy_map(dst)?),
-            AnyRef::Q16(p) => Ok(p.copy_policy_map(dst)?),
+        copy_out(ws, out, len, |w, dst| {
+            let p = w.policy();
+            Ok(workspace::fill(p, dst, |c| p.greedy_action(c))?)
         })
     }
 }
@@ -397,7 +415,7 @@ unsafe fn rollout(
     // SAFETY: forwarded contract.
     let (ws, dst) = unsafe {
         (
-            workspace::workspace_ref(ws)?,
+            workspace::workspace_view(ws)?,
             // Only the part of the path buffer the rollout may fill.
             memory::slice_out(path, max_len.min(path_cap).min(SVIN_MAX_PATH))?,
         )
@@ -407,11 +425,7 @@ unsafe fn rollout(
     }
     let limit = dst.len();
     let mut cells = heapless::Vec::<Cell, SVIN_MAX_PATH>::new();
-    let outcome = match ws {
-        AnyRef::F32(p) => p.rollout(start.into(), limit, &mut cells),
-        AnyRef::Q16(p) => p.rollout(start.into(), limit, &mut cells),
-    }
-    .map_err(SvinStatus::from)?;
+    let outcome = ws.policy().rollout(start.into(), limit, &mut cells)?;
     for (d, c) in dst.iter_mut().zip(cells.iter()) {
         *d = SvinCell {
             row: c.row,

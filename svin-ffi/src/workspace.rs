@@ -1,13 +1,14 @@
 //! Workspace kinds: the four svin-core workspace types a C caller can put in its own memory,
 //! their sizes and alignment, `svin_workspace_init`, and the dispatch from a checked buffer
-//! to the workspace behind it.
+//! to the workspace behind it (per kind for planning, per backend for reading its results).
 
 use core::ffi::c_void;
+use core::marker::PhantomData;
 use core::mem::{align_of, size_of};
 
 use svin_core::{
     Cell, GridWorldF32, GridWorldQ16, MapInput, Model, ModelError, PlanError, PlanOptions,
-    PlanReport, QValues, RolloutOutcome, Scalar, TerrainF32, TerrainQ16, Workspace, I16F16,
+    PlanReport, PlanView, PolicyView, TerrainF32, TerrainQ16, I16F16,
 };
 
 use crate::memory::{self, WsSlot, SVIN_ALIGN};
@@ -117,16 +118,34 @@ impl SvinWorkspaceKind {
     }
 }
 
+/// The last plan of a checked workspace, by backend: svin-core's capacity-free view, so the
+/// reads are compiled once per backend whatever the workspace kind.
+#[derive(Clone, Copy)]
+pub(crate) enum View<'a> {
+    F32(PlanView<'a, f32>),
+    Q16(PlanView<'a, I16F16>),
+}
+
+impl<'a> View<'a> {
+    /// The backend-free part: grid, goal, greedy policy, rollout.
+    pub(crate) fn policy(self) -> PolicyView<'a> {
+        match self {
+            View::F32(v) => v.policy(),
+            View::Q16(v) => v.policy(),
+        }
+    }
+}
+
 /// Fills `out` (row-major, `height * width` of the last plan) from per-cell reads, with the
 /// errors of svin-core's `copy_*_map`. Those are not called: their row split
 /// `chunks_exact_mut(width)` keeps a panic path (the optimizer cannot see `width != 0`),
 /// which the no-panic proof (firmware-sim/nopanic) refuses.
-fn fill<S: Scalar, T, const H: usize, const W: usize, const L: usize>(
-    ws: &Workspace<S, H, W, L>,
+pub(crate) fn fill<T>(
+    p: PolicyView<'_>,
     out: &mut [T],
     get: impl Fn(Cell) -> Result<T, PlanError>,
 ) -> Result<(), PlanError> {
-    let (h, w) = ws.grid()?;
+    let (h, w) = p.grid()?;
     let expected = h.saturating_mul(w);
     if out.len() != expected {
         return Err(PlanError::OutputSize {
@@ -142,101 +161,27 @@ fn fill<S: Scalar, T, const H: usize, const W: usize, const L: usize>(
     Ok(())
 }
 
-/// The calls of one workspace, over its backend `S` whatever its capacity.
-pub(crate) trait Planner<S> {
-    fn plan(
-        &mut self,
-        model: &Model<'_>,
-        map: &MapInput<'_>,
-        goal: Cell,
-        opts: &PlanOptions,
-    ) -> Result<PlanReport, PlanError>;
-    fn grid(&self) -> Result<(usize, usize), PlanError>;
-    fn reward(&self, c: Cell) -> Result<S, PlanError>;
-    fn value(&self, c: Cell) -> Result<S, PlanError>;
-    fn q_values(&self, c: Cell) -> Result<QValues<S>, PlanError>;
-    fn greedy_action(&self, c: Cell) -> Result<u8, PlanError>;
-    fn copy_reward_map(&self, out: &mut [S]) -> Result<(), PlanError>;
-    fn copy_value_map(&self, out: &mut [S]) -> Result<(), PlanError>;
-    fn copy_policy_map(&self, out: &mut [u8]) -> Result<(), PlanError>;
-    fn rollout(
-        &self,
-        start: Cell,
-        max_len: usize,
-        path: &mut heapless::Vec<Cell, SVIN_MAX_PATH>,
-    ) -> Result<RolloutOutcome, PlanError>;
+/// A checked workspace buffer, for planning: its kind and exclusive access for `'a`.
+pub(crate) struct WsMut<'a> {
+    buf: *mut u8,
+    kind: SvinWorkspaceKind,
+    _exclusive: PhantomData<&'a mut u8>,
 }
 
-impl<S: Scalar, const H: usize, const W: usize, const L: usize> Planner<S>
-    for Workspace<S, H, W, L>
-{
-    fn plan(
+impl WsMut<'_> {
+    /// `Workspace::plan` of the workspace type of this buffer's kind.
+    pub(crate) fn plan(
         &mut self,
         model: &Model<'_>,
         map: &MapInput<'_>,
         goal: Cell,
         opts: &PlanOptions,
     ) -> Result<PlanReport, PlanError> {
-        Workspace::plan(self, model, map, goal, opts)
-    }
-    fn grid(&self) -> Result<(usize, usize), PlanError> {
-        Workspace::grid(self)
-    }
-    fn reward(&self, c: Cell) -> Result<S, PlanError> {
-        Workspace::reward(self, c)
-    }
-    fn value(&self, c: Cell) -> Result<S, PlanError> {
-        Workspace::value(self, c)
-    }
-    fn q_values(&self, c: Cell) -> Result<QValues<S>, PlanError> {
-        Workspace::q_values(self, c)
-    }
-    fn greedy_action(&self, c: Cell) -> Result<u8, PlanError> {
-        Workspace::greedy_action(self, c)
-    }
-    fn copy_reward_map(&self, out: &mut [S]) -> Result<(), PlanError> {
-        fill(self, out, |c| Workspace::reward(self, c))
-    }
-    fn copy_value_map(&self, out: &mut [S]) -> Result<(), PlanError> {
-        fill(self, out, |c| Workspace::value(self, c))
-    }
-    fn copy_policy_map(&self, out: &mut [u8]) -> Result<(), PlanError> {
-        fill(self, out, |c| Workspace::greedy_action(self, c))
-    }
-    fn rollout(
-        &self,
-        start: Cell,
-        max_len: usize,
-        path: &mut heapless::Vec<Cell, SVIN_MAX_PATH>,
-    ) -> Result<RolloutOutcome, PlanError> {
-        Workspace::rollout(self, start, max_len, path)
-    }
-}
-
-/// A checked workspace, by backend, for writing.
-pub(crate) enum AnyMut<'a> {
-    F32(&'a mut dyn Planner<f32>),
-    Q16(&'a mut dyn Planner<I16F16>),
-}
-
-/// A checked workspace, by backend, for reading.
-#[derive(Clone, Copy)]
-pub(crate) enum AnyRef<'a> {
-    F32(&'a dyn Planner<f32>),
-    Q16(&'a dyn Planner<I16F16>),
-}
-
-impl<'a> AnyRef<'a> {
-    pub(crate) fn f32(self) -> Result<&'a dyn Planner<f32>, SvinStatus> {
-        match self {
-            AnyRef::F32(p) => Ok(p),
-            AnyRef::Q16(_) => Err(SvinStatus::WrongKind),
-        }
-    }
-    pub(crate) fn q16(self) -> Result<&'a dyn Planner<I16F16>, SvinStatus> {
-        match self {
-            AnyRef::Q16(p) => Ok(p),
-            AnyRef::F32(_) => Err(SvinStatus::WrongKind),
+        // SAFETY (all arms): `workspace_mut` checked that the header names this kind, whose
+        // type `svin_workspace_init` wrote; its caller grants exclusive access for 'a.
+        unsafe {
+            by_kind!(self.kind, T =>
+                memory::slot_mut::<T>(self.buf).plan(model, map, goal, opts))
         }
     }
 }
@@ -259,35 +204,31 @@ unsafe fn kind_of(buf: *const c_void) -> Result<SvinWorkspaceKind, SvinStatus> {
 /// # Safety
 /// Unless NULL or misaligned, `buf` must be readable for 8 bytes and, if it holds a workspace
 /// header, be the buffer `svin_workspace_init` set up, not accessed by anything else during
-/// the returned borrow.
-// Not inlined: one copy serves every C function (flash of the C layer).
-#[inline(never)]
-pub(crate) unsafe fn workspace_mut<'a>(buf: *mut c_void) -> Result<AnyMut<'a>, SvinStatus> {
-    // SAFETY (all arms): the header names the type `svin_workspace_init` wrote; exclusive
-    // access is the caller's contract.
-    let ws = unsafe {
-        by_kind!(kind_of(buf)?, T =>
-            AnyMut::F32(memory::slot_mut::<T>(buf.cast())),
-            AnyMut::Q16(memory::slot_mut::<T>(buf.cast())))
-    };
-    Ok(ws)
+/// `'a`.
+pub(crate) unsafe fn workspace_mut<'a>(buf: *mut c_void) -> Result<WsMut<'a>, SvinStatus> {
+    Ok(WsMut {
+        // SAFETY: forwarded contract.
+        kind: unsafe { kind_of(buf)? },
+        buf: buf.cast(),
+        _exclusive: PhantomData,
+    })
 }
 
-/// The workspace in a buffer, for queries.
+/// The last plan in a buffer, for queries.
 ///
 /// # Safety
 /// As [`workspace_mut`], except that others may read (not write) the buffer meanwhile.
 // Not inlined: one copy serves every C function (flash of the C layer).
 #[inline(never)]
-pub(crate) unsafe fn workspace_ref<'a>(buf: *const c_void) -> Result<AnyRef<'a>, SvinStatus> {
+pub(crate) unsafe fn workspace_view<'a>(buf: *const c_void) -> Result<View<'a>, SvinStatus> {
     // SAFETY (all arms): the header names the type `svin_workspace_init` wrote; no writer
-    // during the call is the caller's contract.
-    let ws = unsafe {
+    // during 'a is the caller's contract.
+    let view = unsafe {
         by_kind!(kind_of(buf)?, T =>
-            AnyRef::F32(memory::slot_ref::<T>(buf.cast())),
-            AnyRef::Q16(memory::slot_ref::<T>(buf.cast())))
+            View::F32(memory::slot_ref::<T>(buf.cast()).view()),
+            View::Q16(memory::slot_ref::<T>(buf.cast()).view()))
     };
-    Ok(ws)
+    Ok(view)
 }
 
 /// Size and alignment of a workspace buffer of `kind` in this build (at most

@@ -1,0 +1,208 @@
+//! Views of the last plan's results through flat row-major slices, without the workspace's
+//! capacity in their types: [`PolicyView`] (grid, goal and greedy policy, the same for both
+//! backends) and [`PlanView`] (that plus the reward and value maps of one backend). One copy
+//! of the query code then serves workspaces of every capacity.
+
+use crate::error::PlanError;
+use crate::scalar::Scalar;
+use crate::types::{Cell, QValues};
+use crate::vi::q_of;
+use crate::workspace::State;
+
+/// The backend-free part of a workspace's last plan: its grid, its goal and the greedy
+/// policy map (from [`PlanView::policy`]). [`Workspace`](crate::Workspace)'s
+/// `greedy_action`, `copy_policy_map` and `rollout` delegate here.
+#[derive(Debug, Clone, Copy)]
+pub struct PolicyView<'a> {
+    pub(crate) policy: &'a [u8],
+    /// Elements per row of the maps (the workspace's width capacity).
+    pub(crate) stride: usize,
+    pub(crate) planned: bool,
+    pub(crate) height: usize,
+    pub(crate) width: usize,
+    pub(crate) goal: Cell,
+}
+
+/// The results of a workspace's last plan (from [`Workspace::view`](crate::Workspace::view)):
+/// the reward and value maps as flat row-major slices with the workspace's row stride, the
+/// parameters the Q values need, and the [`PolicyView`]. [`Workspace`](crate::Workspace)'s
+/// queries delegate here, so code that serves workspaces of several capacities (the C ABI in
+/// svin-ffi) compiles them once per backend instead of once per capacity.
+#[derive(Debug, Clone, Copy)]
+pub struct PlanView<'a, S> {
+    pub(crate) reward: &'a [S],
+    pub(crate) value: &'a [S],
+    pub(crate) state: &'a State<S>,
+    pub(crate) policy: PolicyView<'a>,
+}
+
+/// `map[row][col]` of a flat map with `stride` elements per row (`Internal` outside it:
+/// never for cells checked against the plan's grid).
+fn at<T: Copy>(map: &[T], stride: usize, row: usize, col: usize) -> Result<T, PlanError> {
+    row.checked_mul(stride)
+        .and_then(|i| i.checked_add(col))
+        .filter(|_| col < stride)
+        .and_then(|i| map.get(i))
+        .copied()
+        .ok_or(PlanError::Internal)
+}
+
+impl PolicyView<'_> {
+    /// [`PlanError::NotPlanned`] unless the workspace holds a successful plan.
+    fn planned(&self) -> Result<(), PlanError> {
+        if self.planned {
+            Ok(())
+        } else {
+            Err(PlanError::NotPlanned)
+        }
+    }
+
+    /// `c` as (row, col) indices, checked against the last plan's grid.
+    pub(crate) fn check_cell(&self, c: Cell) -> Result<(usize, usize), PlanError> {
+        self.planned()?;
+        let (r, col) = (usize::from(c.row), usize::from(c.col));
+        if r >= self.height || col >= self.width {
+            return Err(PlanError::CellOutOfBounds(c));
+        }
+        Ok((r, col))
+    }
+
+    /// (height, width) of the last successful plan.
+    pub fn grid(&self) -> Result<(usize, usize), PlanError> {
+        self.planned().map(|()| (self.height, self.width))
+    }
+
+    /// Goal of the last successful plan.
+    pub fn goal(&self) -> Result<Cell, PlanError> {
+        self.planned().map(|()| self.goal)
+    }
+
+    /// Greedy action at `c` (argmax_a Q_k, lowest index on ties), from the policy map.
+    pub fn greedy_action(&self, c: Cell) -> Result<u8, PlanError> {
+        let (r, col) = self.check_cell(c)?;
+        at(self.policy, self.stride, r, col)
+    }
+}
+
+impl<'a, S: Scalar> PlanView<'a, S> {
+    /// The backend-free part: grid, goal, greedy policy, rollout.
+    pub fn policy(&self) -> PolicyView<'a> {
+        self.policy
+    }
+
+    /// R(s) of the last plan.
+    pub fn reward(&self, c: Cell) -> Result<S, PlanError> {
+        let (r, col) = self.policy.check_cell(c)?;
+        at(self.reward, self.policy.stride, r, col)
+    }
+
+    /// V_k(s) of the last plan.
+    pub fn value(&self, c: Cell) -> Result<S, PlanError> {
+        let (r, col) = self.policy.check_cell(c)?;
+        at(self.value, self.policy.stride, r, col)
+    }
+
+    /// Q_k(s, .) of the last plan (Q from V_k, as in training).
+    // Not inlined: one copy per backend serves every workspace capacity.
+    #[inline(never)]
+    pub fn q_values(&self, c: Cell) -> Result<QValues<S>, PlanError> {
+        let (r, col) = self.policy.check_cell(c)?;
+        let p = &self.policy;
+        let r_s = at(self.reward, p.stride, r, col)?;
+        // V_k around the cell, clipped to the grid, in a 3x3 array with the cell at
+        // (r - r0, col - c0): `q_of` reads rows of a compile-time width, and 3 serves every
+        // capacity. It reads the same values in the same order, so the bits are the same.
+        let (r0, c0) = (r.saturating_sub(1), col.saturating_sub(1));
+        let (h, w) = (
+            p.height.saturating_sub(r0).min(3),
+            p.width.saturating_sub(c0).min(3),
+        );
+        let mut near = [[S::ZERO; 3]; 3];
+        for (i, row) in near.iter_mut().enumerate().take(h) {
+            for (j, v) in row.iter_mut().enumerate().take(w) {
+                *v = at(self.value, p.stride, r0 + i, c0 + j)?;
+            }
+        }
+        let mut sat = 0;
+        let st = self.state;
+        let (q, valid) = q_of(
+            &near,
+            h,
+            w,
+            r - r0,
+            col - c0,
+            r_s,
+            st.gamma,
+            &st.step,
+            &mut sat,
+        );
+        Ok(QValues {
+            q,
+            valid,
+            saturations: sat,
+        })
+    }
+}
+
+#[cfg(all(test, feature = "fixed"))]
+mod tests {
+    //! `PlanView::q_values` (3x3 neighbourhood) against `q_of` on the whole value map, bit
+    //! for bit and saturation for saturation, on every cell of grids from 1x1 up, in a
+    //! workspace whose row stride is larger than the grid.
+    use crate::types::Cell;
+    use crate::vi::q_of;
+    use crate::{Scalar, Workspace, I16F16};
+    use proptest::prelude::*;
+    use proptest::std_facade::Vec;
+
+    fn check<S: Scalar>(h: usize, w: usize, vals: &[f32], gamma: f32, step: &[f32; 9]) {
+        let mut ws = Workspace::<S, 5, 7, 1>::new();
+        let mut sat = 0;
+        let mut it = vals.iter().cycle();
+        for r in 0..5 {
+            for c in 0..7 {
+                ws.reward[r][c] = S::from_f32(*it.next().unwrap(), &mut sat);
+                ws.value[1][r][c] = S::from_f32(*it.next().unwrap(), &mut sat);
+            }
+        }
+        ws.state.planned = true;
+        ws.state.height = h;
+        ws.state.width = w;
+        ws.state.cur = 1;
+        ws.state.gamma = S::from_f32(gamma, &mut sat);
+        ws.state.step = step.map(|l| S::from_f32(l, &mut sat));
+        for r in 0..h {
+            for c in 0..w {
+                let got = ws.q_values(Cell::new(r as u16, c as u16)).unwrap();
+                let mut want_sat = 0;
+                let (q, valid) = q_of(
+                    &ws.value[1][..],
+                    h,
+                    w,
+                    r,
+                    c,
+                    ws.reward[r][c],
+                    ws.state.gamma,
+                    &ws.state.step,
+                    &mut want_sat,
+                );
+                assert_eq!((got.q, got.valid, got.saturations), (q, valid, want_sat));
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn q_values_match_q_of(
+            h in 1usize..=5,
+            w in 1usize..=7,
+            vals in proptest::collection::vec(-40000.0f32..40000.0, 70),
+            gamma in 0.0f32..=1.0,
+            step in proptest::array::uniform9(0.0f32..3.0),
+        ) {
+            let vals: Vec<f32> = vals;
+            check::<f32>(h, w, &vals, gamma, &step);
+            check::<I16F16>(h, w, &vals, gamma, &step);
+        }
+    }
+}
