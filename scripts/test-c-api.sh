@@ -60,5 +60,14 @@ arm-none-eabi-gcc "${m4[@]}" "${cflags[@]}" '-DSVIN_TARGET_NAME="Cortex-M4F"' \
     -T tests/c/m4f/mps2-an386.ld -Wl,--gc-sections -Wl,-z,noexecstack -Wl,-Map="$out/golden_cases_m4f.map" \
     "${srcs[@]}" tests/c/m4f/startup.c "target/$thumb/c-lib/libsvin_ffi.a" -lm -o "$elf"
 arm-none-eabi-size -A "$elf" | grep -E '^\.(vectors|text|rodata|data|bss) ' >&2 || true
+# Flash of the C layer: the svin_* functions (svin_model_parse apart: it is svin-core's parser)
+# and svin-ffi's own helpers; svin-core's code (the per-kind plans in WsMut::plan, the views'
+# queries, copies and rollout) is not counted.
+c_layer=0
+while read -r _ size _ name; do
+    [[ $name == svin_model_parse || $name == svin_ffi::workspace::WsMut::plan ]] && continue
+    [[ $name =~ ^svin_[a-z0-9_]+$ || $name == *svin_ffi::* ]] && c_layer=$((c_layer + 16#$size))
+done < <(arm-none-eabi-nm -S --size-sort -C "$elf")
+log "flash of the C layer (Cortex-M4F): $c_layer B"
 timeout 1400 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
     -serial none -semihosting-config enable=on,target=native -kernel "$elf"

@@ -3,6 +3,8 @@
 //! backends) and [`PlanView`] (that plus the reward and value maps of one backend). One copy
 //! of the query code then serves workspaces of every capacity.
 
+use core::num::NonZeroUsize;
+
 use crate::error::PlanError;
 use crate::scalar::Scalar;
 use crate::types::{Cell, QValues};
@@ -47,6 +49,36 @@ fn at<T: Copy>(map: &[T], stride: usize, row: usize, col: usize) -> Result<T, Pl
         .ok_or(PlanError::Internal)
 }
 
+/// Copies the last plan's `height x width` cells of the flat map `map` into `out` (row-major,
+/// exactly `height * width` long, else [`PlanError::OutputSize`]). Total: a plan's grid is
+/// never empty, but if the width were 0 the row split would copy nothing (`out` is then
+/// empty) instead of panicking.
+// Not inlined: one copy per element type serves every map and workspace capacity.
+#[inline(never)]
+fn copy_rows<T: Copy>(map: &[T], p: &PolicyView<'_>, out: &mut [T]) -> Result<(), PlanError> {
+    let (h, w) = p.grid()?;
+    let expected = h.saturating_mul(w);
+    if out.len() != expected {
+        return Err(PlanError::OutputSize {
+            expected,
+            found: out.len(),
+        });
+    }
+    let Some(width) = NonZeroUsize::new(w) else {
+        return Ok(());
+    };
+    for (row, dst) in out.chunks_exact_mut(width.get()).enumerate() {
+        let src = row
+            .checked_mul(p.stride)
+            .and_then(|start| map.get(start..start.checked_add(w)?))
+            .ok_or(PlanError::Internal)?;
+        for (d, s) in dst.iter_mut().zip(src) {
+            *d = *s;
+        }
+    }
+    Ok(())
+}
+
 impl PolicyView<'_> {
     /// [`PlanError::NotPlanned`] unless the workspace holds a successful plan.
     fn planned(&self) -> Result<(), PlanError> {
@@ -82,6 +114,11 @@ impl PolicyView<'_> {
         let (r, col) = self.check_cell(c)?;
         at(self.policy, self.stride, r, col)
     }
+
+    /// Copies the greedy policy map (action indices, row-major, `height * width`) into `out`.
+    pub fn copy_policy_map(&self, out: &mut [u8]) -> Result<(), PlanError> {
+        copy_rows(self.policy, self, out)
+    }
 }
 
 impl<'a, S: Scalar> PlanView<'a, S> {
@@ -100,6 +137,16 @@ impl<'a, S: Scalar> PlanView<'a, S> {
     pub fn value(&self, c: Cell) -> Result<S, PlanError> {
         let (r, col) = self.policy.check_cell(c)?;
         at(self.value, self.policy.stride, r, col)
+    }
+
+    /// Copies the reward map (row-major, `height * width`) into `out`.
+    pub fn copy_reward_map(&self, out: &mut [S]) -> Result<(), PlanError> {
+        copy_rows(self.reward, &self.policy, out)
+    }
+
+    /// Copies V_k (row-major, `height * width`) into `out`.
+    pub fn copy_value_map(&self, out: &mut [S]) -> Result<(), PlanError> {
+        copy_rows(self.value, &self.policy, out)
     }
 
     /// Q_k(s, .) of the last plan (Q from V_k, as in training).

@@ -123,37 +123,18 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         self.view().policy.greedy_action(c)
     }
 
-    fn copy_map<T: Copy>(&self, grid: &[[T; W]; H], out: &mut [T]) -> Result<(), PlanError> {
-        let st = &self.state;
-        self.grid()?;
-        let expected = st.height * st.width;
-        if out.len() != expected {
-            return Err(PlanError::OutputSize {
-                expected,
-                found: out.len(),
-            });
-        }
-        for (dst, src) in out.chunks_exact_mut(st.width).zip(grid.iter()) {
-            for (d, s) in dst.iter_mut().zip(src.iter()) {
-                *d = *s;
-            }
-        }
-        Ok(())
-    }
-
     /// Copies the reward map (row-major, `height * width`) into `out`.
     pub fn copy_reward_map(&self, out: &mut [S]) -> Result<(), PlanError> {
-        self.copy_map(&self.reward, out)
+        self.view().copy_reward_map(out)
     }
 
     /// Copies V_k (row-major, `height * width`) into `out`.
     pub fn copy_value_map(&self, out: &mut [S]) -> Result<(), PlanError> {
-        let v = self.value.get(self.state.cur).ok_or(PlanError::Internal)?;
-        self.copy_map(v, out)
+        self.view().copy_value_map(out)
     }
 
     /// Copies the greedy policy map (action indices, row-major) into `out`.
     pub fn copy_policy_map(&self, out: &mut [u8]) -> Result<(), PlanError> {
-        self.copy_map(&self.policy, out)
+        self.view().policy.copy_policy_map(out)
     }
 }

@@ -2,12 +2,13 @@
 //! here (NULL, alignment, length, tag) before it becomes a reference. All of the crate's
 //! `unsafe` is in this file.
 
-use core::mem::{align_of, size_of, MaybeUninit};
+use core::mem::{align_of, offset_of, size_of, MaybeUninit};
 use core::ptr::{addr_of, addr_of_mut};
 
-use svin_core::Model;
+use svin_core::{Cell, Model};
 
 use crate::status::SvinStatus;
+use crate::types::SvinCell;
 use crate::workspace::{SvinWorkspaceKind, WsHeader};
 
 /// Alignment, in bytes, that every model storage and workspace buffer must have.
@@ -79,7 +80,8 @@ pub(crate) unsafe fn slice_out<'a, T>(p: *mut T, len: usize) -> Result<&'a mut [
     Ok(unsafe { core::slice::from_raw_parts_mut(p, len) })
 }
 
-fn check_array<T>(p: *const T, len: usize) -> Result<(), SvinStatus> {
+/// NULL, alignment and total-size check of a caller's `(pointer, length)` array.
+pub(crate) fn check_array<T>(p: *const T, len: usize) -> Result<(), SvinStatus> {
     if p.is_null() {
         return Err(SvinStatus::NullPointer);
     }
@@ -91,6 +93,25 @@ fn check_array<T>(p: *const T, len: usize) -> Result<(), SvinStatus> {
         _ => Err(SvinStatus::BadLength),
     }
 }
+
+/// A caller's `svin_cell` output array as svin-core cells, which have the same layout
+/// (asserted below), so that a path is copied out as it is.
+///
+/// # Safety
+/// As [`slice_out`].
+pub(crate) unsafe fn cells_out<'a>(
+    p: *mut SvinCell,
+    len: usize,
+) -> Result<&'a mut [Cell], SvinStatus> {
+    // SAFETY: forwarded contract; `Cell` and `SvinCell` have the same size, alignment and
+    // field offsets (asserted), and both are valid for every bit pattern.
+    unsafe { slice_out(p.cast::<Cell>(), len) }
+}
+
+const _: () = assert!(size_of::<Cell>() == size_of::<SvinCell>());
+const _: () = assert!(align_of::<Cell>() == align_of::<SvinCell>());
+const _: () = assert!(offset_of!(Cell, row) == offset_of!(SvinCell, row));
+const _: () = assert!(offset_of!(Cell, col) == offset_of!(SvinCell, col));
 
 /// Writes one result value through a caller's out-pointer; NULL is refused.
 ///

@@ -124,22 +124,45 @@ impl Map {
             Map::Value => v.value(c),
         }
     }
+    fn copy<S: Scalar>(self, v: PlanView<'_, S>, out: &mut [S]) -> Result<(), PlanError> {
+        match self {
+            Map::Reward => v.copy_reward_map(out),
+            Map::Value => v.copy_value_map(out),
+        }
+    }
 }
 
-/// R or V_k at `cell` into `*out`: the one path of `svin_{reward,value}_{f32,q16}`.
+/// R or V_k at `cell` as the 32 bits the C caller gets (`float` bits or raw Q16.16), for the
+/// backend `q16` names: the one path of `svin_{reward,value}_{f32,q16}`.
 ///
 /// # Safety
-/// As `svin_reward_f32`.
-// Not inlined: one copy per backend serves the reward and value calls (flash of the C layer).
+/// `ws` as documented on `svin_reward_f32`.
+// Not inlined: one copy serves the four calls (flash of the C layer).
 #[inline(never)]
-unsafe fn number_at<S: CScalar>(
+unsafe fn number_bits(
     ws: *const c_void,
     cell: SvinCell,
     map: Map,
-    out: *mut S::C,
-) -> SvinStatus {
+    q16: bool,
+) -> Result<u32, SvinStatus> {
+    let c = cell.into();
     // SAFETY: forwarded contract.
-    unsafe { query(ws, out, |w| Ok(map.at(S::pick(w)?, cell.into())?.to_c())) }
+    match (unsafe { workspace::workspace_view(ws)? }, q16) {
+        (View::F32(v), false) => Ok(map.at(v, c)?.to_bits()),
+        (View::Q16(v), true) => Ok(map.at(v, c)?.to_bits() as u32),
+        _ => Err(SvinStatus::WrongKind),
+    }
+}
+
+/// Writes a query's 32 bits to the caller's `float` or `int32_t` (same size and alignment).
+///
+/// # Safety
+/// `out` NULL or valid for one 4-byte write.
+// Not inlined: one copy serves the four calls (flash of the C layer).
+#[inline(never)]
+unsafe fn write_bits(out: *mut u32, bits: Result<u32, SvinStatus>) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    status_of(bits.and_then(|b| unsafe { memory::write_out(out, b) }))
 }
 
 /// R(cell) of the last plan, f32 kinds. Errors: NULL_POINTER, MISALIGNED, BAD_WORKSPACE,
@@ -155,7 +178,7 @@ pub unsafe extern "C" fn svin_reward_f32(
     out: *mut f32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { number_at::<f32>(ws, cell, Map::Reward, out) }
+    unsafe { write_bits(out.cast(), number_bits(ws, cell, Map::Reward, false)) }
 }
 
 /// R(cell) of the last plan, Q16.16 kinds (raw). Errors as `svin_reward_f32`.
@@ -169,7 +192,7 @@ pub unsafe extern "C" fn svin_reward_q16(
     out: *mut i32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { number_at::<I16F16>(ws, cell, Map::Reward, out) }
+    unsafe { write_bits(out.cast(), number_bits(ws, cell, Map::Reward, true)) }
 }
 
 /// V_k(cell) of the last plan, f32 kinds. Errors as `svin_reward_f32`.
@@ -183,7 +206,7 @@ pub unsafe extern "C" fn svin_value_f32(
     out: *mut f32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { number_at::<f32>(ws, cell, Map::Value, out) }
+    unsafe { write_bits(out.cast(), number_bits(ws, cell, Map::Value, false)) }
 }
 
 /// V_k(cell) of the last plan, Q16.16 kinds (raw). Errors as `svin_reward_f32`.
@@ -197,7 +220,7 @@ pub unsafe extern "C" fn svin_value_q16(
     out: *mut i32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { number_at::<I16F16>(ws, cell, Map::Value, out) }
+    unsafe { write_bits(out.cast(), number_bits(ws, cell, Map::Value, true)) }
 }
 
 /// Q_k(cell, .) into `*out`: the one path of `svin_q_values_{f32,q16}`.
@@ -256,49 +279,45 @@ pub unsafe extern "C" fn svin_greedy_action(
     unsafe { query(ws, out, |w| Ok(w.policy().greedy_action(cell.into())?)) }
 }
 
-/// Checks `ws` and copies one whole map into the caller's array `out[0..len]`.
+/// Checks `ws` and the length of a map copy: the view of the last plan, if `len` is its
+/// height * width. A wrong length is refused before any slice is made of the caller's buffer.
 ///
 /// # Safety
-/// `ws` as documented on the copy calls; `out` NULL or valid for `len` writes of `T`.
-unsafe fn copy_out<T>(
-    ws: *const c_void,
-    out: *mut T,
-    len: usize,
-    copy: impl FnOnce(View<'_>, &mut [T]) -> Result<(), SvinStatus>,
-) -> SvinStatus {
+/// `ws` as documented on the copy calls.
+unsafe fn copy_source<'a>(ws: *const c_void, len: usize) -> Result<View<'a>, SvinStatus> {
     // SAFETY: forwarded contract.
-    let r = unsafe { workspace::workspace_view(ws) }.and_then(|w| {
-        // A wrong length is refused before any slice is made of the caller's buffer.
-        let (h, wd) = w.policy().grid()?;
-        if len != h.saturating_mul(wd) {
-            return Err(SvinStatus::OutputSize);
-        }
-        // SAFETY: forwarded contract.
-        Ok((w, unsafe { memory::slice_out(out, len)? }))
-    });
-    status_of(r.and_then(|(w, dst)| copy(w, dst)))
+    let w = unsafe { workspace::workspace_view(ws)? };
+    let (h, wd) = w.policy().grid()?;
+    if len != h.saturating_mul(wd) {
+        return Err(SvinStatus::OutputSize);
+    }
+    Ok(w)
 }
 
-/// Copies the reward or value map: the one path of `svin_copy_{reward,value}_map_{f32,q16}`.
+/// Copies the reward or value map into the caller's `float` or raw Q16.16 array, for the
+/// backend `q16` names: the one path of `svin_copy_{reward,value}_map_{f32,q16}`.
 ///
 /// # Safety
-/// As `svin_copy_reward_map_f32`.
-// Not inlined: one copy per backend serves the reward and value calls (flash of the C layer).
+/// As `svin_copy_reward_map_f32`, `out` valid for `len` 4-byte writes.
+// Not inlined: one copy serves the four calls (flash of the C layer).
 #[inline(never)]
-unsafe fn copy_numbers<S: CScalar>(
+unsafe fn copy_numbers(
     ws: *const c_void,
     map: Map,
-    out: *mut S::C,
+    out: *mut u32,
     len: usize,
+    q16: bool,
 ) -> SvinStatus {
-    // SAFETY: `S::C` has the size and alignment of `S` (asserted in types.rs), and both
-    // backends' numbers are valid for every bit pattern; rest forwarded.
-    unsafe {
-        copy_out(ws, out.cast::<S>(), len, |w, dst| {
-            let v = S::pick(w)?;
-            Ok(workspace::fill(v.policy(), dst, |c| map.at(v, c))?)
-        })
-    }
+    // SAFETY: forwarded contract.
+    let r = unsafe { copy_source(ws, len) }.and_then(|w| match (w, q16) {
+        // SAFETY (both arms): forwarded contract; f32 and I16F16 have the size and alignment
+        // of u32 (asserted in types.rs) and are valid for every bit pattern.
+        (View::F32(v), false) => Ok(map.copy(v, unsafe { memory::slice_out(out.cast(), len)? })?),
+        (View::Q16(v), true) => Ok(map.copy(v, unsafe { memory::slice_out(out.cast(), len)? })?),
+        // The array is checked before the backend, as on the matching one.
+        _ => memory::check_array(out, len).and(Err(SvinStatus::WrongKind)),
+    });
+    status_of(r)
 }
 
 /// Copies the reward map of the last plan (row-major, `len` = height * width), f32 kinds.
@@ -315,7 +334,7 @@ pub unsafe extern "C" fn svin_copy_reward_map_f32(
     len: usize,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { copy_numbers::<f32>(ws, Map::Reward, out, len) }
+    unsafe { copy_numbers(ws, Map::Reward, out.cast(), len, false) }
 }
 
 /// Copies the reward map, Q16.16 kinds (raw). Errors as `svin_copy_reward_map_f32`.
@@ -329,7 +348,7 @@ pub unsafe extern "C" fn svin_copy_reward_map_q16(
     len: usize,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { copy_numbers::<I16F16>(ws, Map::Reward, out, len) }
+    unsafe { copy_numbers(ws, Map::Reward, out.cast(), len, true) }
 }
 
 /// Copies V_k of the last plan (row-major), f32 kinds. Errors as `svin_copy_reward_map_f32`.
@@ -343,7 +362,7 @@ pub unsafe extern "C" fn svin_copy_value_map_f32(
     len: usize,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { copy_numbers::<f32>(ws, Map::Value, out, len) }
+    unsafe { copy_numbers(ws, Map::Value, out.cast(), len, false) }
 }
 
 /// Copies V_k, Q16.16 kinds (raw). Errors as `svin_copy_reward_map_f32`.
@@ -357,7 +376,7 @@ pub unsafe extern "C" fn svin_copy_value_map_q16(
     len: usize,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { copy_numbers::<I16F16>(ws, Map::Value, out, len) }
+    unsafe { copy_numbers(ws, Map::Value, out.cast(), len, true) }
 }
 
 /// Copies the greedy policy map (action 0..=8 per cell, row-major), any kind. Errors as
@@ -372,12 +391,12 @@ pub unsafe extern "C" fn svin_copy_policy_map(
     len: usize,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe {
-        copy_out(ws, out, len, |w, dst| {
-            let p = w.policy();
-            Ok(workspace::fill(p, dst, |c| p.greedy_action(c))?)
-        })
-    }
+    let r = unsafe { copy_source(ws, len) }.and_then(|w| {
+        // SAFETY: forwarded contract.
+        let dst = unsafe { memory::slice_out(out, len)? };
+        Ok(w.policy().copy_policy_map(dst)?)
+    });
+    status_of(r)
 }
 
 /// Follows the greedy policy of the last plan from `start`, writing the visited cells (start
@@ -417,7 +436,7 @@ unsafe fn rollout(
         (
             workspace::workspace_view(ws)?,
             // Only the part of the path buffer the rollout may fill.
-            memory::slice_out(path, max_len.min(path_cap).min(SVIN_MAX_PATH))?,
+            memory::cells_out(path, max_len.min(path_cap).min(SVIN_MAX_PATH))?,
         )
     };
     if result.is_null() {
@@ -426,11 +445,10 @@ unsafe fn rollout(
     let limit = dst.len();
     let mut cells = heapless::Vec::<Cell, SVIN_MAX_PATH>::new();
     let outcome = ws.policy().rollout(start.into(), limit, &mut cells)?;
-    for (d, c) in dst.iter_mut().zip(cells.iter()) {
-        *d = SvinCell {
-            row: c.row,
-            col: c.col,
-        };
+    // The rollout wrote at most `limit` = `dst.len()` cells.
+    let n = cells.len().min(limit);
+    if let (Some(d), Some(c)) = (dst.get_mut(..n), cells.get(..n)) {
+        d.copy_from_slice(c);
     }
     let value = SvinRolloutResult {
         len: cells.len(),

@@ -123,22 +123,15 @@ impl From<RolloutOutcome> for SvinOutcome {
 /// A backend and the C types that carry its numbers and Q values: what lets one generic
 /// function serve an `_f32` call and its `_q16` twin.
 pub(crate) trait CScalar: Scalar {
-    /// The C type of one number (same size and alignment as `Self`).
-    type C: Copy;
     /// The C struct of one cell's Q values.
     type Q;
-    fn to_c(self) -> Self::C;
     fn q_to_c(q: QValues<Self>) -> Self::Q;
     /// This backend's view of a workspace's last plan, or WRONG_KIND.
     fn pick(v: View<'_>) -> Result<PlanView<'_, Self>, SvinStatus>;
 }
 
 impl CScalar for f32 {
-    type C = f32;
     type Q = SvinQF32;
-    fn to_c(self) -> f32 {
-        self
-    }
     fn q_to_c(q: QValues<f32>) -> SvinQF32 {
         SvinQF32 {
             q: q.q,
@@ -154,11 +147,7 @@ impl CScalar for f32 {
 }
 
 impl CScalar for I16F16 {
-    type C = i32;
     type Q = SvinQQ16;
-    fn to_c(self) -> i32 {
-        self.to_bits()
-    }
     fn q_to_c(q: QValues<I16F16>) -> SvinQQ16 {
         SvinQQ16 {
             q: q.q.map(I16F16::to_bits),
@@ -174,5 +163,7 @@ impl CScalar for I16F16 {
     }
 }
 
-const _: () = assert!(size_of::<I16F16>() == size_of::<i32>());
-const _: () = assert!(align_of::<I16F16>() == align_of::<i32>());
+const _: () = assert!(size_of::<I16F16>() == size_of::<u32>());
+const _: () = assert!(align_of::<I16F16>() == align_of::<u32>());
+const _: () = assert!(size_of::<f32>() == size_of::<u32>());
+const _: () = assert!(align_of::<f32>() == align_of::<u32>());

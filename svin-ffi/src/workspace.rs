@@ -136,31 +136,6 @@ impl<'a> View<'a> {
     }
 }
 
-/// Fills `out` (row-major, `height * width` of the last plan) from per-cell reads, with the
-/// errors of svin-core's `copy_*_map`. Those are not called: their row split
-/// `chunks_exact_mut(width)` keeps a panic path (the optimizer cannot see `width != 0`),
-/// which the no-panic proof (firmware-sim/nopanic) refuses.
-pub(crate) fn fill<T>(
-    p: PolicyView<'_>,
-    out: &mut [T],
-    get: impl Fn(Cell) -> Result<T, PlanError>,
-) -> Result<(), PlanError> {
-    let (h, w) = p.grid()?;
-    let expected = h.saturating_mul(w);
-    if out.len() != expected {
-        return Err(PlanError::OutputSize {
-            expected,
-            found: out.len(),
-        });
-    }
-    for (row, cells) in out.chunks_mut(w.max(1)).enumerate() {
-        for (col, d) in cells.iter_mut().enumerate() {
-            *d = get(Cell::new(row as u16, col as u16))?;
-        }
-    }
-    Ok(())
-}
-
 /// A checked workspace buffer, for planning: its kind and exclusive access for `'a`.
 pub(crate) struct WsMut<'a> {
     buf: *mut u8,

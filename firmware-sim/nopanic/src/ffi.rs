@@ -94,8 +94,7 @@ pub fn exercise(model_bytes: &[u8], layers: &[f32]) {
 /// The same work as [`exercise`] through the Rust API (the four workspace kinds, core's map
 /// copies): built instead of it with `--features locate,measure-direct`, so that the flash
 /// of the C layer is the `.text` difference of the `measure-ffi` and `measure-direct`
-/// builds (scripts/test-c-api.sh prints it). core's `copy_*_map` keep a panic path, hence
-/// `locate`.
+/// builds.
 #[cfg(feature = "measure-direct")]
 pub fn exercise_direct(model_bytes: &[u8], layers: &[f32]) {
     use svin_core::{GridWorldF32, GridWorldQ16, Model, TerrainF32, TerrainQ16};
