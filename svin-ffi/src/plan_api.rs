@@ -34,65 +34,55 @@ pub unsafe extern "C" fn svin_plan(
     options: *const SvinPlanOptions,
     report: *mut SvinPlanReport,
 ) -> SvinStatus {
-    // SAFETY: forwarded contract.
-    status_of(unsafe { plan(ws, model, map, goal, options, report) })
-}
-
-/// # Safety
-/// As [`svin_plan`].
-unsafe fn plan(
-    ws: *mut c_void,
-    model: *const SvinModel,
-    map: *const SvinMap,
-    goal: SvinCell,
-    options: *const SvinPlanOptions,
-    report: *mut SvinPlanReport,
-) -> Result<(), SvinStatus> {
-    // SAFETY: forwarded contract (each pointer as documented on `svin_plan`).
-    let (mut ws, model, map) = unsafe {
-        let ws = workspace::workspace_mut(ws)?;
-        let model = memory::model_ref(model)?;
-        let map = *memory::slice_in(map, 1)?
-            .first()
-            .ok_or(SvinStatus::Internal)?;
-        (ws, model, map)
-    };
-    // Never a slice longer than the plan reads: a longer claimed length is MAP_SIZE at once
-    // (svin-core's checks, in its order, see the rest).
-    let needed = model
-        .map_channels()
-        .saturating_mul(map.height)
-        .saturating_mul(map.width);
-    if map.layers_len > needed {
-        return Err(SvinStatus::MapSize);
-    }
-    // SAFETY: forwarded contract.
-    let layers = unsafe { memory::slice_in(map.layers, map.layers_len)? };
-    let opts = if options.is_null() {
-        PlanOptions::default()
-    } else {
-        // SAFETY: non-null, so one readable `svin_plan_options` (caller contract).
-        let o = unsafe {
-            *memory::slice_in(options, 1)?
+    // The checks and the call, with `?` (the C function returns their status).
+    let r = (|| -> Result<(), SvinStatus> {
+        // SAFETY: forwarded contract (each pointer as documented on `svin_plan`).
+        let (mut ws, model, map) = unsafe {
+            let ws = workspace::workspace_mut(ws)?;
+            let model = memory::model_ref(model)?;
+            let map = *memory::slice_in(map, 1)?
                 .first()
-                .ok_or(SvinStatus::Internal)?
+                .ok_or(SvinStatus::Internal)?;
+            (ws, model, map)
         };
-        PlanOptions {
-            early_stop_tol: (o.early_stop != 0).then_some(o.early_stop_tol),
+        // Never a slice longer than the plan reads: a longer claimed length is MAP_SIZE at once
+        // (svin-core's checks, in its order, see the rest).
+        let needed = model
+            .map_channels()
+            .saturating_mul(map.height)
+            .saturating_mul(map.width);
+        if map.layers_len > needed {
+            return Err(SvinStatus::MapSize);
         }
-    };
-    let input = MapInput::new(map.height, map.width, layers);
-    let r = ws.plan(model, &input, goal.into(), &opts)?;
-    if report.is_null() {
-        return Ok(());
-    }
-    let value = SvinPlanReport {
-        saturations: r.saturations,
-        iterations: r.iterations,
-        early_stopped: u8::from(r.early_stopped),
-    };
-    // SAFETY: non-null, so writable (caller contract).
-    unsafe { memory::write_out(report, value) }
+        // SAFETY: forwarded contract.
+        let layers = unsafe { memory::slice_in(map.layers, map.layers_len)? };
+        let opts = if options.is_null() {
+            PlanOptions::default()
+        } else {
+            // SAFETY: non-null, so one readable `svin_plan_options` (caller contract).
+            let o = unsafe {
+                *memory::slice_in(options, 1)?
+                    .first()
+                    .ok_or(SvinStatus::Internal)?
+            };
+            PlanOptions {
+                early_stop_tol: (o.early_stop != 0).then_some(o.early_stop_tol),
+            }
+        };
+        let input = MapInput::new(map.height, map.width, layers);
+        let r = ws.plan(model, &input, goal.into(), opts)?;
+        if report.is_null() {
+            return Ok(());
+        }
+        let value = SvinPlanReport {
+            saturations: r.saturations,
+            iterations: r.iterations,
+            early_stopped: u8::from(r.early_stopped),
+        };
+        // SAFETY: non-null, so writable (caller contract).
+        unsafe { memory::write_out(report, value) }
+    })();
+    status_of(r)
 }
 
 /// Checks `ws` and writes one value read from its last plan to `*out`.
@@ -417,43 +407,33 @@ pub unsafe extern "C" fn svin_rollout(
     path_cap: usize,
     result: *mut SvinRolloutResult,
 ) -> SvinStatus {
-    // SAFETY: forwarded contract.
-    status_of(unsafe { rollout(ws, start, max_len, path, path_cap, result) })
-}
-
-/// # Safety
-/// As [`svin_rollout`].
-unsafe fn rollout(
-    ws: *const c_void,
-    start: SvinCell,
-    max_len: usize,
-    path: *mut SvinCell,
-    path_cap: usize,
-    result: *mut SvinRolloutResult,
-) -> Result<(), SvinStatus> {
-    // SAFETY: forwarded contract.
-    let (ws, dst) = unsafe {
-        (
-            workspace::workspace_view(ws)?,
-            // Only the part of the path buffer the rollout may fill.
-            memory::cells_out(path, max_len.min(path_cap).min(SVIN_MAX_PATH))?,
-        )
-    };
-    if result.is_null() {
-        return Err(SvinStatus::NullPointer);
-    }
-    let limit = dst.len();
-    let mut cells = heapless::Vec::<Cell, SVIN_MAX_PATH>::new();
-    let outcome = ws.policy().rollout(start.into(), limit, &mut cells)?;
-    // The rollout wrote at most `limit` = `dst.len()` cells.
-    let n = cells.len().min(limit);
-    if let (Some(d), Some(c)) = (dst.get_mut(..n), cells.get(..n)) {
-        d.copy_from_slice(c);
-    }
-    let value = SvinRolloutResult {
-        len: cells.len(),
-        outcome: outcome.into(),
-    };
-    // SAFETY: forwarded contract.
-    unsafe { memory::write_out(result, value) }
+    // The checks and the call, with `?` (the C function returns their status).
+    let r = (|| -> Result<(), SvinStatus> {
+        // SAFETY: forwarded contract.
+        let (ws, dst) = unsafe {
+            (
+                workspace::workspace_view(ws)?,
+                // Only the part of the path buffer the rollout may fill.
+                memory::cells_out(path, max_len.min(path_cap).min(SVIN_MAX_PATH))?,
+            )
+        };
+        if result.is_null() {
+            return Err(SvinStatus::NullPointer);
+        }
+        let limit = dst.len();
+        let mut cells = heapless::Vec::<Cell, SVIN_MAX_PATH>::new();
+        let outcome = ws.policy().rollout(start.into(), limit, &mut cells)?;
+        // The rollout wrote at most `limit` = `dst.len()` cells.
+        let n = cells.len().min(limit);
+        if let (Some(d), Some(c)) = (dst.get_mut(..n), cells.get(..n)) {
+            d.copy_from_slice(c);
+        }
+        let value = SvinRolloutResult {
+            len: cells.len(),
+            outcome: outcome.into(),
+        };
+        // SAFETY: forwarded contract.
+        unsafe { memory::write_out(result, value) }
+    })();
+    status_of(r)
 }

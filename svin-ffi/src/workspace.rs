@@ -150,13 +150,13 @@ impl WsMut<'_> {
         model: &Model<'_>,
         map: &MapInput<'_>,
         goal: Cell,
-        opts: &PlanOptions,
+        opts: PlanOptions,
     ) -> Result<PlanReport, PlanError> {
         // SAFETY (all arms): `workspace_mut` checked that the header names this kind, whose
         // type `svin_workspace_init` wrote; its caller grants exclusive access for 'a.
         unsafe {
             by_kind!(self.kind, T =>
-                memory::slot_mut::<T>(self.buf).plan(model, map, goal, opts))
+                memory::slot_mut::<T>(self.buf).plan(model, map, goal, &opts))
         }
     }
 }

@@ -78,8 +78,9 @@ pub fn render_plan_figure(out: &Path, f: &PlanFigure) -> anyhow::Result<()> {
         .filter_map(|(_, p)| p.first().copied())
         .collect();
     let goals: Vec<(u16, u16)> = f.goal.into_iter().collect();
-    let mut panels = layer_panels(f, &starts, &goals);
-    panels.extend(plan_panels(f, &starts, &goals));
+    let marked = Marked { f, starts, goals };
+    let mut panels = marked.layer_panels();
+    panels.extend(marked.plan_panels());
     let ncols = if panels.len() <= 4 {
         panels.len()
     } else {
@@ -88,79 +89,82 @@ pub fn render_plan_figure(out: &Path, f: &PlanFigure) -> anyhow::Result<()> {
     render_panels(out, &f.title, h, w, &panels, ncols)
 }
 
-/// One panel per map layer, the first with the paths and markers.
-fn layer_panels<'a>(
-    f: &PlanFigure<'a>,
-    starts: &[(u16, u16)],
-    goals: &[(u16, u16)],
-) -> Vec<Panel<'a>> {
-    let n = f.height * f.width;
-    let mut panels = Vec::new();
-    for (i, ch) in f.channels.iter().enumerate() {
-        let (cmap, range) = Colormap::for_channel(*ch);
-        let mut p = Panel {
-            title: channel_title(*ch).into(),
-            field: Some((&f.layers[i * n..(i + 1) * n], cmap, range)),
-            ..Default::default()
-        };
-        if i == 0 {
-            p.paths = f.paths.clone();
-            p.starts = starts.to_vec();
-            p.goals = goals.to_vec();
-        }
-        panels.push(p);
-    }
-    panels
+/// A plan figure with its path markers: what every panel draws from.
+struct Marked<'f, 'a> {
+    f: &'f PlanFigure<'a>,
+    starts: Vec<(u16, u16)>,
+    goals: Vec<(u16, u16)>,
 }
 
-/// The cost, reward, value and policy panels that the figure has data for.
-fn plan_panels<'a>(
-    f: &PlanFigure<'a>,
-    starts: &[(u16, u16)],
-    goals: &[(u16, u16)],
-) -> Vec<Panel<'a>> {
-    let n = f.height * f.width;
-    let mut panels = Vec::new();
-    let field_panel = |title: &str, data, cmap| Panel {
-        title: title.into(),
-        field: Some((data, cmap, None)),
-        goals: goals.to_vec(),
-        ..Default::default()
-    };
-    if let Some(c) = f.cost {
-        panels.push(field_panel("hidden expert cost", c, Colormap::Inferno));
+impl<'a> Marked<'_, 'a> {
+    /// One panel per map layer, the first with the paths and markers.
+    fn layer_panels(&self) -> Vec<Panel<'a>> {
+        let (f, starts, goals) = (self.f, &self.starts, &self.goals);
+        let n = f.height * f.width;
+        let mut panels = Vec::new();
+        for (i, ch) in f.channels.iter().enumerate() {
+            let (cmap, range) = Colormap::for_channel(*ch);
+            let mut p = Panel {
+                title: channel_title(*ch).into(),
+                field: Some((&f.layers[i * n..(i + 1) * n], cmap, range)),
+                ..Default::default()
+            };
+            if i == 0 {
+                p.paths = f.paths.clone();
+                p.starts = starts.to_vec();
+                p.goals = goals.to_vec();
+            }
+            panels.push(p);
+        }
+        panels
     }
-    if let Some(r) = f.reward {
-        panels.push(field_panel("reward R", r, Colormap::Viridis));
-    }
-    if let Some(v) = f.value {
-        panels.push(Panel {
-            title: "value V_k".into(),
-            field: Some((v, Colormap::Viridis, None)),
-            paths: f.paths.clone(),
-            starts: starts.to_vec(),
+
+    /// The cost, reward, value and policy panels that the figure has data for.
+    fn plan_panels(&self) -> Vec<Panel<'a>> {
+        let (f, starts, goals) = (self.f, &self.starts, &self.goals);
+        let n = f.height * f.width;
+        let mut panels = Vec::new();
+        let field_panel = |title: &str, data, cmap| Panel {
+            title: title.into(),
+            field: Some((data, cmap, None)),
             goals: goals.to_vec(),
             ..Default::default()
-        });
-    }
-    if let Some(pol) = f.policy {
-        let (cmap, range) = f
-            .channels
-            .first()
-            .map(|&c| Colormap::for_channel(c))
-            .unwrap_or((Colormap::Gray, None));
-        let field = if f.channels.is_empty() {
-            f.value.map(|v| (v, Colormap::Viridis, None))
-        } else {
-            Some((&f.layers[..n], cmap, range))
         };
-        panels.push(Panel {
-            title: "greedy policy".into(),
-            field,
-            policy: Some(pol),
-            goals: goals.to_vec(),
-            ..Default::default()
-        });
+        if let Some(c) = f.cost {
+            panels.push(field_panel("hidden expert cost", c, Colormap::Inferno));
+        }
+        if let Some(r) = f.reward {
+            panels.push(field_panel("reward R", r, Colormap::Viridis));
+        }
+        if let Some(v) = f.value {
+            panels.push(Panel {
+                title: "value V_k".into(),
+                field: Some((v, Colormap::Viridis, None)),
+                paths: f.paths.clone(),
+                starts: starts.to_vec(),
+                goals: goals.to_vec(),
+                ..Default::default()
+            });
+        }
+        if let Some(pol) = f.policy {
+            let (cmap, range) = f
+                .channels
+                .first()
+                .map(|&c| Colormap::for_channel(c))
+                .unwrap_or((Colormap::Gray, None));
+            let field = if f.channels.is_empty() {
+                f.value.map(|v| (v, Colormap::Viridis, None))
+            } else {
+                Some((&f.layers[..n], cmap, range))
+            };
+            panels.push(Panel {
+                title: "greedy policy".into(),
+                field,
+                policy: Some(pol),
+                goals: goals.to_vec(),
+                ..Default::default()
+            });
+        }
+        panels
     }
-    panels
 }

@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context};
 use ndarray::{Array2, ArrayD, IxDyn};
-use ndarray_npy::{ReadNpyError, ReadNpyExt, WriteNpyExt};
+use ndarray_npy::{ReadNpyError, ReadNpyExt, WritableElement, WriteNpyExt};
 use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
@@ -95,18 +95,21 @@ pub fn read_layers(path: &Path) -> anyhow::Result<(usize, usize, usize, Vec<f32>
 
 /// Writes an H x W f32 map (row-major) as `.npy`, atomically.
 pub fn write_map_f32(path: &Path, h: usize, w: usize, data: &[f32]) -> anyhow::Result<()> {
-    let a = Array2::from_shape_vec((h, w), data.to_vec()).with_context(|| {
-        format!(
-            "writing {}: {} values for {h}x{w}",
-            path.display(),
-            data.len()
-        )
-    })?;
-    super::atomic_write(path, |wr| Ok(a.write_npy(wr)?))
+    write_map(path, h, w, data)
 }
 
 /// Writes an H x W u8 map (e.g. policy action indices) as `.npy`, atomically.
 pub fn write_map_u8(path: &Path, h: usize, w: usize, data: &[u8]) -> anyhow::Result<()> {
+    write_map(path, h, w, data)
+}
+
+/// Writes an H x W map (row-major) of any `.npy` element type, atomically.
+fn write_map<T: WritableElement + Clone>(
+    path: &Path,
+    h: usize,
+    w: usize,
+    data: &[T],
+) -> anyhow::Result<()> {
     let a = Array2::from_shape_vec((h, w), data.to_vec()).with_context(|| {
         format!(
             "writing {}: {} values for {h}x{w}",
