@@ -274,6 +274,8 @@ pub unsafe extern "C" fn svin_greedy_action(
 ///
 /// # Safety
 /// `ws` as documented on the copy calls.
+// Not inlined: one copy serves every copy call (flash of the C layer).
+#[inline(never)]
 unsafe fn copy_source<'a>(ws: *const c_void, len: usize) -> Result<View<'a>, SvinStatus> {
     // SAFETY: forwarded contract.
     let w = unsafe { workspace::workspace_view(ws)? };
