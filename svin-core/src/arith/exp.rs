@@ -67,10 +67,25 @@ const fn exp2_mantissas() -> [u32; 513] {
     out
 }
 
-/// round(e^(-a/64) * 2^31), a = 0..=768 (3 KiB, flash).
-pub(crate) static EXP_HI: [u32; 769] = to_q31(powers_q64::<769>(exp_neg_q64(1 << 58)));
-/// round(e^(-b/65536) * 2^31), b = 0..1024 (4 KiB, flash).
-pub(crate) static EXP_LO: [u32; 1024] = to_q31(powers_q64::<1024>(exp_neg_q64(1 << 48)));
+/// round(e^(-a/64) * 2^31), a = 0..=768.
+const EXP_HI: [u32; 769] = to_q31(powers_q64::<769>(exp_neg_q64(1 << 58)));
+/// round(e^(-b/65536) * 2^31), b = 0..1024.
+const EXP_LO: [u32; 1024] = to_q31(powers_q64::<1024>(exp_neg_q64(1 << 48)));
+/// Where [`EXP_LO`] starts in [`EXP_Q16_TABLE`].
+const LO_AT: usize = 769;
+/// [`EXP_HI`] then [`EXP_LO`] in one array (7 KiB, flash), so one base address serves both
+/// lookups.
+static EXP_Q16_TABLE: [u32; LO_AT + 1024] = concat(&EXP_HI, &EXP_LO);
+
+const fn concat(hi: &[u32; LO_AT], lo: &[u32; 1024]) -> [u32; LO_AT + 1024] {
+    let mut out = [0u32; LO_AT + 1024];
+    let mut i = 0;
+    while i < LO_AT + 1024 {
+        out[i] = if i < LO_AT { hi[i] } else { lo[i - LO_AT] };
+        i += 1;
+    }
+    out
+}
 /// [`exp2_mantissas`] (compile time only: the kernels use the folded tables below).
 const EXP2_MANT: [u32; 513] = exp2_mantissas();
 
@@ -79,19 +94,18 @@ const EXP2_MANT: [u32; 513] = exp2_mantissas();
 /// ((S * lo) >> 14)`, `S = M[hi + 1] - M[hi]`, equal `t + BASE[hi] + ((SLOPE[hi] * lo) >> 14)`
 /// (arithmetic shift) with `BASE[hi] = M[hi] - hi * 2^14 + 127 * 2^23` and
 /// `SLOPE[hi] = S - 2^14`, because `lo` is an integer. 4 KiB of flash.
-static EXP2_BASE: [i32; 512] = folded(&EXP2_MANT).0;
-static EXP2_SLOPE: [i32; 512] = folded(&EXP2_MANT).1;
+/// Stored as `[BASE, SLOPE]` pairs, one load of two words per exp.
+static EXP2_FOLDED: [[i32; 2]; 512] = folded(&EXP2_MANT);
 
-const fn folded(m: &[u32; 513]) -> ([i32; 512], [i32; 512]) {
-    let mut base = [0i32; 512];
-    let mut slope = [0i32; 512];
+const fn folded(m: &[u32; 513]) -> [[i32; 2]; 512] {
+    let mut out = [[0i32; 2]; 512];
     let mut k = 0;
     while k < 512 {
-        base[k] = m[k] as i32 - ((k as i32) << 14) + (127 << 23);
-        slope[k] = (m[k + 1] - m[k]) as i32 - (1 << 14);
+        out[k][0] = m[k] as i32 - ((k as i32) << 14) + (127 << 23);
+        out[k][1] = (m[k + 1] - m[k]) as i32 - (1 << 14);
         k += 1;
     }
-    (base, slope)
+    out
 }
 
 /// f32 `log2(e) * 2^23`, rounded to nearest: 12102203 (exact in f32).
@@ -132,7 +146,7 @@ pub(crate) fn exp_f32_unless_nan(x: f32) -> f32 {
     }
     let hi = ((t >> 14) & 511) as usize;
     let lo = t & 0x3fff;
-    let (Some(&base), Some(&slope)) = (EXP2_BASE.get(hi), EXP2_SLOPE.get(hi)) else {
+    let Some(&[base, slope]) = EXP2_FOLDED.get(hi) else {
         return 0.0; // unreachable: hi <= 511
     };
     f32::from_bits((t + base + ((slope * lo) >> 14)) as u32)
@@ -170,8 +184,8 @@ pub(crate) fn exp_q16_of_neg(u: u32) -> i32 {
         return 0;
     }
     let (Some(&hi), Some(&lo)) = (
-        EXP_HI.get((u >> 10) as usize),
-        EXP_LO.get((u & 1023) as usize),
+        EXP_Q16_TABLE.get((u >> 10) as usize),
+        EXP_Q16_TABLE.get(LO_AT + (u & 1023) as usize),
     ) else {
         return 0; // unreachable: u >> 10 <= 768
     };
@@ -211,8 +225,8 @@ mod tests {
                 let t = (hi << 14 | lo) as i32;
                 let (m0, m1) = (EXP2_MANT[hi as usize], EXP2_MANT[hi as usize + 1]);
                 let want = (127 << 23) + m0 + (((m1 - m0) * lo) >> 14);
-                let s = EXP2_SLOPE[hi as usize];
-                let got = (t + EXP2_BASE[hi as usize] + ((s * lo as i32) >> 14)) as u32;
+                let [base, s] = EXP2_FOLDED[hi as usize];
+                let got = (t + base + ((s * lo as i32) >> 14)) as u32;
                 assert_eq!(got, want, "hi {hi} lo {lo}");
             }
         }

@@ -189,7 +189,7 @@ pub fn card_markdown(c: &Card) -> String {
         );
     }
     s += &format!(
-        "- Arithmetic contract: v{} (svin-core crate docs); it made the golden vectors and the deployed metrics\n",
+        "- Arithmetic contract: v{} (svin-core crate docs): the golden vectors and deployed metrics are its bits\n",
         c.contract_version
     );
     if let Some(m) = &c.metrics {
