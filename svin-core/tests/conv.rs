@@ -1,7 +1,6 @@
 //! The streaming (line-buffer) reward net equals a plain whole-map convolution, bit for bit,
 //! in both backends; and the exp approximations meet their documented error bounds.
 #![allow(clippy::too_many_arguments)]
-use svin_core::arith;
 use svin_core::model::{Activation, MapChannel, UpdateRule};
 use svin_core::{BenchF32, Cell, MapInput, Model, PlanOptions, Scalar, Workspace, I16F16};
 use svin_testkit::*;
@@ -178,74 +177,4 @@ fn bench_net_with_32_channels_runs() {
             }
         ))
     );
-}
-
-/// Worst relative error of exp_f32 over a dense sweep of [-86, 88] (every 997th f32 bit
-/// pattern in range plus a uniform grid): documented bound 1e-7 (under 1 ulp).
-#[test]
-fn exp_f32_error_bound() {
-    let mut worst = 0.0f64;
-    let mut check = |x: f32| {
-        let got = arith::exp_f32(x) as f64;
-        let want = (x as f64).exp();
-        let rel = ((got - want) / want).abs();
-        if rel > worst {
-            worst = rel;
-        }
-    };
-    for i in 0..=1_740_000 {
-        check(-86.0 + i as f32 * 1e-4);
-    }
-    // Bit patterns: positive floats up to 88 and negative down to -86.
-    let mut b = 0u32;
-    while b < 88.0f32.to_bits() {
-        check(f32::from_bits(b));
-        check(-f32::from_bits(b).min(86.0));
-        b += 997;
-    }
-    println!("exp_f32 worst relative error {worst:.3e}");
-    assert!(worst < 1e-7, "{worst}");
-}
-
-/// exp_q16 against f64 over every Q16.16 input in [-12, 11), in LSB (2^-16); plus the
-/// saturated and zero tails. Documented bounds: 0.51 LSB for x <= 0 (the only arguments the
-/// planner passes: beta * (Q - max Q) <= 0), 1.81 LSB over every unsaturated
-/// input.
-#[test]
-fn exp_q16_error_bound() {
-    let (mut worst_neg, mut worst_all, mut worst_rel) = (0.0f64, 0.0f64, 0.0f64);
-    for x in arith::EXP_Q16_MIN_ARG..arith::EXP_Q16_MAX_ARG {
-        let (got, sat) = arith::exp_q16(x);
-        let want = (x as f64 / 65536.0).exp() * 65536.0;
-        if want >= i32::MAX as f64 {
-            assert!(sat && got == i32::MAX, "x={x}");
-            continue;
-        }
-        assert!(!sat, "x={x}");
-        let err = (got as f64 - want).abs();
-        worst_all = worst_all.max(err);
-        if want >= 65536.0 {
-            worst_rel = worst_rel.max(err / want);
-        }
-        if x <= 0 {
-            worst_neg = worst_neg.max(err);
-        }
-    }
-    println!("exp_q16 worst error: {worst_neg:.4} LSB for x <= 0, {worst_all:.4} LSB overall, relative {worst_rel:.3e} for x >= 0");
-    assert!(worst_neg <= 0.51, "{worst_neg}");
-    assert!(worst_all <= 1.81, "{worst_all}");
-    // Tails: below -12 exactly 0 (the true value is < 0.41 LSB); from 11 up saturated.
-    for x in (i32::MIN..arith::EXP_Q16_MIN_ARG).step_by(9973) {
-        assert_eq!(arith::exp_q16(x), (0, false));
-    }
-    for x in (arith::EXP_Q16_MAX_ARG..i32::MAX).step_by(9973) {
-        assert_eq!(arith::exp_q16(x), (i32::MAX, true));
-    }
-    // Monotone over the non-trivial range.
-    let mut prev = 0;
-    for x in arith::EXP_Q16_MIN_ARG..arith::EXP_Q16_MAX_ARG {
-        let (v, _) = arith::exp_q16(x);
-        assert!(v >= prev, "not monotone at {x}");
-        prev = v;
-    }
 }

@@ -4,7 +4,7 @@
 //! serve both.
 
 use core::ffi::c_void;
-use svin_core::{Cell, MapInput, PlanOptions, QValues, I16F16};
+use svin_core::{Cell, MapInput, PlanError, PlanOptions, PlanView, Scalar, I16F16};
 
 use crate::memory::{self, SvinModel};
 use crate::status::{status_of, SvinStatus};
@@ -12,7 +12,7 @@ use crate::types::{
     CScalar, SvinCell, SvinMap, SvinPlanOptions, SvinPlanReport, SvinQF32, SvinQQ16,
     SvinRolloutResult,
 };
-use crate::workspace::{self, AnyMut, AnyRef, Planner, SVIN_MAX_PATH};
+use crate::workspace::{self, View, SVIN_MAX_PATH};
 
 /// Plans on `map` with the goal `goal` into the workspace `ws`: reward net, value iteration,
 /// greedy policy. `options` and `report` may be NULL. On error the workspace holds no plan.
@@ -34,96 +34,125 @@ pub unsafe extern "C" fn svin_plan(
     options: *const SvinPlanOptions,
     report: *mut SvinPlanReport,
 ) -> SvinStatus {
-    // SAFETY: forwarded contract.
-    status_of(unsafe { plan(ws, model, map, goal, options, report) })
-}
-
-/// # Safety
-/// As [`svin_plan`].
-unsafe fn plan(
-    ws: *mut c_void,
-    model: *const SvinModel,
-    map: *const SvinMap,
-    goal: SvinCell,
-    options: *const SvinPlanOptions,
-    report: *mut SvinPlanReport,
-) -> Result<(), SvinStatus> {
-    // SAFETY: forwarded contract (each pointer as documented on `svin_plan`).
-    let (ws, model, map) = unsafe {
-        let ws = workspace::workspace_mut(ws)?;
-        let model = memory::model_ref(model)?;
-        let map = *memory::slice_in(map, 1)?
-            .first()
-            .ok_or(SvinStatus::Internal)?;
-        (ws, model, map)
-    };
-    // Never a slice longer than the plan reads: a longer claimed length is MAP_SIZE at once
-    // (svin-core's checks, in its order, see the rest).
-    let needed = model
-        .map_channels()
-        .saturating_mul(map.height)
-        .saturating_mul(map.width);
-    if map.layers_len > needed {
-        return Err(SvinStatus::MapSize);
-    }
-    // SAFETY: forwarded contract.
-    let layers = unsafe { memory::slice_in(map.layers, map.layers_len)? };
-    let opts = if options.is_null() {
-        PlanOptions::default()
-    } else {
-        // SAFETY: non-null, so one readable `svin_plan_options` (caller contract).
-        let o = unsafe {
-            *memory::slice_in(options, 1)?
+    // The checks and the call, with `?` (the C function returns their status).
+    let r = (|| -> Result<(), SvinStatus> {
+        // SAFETY: forwarded contract (each pointer as documented on `svin_plan`).
+        let (mut ws, model, map) = unsafe {
+            let ws = workspace::workspace_mut(ws)?;
+            let model = memory::model_ref(model)?;
+            let map = *memory::slice_in(map, 1)?
                 .first()
-                .ok_or(SvinStatus::Internal)?
+                .ok_or(SvinStatus::Internal)?;
+            (ws, model, map)
         };
-        PlanOptions {
-            early_stop_tol: (o.early_stop != 0).then_some(o.early_stop_tol),
+        // Never a slice longer than the plan reads: a longer claimed length is MAP_SIZE at once
+        // (svin-core's checks, in its order, see the rest).
+        let needed = model
+            .map_channels()
+            .saturating_mul(map.height)
+            .saturating_mul(map.width);
+        if map.layers_len > needed {
+            return Err(SvinStatus::MapSize);
         }
-    };
-    let input = MapInput::new(map.height, map.width, layers);
-    let r = match ws {
-        AnyMut::F32(w) => w.plan(model, &input, goal.into(), &opts)?,
-        AnyMut::Q16(w) => w.plan(model, &input, goal.into(), &opts)?,
-    };
-    if report.is_null() {
-        return Ok(());
-    }
-    let value = SvinPlanReport {
-        saturations: r.saturations,
-        iterations: r.iterations,
-        early_stopped: u8::from(r.early_stopped),
-    };
-    // SAFETY: non-null, so writable (caller contract).
-    unsafe { memory::write_out(report, value) }
+        // SAFETY: forwarded contract.
+        let layers = unsafe { memory::slice_in(map.layers, map.layers_len)? };
+        let opts = if options.is_null() {
+            PlanOptions::default()
+        } else {
+            // SAFETY: non-null, so one readable `svin_plan_options` (caller contract).
+            let o = unsafe {
+                *memory::slice_in(options, 1)?
+                    .first()
+                    .ok_or(SvinStatus::Internal)?
+            };
+            PlanOptions {
+                early_stop_tol: (o.early_stop != 0).then_some(o.early_stop_tol),
+            }
+        };
+        let input = MapInput::new(map.height, map.width, layers);
+        let r = ws.plan(model, &input, goal.into(), opts)?;
+        if report.is_null() {
+            return Ok(());
+        }
+        let value = SvinPlanReport {
+            saturations: r.saturations,
+            iterations: r.iterations,
+            early_stopped: u8::from(r.early_stopped),
+        };
+        // SAFETY: non-null, so writable (caller contract).
+        unsafe { memory::write_out(report, value) }
+    })();
+    status_of(r)
 }
 
-/// Checks `ws` and reads one value out of its f32 or Q16.16 planner.
+/// Checks `ws` and writes one value read from its last plan to `*out`.
 ///
 /// # Safety
 /// `ws` as documented on the query calls; `out` NULL or valid for one write.
 unsafe fn query<T>(
     ws: *const c_void,
     out: *mut T,
-    get: impl FnOnce(AnyRef<'_>) -> Result<T, SvinStatus>,
+    get: impl FnOnce(View<'_>) -> Result<T, SvinStatus>,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    let r = unsafe { workspace::workspace_ref(ws).and_then(get) };
+    let r = unsafe { workspace::workspace_view(ws).and_then(get) };
     // SAFETY: forwarded contract.
     status_of(r.and_then(|v| unsafe { memory::write_out(out, v) }))
 }
 
-fn reward_of<S: CScalar>(p: &dyn Planner<S>, c: SvinCell) -> Result<S::C, SvinStatus> {
-    Ok(p.reward(c.into())?.to_c())
+/// The two maps of numbers a query or copy reads.
+#[derive(Clone, Copy)]
+enum Map {
+    Reward,
+    Value,
 }
 
-fn value_of<S: CScalar>(p: &dyn Planner<S>, c: SvinCell) -> Result<S::C, SvinStatus> {
-    Ok(p.value(c.into())?.to_c())
+impl Map {
+    fn at<S: Scalar>(self, v: PlanView<'_, S>, c: Cell) -> Result<S, PlanError> {
+        match self {
+            Map::Reward => v.reward(c),
+            Map::Value => v.value(c),
+        }
+    }
+    fn copy<S: Scalar>(self, v: PlanView<'_, S>, out: &mut [S]) -> Result<(), PlanError> {
+        match self {
+            Map::Reward => v.copy_reward_map(out),
+            Map::Value => v.copy_value_map(out),
+        }
+    }
 }
 
-fn q_of<S: CScalar>(p: &dyn Planner<S>, c: SvinCell) -> Result<(QValues<S>, [u8; 9]), SvinStatus> {
-    let q = p.q_values(c.into())?;
-    Ok((q, q.valid.map(u8::from)))
+/// R or V_k at `cell` as the 32 bits the C caller gets (`float` bits or raw Q16.16), for the
+/// backend `q16` names: the one path of `svin_{reward,value}_{f32,q16}`.
+///
+/// # Safety
+/// `ws` as documented on `svin_reward_f32`.
+// Not inlined: one copy serves the four calls (flash of the C layer).
+#[inline(never)]
+unsafe fn number_bits(
+    ws: *const c_void,
+    cell: SvinCell,
+    map: Map,
+    q16: bool,
+) -> Result<u32, SvinStatus> {
+    let c = cell.into();
+    // SAFETY: forwarded contract.
+    match (unsafe { workspace::workspace_view(ws)? }, q16) {
+        (View::F32(v), false) => Ok(map.at(v, c)?.to_bits()),
+        (View::Q16(v), true) => Ok(map.at(v, c)?.to_bits() as u32),
+        _ => Err(SvinStatus::WrongKind),
+    }
+}
+
+/// Writes a query's 32 bits to the caller's `float` or `int32_t` (same size and alignment).
+///
+/// # Safety
+/// `out` NULL or valid for one 4-byte write.
+// Not inlined: one copy serves the four calls (flash of the C layer).
+#[inline(never)]
+unsafe fn write_bits(out: *mut u32, bits: Result<u32, SvinStatus>) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    status_of(bits.and_then(|b| unsafe { memory::write_out(out, b) }))
 }
 
 /// R(cell) of the last plan, f32 kinds. Errors: NULL_POINTER, MISALIGNED, BAD_WORKSPACE,
@@ -139,7 +168,7 @@ pub unsafe extern "C" fn svin_reward_f32(
     out: *mut f32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { query(ws, out, |w| reward_of(w.f32()?, cell)) }
+    unsafe { write_bits(out.cast(), number_bits(ws, cell, Map::Reward, false)) }
 }
 
 /// R(cell) of the last plan, Q16.16 kinds (raw). Errors as `svin_reward_f32`.
@@ -153,7 +182,7 @@ pub unsafe extern "C" fn svin_reward_q16(
     out: *mut i32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { query(ws, out, |w| reward_of(w.q16()?, cell)) }
+    unsafe { write_bits(out.cast(), number_bits(ws, cell, Map::Reward, true)) }
 }
 
 /// V_k(cell) of the last plan, f32 kinds. Errors as `svin_reward_f32`.
@@ -167,7 +196,7 @@ pub unsafe extern "C" fn svin_value_f32(
     out: *mut f32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { query(ws, out, |w| value_of(w.f32()?, cell)) }
+    unsafe { write_bits(out.cast(), number_bits(ws, cell, Map::Value, false)) }
 }
 
 /// V_k(cell) of the last plan, Q16.16 kinds (raw). Errors as `svin_reward_f32`.
@@ -181,7 +210,20 @@ pub unsafe extern "C" fn svin_value_q16(
     out: *mut i32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { query(ws, out, |w| value_of(w.q16()?, cell)) }
+    unsafe { write_bits(out.cast(), number_bits(ws, cell, Map::Value, true)) }
+}
+
+/// Q_k(cell, .) into `*out`: the one path of `svin_q_values_{f32,q16}`.
+///
+/// # Safety
+/// As `svin_reward_f32`.
+unsafe fn q_values_at<S: CScalar>(ws: *const c_void, cell: SvinCell, out: *mut S::Q) -> SvinStatus {
+    // SAFETY: forwarded contract.
+    unsafe {
+        query(ws, out, |w| {
+            Ok(S::q_to_c(S::pick(w)?.q_values(cell.into())?))
+        })
+    }
 }
 
 /// Q_k(cell, .) of the last plan, f32 kinds. Errors as `svin_reward_f32`.
@@ -195,12 +237,7 @@ pub unsafe extern "C" fn svin_q_values_f32(
     out: *mut SvinQF32,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe {
-        query(ws, out, |w| {
-            let (q, valid) = q_of(w.f32()?, cell)?;
-            Ok(SvinQF32 { q: q.q, valid })
-        })
-    }
+    unsafe { q_values_at::<f32>(ws, cell, out) }
 }
 
 /// Q_k(cell, .) of the last plan, Q16.16 kinds (raw). Errors as `svin_reward_f32`.
@@ -214,16 +251,7 @@ pub unsafe extern "C" fn svin_q_values_q16(
     out: *mut SvinQQ16,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe {
-        query(ws, out, |w| {
-            let (q, valid) = q_of(w.q16()?, cell)?;
-            Ok(SvinQQ16 {
-                q: q.q.map(I16F16::to_bits),
-                valid,
-                saturations: q.saturations,
-            })
-        })
-    }
+    unsafe { q_values_at::<I16F16>(ws, cell, out) }
 }
 
 /// Greedy action (0..=8: stay, N, NE, E, SE, S, SW, W, NW) at `cell`, any kind. Errors: NULL_POINTER,
@@ -238,40 +266,50 @@ pub unsafe extern "C" fn svin_greedy_action(
     out: *mut u8,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe {
-        query(ws, out, |w| {
-            Ok(match w {
-                AnyRef::F32(p) => p.greedy_action(cell.into())?,
-                AnyRef::Q16(p) => p.greedy_action(cell.into())?,
-            })
-        })
-    }
+    unsafe { query(ws, out, |w| Ok(w.policy().greedy_action(cell.into())?)) }
 }
 
-/// Checks `ws` and copies one whole map into the caller's array `out[0..len]`.
+/// Checks `ws` and the length of a map copy: the view of the last plan, if `len` is its
+/// height * width. A wrong length is refused before any slice is made of the caller's buffer.
 ///
 /// # Safety
-/// `ws` as documented on the copy calls; `out` NULL or valid for `len` writes of `T`.
-unsafe fn copy_out<T>(
+/// `ws` as documented on the copy calls.
+// Not inlined: one copy serves every copy call (flash of the C layer).
+#[inline(never)]
+unsafe fn copy_source<'a>(ws: *const c_void, len: usize) -> Result<View<'a>, SvinStatus> {
+    // SAFETY: forwarded contract.
+    let w = unsafe { workspace::workspace_view(ws)? };
+    let (h, wd) = w.policy().grid()?;
+    if len != h.saturating_mul(wd) {
+        return Err(SvinStatus::OutputSize);
+    }
+    Ok(w)
+}
+
+/// Copies the reward or value map into the caller's `float` or raw Q16.16 array, for the
+/// backend `q16` names: the one path of `svin_copy_{reward,value}_map_{f32,q16}`.
+///
+/// # Safety
+/// As `svin_copy_reward_map_f32`, `out` valid for `len` 4-byte writes.
+// Not inlined: one copy serves the four calls (flash of the C layer).
+#[inline(never)]
+unsafe fn copy_numbers(
     ws: *const c_void,
-    out: *mut T,
+    map: Map,
+    out: *mut u32,
     len: usize,
-    copy: impl FnOnce(AnyRef<'_>, &mut [T]) -> Result<(), SvinStatus>,
+    q16: bool,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    let r = unsafe { workspace::workspace_ref(ws) }.and_then(|w| {
-        // A wrong length is refused before any slice is made of the caller's buffer.
-        let (h, wd) = match w {
-            AnyRef::F32(p) => p.grid()?,
-            AnyRef::Q16(p) => p.grid()?,
-        };
-        if len != h.saturating_mul(wd) {
-            return Err(SvinStatus::OutputSize);
-        }
-        // SAFETY: forwarded contract.
-        Ok((w, unsafe { memory::slice_out(out, len)? }))
+    let r = unsafe { copy_source(ws, len) }.and_then(|w| match (w, q16) {
+        // SAFETY (both arms): forwarded contract; f32 and I16F16 have the size and alignment
+        // of u32 (asserted in types.rs) and are valid for every bit pattern.
+        (View::F32(v), false) => Ok(map.copy(v, unsafe { memory::slice_out(out.cast(), len)? })?),
+        (View::Q16(v), true) => Ok(map.copy(v, unsafe { memory::slice_out(out.cast(), len)? })?),
+        // The array is checked before the backend, as on the matching one.
+        _ => memory::check_array(out, len).and(Err(SvinStatus::WrongKind)),
     });
-    status_of(r.and_then(|(w, dst)| copy(w, dst)))
+    status_of(r)
 }
 
 /// Copies the reward map of the last plan (row-major, `len` = height * width), f32 kinds.
@@ -288,7 +326,7 @@ pub unsafe extern "C" fn svin_copy_reward_map_f32(
     len: usize,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { copy_out(ws, out, len, |w, dst| Ok(w.f32()?.copy_reward_map(dst)?)) }
+    unsafe { copy_numbers(ws, Map::Reward, out.cast(), len, false) }
 }
 
 /// Copies the reward map, Q16.16 kinds (raw). Errors as `svin_copy_reward_map_f32`.
@@ -301,13 +339,8 @@ pub unsafe extern "C" fn svin_copy_reward_map_q16(
     out: *mut i32,
     len: usize,
 ) -> SvinStatus {
-    // SAFETY: I16F16 is `#[repr(transparent)]` over i32 (documented by `fixed`; size and
-    // alignment asserted above), valid for every bit pattern; rest forwarded.
-    unsafe {
-        copy_out(ws, out.cast::<I16F16>(), len, |w, dst| {
-            Ok(w.q16()?.copy_reward_map(dst)?)
-        })
-    }
+    // SAFETY: forwarded contract.
+    unsafe { copy_numbers(ws, Map::Reward, out.cast(), len, true) }
 }
 
 /// Copies V_k of the last plan (row-major), f32 kinds. Errors as `svin_copy_reward_map_f32`.
@@ -321,7 +354,7 @@ pub unsafe extern "C" fn svin_copy_value_map_f32(
     len: usize,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe { copy_out(ws, out, len, |w, dst| Ok(w.f32()?.copy_value_map(dst)?)) }
+    unsafe { copy_numbers(ws, Map::Value, out.cast(), len, false) }
 }
 
 /// Copies V_k, Q16.16 kinds (raw). Errors as `svin_copy_reward_map_f32`.
@@ -334,12 +367,8 @@ pub unsafe extern "C" fn svin_copy_value_map_q16(
     out: *mut i32,
     len: usize,
 ) -> SvinStatus {
-    // SAFETY: as in `svin_copy_reward_map_q16`.
-    unsafe {
-        copy_out(ws, out.cast::<I16F16>(), len, |w, dst| {
-            Ok(w.q16()?.copy_value_map(dst)?)
-        })
-    }
+    // SAFETY: forwarded contract.
+    unsafe { copy_numbers(ws, Map::Value, out.cast(), len, true) }
 }
 
 /// Copies the greedy policy map (action 0..=8 per cell, row-major), any kind. Errors as
@@ -354,12 +383,12 @@ pub unsafe extern "C" fn svin_copy_policy_map(
     len: usize,
 ) -> SvinStatus {
     // SAFETY: forwarded contract.
-    unsafe {
-        copy_out(ws, out, len, |w, dst| match w {
-            AnyRef::F32(p) => Ok(p.copy_policy_map(dst)?),
-            AnyRef::Q16(p) => Ok(p.copy_policy_map(dst)?),
-        })
-    }
+    let r = unsafe { copy_source(ws, len) }.and_then(|w| {
+        // SAFETY: forwarded contract.
+        let dst = unsafe { memory::slice_out(out, len)? };
+        Ok(w.policy().copy_policy_map(dst)?)
+    });
+    status_of(r)
 }
 
 /// Follows the greedy policy of the last plan from `start`, writing the visited cells (start
@@ -380,48 +409,33 @@ pub unsafe extern "C" fn svin_rollout(
     path_cap: usize,
     result: *mut SvinRolloutResult,
 ) -> SvinStatus {
-    // SAFETY: forwarded contract.
-    status_of(unsafe { rollout(ws, start, max_len, path, path_cap, result) })
-}
-
-/// # Safety
-/// As [`svin_rollout`].
-unsafe fn rollout(
-    ws: *const c_void,
-    start: SvinCell,
-    max_len: usize,
-    path: *mut SvinCell,
-    path_cap: usize,
-    result: *mut SvinRolloutResult,
-) -> Result<(), SvinStatus> {
-    // SAFETY: forwarded contract.
-    let (ws, dst) = unsafe {
-        (
-            workspace::workspace_ref(ws)?,
-            // Only the part of the path buffer the rollout may fill.
-            memory::slice_out(path, max_len.min(path_cap).min(SVIN_MAX_PATH))?,
-        )
-    };
-    if result.is_null() {
-        return Err(SvinStatus::NullPointer);
-    }
-    let limit = dst.len();
-    let mut cells = heapless::Vec::<Cell, SVIN_MAX_PATH>::new();
-    let outcome = match ws {
-        AnyRef::F32(p) => p.rollout(start.into(), limit, &mut cells),
-        AnyRef::Q16(p) => p.rollout(start.into(), limit, &mut cells),
-    }
-    .map_err(SvinStatus::from)?;
-    for (d, c) in dst.iter_mut().zip(cells.iter()) {
-        *d = SvinCell {
-            row: c.row,
-            col: c.col,
+    // The checks and the call, with `?` (the C function returns their status).
+    let r = (|| -> Result<(), SvinStatus> {
+        // SAFETY: forwarded contract.
+        let (ws, dst) = unsafe {
+            (
+                workspace::workspace_view(ws)?,
+                // Only the part of the path buffer the rollout may fill.
+                memory::cells_out(path, max_len.min(path_cap).min(SVIN_MAX_PATH))?,
+            )
         };
-    }
-    let value = SvinRolloutResult {
-        len: cells.len(),
-        outcome: outcome.into(),
-    };
-    // SAFETY: forwarded contract.
-    unsafe { memory::write_out(result, value) }
+        if result.is_null() {
+            return Err(SvinStatus::NullPointer);
+        }
+        let limit = dst.len();
+        let mut cells = heapless::Vec::<Cell, SVIN_MAX_PATH>::new();
+        let outcome = ws.policy().rollout(start.into(), limit, &mut cells)?;
+        // The rollout wrote at most `limit` = `dst.len()` cells.
+        let n = cells.len().min(limit);
+        if let (Some(d), Some(c)) = (dst.get_mut(..n), cells.get(..n)) {
+            d.copy_from_slice(c);
+        }
+        let value = SvinRolloutResult {
+            len: cells.len(),
+            outcome: outcome.into(),
+        };
+        // SAFETY: forwarded contract.
+        unsafe { memory::write_out(result, value) }
+    })();
+    status_of(r)
 }
