@@ -164,7 +164,6 @@ mod kernels;
 pub mod model;
 mod net;
 mod plan;
-mod policy;
 mod rollout;
 pub mod scalar;
 mod types;

@@ -3,12 +3,12 @@
 
 use crate::clock::{NoClock, PlanStage, StageClock};
 use crate::error::{PlanError, Stage};
+use crate::kernels::vi_fast;
 use crate::model::Model;
-use crate::policy::greedy_policy;
 use crate::scalar::Scalar;
 use crate::types::{Cell, MapInput, PlanOptions, PlanReport};
 use crate::validate::check_plan_inputs;
-use crate::vi::{value_iteration, ViOutcome, ViParams};
+use crate::vi::{ViOutcome, ViParams};
 use crate::workspace::{State, Workspace};
 
 impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S, H, W, LINES> {
@@ -47,7 +47,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         self.infer(model.layers(), map, goal, &mut sat)?;
         self.check_reward(h, w)?;
         clock.mark(PlanStage::RewardNet);
-        let sweeps = value_iteration(
+        let sweeps = vi_fast::value_iteration(
             &params,
             &self.reward,
             &mut self.value,
@@ -56,7 +56,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         )?;
         clock.mark(PlanStage::ValueIteration);
         let vk = self.value.get(sweeps.cur).ok_or(PlanError::Internal)?;
-        greedy_policy(
+        vi_fast::policy_map(
             &params,
             &self.reward,
             vk,

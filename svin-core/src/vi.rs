@@ -1,11 +1,8 @@
 //! Value iteration as the plan pipeline sees it: the model's parameters converted to the
-//! backend once per plan, and the sweep entry point. The kernels live in
-//! [`crate::kernels`]: `vi_fast` (the interior fast path, used wherever it is exact) and
+//! backend once per plan. The kernels live in [`crate::kernels`]: `vi_fast` (the interior fast path, used wherever it is exact) and
 //! `vi_reference` (the literal specification of the crate docs: the fallback, the source of
 //! the per-cell Q values of the queries, and what the property tests compare against).
 
-use crate::error::PlanError;
-use crate::kernels::vi_fast;
 pub(crate) use crate::kernels::vi_reference::{q_of, ViOutcome, ViParams};
 use crate::model::ModelConfig;
 use crate::scalar::Scalar;
@@ -39,17 +36,4 @@ impl<S: Scalar> ViParams<S> {
             tol,
         }
     }
-}
-
-/// `V_0 = 0`, then up to k Jacobi updates over the two value buffers (early stop per
-/// [`PlanOptions::early_stop_tol`]). `scratch` (the reward net's line buffers, free after
-/// inference) holds the fast path's ring of gamma-scaled value rows.
-pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
-    p: &ViParams<S>,
-    reward: &[[S; W]; H],
-    value: &mut [[[S; W]; H]; 2],
-    scratch: &mut [[S; W]],
-    sat: &mut u32,
-) -> Result<ViOutcome, PlanError> {
-    vi_fast::value_iteration(p, reward, value, scratch, sat)
 }

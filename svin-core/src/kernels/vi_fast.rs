@@ -156,8 +156,10 @@ fn sweep<S: Scalar, const W: usize>(
     Ok(max_diff)
 }
 
-/// Value iteration with the fast sweep: [`Proven`] where a bound allows, else [`Counting`].
-/// `scratch`: free rows (the line buffers) for the W ring.
+/// `V_0 = 0`, then up to k Jacobi sweeps over the two value buffers (early stop per
+/// `PlanOptions::early_stop_tol`), each [`Proven`] where a bound allows, else [`Counting`].
+/// `scratch`: free rows (the reward net's line buffers, free after inference) for the ring
+/// of gamma-scaled value rows.
 pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
     p: &ViParams<S>,
     reward: &[[S; W]; H],
@@ -192,7 +194,9 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
     })
 }
 
-/// The greedy policy map from Q_k, counting saturations as the reference does.
+/// The greedy policy map: argmax over valid actions of Q_k (lowest index on ties) for every
+/// cell, from the final value map `vk`, counting saturations as the reference does; the f32
+/// backend refuses any non-finite Q value.
 pub(crate) fn policy_map<S: Scalar, const H: usize, const W: usize>(
     p: &ViParams<S>,
     reward: &[[S; W]; H],
