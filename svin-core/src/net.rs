@@ -153,13 +153,22 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             }
             _ => reward_row = Some(self.reward.get_mut(o).ok_or(PlanError::Internal)?),
         }
+        let rows = ConvRows {
+            pool: src,
+            in_channels: usize::from(layer.in_channels),
+            kernel: usize::from(layer.kernel),
+            out_row: o,
+            height: h,
+            width: w,
+        };
+        let max_x = rows.input_bound();
         for co in 0..cout {
             let dst: &mut [S; W] = match (&mut dst_rows, &mut reward_row) {
                 (Some(rows), _) => rows.get_mut(co).ok_or(PlanError::Internal)?,
                 (None, Some(r)) if co == 0 => r,
                 _ => return Err(PlanError::Internal),
             };
-            conv_channel(layer, src, co, o, h, w, dst, sat)?;
+            conv_channel(layer, &rows, co, max_x, dst, sat)?;
         }
         Ok(())
     }
@@ -186,22 +195,18 @@ fn deepest_ready(
     Ok(None)
 }
 
-/// Output channel `co` of row `o` of `layer` into `dst`, reading the layer's input ring
-/// `src` (the sum, scale, bias and activation of [`Workspace::conv_row`]).
-#[allow(clippy::too_many_arguments)]
+/// Output channel `co` of the output row of `rows` into `dst` (the sum, scale, bias and
+/// activation of [`Workspace::conv_row`]); `max_x` is [`ConvRows::input_bound`].
 fn conv_channel<S: Scalar, const W: usize>(
     layer: &LayerSpec<'_>,
-    src: &[[S; W]],
+    rows: &ConvRows<'_, S, W>,
     co: usize,
-    o: usize,
-    h: usize,
-    w: usize,
+    max_x: u64,
     dst: &mut [S; W],
     sat: &mut u32,
 ) -> Result<(), PlanError> {
-    let k = usize::from(layer.kernel);
-    let cin = usize::from(layer.in_channels);
-    let kk = k * k;
+    let kk = rows.kernel * rows.kernel;
+    let cin = rows.in_channels;
     let scale = layer.scales.get(co).copied().ok_or(PlanError::Internal)?;
     let scale = S::scale_from_f32(scale, sat);
     let bias = layer.biases.get(co).copied().ok_or(PlanError::Internal)?;
@@ -210,18 +215,10 @@ fn conv_channel<S: Scalar, const W: usize>(
         .weights
         .get(co * cin * kk..(co + 1) * cin * kk)
         .ok_or(PlanError::Internal)?;
-    let rows = ConvRows {
-        pool: src,
-        in_channels: cin,
-        kernel: k,
-        out_row: o,
-        height: h,
-        width: w,
-    };
     let epilogue = Epilogue {
         scale,
         bias,
         activation: layer.activation,
     };
-    conv_channel_row(&rows, wco, &epilogue, dst, sat)
+    conv_channel_row(rows, wco, &epilogue, max_x, dst, sat)
 }

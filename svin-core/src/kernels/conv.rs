@@ -14,6 +14,12 @@
 //! Rows outside the grid are skipped for a whole output row at once (they are the same for
 //! every column).
 //!
+//! Q16.16 accumulates in i32 ([`Scalar::Narrow`]) instead of i64 when the channel's
+//! `sum |w|` times the largest `|x|` of the row's in-grid input rows is at most `i32::MAX`:
+//! every partial sum is then an exact integer inside i32, so the sums are the i64 ones. On
+//! the Cortex-M4F that is one MLA per tap instead of an SMLAL, and the tile's accumulators fit
+//! the registers.
+//!
 //! On the Cortex-M4F the f32 tile compiles to VMLA.F32, which rounds the product before the
 //! add (like VMUL then VADD), so it keeps the contract's bits. `thumbv7em-none-eabihf` builds
 //! for a generic ARMv7E-M CPU, for which LLVM emits VMLA already; with `-C
@@ -28,7 +34,8 @@ mod reference;
 
 /// Output columns computed together. 8 f32 accumulators fit the Cortex-M4F's 32
 /// single-precision registers beside the tap window; for Q16.16 (i64 accumulators, which
-/// partly spill) 8 measured faster than 2, 4, 12 or 16.
+/// partly spill) 8 measured faster than 2, 4, 12 or 16, and for its i32 accumulators 8
+/// (4.16 instructions per MAC on the terrain net) faster than 4 (5.01).
 const TILE: usize = 8;
 
 /// The inputs of one output row of a layer.
@@ -91,22 +98,104 @@ impl TapRows {
     }
 }
 
+impl<S: Scalar, const W: usize> ConvRows<'_, S, W> {
+    /// The largest `|x|` (as [`crate::kernels::vi_ops::ViOps::magnitude`]) over the in-grid
+    /// input rows of this output row, every channel, for [`conv_channel_row`]'s `max_x`;
+    /// 0 when the backend needs no bound ([`Scalar::NARROW_LIMIT`] `None`).
+    pub(crate) fn input_bound(&self) -> u64 {
+        if S::NARROW_LIMIT.is_none() {
+            return 0;
+        }
+        let t = TapRows::new(self);
+        let rings = t.ring.iter().take(t.ky_hi).skip(t.ky_lo);
+        let rows = rings.flat_map(|&r| self.pool.iter().skip(r).take(self.in_channels));
+        let cells = rows.flat_map(|row| row.iter().take(self.width));
+        cells.map(|x| x.magnitude()).max().unwrap_or(0)
+    }
+}
+
 /// Computes output row `rows.out_row` of one output channel into `dst[..width]`.
-/// `weights` are the channel's `in * k * k` int8 weights, layout `[ci][ky][kx]`.
+/// `weights` are the channel's `in * k * k` int8 weights, layout `[ci][ky][kx]`; `max_x` is
+/// [`ConvRows::input_bound`] (it picks the accumulator, never the result).
 pub(crate) fn conv_channel_row<S: Scalar, const W: usize>(
     rows: &ConvRows<'_, S, W>,
     weights: &[u8],
     epilogue: &Epilogue<S>,
+    max_x: u64,
     dst: &mut [S; W],
     sat: &mut u32,
 ) -> Result<(), PlanError> {
+    let narrow = match S::NARROW_LIMIT {
+        None => true,
+        Some(limit) => {
+            let sum_w: u64 = weights
+                .iter()
+                .map(|&b| u64::from((b as i8).unsigned_abs()))
+                .sum();
+            sum_w.saturating_mul(max_x) <= limit
+        }
+    };
     let t = &TapRows::new(rows);
-    let (wt, e) = (weights, epilogue);
+    if narrow {
+        by_kernel::<S, Narrow, W>(rows, t, weights, epilogue, dst, sat)
+    } else {
+        by_kernel::<S, Wide, W>(rows, t, weights, epilogue, dst, sat)
+    }
+}
+
+/// How a tile sums its taps.
+trait Accumulate<S: Scalar> {
+    type A: Copy;
+    const ZERO: Self::A;
+    fn mac(a: Self::A, w: i8, x: S) -> Self::A;
+    fn widen(a: Self::A) -> S::Acc;
+}
+
+/// The contract's accumulator, [`Scalar::mac`].
+struct Wide;
+/// [`Scalar::mac_narrow`], only where [`Scalar::NARROW_LIMIT`] holds.
+struct Narrow;
+
+impl<S: Scalar> Accumulate<S> for Wide {
+    type A = S::Acc;
+    const ZERO: S::Acc = S::ACC_ZERO;
+    #[inline(always)]
+    fn mac(a: S::Acc, w: i8, x: S) -> S::Acc {
+        S::mac(a, w, x)
+    }
+    #[inline(always)]
+    fn widen(a: S::Acc) -> S::Acc {
+        a
+    }
+}
+
+impl<S: Scalar> Accumulate<S> for Narrow {
+    type A = S::Narrow;
+    const ZERO: S::Narrow = S::NARROW_ZERO;
+    #[inline(always)]
+    fn mac(a: S::Narrow, w: i8, x: S) -> S::Narrow {
+        S::mac_narrow(a, w, x)
+    }
+    #[inline(always)]
+    fn widen(a: S::Narrow) -> S::Acc {
+        S::widen(a)
+    }
+}
+
+/// The row for the layer's kernel side, accumulating with `M`.
+fn by_kernel<S: Scalar, M: Accumulate<S>, const W: usize>(
+    rows: &ConvRows<'_, S, W>,
+    t: &TapRows,
+    wt: &[u8],
+    e: &Epilogue<S>,
+    dst: &mut [S; W],
+    sat: &mut u32,
+) -> Result<(), PlanError> {
     match rows.kernel {
-        1 => tiled_row::<S, W, 1, TILE, TILE>(rows, t, wt, e, dst, sat),
-        3 => tiled_row::<S, W, 3, TILE, { TILE + 2 }>(rows, t, wt, e, dst, sat),
-        5 => tiled_row::<S, W, 5, TILE, { TILE + 4 }>(rows, t, wt, e, dst, sat),
-        7 => tiled_row::<S, W, 7, TILE, { TILE + 6 }>(rows, t, wt, e, dst, sat),
+        1 => tiled_row::<S, M, W, 1, TILE, TILE>(rows, t, wt, e, dst, sat),
+        3 => tiled_row::<S, M, W, 3, TILE, { TILE + 2 }>(rows, t, wt, e, dst, sat),
+        5 => tiled_row::<S, M, W, 5, TILE, { TILE + 4 }>(rows, t, wt, e, dst, sat),
+        7 => tiled_row::<S, M, W, 7, TILE, { TILE + 6 }>(rows, t, wt, e, dst, sat),
         _ => Err(PlanError::Internal),
     }
 }
@@ -123,7 +212,14 @@ const RIGHT: u8 = 2;
 /// ([`RIGHT`]) and may overlap the one before it, in which case only its columns not yet
 /// written are finished (so each output is finished, and its saturations counted, exactly
 /// once). Grids narrower than `T + 2 * (K / 2)` go column by column.
-fn tiled_row<S: Scalar, const W: usize, const K: usize, const T: usize, const N: usize>(
+fn tiled_row<
+    S: Scalar,
+    M: Accumulate<S>,
+    const W: usize,
+    const K: usize,
+    const T: usize,
+    const N: usize,
+>(
     rows: &ConvRows<'_, S, W>,
     taps: &TapRows,
     weights: &[u8],
@@ -134,37 +230,37 @@ fn tiled_row<S: Scalar, const W: usize, const K: usize, const T: usize, const N:
     let (w, p) = (rows.width.min(W), K / 2);
     if w < T + 2 * p {
         for (x, d) in dst.iter_mut().enumerate().take(w) {
-            let acc = column::<S, W>(rows, taps, weights, x).ok_or(PlanError::Internal)?;
-            *d = epilogue.apply(acc, sat);
+            let acc = column::<S, M, W>(rows, taps, weights, x).ok_or(PlanError::Internal)?;
+            *d = epilogue.apply(M::widen(acc), sat);
         }
         return Ok(());
     }
     let mut next = 0;
     while next < w {
         let (start, acc) = if next == 0 {
-            (0, tile::<S, W, K, T, N, LEFT>(rows, taps, weights, 0))
+            (0, tile::<S, M, W, K, T, N, LEFT>(rows, taps, weights, 0))
         } else if next + T + p <= w {
             (
                 next,
-                tile::<S, W, K, T, N, INTERIOR>(rows, taps, weights, next),
+                tile::<S, M, W, K, T, N, INTERIOR>(rows, taps, weights, next),
             )
         } else if next + T < w {
             // More than a tile left, but its last taps would leave the grid: end p early.
             let start = w - T - p;
             (
                 start,
-                tile::<S, W, K, T, N, INTERIOR>(rows, taps, weights, start),
+                tile::<S, M, W, K, T, N, INTERIOR>(rows, taps, weights, start),
             )
         } else {
             (
                 w - T,
-                tile::<S, W, K, T, N, RIGHT>(rows, taps, weights, w - T),
+                tile::<S, M, W, K, T, N, RIGHT>(rows, taps, weights, w - T),
             )
         };
         let acc = acc.ok_or(PlanError::Internal)?;
         let out = dst.get_mut(start..start + T).ok_or(PlanError::Internal)?;
         for (d, &a) in out.iter_mut().zip(acc.iter()).skip(next - start) {
-            *d = epilogue.apply(a, sat);
+            *d = epilogue.apply(M::widen(a), sat);
         }
         next = start + T;
     }
@@ -176,6 +272,7 @@ fn tiled_row<S: Scalar, const W: usize, const K: usize, const T: usize, const N:
 #[inline]
 fn tile<
     S: Scalar,
+    M: Accumulate<S>,
     const W: usize,
     const K: usize,
     const T: usize,
@@ -186,7 +283,7 @@ fn tile<
     taps: &TapRows,
     weights: &[u8],
     start: usize,
-) -> Option<[S::Acc; T]> {
+) -> Option<[M::A; T]> {
     let p = K / 2;
     // Input columns start - p .. start + T + p (N of them), clipped to the grid; tap (j, kx)
     // reads the window's column j + kx, minus p after a left clip.
@@ -195,7 +292,7 @@ fn tile<
         RIGHT => start - p..start + T,
         _ => start - p..start - p + N,
     };
-    let mut acc = [S::ACC_ZERO; T];
+    let mut acc = [M::ZERO; T];
     for ci in 0..rows.in_channels {
         let w_ci = weights.get(ci * K * K..(ci + 1) * K * K)?;
         for ky in taps.ky_lo..taps.ky_hi {
@@ -211,7 +308,7 @@ fn tile<
                         _ => Some(v),
                     };
                     if let Some(i) = tap {
-                        *a = S::mac(*a, wb as i8, *win.get(i)?);
+                        *a = M::mac(*a, wb as i8, *win.get(i)?);
                     }
                 }
             }
@@ -221,24 +318,24 @@ fn tile<
 }
 
 /// Accumulator of output column `x` over its in-grid taps (any column, any grid width).
-fn column<S: Scalar, const W: usize>(
+fn column<S: Scalar, M: Accumulate<S>, const W: usize>(
     rows: &ConvRows<'_, S, W>,
     taps: &TapRows,
     weights: &[u8],
     x: usize,
-) -> Option<S::Acc> {
+) -> Option<M::A> {
     let k = rows.kernel;
     let p = k / 2;
     let kx_lo = p.saturating_sub(x);
     let kx_hi = k.min((rows.width + p).saturating_sub(x));
-    let mut acc = S::ACC_ZERO;
+    let mut acc = M::ZERO;
     for (ci, w_ci) in weights.chunks_exact((k * k).max(1)).enumerate() {
         let tap_rows = w_ci.chunks_exact(k.max(1)).zip(taps.ring.iter());
         for (w_row, &ring) in tap_rows.take(taps.ky_hi).skip(taps.ky_lo) {
             let src = rows.pool.get(ring + ci)?;
             let xs = src.get(x + kx_lo - p..x + kx_hi - p)?;
             for (&wb, &v) in w_row.get(kx_lo..kx_hi)?.iter().zip(xs.iter()) {
-                acc = S::mac(acc, wb as i8, v);
+                acc = M::mac(acc, wb as i8, v);
             }
         }
     }

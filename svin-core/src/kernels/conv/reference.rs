@@ -128,23 +128,24 @@ mod tests {
                 Activation::Identity
             },
         };
-        let run = |f: RowKernel<S>| {
-            let mut dst = [S::ZERO; CAP];
-            let mut sat = 0;
-            f(&rows, &c.weights, &epilogue, &mut dst, &mut sat).unwrap();
-            (dst[..c.width].to_vec(), sat)
-        };
-        (run(conv_channel_row), run(reference_channel_row))
+        let (mut fast, mut fast_sat) = ([S::ZERO; CAP], 0);
+        let max_x = rows.input_bound();
+        conv_channel_row(
+            &rows,
+            &c.weights,
+            &epilogue,
+            max_x,
+            &mut fast,
+            &mut fast_sat,
+        )
+        .unwrap();
+        let (mut lit, mut lit_sat) = ([S::ZERO; CAP], 0);
+        reference_channel_row(&rows, &c.weights, &epilogue, &mut lit, &mut lit_sat).unwrap();
+        (
+            (fast[..c.width].to_vec(), fast_sat),
+            (lit[..c.width].to_vec(), lit_sat),
+        )
     }
-
-    /// A conv row kernel: the fast one or the literal one.
-    type RowKernel<S> = fn(
-        &ConvRows<'_, S, CAP>,
-        &[u8],
-        &Epilogue<S>,
-        &mut [S; CAP],
-        &mut u32,
-    ) -> Result<(), PlanError>;
 
     fn rings<T: Copy + Default>(c: &Case, conv: impl Fn(u32) -> T) -> Vec<[T; CAP]> {
         c.pool
@@ -178,6 +179,44 @@ mod tests {
             let pool = rings(&c, |x| I16F16::from_bits(x as i32));
             let (fast, reference) = both::<I16F16>(&c, &pool);
             prop_assert_eq!(fast, reference);
+        }
+
+        /// Q16.16 inputs of every scale from a few LSB to the full range, so that both the
+        /// i32 and the i64 accumulator run, on both sides of the bound.
+        #[test]
+        fn fast_conv_matches_reference_q16_scaled(c in case(), shift in 0u32..=28) {
+            let pool = rings(&c, |x| I16F16::from_bits((x as i32) >> shift));
+            let (fast, reference) = both::<I16F16>(&c, &pool);
+            prop_assert_eq!(fast, reference);
+        }
+    }
+
+    /// At the bound itself: all weights +127 or all -128 and every input the largest `|x|`
+    /// with `sum |w| * |x| <= i32::MAX` (the i32 sums reach the edge of i32), then one LSB
+    /// more (the i64 path): both equal the literal kernel.
+    #[test]
+    fn narrow_accumulator_at_the_bound() {
+        for (wb, sign) in [(127u8, 1i32), (0x80, 1), (127, -1), (0x80, -1)] {
+            let (kernel, cin, width, height) = (3, 4, CAP, 3);
+            let n_w = cin * kernel * kernel;
+            let sum_w = n_w as i32 * i32::from((wb as i8).unsigned_abs());
+            for x in [i32::MAX / sum_w, i32::MAX / sum_w + 1] {
+                let c = Case {
+                    kernel,
+                    cin,
+                    height,
+                    width,
+                    out_row: 1,
+                    weights: vec![wb; n_w],
+                    scale: 1e-4,
+                    bias: 0.0,
+                    relu: false,
+                    pool: vec![(sign * x) as u32; kernel * cin * CAP],
+                };
+                let pool = rings(&c, |x| I16F16::from_bits(x as i32));
+                let (fast, reference) = both::<I16F16>(&c, &pool);
+                assert_eq!(fast, reference, "w {wb:#x} x {}", sign * x);
+            }
         }
     }
 }
