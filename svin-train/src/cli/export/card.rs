@@ -20,6 +20,20 @@ pub struct TrainingFacts {
     pub batch: usize,
     /// Wall-clock training seconds.
     pub wall_s: f64,
+    /// The evaluation the exported model comes from, when it is the run's best by
+    /// validation accuracy (`best-model.json`) rather than its last step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub selected: Option<SelectedStep>,
+}
+
+/// The training step an exported `best-model.json` was saved at, with its validation
+/// accuracy (from `best.json` beside it).
+#[derive(Serialize, Deserialize, Debug, Clone, Copy)]
+pub struct SelectedStep {
+    /// Optimizer step.
+    pub step: u64,
+    /// Validation accuracy at that step (on the run's `--eval-limit` validation demos).
+    pub accuracy: f64,
 }
 
 /// Held-out metrics of one planner.
@@ -187,6 +201,13 @@ pub fn card_markdown(c: &Card) -> String {
             "- Training: {} steps ({:.2} epochs), batch {}, Adam lr {}, seed {}, {:.0} s wall\n",
             t.steps, t.epochs, t.batch, t.lr, t.seed, t.wall_s
         );
+        if let Some(b) = &t.selected {
+            s += &format!(
+                "- Shipped: the best validation accuracy of the run ({:.2}%), saved at step {}\n",
+                100.0 * b.accuracy,
+                b.step
+            );
+        }
     }
     s += &format!(
         "- Arithmetic contract: v{} (svin-core crate docs): the golden vectors and deployed metrics are its bits\n",

@@ -26,7 +26,7 @@ use crate::io::{atomic_write_bytes, load_dataset, load_float_model, Checkpoint};
 use crate::model::FloatModel;
 use crate::quant;
 use anyhow::{ensure, Context, Result};
-use card::{arch, pct};
+use card::{arch, pct, SelectedStep};
 use std::path::{Path, PathBuf};
 use svin_golden as golden;
 
@@ -105,14 +105,29 @@ fn training_facts(args: &Args, data: &Dataset) -> Result<Option<TrainingFacts>> 
         return previous_training_facts(&args.out.with_extension("json"));
     };
     let ck = Checkpoint::load(&p)?;
+    let trained_on = ck.config.validation.carve(&data.train).0.len();
     Ok(Some(TrainingFacts {
         steps: ck.step,
-        epochs: ck.step as f64 * ck.config.batch as f64 / data.train.len().max(1) as f64,
+        epochs: ck.step as f64 * ck.config.batch as f64 / trained_on.max(1) as f64,
         seed: ck.config.seed,
         lr: ck.config.lr,
         batch: ck.config.batch,
         wall_s: ck.wall_s,
+        selected: selected_step(&args.model)?,
     }))
+}
+
+/// For a `best-model.json`, the step and validation accuracy of `best.json` beside it.
+fn selected_step(model: &Path) -> Result<Option<SelectedStep>> {
+    let best = model.with_file_name("best.json");
+    if model.file_name() != Some("best-model.json".as_ref()) || !best.exists() {
+        return Ok(None);
+    }
+    let text =
+        std::fs::read_to_string(&best).with_context(|| format!("reading {}", best.display()))?;
+    let b: SelectedStep = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a best.json of svin-train train", best.display()))?;
+    Ok(Some(b))
 }
 
 /// The `training` object of an existing card, if there is one.
