@@ -7,6 +7,7 @@
 #
 #   scripts/make-weights.sh                      # the shipped settings (see weights/RESULTS.md)
 #   GRID_STEPS=2000 TERRAIN_STEPS=300 scripts/make-weights.sh   # a quick look
+#   MODELS=grid scripts/make-weights.sh          # only the grid-world pair
 #
 # Datasets go to $DATA (default data/), training runs to $RUNS (default runs/),
 # both git-ignored; the binary is built in $CARGO_TARGET_DIR (default target/).
@@ -28,53 +29,62 @@ TERRAIN_MAX_TEST=${TERRAIN_MAX_TEST:-300}
 GRID_MAX_TEST=${GRID_MAX_TEST:-1000}
 THREADS=${THREADS:-2}
 
-cargo build --release -p svin-train
-BIN=${CARGO_TARGET_DIR:-target}/release/svin-train
+# BIN: a prebuilt svin-train (default: build this checkout).
+[ -n "${BIN:-}" ] || { cargo build --release -p svin-train; BIN=${CARGO_TARGET_DIR:-target}/release/svin-train; }
 mkdir -p "$DATA" "$RUNS" "$OUT/figures"
 
 step() { printf '\n==> %s\n' "$*"; }
 
-# The shipped models predate the expert tie rule and the validation split
-# and the grid-world discount 1 (issue 12): until they are retrained on the new
-# defaults, the script keeps their settings (--ties lowest, --val-fraction 0,
-# --gamma 0.98), so it still reproduces them.
-step "datasets (full defaults)"
-[ -f "$DATA/gridworld.svds" ] || $BIN gen gridworld --seed 1 --ties lowest --out "$DATA/gridworld.svds"
-[ -f "$DATA/terrain.svds" ] || $BIN gen terrain --seed 2 --out "$DATA/terrain.svds"
+# Which families to remake: "grid terrain" (default), or one of them.
+MODELS=${MODELS:-grid terrain}
+want() { [[ " $MODELS " == *" $1 "* ]]; }
 
-step "train grid-world SVIN ($GRID_SVIN_STEPS steps)"
-$BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-svin" --steps "$GRID_SVIN_STEPS" \
-    --seed 1 --gamma 0.98 --eval-every "$GRID_EVAL_EVERY" --eval-limit 500 --threads "$THREADS" --val-fraction 0 --quiet
-step "train grid-world VIN ($GRID_VIN_STEPS steps)"
-$BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-vin" --hard --steps "$GRID_VIN_STEPS" \
-    --seed 1 --gamma 0.98 --eval-every "$GRID_EVAL_EVERY" --eval-limit 500 --threads "$THREADS" --val-fraction 0 --quiet
-step "train terrain SVIN ($TERRAIN_STEPS steps, lr $TERRAIN_LR)"
-$BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-svin" --steps "$TERRAIN_STEPS" \
-    --lr "$TERRAIN_LR" --seed 1 --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 100 --threads "$THREADS" --val-fraction 0 --quiet
-step "train terrain VIN, hard baseline for the replanning simulator ($TERRAIN_STEPS steps, lr $TERRAIN_LR)"
-$BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin" --hard --steps "$TERRAIN_STEPS" \
-    --lr "$TERRAIN_LR" --seed 1 --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 100 --threads "$THREADS" --val-fraction 0 --quiet
+if want grid; then
+    # Grid world on the defaults of issue 12: expert ties in Dijkstra order,
+    # discount 1, 10% of the training maps validate; the shipped model is the
+    # best by validation accuracy (best-model.json).
+    step "grid-world dataset"
+    [ -f "$DATA/gridworld.svds" ] || $BIN gen gridworld --seed 1 --out "$DATA/gridworld.svds"
+    step "train grid-world SVIN ($GRID_SVIN_STEPS steps)"
+    $BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-svin" --steps "$GRID_SVIN_STEPS" \
+        --seed 1 --eval-every "$GRID_EVAL_EVERY" --eval-limit 500 --threads "$THREADS" --quiet
+    step "train grid-world VIN ($GRID_VIN_STEPS steps)"
+    $BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-vin" --hard --steps "$GRID_VIN_STEPS" \
+        --seed 1 --eval-every "$GRID_EVAL_EVERY" --eval-limit 500 --threads "$THREADS" --quiet
+    step "export grid world"
+    for m in svin vin; do
+        $BIN export --model "$RUNS/gridworld-$m/best-model.json" --dataset "$DATA/gridworld.svds" \
+            --out "$OUT/gridworld-$m.svin" --figures "$OUT/figures" --max-test "$GRID_MAX_TEST"
+    done
+    for metric in accuracy tie_aware_accuracy accuracy_on_ties loss; do
+        $BIN render curves --log "$RUNS/gridworld-svin/metrics.jsonl" --label SVIN \
+            --log "$RUNS/gridworld-vin/metrics.jsonl" --label VIN --metric "$metric" \
+            --title "grid world 32x32: held-out $metric" --out "$OUT/figures/gridworld-$metric.png"
+    done
+fi
 
-step "export"
-$BIN export --model "$RUNS/gridworld-svin/model.json" --dataset "$DATA/gridworld.svds" \
-    --out "$OUT/gridworld-svin.svin" --figures "$OUT/figures" --max-test "$GRID_MAX_TEST"
-$BIN export --model "$RUNS/gridworld-vin/model.json" --dataset "$DATA/gridworld.svds" \
-    --out "$OUT/gridworld-vin.svin" --figures "$OUT/figures" --max-test "$GRID_MAX_TEST"
-$BIN export --model "$RUNS/terrain-svin/model.json" --dataset "$DATA/terrain.svds" \
-    --out "$OUT/terrain-svin.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST"
-$BIN export --model "$RUNS/terrain-vin/model.json" --dataset "$DATA/terrain.svds" \
-    --out "$OUT/terrain-vin.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST"
-# The replanning simulator's svin_float method runs the float terrain model.
-cp "$RUNS/terrain-svin/model.json" "$OUT/terrain-svin.float.json"
-
-step "figures"
-for metric in accuracy tie_aware_accuracy loss; do
-    $BIN render curves --log "$RUNS/gridworld-svin/metrics.jsonl" --label SVIN \
-        --log "$RUNS/gridworld-vin/metrics.jsonl" --label VIN --metric "$metric" \
-        --title "grid world 32x32: held-out $metric" --out "$OUT/figures/gridworld-$metric.png"
-done
-$BIN render curves --log "$RUNS/terrain-svin/metrics.jsonl" --label "terrain SVIN" \
-    --log "$RUNS/terrain-vin/metrics.jsonl" --label "terrain VIN" --metric accuracy --title "terrain 64x64: held-out accuracy" \
-    --out "$OUT/figures/terrain-accuracy.png"
+if want terrain; then
+    # The shipped terrain models predate issue 12's validation split: they keep
+    # their settings (--val-fraction 0, the last step's model) until issue 13
+    # retrains them.
+    step "terrain dataset"
+    [ -f "$DATA/terrain.svds" ] || $BIN gen terrain --seed 2 --out "$DATA/terrain.svds"
+    step "train terrain SVIN ($TERRAIN_STEPS steps, lr $TERRAIN_LR)"
+    $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-svin" --steps "$TERRAIN_STEPS" \
+        --lr "$TERRAIN_LR" --seed 1 --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 100 --threads "$THREADS" --val-fraction 0 --quiet
+    step "train terrain VIN, hard baseline for the replanning simulator ($TERRAIN_STEPS steps, lr $TERRAIN_LR)"
+    $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin" --hard --steps "$TERRAIN_STEPS" \
+        --lr "$TERRAIN_LR" --seed 1 --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 100 --threads "$THREADS" --val-fraction 0 --quiet
+    step "export terrain"
+    for m in svin vin; do
+        $BIN export --model "$RUNS/terrain-$m/model.json" --dataset "$DATA/terrain.svds" \
+            --out "$OUT/terrain-$m.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST"
+    done
+    # The replanning simulator's svin_float method runs the float terrain model.
+    cp "$RUNS/terrain-svin/model.json" "$OUT/terrain-svin.float.json"
+    $BIN render curves --log "$RUNS/terrain-svin/metrics.jsonl" --label "terrain SVIN" \
+        --log "$RUNS/terrain-vin/metrics.jsonl" --label "terrain VIN" --metric accuracy --title "terrain 64x64: held-out accuracy" \
+        --out "$OUT/figures/terrain-accuracy.png"
+fi
 
 step "done: $OUT/*.svin, cards, golden/, figures/"
