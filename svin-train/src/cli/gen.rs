@@ -123,51 +123,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let ds = if let Some(npz) = &args.import_npz {
         crate::io::vin::import_npz(npz)?
     } else {
-        match args.kind.context("give a generator kind or --import-npz")? {
-            Kind::Gridworld => {
-                if args.tiles.is_some() || args.no_elevation {
-                    bail!("--tiles and --no-elevation are terrain options; use --maps for the grid world");
-                }
-                let p = gridworld::GridParams {
-                    maps: args.maps.unwrap_or(1000),
-                    demos_per_map: args.demos_per_map.unwrap_or(50),
-                    size: args.size.unwrap_or(32),
-                    test_fraction: args.test_fraction,
-                    step_weights: steps,
-                    ties: args.ties.unwrap_or(gridworld::DEFAULT_TIE_RULE),
-                    ..Default::default()
-                };
-                if p.size < 8 || p.maps == 0 || p.demos_per_map == 0 {
-                    bail!("need --size >= 8, --maps >= 1 and --demos-per-map >= 1");
-                }
-                let pb = bar(p.maps as u64, "grid world");
-                let ds = gridworld::generate(&p, args.seed, &|| pb.inc(1));
-                pb.finish_and_clear();
-                ds
-            }
-            Kind::World => unreachable!("handled above"),
-            Kind::Terrain => {
-                if args.maps.is_some() {
-                    bail!("--maps is a grid-world option; use --tiles for terrain");
-                }
-                let p = terrain::TerrainDatasetParams {
-                    tiles: args.tiles.unwrap_or(9000),
-                    demos_per_tile: args.demos_per_map.unwrap_or(6),
-                    size: args.size.unwrap_or(64),
-                    test_fraction: args.test_fraction,
-                    elevation_layer: !args.no_elevation,
-                    step_weights: steps,
-                    ..Default::default()
-                };
-                if p.size < 16 || p.tiles == 0 || p.demos_per_tile == 0 {
-                    bail!("need --size >= 16, --tiles >= 1 and --demos-per-map >= 1");
-                }
-                let pb = bar(p.tiles as u64, "terrain");
-                let ds = terrain::generate_dataset(&p, args.seed, &|| pb.inc(1));
-                pb.finish_and_clear();
-                ds
-            }
-        }
+        let kind = args.kind.context("give a generator kind or --import-npz")?;
+        generate(&args, kind, steps)?
     };
     crate::io::save_dataset(&ds, &args.out)?;
     if let Some(npz) = &args.export_npz {
@@ -183,6 +140,57 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         t0.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// The dataset of a grid-world or terrain `gen` (`World` is [`gen_world`]'s).
+fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<crate::data::Dataset> {
+    Ok(match kind {
+        Kind::Gridworld => {
+            if args.tiles.is_some() || args.no_elevation {
+                bail!(
+                    "--tiles and --no-elevation are terrain options; use --maps for the grid world"
+                );
+            }
+            let p = gridworld::GridParams {
+                maps: args.maps.unwrap_or(1000),
+                demos_per_map: args.demos_per_map.unwrap_or(50),
+                size: args.size.unwrap_or(32),
+                test_fraction: args.test_fraction,
+                step_weights: steps,
+                ties: args.ties.unwrap_or(gridworld::DEFAULT_TIE_RULE),
+                ..Default::default()
+            };
+            if p.size < 8 || p.maps == 0 || p.demos_per_map == 0 {
+                bail!("need --size >= 8, --maps >= 1 and --demos-per-map >= 1");
+            }
+            let pb = bar(p.maps as u64, "grid world");
+            let ds = gridworld::generate(&p, args.seed, &|| pb.inc(1));
+            pb.finish_and_clear();
+            ds
+        }
+        Kind::World => bail!("a world is map layers, not a dataset: see gen world --help"),
+        Kind::Terrain => {
+            if args.maps.is_some() {
+                bail!("--maps is a grid-world option; use --tiles for terrain");
+            }
+            let p = terrain::TerrainDatasetParams {
+                tiles: args.tiles.unwrap_or(9000),
+                demos_per_tile: args.demos_per_map.unwrap_or(6),
+                size: args.size.unwrap_or(64),
+                test_fraction: args.test_fraction,
+                elevation_layer: !args.no_elevation,
+                step_weights: steps,
+                ..Default::default()
+            };
+            if p.size < 16 || p.tiles == 0 || p.demos_per_tile == 0 {
+                bail!("need --size >= 16, --tiles >= 1 and --demos-per-map >= 1");
+            }
+            let pb = bar(p.tiles as u64, "terrain");
+            let ds = terrain::generate_dataset(&p, args.seed, &|| pb.inc(1));
+            pb.finish_and_clear();
+            ds
+        }
+    })
 }
 
 fn gen_world(args: &Args) -> anyhow::Result<()> {

@@ -213,6 +213,14 @@ pub fn card_markdown(c: &Card) -> String {
         "- Arithmetic contract: v{} (svin-core crate docs): the golden vectors and deployed metrics are its bits\n",
         c.contract_version
     );
+    s += &metrics_markdown(c);
+    s += &golden_markdown(c);
+    s
+}
+
+/// The held-out metrics section (empty without metrics).
+fn metrics_markdown(c: &Card) -> String {
+    let mut s = String::new();
     if let Some(m) = &c.metrics {
         s += "\n## Held-out metrics\n\n| planner | accuracy | tie-aware acc. | rollout success | cost ratio | greedy = float | Q16 saturations |\n|---|---|---|---|---|---|---|\n";
         for k in ["float", "f32", "q16"] {
@@ -240,7 +248,12 @@ pub fn card_markdown(c: &Card) -> String {
             );
         }
     }
-    s += "\n## Golden cases (`golden/";
+    s
+}
+
+/// The golden-cases section.
+fn golden_markdown(c: &Card) -> String {
+    let mut s = String::from("\n## Golden cases (`golden/");
     s += &c.name;
     s += ".golden`)\n\n| case | backend | grid | goal | start | outcome | path | saturations | digest |\n|---|---|---|---|---|---|---|---|---|\n";
     for g in &c.golden {
