@@ -172,11 +172,10 @@ pub(crate) fn row_update<S: Scalar>(
             l0,
             ls,
             ld,
+            cx,
+            rows,
         };
-        fin = match cx.p.rule {
-            UpdateRule::Soft => g.soft(ar, cx, rows, rew, out),
-            UpdateRule::Hard => g.hard(ar, cx, rows, rew, out),
-        };
+        fin = g.update(ar, rew, out);
         for c in [0, w - 1] {
             if let (Some(o), Some(&r)) = (out.get_mut(c), rew.get(c)) {
                 *o = cell_generic(ar, cx, rows, c, r);
@@ -202,7 +201,7 @@ pub(crate) fn row_update<S: Scalar>(
 }
 
 /// Three W rows (`width` long) and the group weights of an interior row (1 <= row < h - 1,
-/// w >= 3).
+/// w >= 3), with the row context and rows for the generic path.
 struct Interior<'a, S> {
     up: &'a [S],
     mid: &'a [S],
@@ -210,6 +209,8 @@ struct Interior<'a, S> {
     l0: S,
     ls: S,
     ld: S,
+    cx: &'a RowCtx<'a, S>,
+    rows: &'a Rows<'a, S>,
 }
 
 impl<S: Scalar> Interior<'_, S> {
@@ -258,24 +259,24 @@ impl<S: Scalar> Interior<'_, S> {
         fin
     }
 
-    /// Soft backup of columns 1..w-1; returns the finiteness accumulator.
-    fn soft<A: SweepArith<S>>(
-        &self,
-        ar: &mut A,
-        cx: &RowCtx<'_, S>,
-        rows: &Rows<'_, S>,
-        rew: &[S],
-        out: &mut [S],
-    ) -> S {
-        if A::FACTOR {
-            return match cx.beta {
-                None => self.soft_factored(ar, cx, rows, rew, out, None),
-                Some(b) => self.soft_factored(ar, cx, rows, rew, out, Some(b)),
-            };
-        }
-        match cx.beta {
-            None => self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, None)),
-            Some(b) => self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, Some(b))),
+    /// The backup of columns 1..w-1 by the plan's rule; returns the finiteness accumulator.
+    /// Without saturation ([`SweepArith::FACTOR`]) the max is factored over the stay,
+    /// straight and diagonal groups (`l_g R + max W` per group, a sliding column max):
+    /// rounding is monotone, so the value is the same; only `+0` / `-0` can differ, so an
+    /// f32 zero result is recomputed in action order. Else each action's Q is computed (and
+    /// counted) as the reference does.
+    fn update<A: SweepArith<S>>(&self, ar: &mut A, rew: &[S], out: &mut [S]) -> S {
+        match (self.cx.p.rule, A::FACTOR, self.cx.beta) {
+            (UpdateRule::Soft, true, None) => self.soft_factored(ar, rew, out, None),
+            (UpdateRule::Soft, true, Some(b)) => self.soft_factored(ar, rew, out, Some(b)),
+            (UpdateRule::Soft, false, None) => {
+                self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, None))
+            }
+            (UpdateRule::Soft, false, Some(b)) => {
+                self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, Some(b)))
+            }
+            (UpdateRule::Hard, true, _) => self.hard_factored(ar, rew, out),
+            (UpdateRule::Hard, false, _) => self.each_cell(ar, rew, out, |_, q| first_max(&q)),
         }
     }
 
@@ -287,8 +288,6 @@ impl<S: Scalar> Interior<'_, S> {
     fn soft_factored(
         &self,
         ar: &mut impl SweepArith<S>,
-        cx: &RowCtx<'_, S>,
-        rows: &Rows<'_, S>,
         rew: &[S],
         out: &mut [S],
         beta: Option<S>,
@@ -313,7 +312,7 @@ impl<S: Scalar> Interior<'_, S> {
             vprev = vcur;
             vcur = vnext;
             if S::SIGNED_ZERO && mx.is_zero() {
-                *o = cell_generic(ar, cx, rows, c + 1, r);
+                *o = cell_generic(ar, self.cx, self.rows, c + 1, r);
                 fin = S::finite_acc(fin, *o);
                 continue;
             }
@@ -342,21 +341,8 @@ impl<S: Scalar> Interior<'_, S> {
         fin
     }
 
-    /// Hard backup of columns 1..w-1; returns the finiteness accumulator. With
-    /// [`SweepArith::FACTOR`], the max is factored (`l_g R + max W` per group, a sliding
-    /// column max): rounding is monotone, so the value is the same; only `+0` / `-0` can
-    /// differ, so an f32 zero result is recomputed in action order.
-    fn hard<A: SweepArith<S>>(
-        &self,
-        ar: &mut A,
-        cx: &RowCtx<'_, S>,
-        rows: &Rows<'_, S>,
-        rew: &[S],
-        out: &mut [S],
-    ) -> S {
-        if !A::FACTOR {
-            return self.hard_per_action(ar, rew, out);
-        }
+    /// Hard backup of columns 1..w-1, max factored (see [`Interior::update`]).
+    fn hard_factored(&self, ar: &mut impl SweepArith<S>, rew: &[S], out: &mut [S]) -> S {
         let mut fin = S::ZERO;
         let (up, mid, dn) = (self.up, self.mid, self.dn);
         let vmax = |a: S, b: S| if b > a { b } else { a };
@@ -384,7 +370,7 @@ impl<S: Scalar> Interior<'_, S> {
                 vmax(s, ld.add_u(diag))
             };
             *o = if S::SIGNED_ZERO && best.is_zero() {
-                cell_generic(ar, cx, rows, c + 1, r)
+                cell_generic(ar, self.cx, self.rows, c + 1, r)
             } else {
                 best
             };
@@ -393,11 +379,5 @@ impl<S: Scalar> Interior<'_, S> {
             vcur = vnext;
         }
         fin
-    }
-
-    /// Hard backup of columns 1..w-1 with each action's Q computed (and counted) as the
-    /// reference does.
-    fn hard_per_action(&self, ar: &mut impl SweepArith<S>, rew: &[S], out: &mut [S]) -> S {
-        self.each_cell(ar, rew, out, |_, q| first_max(&q))
     }
 }
