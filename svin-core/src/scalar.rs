@@ -30,7 +30,7 @@ pub trait Scalar:
     /// Multiplicative identity.
     const ONE: Self;
     /// Convolution accumulator (f32 for f32, exact i64 sum for Q16.16).
-    type Acc: Copy;
+    type Acc: Copy + Default + From<Self::Narrow>;
     /// Per-channel convolution scale in the form the backend applies it.
     type Scale: Copy;
     /// Empty accumulator.
@@ -62,16 +62,12 @@ pub trait Scalar:
     fn mac(acc: Self::Acc, w: i8, x: Self) -> Self::Acc;
     /// A cheaper convolution accumulator that gives the same sums where
     /// [`Scalar::NARROW_LIMIT`] allows: i32 for Q16.16, f32 itself for f32.
-    type Narrow: Copy;
-    /// Empty narrow accumulator.
-    const NARROW_ZERO: Self::Narrow;
+    type Narrow: Copy + Default;
     /// `Some(L)`: narrow sums equal [`Scalar::mac`]'s whenever `sum |w| * max |x|` (x as
     /// [`crate::kernels::vi_ops::ViOps::magnitude`]) is at most L; `None`: always (f32).
     const NARROW_LIMIT: Option<u64>;
-    /// `acc + w * x` in the narrow accumulator (exact under the limit).
+    /// `acc + w * x` in the narrow accumulator (exact under the limit; `Acc::from` widens).
     fn mac_narrow(acc: Self::Narrow, w: i8, x: Self) -> Self::Narrow;
-    /// A narrow sum as [`Scalar::Acc`].
-    fn widen(acc: Self::Narrow) -> Self::Acc;
     /// Converts a validated scale (finite, > 0).
     fn scale_from_f32(s: f32, sat: &mut u32) -> Self::Scale;
     /// Applies the scale to an accumulator and adds the bias.
@@ -136,15 +132,10 @@ impl Scalar for f32 {
         acc + f32::from(w) * x
     }
     type Narrow = f32;
-    const NARROW_ZERO: f32 = 0.0;
     const NARROW_LIMIT: Option<u64> = None;
     #[inline]
     fn mac_narrow(acc: f32, w: i8, x: f32) -> f32 {
         Self::mac(acc, w, x)
-    }
-    #[inline]
-    fn widen(acc: f32) -> f32 {
-        acc
     }
     #[inline]
     fn scale_from_f32(s: f32, _sat: &mut u32) -> f32 {
@@ -230,17 +221,12 @@ mod q16 {
             acc + i64::from(w) * i64::from(x.to_bits())
         }
         type Narrow = i32;
-        const NARROW_ZERO: i32 = 0;
         /// Every partial sum is bounded by `sum |w| * max |x|`: within i32, the i32 sum is the
         /// exact integer sum, as the i64 one is.
         const NARROW_LIMIT: Option<u64> = Some(i32::MAX as u64);
         #[inline]
         fn mac_narrow(acc: i32, w: i8, x: Self) -> i32 {
             acc.wrapping_add(i32::from(w).wrapping_mul(x.to_bits()))
-        }
-        #[inline]
-        fn widen(acc: i32) -> i64 {
-            i64::from(acc)
         }
         #[inline]
         fn scale_from_f32(s: f32, sat: &mut u32) -> i64 {

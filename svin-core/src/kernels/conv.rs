@@ -143,12 +143,10 @@ pub(crate) fn conv_channel_row<S: Scalar, const W: usize>(
     }
 }
 
-/// How a tile sums its taps.
+/// How a tile sums its taps (`into` widens a sum for the epilogue).
 trait Accumulate<S: Scalar> {
-    type A: Copy;
-    const ZERO: Self::A;
+    type A: Copy + Default + Into<S::Acc>;
     fn mac(a: Self::A, w: i8, x: S) -> Self::A;
-    fn widen(a: Self::A) -> S::Acc;
 }
 
 /// The contract's accumulator, [`Scalar::mac`].
@@ -158,27 +156,15 @@ struct Narrow;
 
 impl<S: Scalar> Accumulate<S> for Wide {
     type A = S::Acc;
-    const ZERO: S::Acc = S::ACC_ZERO;
-    #[inline(always)]
     fn mac(a: S::Acc, w: i8, x: S) -> S::Acc {
         S::mac(a, w, x)
-    }
-    #[inline(always)]
-    fn widen(a: S::Acc) -> S::Acc {
-        a
     }
 }
 
 impl<S: Scalar> Accumulate<S> for Narrow {
     type A = S::Narrow;
-    const ZERO: S::Narrow = S::NARROW_ZERO;
-    #[inline(always)]
     fn mac(a: S::Narrow, w: i8, x: S) -> S::Narrow {
         S::mac_narrow(a, w, x)
-    }
-    #[inline(always)]
-    fn widen(a: S::Narrow) -> S::Acc {
-        S::widen(a)
     }
 }
 
@@ -231,7 +217,7 @@ fn tiled_row<
     if w < T + 2 * p {
         for (x, d) in dst.iter_mut().enumerate().take(w) {
             let acc = column::<S, M, W>(rows, taps, weights, x).ok_or(PlanError::Internal)?;
-            *d = epilogue.apply(M::widen(acc), sat);
+            *d = epilogue.apply(acc.into(), sat);
         }
         return Ok(());
     }
@@ -260,7 +246,7 @@ fn tiled_row<
         let acc = acc.ok_or(PlanError::Internal)?;
         let out = dst.get_mut(start..start + T).ok_or(PlanError::Internal)?;
         for (d, &a) in out.iter_mut().zip(acc.iter()).skip(next - start) {
-            *d = epilogue.apply(M::widen(a), sat);
+            *d = epilogue.apply(a.into(), sat);
         }
         next = start + T;
     }
@@ -292,7 +278,7 @@ fn tile<
         RIGHT => start - p..start + T,
         _ => start - p..start - p + N,
     };
-    let mut acc = [M::ZERO; T];
+    let mut acc = [M::A::default(); T];
     for ci in 0..rows.in_channels {
         let w_ci = weights.get(ci * K * K..(ci + 1) * K * K)?;
         for ky in taps.ky_lo..taps.ky_hi {
@@ -328,7 +314,7 @@ fn column<S: Scalar, M: Accumulate<S>, const W: usize>(
     let p = k / 2;
     let kx_lo = p.saturating_sub(x);
     let kx_hi = k.min((rows.width + p).saturating_sub(x));
-    let mut acc = M::ZERO;
+    let mut acc = M::A::default();
     for (ci, w_ci) in weights.chunks_exact((k * k).max(1)).enumerate() {
         let tap_rows = w_ci.chunks_exact(k.max(1)).zip(taps.ring.iter());
         for (w_row, &ring) in tap_rows.take(taps.ky_hi).skip(taps.ky_lo) {
