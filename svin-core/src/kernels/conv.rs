@@ -135,11 +135,23 @@ pub(crate) fn conv_channel_row<S: Scalar, const W: usize>(
             sum_w.saturating_mul(max_x) <= limit
         }
     };
-    let t = &TapRows::new(rows);
+    let (t, wt, e) = (&TapRows::new(rows), weights, epilogue);
+    // The row for the layer's kernel side, accumulating with `$m`.
+    macro_rules! by_kernel {
+        ($m:ty) => {
+            match rows.kernel {
+                1 => tiled_row::<S, $m, W, 1, TILE, TILE>(rows, t, wt, e, dst, sat),
+                3 => tiled_row::<S, $m, W, 3, TILE, { TILE + 2 }>(rows, t, wt, e, dst, sat),
+                5 => tiled_row::<S, $m, W, 5, TILE, { TILE + 4 }>(rows, t, wt, e, dst, sat),
+                7 => tiled_row::<S, $m, W, 7, TILE, { TILE + 6 }>(rows, t, wt, e, dst, sat),
+                _ => Err(PlanError::Internal),
+            }
+        };
+    }
     if narrow {
-        by_kernel::<S, Narrow, W>(rows, t, weights, epilogue, dst, sat)
+        by_kernel!(Narrow)
     } else {
-        by_kernel::<S, Wide, W>(rows, t, weights, epilogue, dst, sat)
+        by_kernel!(Wide)
     }
 }
 
@@ -165,24 +177,6 @@ impl<S: Scalar> Accumulate<S> for Narrow {
     type A = S::Narrow;
     fn mac(a: S::Narrow, w: i8, x: S) -> S::Narrow {
         S::mac_narrow(a, w, x)
-    }
-}
-
-/// The row for the layer's kernel side, accumulating with `M`.
-fn by_kernel<S: Scalar, M: Accumulate<S>, const W: usize>(
-    rows: &ConvRows<'_, S, W>,
-    t: &TapRows,
-    wt: &[u8],
-    e: &Epilogue<S>,
-    dst: &mut [S; W],
-    sat: &mut u32,
-) -> Result<(), PlanError> {
-    match rows.kernel {
-        1 => tiled_row::<S, M, W, 1, TILE, TILE>(rows, t, wt, e, dst, sat),
-        3 => tiled_row::<S, M, W, 3, TILE, { TILE + 2 }>(rows, t, wt, e, dst, sat),
-        5 => tiled_row::<S, M, W, 5, TILE, { TILE + 4 }>(rows, t, wt, e, dst, sat),
-        7 => tiled_row::<S, M, W, 7, TILE, { TILE + 6 }>(rows, t, wt, e, dst, sat),
-        _ => Err(PlanError::Internal),
     }
 }
 
