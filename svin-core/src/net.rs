@@ -2,7 +2,7 @@
 //! ring of line buffers, so no layer's whole activation map is ever held.
 
 use crate::error::PlanError;
-use crate::kernels::conv::{conv_channel_row, ConvRows, Epilogue};
+use crate::kernels::conv::{conv_channel_row, layer_weight_bound, ConvRows, Epilogue};
 use crate::model::{LayerSpec, MAX_LAYERS};
 use crate::scalar::Scalar;
 use crate::types::{Cell, MapInput};
@@ -27,11 +27,18 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     ) -> Result<(), PlanError> {
         let (h, w) = (map.height, map.width);
         let n = layers.len();
-        let mut base = [0usize; MAX_LAYERS];
+        // Per layer: its ring's first line, and (Q16.16 only) the largest sum |w| of its
+        // channels, for the choice of accumulator.
+        let mut base = [(0usize, 0u64); MAX_LAYERS];
         let mut acc = 0usize;
         for (b, l) in base.iter_mut().zip(layers.iter()) {
-            *b = acc;
-            acc += usize::from(l.kernel) * usize::from(l.in_channels);
+            let (k, cin) = (usize::from(l.kernel), usize::from(l.in_channels));
+            let sum_w = match S::NARROW_LIMIT {
+                Some(_) => layer_weight_bound(l.weights, cin * k * k),
+                None => 0,
+            };
+            *b = (acc, sum_w);
+            acc += k * cin;
         }
         // received[l]: input rows fed to layer l; produced[l]: output rows it produced.
         let mut received = [0usize; MAX_LAYERS];
@@ -118,7 +125,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     fn conv_row(
         &mut self,
         layers: &[LayerSpec<'_>],
-        base: &[usize; MAX_LAYERS],
+        base: &[(usize, u64); MAX_LAYERS],
         l: usize,
         o: usize,
         h: usize,
@@ -127,12 +134,12 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     ) -> Result<(), PlanError> {
         let layer = layers.get(l).ok_or(PlanError::Internal)?;
         let cout = usize::from(layer.out_channels);
-        let my_base = base.get(l).copied().ok_or(PlanError::Internal)?;
+        let (my_base, sum_w) = base.get(l).copied().ok_or(PlanError::Internal)?;
         // Destination: next layer's ring slot rows, or the reward row.
         let next = layers.get(l + 1);
         let (src_pool, dst_pool) = match next {
             Some(_) => {
-                let nb = base.get(l + 1).copied().ok_or(PlanError::Internal)?;
+                let (nb, _) = base.get(l + 1).copied().ok_or(PlanError::Internal)?;
                 let (a, b) = self
                     .lines
                     .split_at_mut_checked(nb)
@@ -161,14 +168,14 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             height: h,
             width: w,
         };
-        let max_x = rows.input_bound();
+        let narrow = rows.fits_narrow(sum_w);
         for co in 0..cout {
             let dst: &mut [S; W] = match (&mut dst_rows, &mut reward_row) {
                 (Some(rows), _) => rows.get_mut(co).ok_or(PlanError::Internal)?,
                 (None, Some(r)) if co == 0 => r,
                 _ => return Err(PlanError::Internal),
             };
-            conv_channel(layer, &rows, co, max_x, dst, sat)?;
+            conv_channel(layer, &rows, co, narrow, dst, sat)?;
         }
         Ok(())
     }
@@ -196,12 +203,12 @@ fn deepest_ready(
 }
 
 /// Output channel `co` of the output row of `rows` into `dst` (the sum, scale, bias and
-/// activation of [`Workspace::conv_row`]); `max_x` is [`ConvRows::input_bound`].
+/// activation of [`Workspace::conv_row`]); `narrow` is [`ConvRows::fits_narrow`].
 fn conv_channel<S: Scalar, const W: usize>(
     layer: &LayerSpec<'_>,
     rows: &ConvRows<'_, S, W>,
     co: usize,
-    max_x: u64,
+    narrow: bool,
     dst: &mut [S; W],
     sat: &mut u32,
 ) -> Result<(), PlanError> {
@@ -220,5 +227,5 @@ fn conv_channel<S: Scalar, const W: usize>(
         bias,
         activation: layer.activation,
     };
-    conv_channel_row(rows, wco, &epilogue, max_x, dst, sat)
+    conv_channel_row(rows, wco, &epilogue, narrow, dst, sat)
 }

@@ -14,8 +14,9 @@
 //! Rows outside the grid are skipped for a whole output row at once (they are the same for
 //! every column).
 //!
-//! Q16.16 accumulates in i32 ([`Scalar::Narrow`]) instead of i64 when the channel's
-//! `sum |w|` times the largest `|x|` of the row's in-grid input rows is at most `i32::MAX`:
+//! Q16.16 accumulates in i32 ([`Scalar::Narrow`]) instead of i64 when the largest `sum |w|`
+//! of the layer's channels times the largest `|x|` of the row's in-grid input rows is at
+//! most `i32::MAX`:
 //! every partial sum is then an exact integer inside i32, so the sums are the i64 ones. On
 //! the Cortex-M4F that is one MLA per tap instead of an SMLAL, and the tile's accumulators fit
 //! the registers.
@@ -98,43 +99,47 @@ impl TapRows {
     }
 }
 
+/// The largest `sum |w|` over the output channels of a layer (`channel_len` weights each):
+/// with it, [`ConvRows::fits_narrow`] decides for every channel of an output row at once.
+pub(crate) fn layer_weight_bound(weights: &[u8], channel_len: usize) -> u64 {
+    let sums = weights.chunks(channel_len.max(1));
+    let abs = |ch: &[u8]| {
+        ch.iter()
+            .map(|&b| u64::from((b as i8).unsigned_abs()))
+            .sum()
+    };
+    sums.map(abs).max().unwrap_or(0)
+}
+
 impl<S: Scalar, const W: usize> ConvRows<'_, S, W> {
-    /// The largest `|x|` (as [`crate::kernels::vi_ops::ViOps::magnitude`]) over the in-grid
-    /// input rows of this output row, every channel, for [`conv_channel_row`]'s `max_x`;
-    /// 0 when the backend needs no bound ([`Scalar::NARROW_LIMIT`] `None`).
-    pub(crate) fn input_bound(&self) -> u64 {
-        if S::NARROW_LIMIT.is_none() {
-            return 0;
-        }
+    /// Whether [`Scalar::Narrow`] sums are exact for this output row: `sum_w *
+    /// max |x| <= NARROW_LIMIT` over the in-grid input rows, every channel (`x` as
+    /// [`crate::kernels::vi_ops::ViOps::magnitude`]); `sum_w` is [`layer_weight_bound`]. The
+    /// scan stops at the first input too large, so a saturated map costs almost nothing.
+    pub(crate) fn fits_narrow(&self, sum_w: u64) -> bool {
+        let Some(limit) = S::NARROW_LIMIT else {
+            return true;
+        };
+        let cap = limit / sum_w.max(1);
         let t = TapRows::new(self);
         let rings = t.ring.iter().take(t.ky_hi).skip(t.ky_lo);
         let rows = rings.flat_map(|&r| self.pool.iter().skip(r).take(self.in_channels));
-        let cells = rows.flat_map(|row| row.iter().take(self.width));
-        cells.map(|x| x.magnitude()).max().unwrap_or(0)
+        let mut cells = rows.flat_map(|row| row.iter().take(self.width));
+        cells.all(|x| x.magnitude() <= cap)
     }
 }
 
 /// Computes output row `rows.out_row` of one output channel into `dst[..width]`.
-/// `weights` are the channel's `in * k * k` int8 weights, layout `[ci][ky][kx]`; `max_x` is
-/// [`ConvRows::input_bound`] (it picks the accumulator, never the result).
+/// `weights` are the channel's `in * k * k` int8 weights, layout `[ci][ky][kx]`; `narrow`
+/// is [`ConvRows::fits_narrow`] (it picks the accumulator, never the result).
 pub(crate) fn conv_channel_row<S: Scalar, const W: usize>(
     rows: &ConvRows<'_, S, W>,
     weights: &[u8],
     epilogue: &Epilogue<S>,
-    max_x: u64,
+    narrow: bool,
     dst: &mut [S; W],
     sat: &mut u32,
 ) -> Result<(), PlanError> {
-    let narrow = match S::NARROW_LIMIT {
-        None => true,
-        Some(limit) => {
-            let sum_w: u64 = weights
-                .iter()
-                .map(|&b| u64::from((b as i8).unsigned_abs()))
-                .sum();
-            sum_w.saturating_mul(max_x) <= limit
-        }
-    };
     let (t, wt, e) = (&TapRows::new(rows), weights, epilogue);
     // The row for the layer's kernel side, accumulating with `$m`.
     macro_rules! by_kernel {

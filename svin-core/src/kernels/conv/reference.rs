@@ -1,6 +1,8 @@
 //! The contract's literal convolution (one output at a time, every tap tested against the
 //! grid), and the property test that the fast kernel matches it bit for bit.
 
+#[cfg(test)]
+use super::layer_weight_bound;
 use super::{conv_channel_row, ConvRows, Epilogue};
 use crate::model::Activation;
 use crate::{PlanError, Scalar};
@@ -129,12 +131,12 @@ mod tests {
             },
         };
         let (mut fast, mut fast_sat) = ([S::ZERO; CAP], 0);
-        let max_x = rows.input_bound();
+        let narrow = rows.fits_narrow(layer_weight_bound(&c.weights, c.weights.len()));
         conv_channel_row(
             &rows,
             &c.weights,
             &epilogue,
-            max_x,
+            narrow,
             &mut fast,
             &mut fast_sat,
         )
