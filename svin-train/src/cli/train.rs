@@ -185,7 +185,7 @@ fn run_inner(args: Args) -> Result<()> {
     if let Some((step, acc)) = log.best() {
         eprintln!(
             "best validation accuracy {acc:.4} at step {step}: {}",
-            args.out.join("best-model.json").display()
+            args.out.join(super::train_log::BEST_MODEL_FILE).display()
         );
     }
     Ok(())

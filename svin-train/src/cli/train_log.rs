@@ -16,6 +16,11 @@ use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// The best model by validation accuracy, beside `model.json` in a run folder.
+pub const BEST_MODEL_FILE: &str = "best-model.json";
+/// The validation metrics line `BEST_MODEL_FILE` was saved at.
+pub const BEST_LINE_FILE: &str = "best.json";
+
 /// One line of `metrics.jsonl`.
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
 pub struct MetricsLine {
@@ -132,10 +137,10 @@ impl<'a> RunLog<'a> {
         save_float_model(&self.out.join("model.json"), &model)?;
         let best = self.best();
         if best != before && best.map(|b| b.0) == Some(t.step) {
-            save_float_model(&self.out.join("best-model.json"), &model)?;
+            save_float_model(&self.out.join(BEST_MODEL_FILE), &model)?;
             let line = self.last("val").context("a validation line")?;
             let json = serde_json::to_string_pretty(line).context("encoding best.json")?;
-            crate::io::atomic_write_bytes(&self.out.join("best.json"), json.as_bytes())?;
+            crate::io::atomic_write_bytes(&self.out.join(BEST_LINE_FILE), json.as_bytes())?;
         }
         t.checkpoint(wall_s).save(&self.out.join("checkpoint"))
     }

@@ -20,6 +20,7 @@ pub use card::{card_markdown, Card, CardCase, CardMetrics, TrainingFacts};
 pub use card_metrics::{deployed_metrics, held_out_sample};
 pub use golden_check::check_golden_with_core;
 
+use super::train_log::{BEST_LINE_FILE, BEST_MODEL_FILE};
 use crate::data::Dataset;
 use crate::golden_gen;
 use crate::io::{atomic_write_bytes, load_dataset, load_float_model, Checkpoint};
@@ -117,17 +118,30 @@ fn training_facts(args: &Args, data: &Dataset) -> Result<Option<TrainingFacts>> 
     }))
 }
 
-/// For a `best-model.json`, the step and validation accuracy of `best.json` beside it.
+/// For a run's best model, the step and validation accuracy of the line saved beside it.
 fn selected_step(model: &Path) -> Result<Option<SelectedStep>> {
-    let best = model.with_file_name("best.json");
-    if model.file_name() != Some("best-model.json".as_ref()) || !best.exists() {
+    if model.file_name() != Some(BEST_MODEL_FILE.as_ref()) {
         return Ok(None);
     }
-    let text =
-        std::fs::read_to_string(&best).with_context(|| format!("reading {}", best.display()))?;
-    let b: SelectedStep = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a best.json of svin-train train", best.display()))?;
-    Ok(Some(b))
+    read_json_if_present(
+        &model.with_file_name(BEST_LINE_FILE),
+        "best.json of svin-train train",
+    )
+}
+
+/// `path` parsed as JSON, `None` when there is no such file; a file that does not parse is
+/// an error naming it and `what` it should be.
+fn read_json_if_present<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    what: &str,
+) -> Result<Option<T>> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let bytes = crate::io::read_file(path)?;
+    let v = serde_json::from_slice(&bytes)
+        .with_context(|| format!("{}: not a {what}", path.display()))?;
+    Ok(Some(v))
 }
 
 /// The `training` object of an existing card, if there is one.
@@ -136,14 +150,8 @@ fn previous_training_facts(card: &Path) -> Result<Option<TrainingFacts>> {
     struct Previous {
         training: Option<TrainingFacts>,
     }
-    if !card.exists() {
-        return Ok(None);
-    }
-    let text =
-        std::fs::read_to_string(card).with_context(|| format!("reading {}", card.display()))?;
-    let prev: Previous = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a model card", card.display()))?;
-    Ok(prev.training)
+    let prev: Option<Previous> = read_json_if_present(card, "model card")?;
+    Ok(prev.and_then(|p| p.training))
 }
 
 /// Everything of the card but its metrics, golden cases and training facts.
