@@ -62,6 +62,16 @@ fn models() -> Vec<(String, Vec<u8>)> {
     v
 }
 
+/// The nominal multiply-adds per cell that the instructions-per-MAC figures use.
+#[test]
+fn macs_per_cell_counts_every_tap() {
+    let terrain = terrain_model();
+    // 3*16*25 + 16*16*9 + 16*8*9 + 8*1*1
+    assert_eq!(Model::parse(&terrain).unwrap().macs_per_cell(), 4664);
+    let grid = grid_world_model();
+    assert_eq!(Model::parse(&grid).unwrap().macs_per_cell(), 2 * 16 + 16);
+}
+
 #[test]
 fn valid_models_parse() {
     for (name, bytes) in models() {

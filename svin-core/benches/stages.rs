@@ -67,16 +67,7 @@ fn stages<S: Scalar, const L: usize>(name: &str, bytes: &[u8], ws: &mut Workspac
         }
     }
     let cells = (H * W) as f64;
-    let macs: f64 = model
-        .layers()
-        .iter()
-        .map(|l| {
-            cells
-                * f64::from(l.in_channels)
-                * f64::from(l.out_channels)
-                * f64::from(l.kernel).powi(2)
-        })
-        .sum();
+    let macs = cells * model.macs_per_cell() as f64;
     let cell_iterations = cells * f64::from(model.config().iterations);
     let (net, vi, rest) = (median(net), median(vi), median(rest));
     println!(

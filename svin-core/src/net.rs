@@ -27,8 +27,8 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     ) -> Result<(), PlanError> {
         let (h, w) = (map.height, map.width);
         let n = layers.len();
-        // Per layer: its ring's first line, and (Q16.16 only) the largest sum |w| of its
-        // channels, for the choice of accumulator.
+        // Per layer: its ring's first line, and (Q16.16 only: f32 needs no bound) the largest
+        // sum |w| of its channels, for the choice of accumulator.
         let mut base = [(0usize, 0u64); MAX_LAYERS];
         let mut acc = 0usize;
         for (b, l) in base.iter_mut().zip(layers.iter()) {

@@ -43,14 +43,7 @@ fn print_stages(
 ) {
     let [checked, net, vi, _] = clock.0;
     let cells = u64::from(case.height) * u64::from(case.width);
-    let macs: u64 = model
-        .layers()
-        .iter()
-        .map(|l| {
-            let k = u64::from(l.kernel);
-            cells * u64::from(l.in_channels) * u64::from(l.out_channels) * k * k
-        })
-        .sum();
+    let macs = cells * model.macs_per_cell();
     let cell_iterations = cells * u64::from(model.config().iterations);
     let (name, i, backend) = key;
     out.line(format_args!(

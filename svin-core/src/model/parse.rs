@@ -112,6 +112,16 @@ impl<'a> Model<'a> {
         &self.file.layers
     }
 
+    /// Multiply-adds of the reward net per grid cell (sum over layers of in * out * k * k,
+    /// border taps included): the nominal count that instructions per MAC are reported on.
+    pub fn macs_per_cell(&self) -> u64 {
+        let layer = |l: &LayerSpec<'_>| {
+            let k = u64::from(l.kernel);
+            u64::from(l.in_channels) * u64::from(l.out_channels) * k * k
+        };
+        self.layers().iter().map(layer).sum()
+    }
+
     /// Number of map input layers (the goal layer excluded).
     pub fn map_channels(&self) -> usize {
         self.file.config.map_channels.len()
