@@ -27,12 +27,12 @@
  * Bytes of a grid-world workspace buffer (both backends), an upper bound on every target;
  * `svin_workspace_layout` gives this build's exact figure.
  */
-#define SVIN_WS_GRID_WORLD_SIZE 15744
+#define SVIN_WS_GRID_WORLD_SIZE 16280
 
 /**
  * Bytes of a terrain workspace buffer (both backends), an upper bound on every target.
  */
-#define SVIN_WS_TERRAIN_SIZE 83840
+#define SVIN_WS_TERRAIN_SIZE 84888
 
 /**
  * Most cells `svin_rollout` writes into a path (the rollout keeps its path on the stack).
@@ -233,6 +233,22 @@ typedef enum {
    * Internal invariant failed (unreachable; please report).
    */
   SVIN_STATUS_INTERNAL = 72,
+  /**
+   * The border values are not 2 * (height + width) + 4.
+   */
+  SVIN_STATUS_BORDER_SIZE = 73,
+  /**
+   * A border value is NaN or infinite.
+   */
+  SVIN_STATUS_NON_FINITE_BORDER = 74,
+  /**
+   * A goal beyond the grid needs border values.
+   */
+  SVIN_STATUS_MISSING_BORDER = 75,
+  /**
+   * The plan's goal lies beyond the grid: it has no goal cell.
+   */
+  SVIN_STATUS_GOAL_BEYOND_GRID = 76,
 } svin_status;
 
 /**
@@ -255,6 +271,10 @@ typedef enum {
    * The path reached its maximum length before the goal.
    */
   SVIN_OUTCOME_MAX_LENGTH = 3,
+  /**
+   * The greedy action at the last cell leaves the grid (a plan with border values).
+   */
+  SVIN_OUTCOME_EXITED = 4,
 } svin_outcome;
 
 /**

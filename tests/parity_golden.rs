@@ -196,7 +196,7 @@ fn corrupt_golden_files_are_refused_with_their_error() {
     let enc = postcard::to_allocvec_crc32(&f, svin_core::model::MODEL_CRC.digest()).unwrap();
     assert_eq!(GoldenFile::parse(&enc), Err(GoldenError::BadLength(3)));
     let mut f = file;
-    f.cases[0].goal = (f.cases[0].height, 0);
+    f.cases[0].goal = Some((f.cases[0].height, 0));
     let enc = postcard::to_allocvec_crc32(&f, svin_core::model::MODEL_CRC.digest()).unwrap();
     assert_eq!(GoldenFile::parse(&enc), Err(GoldenError::OutOfGrid(0)));
 }

@@ -48,6 +48,23 @@ pub enum PlanError {
     },
     /// The goal cell is outside the map grid.
     GoalOutOfBounds(Cell),
+    /// The border slice does not hold `2 * (height + width) + 4` values.
+    BorderSize {
+        /// Expected length.
+        expected: usize,
+        /// Length found.
+        found: usize,
+    },
+    /// A border value is NaN or infinite.
+    NonFiniteBorder {
+        /// Index into the border slice.
+        index: usize,
+    },
+    /// [`Goal::Beyond`](crate::Goal::Beyond) without border values: nothing would pull toward
+    /// the goal.
+    MissingBorder,
+    /// The last plan's goal lies beyond the grid, so it has no goal cell.
+    GoalBeyondGrid,
     /// The start (or queried) cell is outside the map grid.
     CellOutOfBounds(Cell),
     /// The early-stop tolerance is NaN, infinite or negative.
@@ -96,6 +113,12 @@ impl core::fmt::Display for PlanError {
             }
             NonFiniteInput { index } => write!(f, "map value {index} is NaN or infinite"),
             GoalOutOfBounds(c) => write!(f, "goal ({}, {}) is outside the map", c.row, c.col),
+            BorderSize { expected, found } => {
+                write!(f, "border holds {found} values, expected {expected}")
+            }
+            NonFiniteBorder { index } => write!(f, "border value {index} is NaN or infinite"),
+            MissingBorder => write!(f, "goal beyond the grid needs border values"),
+            GoalBeyondGrid => write!(f, "the plan's goal lies beyond the grid"),
             CellOutOfBounds(c) => write!(f, "cell ({}, {}) is outside the map", c.row, c.col),
             BadTolerance => write!(f, "early-stop tolerance is not finite and >= 0"),
             NonFinite { stage } => write!(f, "f32 overflow to inf/NaN in {stage:?}"),

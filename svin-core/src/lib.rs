@@ -143,14 +143,15 @@
 //! derived bound and the test `q16_vs_f32_within_bound` that checks it on realistic maps.
 //!
 //! # Memory
-//! All working memory is one [`Workspace`] (`size_of = 4 * W * (LINES + 3 * H) + W * H + 72`
-//! bytes), measured by the test `workspace_sizes`:
+//! All working memory is one [`Workspace`]
+//! (`size_of = 4 * W * (LINES + 3 * H) + W * H + 8 * (H + W) + 96` bytes; `8 * (H + W)` holds
+//! the border values), measured by the test `workspace_sizes`:
 //!
 //! | type | grid | line rows | size_of |
 //! |---|---|---|---|
-//! | [`GridWorldF32`], `GridWorldQ16` | 32x32 | 18 | 15 688 B |
-//! | [`TerrainF32`], `TerrainQ16` | 64x64 | 119 | 83 784 B (pinned <= 128 KiB for Q16.16) |
-//! | [`BenchF32`], `BenchQ16` | 64x64 | 224 | 110 664 B |
+//! | [`GridWorldF32`], `GridWorldQ16` | 32x32 | 18 | 16 224 B |
+//! | [`TerrainF32`], `TerrainQ16` | 64x64 | 119 | 84 832 B (pinned <= 128 KiB for Q16.16) |
+//! | [`BenchF32`], `BenchQ16` | 64x64 | 224 | 111 712 B |
 //!
 //! [`Model`] itself is 2 456 bytes (it holds the scales and biases, the weights stay borrowed).
 #![no_std]
@@ -158,6 +159,7 @@
 #![warn(missing_docs)]
 
 pub mod arith;
+mod border;
 mod clock;
 mod error;
 mod kernels;
@@ -176,7 +178,9 @@ pub use clock::{NoClock, PlanStage, StageClock};
 pub use error::{PlanError, Stage};
 pub use model::{Model, ModelError};
 pub use scalar::Scalar;
-pub use types::{Cell, MapInput, PlanOptions, PlanReport, QValues, RolloutOutcome};
+pub use types::{
+    border_len, Cell, Goal, MapInput, PlanOptions, PlanReport, QValues, RolloutOutcome,
+};
 pub use view::{PlanView, PolicyView};
 pub use workspace::Workspace;
 

@@ -22,7 +22,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         &mut self,
         layers: &[LayerSpec<'_>],
         map: &MapInput<'_>,
-        goal: Cell,
+        goal: Option<Cell>,
         sat: &mut u32,
     ) -> Result<(), PlanError> {
         let (h, w) = (map.height, map.width);
@@ -79,13 +79,13 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         Ok(())
     }
 
-    /// Writes map row `t` (every map channel, then the one-hot goal channel) into layer 0's
-    /// ring, converting each value with [`Scalar::from_f32`].
+    /// Writes map row `t` (every map channel, then the one-hot goal channel, all 0 for a goal
+    /// beyond the grid) into layer 0's ring, converting each value with [`Scalar::from_f32`].
     fn feed_row(
         &mut self,
         layers: &[LayerSpec<'_>],
         map: &MapInput<'_>,
-        goal: Cell,
+        goal: Option<Cell>,
         t: usize,
         sat: &mut u32,
     ) -> Result<(), PlanError> {
@@ -98,7 +98,8 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             let dst = self.lines.get_mut(slot + ci).ok_or(PlanError::Internal)?;
             if ci + 1 == c {
                 for (col, d) in dst.iter_mut().take(w).enumerate() {
-                    let on = usize::from(goal.row) == t && usize::from(goal.col) == col;
+                    let on =
+                        goal.is_some_and(|g| usize::from(g.row) == t && usize::from(g.col) == col);
                     *d = if on { S::ONE } else { S::ZERO };
                 }
             } else {

@@ -1,28 +1,32 @@
 //! [`Workspace::plan`]: the planning pipeline, one named step per stage (validate, convert
-//! parameters, infer the reward map, check it, value iteration, policy, keep the state).
+//! parameters and border values, infer the reward map, check it, value iteration, policy,
+//! keep the state).
 
 use crate::clock::{NoClock, PlanStage, StageClock};
 use crate::error::{PlanError, Stage};
 use crate::kernels::vi_fast;
 use crate::model::Model;
 use crate::scalar::Scalar;
-use crate::types::{Cell, MapInput, PlanOptions, PlanReport};
+use crate::types::{Cell, Goal, MapInput, PlanOptions, PlanReport};
 use crate::validate::check_plan_inputs;
 use crate::vi::{ViOutcome, ViParams};
 use crate::workspace::{State, Workspace};
 
 impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S, H, W, LINES> {
-    /// Runs the reward net on `map` with the one-hot goal layer, then k value-iteration
-    /// updates, then the greedy policy map. On error the workspace holds no plan.
+    /// Runs the reward net on `map` with the one-hot goal layer (all 0 for
+    /// [`Goal::Beyond`]), then k value-iteration updates (toward the border values when
+    /// `map` has them), then the greedy policy map. `goal` is a [`Cell`](crate::Cell) or a
+    /// [`Goal`]. On error the workspace holds no plan.
     ///
-    /// Checks, in order: model capacity, grid size, map length, finite map values, goal in
-    /// bounds, tolerance. Bounded: at most `(layers + 1) * height` row steps for the net and
+    /// Checks, in order: model capacity, grid size, map length, finite map values, border
+    /// length and finite border values, goal in bounds (a border for [`Goal::Beyond`]),
+    /// tolerance. Bounded: at most `(layers + 1) * height` row steps for the net and
     /// k <= [`crate::MAX_ITERATIONS`] sweeps of `height * width * 9` actions.
     pub fn plan(
         &mut self,
         model: &Model<'_>,
         map: &MapInput<'_>,
-        goal: Cell,
+        goal: impl Into<Goal>,
         opts: &PlanOptions,
     ) -> Result<PlanReport, PlanError> {
         self.plan_timed(model, map, goal, opts, &mut NoClock)
@@ -34,22 +38,27 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         &mut self,
         model: &Model<'_>,
         map: &MapInput<'_>,
-        goal: Cell,
+        goal: impl Into<Goal>,
         opts: &PlanOptions,
         clock: &mut impl StageClock,
     ) -> Result<PlanReport, PlanError> {
         self.state.planned = false;
-        check_plan_inputs(model, map, goal, opts, Self::CAPACITY)?;
+        let goal = goal.into().cell();
+        let target = goal.map_or(Goal::Beyond, Goal::Cell);
+        check_plan_inputs(model, map, target, opts, Self::CAPACITY)?;
         let (h, w) = (map.height, map.width);
         let mut sat = 0u32;
         let params = ViParams::convert(model.config(), opts, h, w, &mut sat);
+        self.halo.load(map.border, h, w, &mut sat);
         clock.mark(PlanStage::Checked);
         self.infer(model.layers(), map, goal, &mut sat)?;
         self.check_reward(h, w)?;
         clock.mark(PlanStage::RewardNet);
+        let halo = self.halo.view(h, w);
         let sweeps = vi_fast::value_iteration(
             &params,
             &self.reward,
+            halo,
             &mut self.value,
             &mut self.lines,
             &mut sat,
@@ -59,6 +68,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         vi_fast::policy_map(
             &params,
             &self.reward,
+            halo,
             vk,
             &mut self.policy,
             &mut self.lines,
@@ -90,7 +100,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         &mut self,
         h: usize,
         w: usize,
-        goal: Cell,
+        goal: Option<Cell>,
         params: &ViParams<S>,
         sweeps: &ViOutcome,
     ) {

@@ -22,8 +22,9 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
 impl PolicyView<'_> {
     /// Follows the greedy policy from `start`, writing the visited cells (start first) into
     /// `path`, at most `min(max_len, N)` cells. At each cell, in this order: goal ->
-    /// [`RolloutOutcome::Reached`]; greedy action stay -> `Blocked`; next cell already on the
-    /// path -> `Loop`; path full -> `MaxLength`; else step. `max_len == 0` gives an empty path
+    /// [`RolloutOutcome::Reached`]; greedy action stay -> `Blocked`; next cell outside the
+    /// grid (border values) -> `Exited`; next cell already on the path -> `Loop`; path full
+    /// -> `MaxLength`; else step. `max_len == 0` gives an empty path
     /// and `MaxLength`. Bound: at most `min(max_len, N)` steps, each scanning the path once.
     // Not inlined: one copy serves both backends and every workspace capacity.
     #[inline(never)]
@@ -44,7 +45,7 @@ impl PolicyView<'_> {
             return Ok(RolloutOutcome::MaxLength);
         }
         for _ in 0..limit {
-            if cur == self.goal {
+            if Some(cur) == self.goal {
                 return Ok(RolloutOutcome::Reached);
             }
             let a = self.greedy_action(cur)?;
@@ -55,7 +56,9 @@ impl PolicyView<'_> {
             let nr = cur.row.wrapping_add_signed(i16::from(dr));
             let nc = cur.col.wrapping_add_signed(i16::from(dc));
             let next = Cell::new(nr, nc);
-            self.check_cell(next).map_err(|_| PlanError::Internal)?;
+            if usize::from(nr) >= self.height || usize::from(nc) >= self.width {
+                return Ok(RolloutOutcome::Exited);
+            }
             if path.contains(&next) {
                 return Ok(RolloutOutcome::Loop);
             }
@@ -65,7 +68,7 @@ impl PolicyView<'_> {
             cur = next;
         }
         // limit cells pushed and the last is not the goal (checked above for all earlier ones).
-        Ok(if cur == self.goal {
+        Ok(if Some(cur) == self.goal {
             RolloutOutcome::Reached
         } else {
             RolloutOutcome::MaxLength

@@ -22,7 +22,8 @@ impl Cell {
 
 /// Map layers for one plan: `layers[(ch * height + row) * width + col]`, the channels in the
 /// model's [`crate::model::ModelConfig::map_channels`] order, the goal layer not included (the
-/// planner builds it from the goal cell).
+/// planner builds it from the goal cell). Optionally the values just outside the grid
+/// ([`MapInput::with_border`]).
 #[derive(Debug, Clone, Copy)]
 pub struct MapInput<'m> {
     /// Grid rows (1..=workspace capacity).
@@ -31,6 +32,9 @@ pub struct MapInput<'m> {
     pub width: usize,
     /// Channel-major, then row-major values; every value must be finite.
     pub layers: &'m [f32],
+    /// Border values (see [`MapInput::with_border`]); `None`: actions leaving the grid are
+    /// invalid.
+    pub border: Option<&'m [f32]>,
 }
 
 impl<'m> MapInput<'m> {
@@ -41,6 +45,52 @@ impl<'m> MapInput<'m> {
             height,
             width,
             layers,
+            border: None,
+        }
+    }
+
+    /// Adds the values of the ring of cells just outside the grid, a fixed boundary condition
+    /// of value iteration (a tile cut from a larger map whose values come from a global plan).
+    /// [`border_len`]`(height, width) = 2 * (height + width) + 4` finite values in this order:
+    /// row -1 from column -1 to `width` (`width + 2` values), row `height` from column -1 to
+    /// `width` (`width + 2`), column -1 for rows `0..height` (`height`), column `width` for
+    /// rows `0..height` (`height`). See the crate docs, "Border values".
+    pub const fn with_border(self, border: &'m [f32]) -> Self {
+        Self {
+            border: Some(border),
+            ..self
+        }
+    }
+}
+
+/// Number of border values of an `height x width` grid: `2 * (height + width) + 4`.
+pub const fn border_len(height: usize, width: usize) -> usize {
+    2 * (height + width) + 4
+}
+
+/// Where the plan's goal is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Goal {
+    /// A grid cell: the goal layer is 1 there.
+    Cell(Cell),
+    /// Beyond the grid: the goal layer is all 0 and the border values
+    /// ([`MapInput::with_border`], then required) carry the pull toward the goal.
+    Beyond,
+}
+
+impl From<Cell> for Goal {
+    fn from(c: Cell) -> Self {
+        Goal::Cell(c)
+    }
+}
+
+impl Goal {
+    /// The goal cell, `None` when beyond the grid.
+    pub const fn cell(self) -> Option<Cell> {
+        match self {
+            Goal::Cell(c) => Some(c),
+            Goal::Beyond => None,
         }
     }
 }
@@ -81,15 +131,18 @@ pub enum RolloutOutcome {
     Blocked,
     /// The path reached its maximum length without reaching the goal.
     MaxLength,
+    /// The greedy action at the last cell leaves the grid (a plan with border values): the
+    /// route goes on beyond the grid.
+    Exited,
 }
 
 /// Q_k(s, .) of one cell, in action order; `valid[a]` is false where the action leaves the grid
-/// (its `q[a]` is zero and takes no part in anything).
+/// of a plan without border values (its `q[a]` is zero and takes no part in anything).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QValues<S> {
     /// Q values (zero for invalid actions).
     pub q: [S; 9],
-    /// Which actions stay on the grid.
+    /// Which actions stay on the grid (or reach a border value).
     pub valid: [bool; 9],
     /// Saturations while computing these Q values (Q16.16).
     pub saturations: u32,

@@ -3,24 +3,48 @@
 
 use crate::error::PlanError;
 use crate::model::{Capacity, Model};
-use crate::types::{Cell, MapInput, PlanOptions};
+use crate::types::{border_len, Goal, MapInput, PlanOptions};
 
-/// Checks, in order: model capacity, grid size, map length, finite map values, goal in
-/// bounds, tolerance. The first failing check is the error.
+/// Checks, in order: model capacity, grid size, map length, finite map values, border
+/// length and finite border values, goal in bounds (or a border for a goal beyond the grid),
+/// tolerance. The first failing check is the error.
 pub(crate) fn check_plan_inputs(
     model: &Model<'_>,
     map: &MapInput<'_>,
-    goal: Cell,
+    goal: Goal,
     opts: &PlanOptions,
     cap: Capacity,
 ) -> Result<(), PlanError> {
     model.check_capacity(cap)?;
     check_grid(map, cap)?;
     check_map_values(model, map)?;
-    if usize::from(goal.row) >= map.height || usize::from(goal.col) >= map.width {
-        return Err(PlanError::GoalOutOfBounds(goal));
+    check_border(map)?;
+    match goal {
+        Goal::Cell(g) if usize::from(g.row) >= map.height || usize::from(g.col) >= map.width => {
+            return Err(PlanError::GoalOutOfBounds(g))
+        }
+        Goal::Beyond if map.border.is_none() => return Err(PlanError::MissingBorder),
+        _ => {}
     }
     check_tolerance(opts)
+}
+
+/// The border, when given, holds exactly [`border_len`] values, all finite.
+fn check_border(map: &MapInput<'_>) -> Result<(), PlanError> {
+    let Some(b) = map.border else {
+        return Ok(());
+    };
+    let expected = border_len(map.height, map.width);
+    if b.len() != expected {
+        return Err(PlanError::BorderSize {
+            expected,
+            found: b.len(),
+        });
+    }
+    match b.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(PlanError::NonFiniteBorder { index }),
+        None => Ok(()),
+    }
 }
 
 /// The grid is non-empty, within the workspace capacity and addressable by [`Cell`] (`u16`).

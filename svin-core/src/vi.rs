@@ -3,7 +3,9 @@
 //! `vi_reference` (the literal specification of the crate docs: the fallback, the source of
 //! the per-cell Q values of the queries, and what the property tests compare against).
 
-pub(crate) use crate::kernels::vi_reference::{q_of, ViOutcome, ViParams};
+#[cfg(all(test, feature = "fixed"))]
+pub(crate) use crate::kernels::vi_reference::q_of;
+pub(crate) use crate::kernels::vi_reference::{q_with, ViOutcome, ViParams};
 use crate::model::ModelConfig;
 use crate::scalar::Scalar;
 use crate::types::PlanOptions;

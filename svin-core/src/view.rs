@@ -5,10 +5,11 @@
 
 use core::num::NonZeroUsize;
 
+use crate::border::HaloView;
 use crate::error::PlanError;
 use crate::scalar::Scalar;
 use crate::types::{Cell, QValues};
-use crate::vi::q_of;
+use crate::vi::q_with;
 use crate::workspace::State;
 
 /// The backend-free part of a workspace's last plan: its grid, its goal and the greedy
@@ -22,7 +23,7 @@ pub struct PolicyView<'a> {
     pub(crate) planned: bool,
     pub(crate) height: usize,
     pub(crate) width: usize,
-    pub(crate) goal: Cell,
+    pub(crate) goal: Option<Cell>,
 }
 
 /// The results of a workspace's last plan (from [`Workspace::view`](crate::Workspace::view)):
@@ -35,6 +36,7 @@ pub struct PlanView<'a, S> {
     pub(crate) reward: &'a [S],
     pub(crate) value: &'a [S],
     pub(crate) state: &'a State<S>,
+    pub(crate) halo: Option<HaloView<'a, S>>,
     pub(crate) policy: PolicyView<'a>,
 }
 
@@ -104,9 +106,11 @@ impl PolicyView<'_> {
         self.planned().map(|()| (self.height, self.width))
     }
 
-    /// Goal of the last successful plan.
+    /// Goal of the last successful plan ([`PlanError::GoalBeyondGrid`] for
+    /// [`Goal::Beyond`](crate::Goal::Beyond)).
     pub fn goal(&self) -> Result<Cell, PlanError> {
-        self.planned().map(|()| self.goal)
+        self.planned()?;
+        self.goal.ok_or(PlanError::GoalBeyondGrid)
     }
 
     /// Greedy action at `c` (argmax_a Q_k, lowest index on ties), from the policy map.
@@ -149,40 +153,27 @@ impl<'a, S: Scalar> PlanView<'a, S> {
         copy_rows(self.value, &self.policy, out)
     }
 
-    /// Q_k(s, .) of the last plan (Q from V_k, as in training).
+    /// Q_k(s, .) of the last plan (Q from V_k, as in training; an action leaving the grid
+    /// is valid when the plan had border values and reads them).
     // Not inlined: one copy per backend serves every workspace capacity.
     #[inline(never)]
     pub fn q_values(&self, c: Cell) -> Result<QValues<S>, PlanError> {
         let (r, col) = self.policy.check_cell(c)?;
         let p = &self.policy;
         let r_s = at(self.reward, p.stride, r, col)?;
-        // V_k around the cell, clipped to the grid, in a 3x3 array with the cell at
-        // (r - r0, col - c0): `q_of` reads rows of a compile-time width, and 3 serves every
-        // capacity. It reads the same values in the same order, so the bits are the same.
-        let (r0, c0) = (r.saturating_sub(1), col.saturating_sub(1));
-        let (h, w) = (
-            p.height.saturating_sub(r0).min(3),
-            p.width.saturating_sub(c0).min(3),
-        );
-        let mut near = [[S::ZERO; 3]; 3];
-        for (i, row) in near.iter_mut().enumerate().take(h) {
-            for (j, v) in row.iter_mut().enumerate().take(w) {
-                *v = at(self.value, p.stride, r0 + i, c0 + j)?;
+        let (h, w) = (p.height as isize, p.width as isize);
+        let (ri, ci) = (r as isize, col as isize);
+        let neighbour = |dr: isize, dc: isize| {
+            let (nr, nc) = (ri + dr, ci + dc);
+            if (0..h).contains(&nr) && (0..w).contains(&nc) {
+                at(self.value, p.stride, nr as usize, nc as usize).ok()
+            } else {
+                self.halo.and_then(|b| b.at(nr, nc))
             }
-        }
+        };
         let mut sat = 0;
         let st = self.state;
-        let (q, valid) = q_of(
-            &near,
-            h,
-            w,
-            r - r0,
-            col - c0,
-            r_s,
-            st.gamma,
-            &st.step,
-            &mut sat,
-        );
+        let (q, valid) = q_with(neighbour, r_s, st.gamma, &st.step, &mut sat);
         Ok(QValues {
             q,
             valid,
@@ -226,11 +217,11 @@ mod tests {
                     &ws.value[1][..],
                     h,
                     w,
-                    r,
-                    c,
+                    (r, c),
                     ws.reward[r][c],
                     ws.state.gamma,
                     &ws.state.step,
+                    None,
                     &mut want_sat,
                 );
                 assert_eq!((got.q, got.valid, got.saturations), (q, valid, want_sat));

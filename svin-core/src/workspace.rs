@@ -1,6 +1,7 @@
 //! The caller-owned workspace: all working memory of the planner, and the queries that read
 //! the results of the last plan.
 
+use crate::border::Halo;
 use crate::error::PlanError;
 use crate::model::Capacity;
 use crate::scalar::Scalar;
@@ -13,7 +14,8 @@ pub(crate) struct State<S> {
     pub(crate) planned: bool,
     pub(crate) height: usize,
     pub(crate) width: usize,
-    pub(crate) goal: Cell,
+    /// `None`: the goal lies beyond the grid.
+    pub(crate) goal: Option<Cell>,
     /// Which of the two value buffers holds V_k.
     pub(crate) cur: usize,
     pub(crate) gamma: S,
@@ -21,7 +23,7 @@ pub(crate) struct State<S> {
 }
 
 /// All working memory of the planner: line buffers for the reward net, the reward map, two
-/// value maps (Jacobi) and the policy map. Caller-owned; `const fn new()` so it can be a
+/// value maps (Jacobi), the policy map and the border values. Caller-owned; `const fn new()` so it can be a
 /// `static`. Holds the results of the last successful [`Workspace::plan`].
 ///
 /// - `S`: backend ([`f32`] or `fixed::types::I16F16`).
@@ -30,13 +32,14 @@ pub(crate) struct State<S> {
 ///   `sum over layers of kernel * in_channels`
 ///   ([`Model::line_rows`](crate::Model::line_rows)); each row holds `W` values.
 ///
-/// Size: `size_of = 4 * W * (LINES + 3 * H) + W * H + small`, see the crate docs for the
-/// shipped instantiations.
+/// Size: `size_of = 4 * W * (LINES + 3 * H) + W * H + 8 * (H + W) + small`, see the crate
+/// docs for the shipped instantiations.
 pub struct Workspace<S: Scalar, const H: usize, const W: usize, const LINES: usize> {
     pub(crate) lines: [[S; W]; LINES],
     pub(crate) reward: [[S; W]; H],
     pub(crate) value: [[[S; W]; H]; 2],
     pub(crate) policy: [[u8; W]; H],
+    pub(crate) halo: Halo<S, H, W>,
     pub(crate) state: State<S>,
 }
 
@@ -63,11 +66,12 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             reward: [[S::ZERO; W]; H],
             value: [[[S::ZERO; W]; H]; 2],
             policy: [[0; W]; H],
+            halo: Halo::new(),
             state: State {
                 planned: false,
                 height: 0,
                 width: 0,
-                goal: Cell { row: 0, col: 0 },
+                goal: None,
                 cur: 0,
                 gamma: S::ZERO,
                 step: [S::ZERO; 9],
@@ -82,6 +86,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             reward: self.reward.as_flattened(),
             value: self.value.get(st.cur).map_or(&[][..], |v| v.as_flattened()),
             state: st,
+            halo: self.halo.view(st.height, st.width),
             policy: PolicyView {
                 policy: self.policy.as_flattened(),
                 stride: W,
@@ -98,7 +103,8 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         self.view().policy.grid()
     }
 
-    /// Goal of the last successful plan.
+    /// Goal of the last successful plan ([`PlanError::GoalBeyondGrid`] for
+    /// [`Goal::Beyond`](crate::Goal::Beyond)).
     pub fn goal(&self) -> Result<Cell, PlanError> {
         self.view().policy.goal()
     }

@@ -42,18 +42,20 @@ fn outcome_code(o: Outcome) -> u32 {
         Outcome::Loop => 1,
         Outcome::Blocked => 2,
         Outcome::MaxLength => 3,
+        Outcome::Exited => 4,
     }
 }
 
 fn case_record(out: &mut Vec<u8>, model: usize, case: &GoldenCase<'_>) {
+    let goal = case.goal.unwrap_or_default();
     let header = [
         model as u32,
         u32::from(case.backend.code()),
         u32::from(case.height),
         u32::from(case.width),
         u32::from(case.map_channels),
-        u32::from(case.goal.0),
-        u32::from(case.goal.1),
+        u32::from(goal.0),
+        u32::from(goal.1),
         u32::from(case.start.0),
         u32::from(case.start.1),
         u32::from(case.max_rollout),
@@ -102,7 +104,8 @@ fn convert(weights: &Path) -> Result<Vec<u8>, String> {
         name32(&mut models, g.model);
         word(&mut models, model.len() as u32);
         padded(&mut models, &model);
-        for case in &g.cases {
+        // The C ABI has no border input yet: border-value cases run from Rust only.
+        for case in g.cases.iter().filter(|c| c.border.is_empty()) {
             case_record(&mut cases, i, case);
             n_cases += 1;
         }

@@ -106,11 +106,19 @@ pub enum SvinStatus {
     OutputSize = 71,
     /// Internal invariant failed (unreachable; please report).
     Internal = 72,
+    /// The border values are not 2 * (height + width) + 4.
+    BorderSize = 73,
+    /// A border value is NaN or infinite.
+    NonFiniteBorder = 74,
+    /// A goal beyond the grid needs border values.
+    MissingBorder = 75,
+    /// The plan's goal lies beyond the grid: it has no goal cell.
+    GoalBeyondGrid = 76,
 }
 
 impl SvinStatus {
     /// Every status, for code lookup.
-    pub const ALL: [SvinStatus; 47] = {
+    pub const ALL: [SvinStatus; 51] = {
         use SvinStatus::*;
         [
             Ok,
@@ -160,6 +168,10 @@ impl SvinStatus {
             NotPlanned,
             OutputSize,
             Internal,
+            BorderSize,
+            NonFiniteBorder,
+            MissingBorder,
+            GoalBeyondGrid,
         ]
     };
 
@@ -219,6 +231,10 @@ impl SvinStatus {
             NotPlanned => c"no successful plan in this workspace",
             OutputSize => c"output buffer length is not height * width",
             Internal => c"internal invariant failed (please report)",
+            BorderSize => c"border values are not 2 * (height + width) + 4",
+            NonFiniteBorder => c"a border value is NaN or infinite",
+            MissingBorder => c"a goal beyond the grid needs border values",
+            GoalBeyondGrid => c"the plan's goal lies beyond the grid",
         }
     }
 }
@@ -280,6 +296,10 @@ impl From<PlanError> for SvinStatus {
             E::NotPlanned => Self::NotPlanned,
             E::OutputSize { .. } => Self::OutputSize,
             E::Internal => Self::Internal,
+            E::BorderSize { .. } => Self::BorderSize,
+            E::NonFiniteBorder { .. } => Self::NonFiniteBorder,
+            E::MissingBorder => Self::MissingBorder,
+            E::GoalBeyondGrid => Self::GoalBeyondGrid,
         }
     }
 }

@@ -97,6 +97,8 @@ pub enum SvinOutcome {
     Blocked = 2,
     /// The path reached its maximum length before the goal.
     MaxLength = 3,
+    /// The greedy action at the last cell leaves the grid (a plan with border values).
+    Exited = 4,
 }
 
 /// Length and outcome of a rollout.
@@ -116,6 +118,7 @@ impl From<RolloutOutcome> for SvinOutcome {
             RolloutOutcome::Loop => Self::Loop,
             RolloutOutcome::Blocked => Self::Blocked,
             RolloutOutcome::MaxLength => Self::MaxLength,
+            RolloutOutcome::Exited => Self::Exited,
         }
     }
 }

@@ -30,9 +30,9 @@ pub enum SvinWorkspaceKind {
 
 /// Bytes of a grid-world workspace buffer (both backends), an upper bound on every target;
 /// `svin_workspace_layout` gives this build's exact figure.
-pub const SVIN_WS_GRID_WORLD_SIZE: usize = 15744;
+pub const SVIN_WS_GRID_WORLD_SIZE: usize = 16280;
 /// Bytes of a terrain workspace buffer (both backends), an upper bound on every target.
-pub const SVIN_WS_TERRAIN_SIZE: usize = 83840;
+pub const SVIN_WS_TERRAIN_SIZE: usize = 84888;
 /// Most cells `svin_rollout` writes into a path (the rollout keeps its path on the stack).
 pub const SVIN_MAX_PATH: usize = 512;
 

@@ -10,12 +10,15 @@ use crate::digest::{digest, PlanOutputs};
 
 /// First four bytes of every golden file.
 pub const GOLDEN_MAGIC: [u8; 4] = *b"SVGV";
-/// Format version written in byte 4; bump on any schema change.
-pub const GOLDEN_FORMAT_VERSION: u8 = 1;
+/// Format version written in byte 4; bump on any schema change. 2 (2026-12-15): border
+/// values and goals beyond the grid.
+pub const GOLDEN_FORMAT_VERSION: u8 = 2;
 /// Most cases one golden file may hold.
 pub const MAX_GOLDEN_CASES: usize = 32;
 /// Largest `max_rollout` a golden case may ask for (the [`Runner`] path capacity).
 pub const MAX_GOLDEN_PATH: usize = 512;
+/// Most border values a golden case may hold (a 64x64 grid's ring, the [`Runner`] buffer).
+pub const MAX_GOLDEN_BORDER: usize = svin_core::border_len(64, 64);
 
 /// Arithmetic backend a case was computed with.
 #[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,13 +49,14 @@ impl Backend {
 }
 
 /// Byte of a rollout outcome in the file and in the digest: its position in
-/// [`RolloutOutcome`] (`Reached` 0, `Loop` 1, `Blocked` 2, `MaxLength` 3).
+/// [`RolloutOutcome`] (`Reached` 0, `Loop` 1, `Blocked` 2, `MaxLength` 3, `Exited` 4).
 pub const fn outcome_code(outcome: RolloutOutcome) -> u8 {
     match outcome {
         RolloutOutcome::Reached => 0,
         RolloutOutcome::Loop => 1,
         RolloutOutcome::Blocked => 2,
         RolloutOutcome::MaxLength => 3,
+        RolloutOutcome::Exited => 4,
     }
 }
 
@@ -65,6 +69,7 @@ enum OutcomeCode {
     Loop,
     Blocked,
     MaxLength,
+    Exited,
 }
 
 /// One input and its expected outputs.
@@ -83,8 +88,12 @@ pub struct GoldenCase<'a> {
     /// Map layers, `C*H*W` f32 little-endian.
     #[serde(borrow)]
     pub maps: &'a [u8],
-    /// Goal cell (row, col).
-    pub goal: (u16, u16),
+    /// Border values ([`svin_core::MapInput::with_border`] order), f32 little-endian;
+    /// empty for a plan without them.
+    #[serde(borrow)]
+    pub border: &'a [u8],
+    /// Goal cell (row, col); `None`: beyond the grid (the case then has border values).
+    pub goal: Option<(u16, u16)>,
     /// Rollout start cell (row, col).
     pub start: (u16, u16),
     /// Maximum rollout length (most cells in the path, start included) passed
@@ -141,7 +150,8 @@ pub enum GoldenError {
     Corrupt,
     /// A case's slice has the wrong length for its H, W, C (case index).
     BadLength(usize),
-    /// A case's goal or start lies outside its grid (case index).
+    /// A case's goal or start lies outside its grid, or its goal is beyond the grid without
+    /// border values (case index).
     OutOfGrid(usize),
     /// A case's policy holds an action above 8 (case index).
     BadAction(usize),
@@ -222,6 +232,24 @@ impl GoldenCase<'_> {
         f32::from_bits(le32(self.maps, index))
     }
 
+    /// Border value `index` (in [`svin_core::MapInput::with_border`] order).
+    pub fn border_value(&self, index: usize) -> f32 {
+        f32::from_bits(le32(self.border, index))
+    }
+
+    /// Border values the case holds (0 or `2 * (H + W) + 4`).
+    pub fn border_len(&self) -> usize {
+        self.border.len() / 4
+    }
+
+    /// The plan's goal.
+    pub fn plan_goal(&self) -> svin_core::Goal {
+        match self.goal {
+            Some((r, c)) => svin_core::Goal::Cell(svin_core::Cell::new(r, c)),
+            None => svin_core::Goal::Beyond,
+        }
+    }
+
     /// Number of cells in the expected path.
     pub fn path_len(&self) -> usize {
         self.path.len() / 4
@@ -229,7 +257,10 @@ impl GoldenCase<'_> {
 
     fn validate(&self, i: usize) -> Result<(), GoldenError> {
         let cells = self.cells();
+        let ring = svin_core::border_len(usize::from(self.height), usize::from(self.width));
         let ok = self.maps.len() == usize::from(self.map_channels) * cells * 4
+            && (self.border.is_empty() || self.border.len() == ring * 4)
+            && self.border_len() <= MAX_GOLDEN_BORDER
             && self.reward.len() == cells * 4
             && self.value.len() == cells * 4
             && self.policy.len() == cells
@@ -240,7 +271,11 @@ impl GoldenCase<'_> {
             return Err(GoldenError::BadLength(i));
         }
         let inside = |(r, c): (u16, u16)| r < self.height && c < self.width;
-        if !inside(self.goal) || !inside(self.start) {
+        let goal_ok = match self.goal {
+            Some(g) => inside(g),
+            None => !self.border.is_empty(),
+        };
+        if !goal_ok || !inside(self.start) {
             return Err(GoldenError::OutOfGrid(i));
         }
         if self.policy.iter().any(|&a| a > 8) {

@@ -10,7 +10,7 @@ use svin_core::{
 
 use crate::bits::RawBits;
 use crate::digest::PlanOutputs;
-use crate::format::{Backend, GoldenCase, MAX_GOLDEN_PATH};
+use crate::format::{Backend, GoldenCase, MAX_GOLDEN_BORDER, MAX_GOLDEN_PATH};
 
 /// Why a golden case could not be run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,7 +23,7 @@ pub enum RunError {
         /// Case's map layers.
         case: usize,
     },
-    /// The case's maps do not fit the runner's map buffer (values needed).
+    /// The case's maps or border values do not fit the runner's buffers (values needed).
     MapsTooLarge(usize),
     /// `max_rollout` above [`MAX_GOLDEN_PATH`].
     PathTooLong(u16),
@@ -61,6 +61,7 @@ pub struct Runner<const H: usize, const W: usize, const L: usize, const M: usize
     f32_ws: Workspace<f32, H, W, L>,
     q16_ws: Workspace<I16F16, H, W, L>,
     maps: [f32; M],
+    border: [f32; MAX_GOLDEN_BORDER],
     path: heapless::Vec<Cell, MAX_GOLDEN_PATH>,
 }
 
@@ -98,8 +99,7 @@ fn plan_and_roll<S: RawBits, const H: usize, const W: usize, const L: usize>(
     path: &mut heapless::Vec<Cell, MAX_GOLDEN_PATH>,
     clock: &mut impl StageClock,
 ) -> Result<(u32, RolloutOutcome), RunError> {
-    let goal = Cell::new(case.goal.0, case.goal.1);
-    let report = ws.plan_timed(model, map, goal, &PlanOptions::default(), clock)?;
+    let report = ws.plan_timed(model, map, case.plan_goal(), &PlanOptions::default(), clock)?;
     let start = Cell::new(case.start.0, case.start.1);
     let outcome = ws.rollout(start, usize::from(case.max_rollout), path)?;
     Ok((report.saturations, outcome))
@@ -112,6 +112,7 @@ impl<const H: usize, const W: usize, const L: usize, const M: usize> Runner<H, W
             f32_ws: Workspace::new(),
             q16_ws: Workspace::new(),
             maps: [0.0; M],
+            border: [0.0; MAX_GOLDEN_BORDER],
             path: heapless::Vec::new(),
         }
     }
@@ -144,14 +145,13 @@ impl<const H: usize, const W: usize, const L: usize, const M: usize> Runner<H, W
         if usize::from(case.max_rollout) > MAX_GOLDEN_PATH {
             return Err(RunError::PathTooLong(case.max_rollout));
         }
-        let n = case.maps.len() / 4;
-        let maps = self.maps.get_mut(..n).ok_or(RunError::MapsTooLarge(n))?;
-        for (dst, src) in maps.iter_mut().zip(case.maps.chunks_exact(4)) {
-            if let [a, b, c, d] = *src {
-                *dst = f32::from_le_bytes([a, b, c, d]);
-            }
+        let n = case.maps.len() / 4 + case.border_len();
+        let maps = decode_f32(case.maps, &mut self.maps).ok_or(RunError::MapsTooLarge(n))?;
+        let border = decode_f32(case.border, &mut self.border).ok_or(RunError::MapsTooLarge(n))?;
+        let mut map = MapInput::new(usize::from(case.height), usize::from(case.width), maps);
+        if !border.is_empty() {
+            map = map.with_border(border);
         }
-        let map = MapInput::new(usize::from(case.height), usize::from(case.width), maps);
         let (saturations, outcome, ws) = match case.backend {
             Backend::F32 => {
                 let (s, o) =
@@ -172,6 +172,17 @@ impl<const H: usize, const W: usize, const L: usize, const M: usize> Runner<H, W
             saturations,
         })
     }
+}
+
+/// Decodes little-endian f32 `bytes` into the front of `buf`; `None` when it does not fit.
+fn decode_f32<'b>(bytes: &[u8], buf: &'b mut [f32]) -> Option<&'b [f32]> {
+    let dst = buf.get_mut(..bytes.len() / 4)?;
+    for (d, src) in dst.iter_mut().zip(bytes.chunks_exact(4)) {
+        if let [a, b, c, e] = *src {
+            *d = f32::from_le_bytes([a, b, c, e]);
+        }
+    }
+    Some(dst)
 }
 
 impl<const H: usize, const W: usize, const L: usize> RunOutputs<'_, H, W, L> {

@@ -7,7 +7,7 @@ use crate::metrics::PlanOut;
 use crate::reference::RefOutputs;
 use anyhow::{anyhow, Result};
 use serde::Serialize;
-use svin_core::{Cell, MapInput, Model, PlanOptions, PlanReport, Workspace, I16F16};
+use svin_core::{Cell, Goal, MapInput, Model, PlanOptions, PlanReport, Workspace, I16F16};
 use svin_golden::Backend;
 pub use svin_golden::RawBits;
 
@@ -90,8 +90,8 @@ pub struct Query<'a> {
     pub model: &'a Model<'a>,
     /// The map layers in the model's channel order.
     pub map: MapInput<'a>,
-    /// Goal cell `(row, col)`.
-    pub goal: (usize, usize),
+    /// Goal cell, or beyond the grid ([`Query::beyond`]).
+    pub goal: Goal,
 }
 
 impl<'a> Query<'a> {
@@ -106,7 +106,23 @@ impl<'a> Query<'a> {
         Query {
             model,
             map: MapInput::new(h, w, maps),
-            goal,
+            goal: Goal::Cell(cell(goal)),
+        }
+    }
+
+    /// The same query with border values ([`MapInput::with_border`]).
+    pub fn with_border(self, border: &'a [f32]) -> Self {
+        Query {
+            map: self.map.with_border(border),
+            ..self
+        }
+    }
+
+    /// The same query with its goal beyond the grid (needs border values).
+    pub fn beyond(self) -> Self {
+        Query {
+            goal: Goal::Beyond,
+            ..self
         }
     }
 
@@ -123,13 +139,8 @@ fn cell((r, c): (usize, usize)) -> Cell {
 
 /// One svin-core plan with the default options, errors naming the backend.
 fn plan<S: RawBits>(ws: &mut Ws<S>, query: &Query) -> Result<PlanReport> {
-    ws.plan(
-        query.model,
-        &query.map,
-        cell(query.goal),
-        &PlanOptions::default(),
-    )
-    .map_err(|e| anyhow!("svin-core {} plan: {e:?}", S::BACKEND.name()))
+    ws.plan(query.model, &query.map, query.goal, &PlanOptions::default())
+        .map_err(|e| anyhow!("svin-core {} plan: {e:?}", S::BACKEND.name()))
 }
 
 /// Plans with svin-core and rolls out, returning the same outputs the reference returns

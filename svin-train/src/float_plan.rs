@@ -59,6 +59,19 @@ pub fn float_reward(
     goal: (usize, usize),
     scratch: &mut FloatScratch,
 ) -> Vec<f32> {
+    float_reward_opt(setup, params, layers, Some(goal), scratch)
+}
+
+/// [`float_reward`] with an optional goal: `None` leaves the goal layer all
+/// zero, for the global reward mosaic ([`crate::global::reward_mosaic`]),
+/// where the goal is the global value map's terminal instead.
+pub fn float_reward_opt(
+    setup: &Setup,
+    params: &[f32],
+    layers: &[f32],
+    goal: Option<(usize, usize)>,
+    scratch: &mut FloatScratch,
+) -> Vec<f32> {
     let p = &setup.vi;
     make_input(layers, p.h, p.w, goal, &mut scratch.input);
     setup

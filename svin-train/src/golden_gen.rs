@@ -10,6 +10,9 @@
 //! - `crop-HxW`: the runtime grid smaller than the trained one and not square (a crop).
 //! - `q16-saturation`: a map scaled by 1e5, which drives Q16.16 into saturation (the
 //!   inputs no longer fit); the f32 case of the same input checks large-range f32.
+//! - `border-beyond`, `border-goal`: border values (a tile of a long traverse, svin-core's
+//!   "Border values"): a value ramp falling away from a virtual goal beyond the top-right
+//!   corner, with the goal beyond the grid / on the demo's own goal ([`border_cases`]).
 //!
 //! Starts are the held-out demo's start (clamped into the grid for the crop).
 
@@ -36,8 +39,10 @@ pub struct CaseInput {
     pub width: usize,
     /// Map layers.
     pub maps: Vec<f32>,
-    /// Goal.
-    pub goal: (usize, usize),
+    /// Border values (svin-core `MapInput::with_border` order), if any.
+    pub border: Option<Vec<f32>>,
+    /// Goal; `None`: beyond the grid.
+    pub goal: Option<(usize, usize)>,
     /// Rollout start.
     pub start: (usize, usize),
     /// Rollout limit.
@@ -51,6 +56,7 @@ impl CaseInput {
             height: self.height,
             width: self.width,
             maps: &self.maps,
+            border: self.border.as_deref(),
             goal: self.goal,
             start: self.start,
             max_rollout: self.max_rollout,
@@ -76,7 +82,8 @@ pub fn select_cases(data: &Dataset) -> Result<Vec<CaseInput>> {
         height: h,
         width: w,
         maps: data.maps[d.map].layers.clone(),
-        goal,
+        border: None,
+        goal: Some(goal),
         start: (d.path[0].0 as usize, d.path[0].1 as usize),
         max_rollout,
     };
@@ -122,7 +129,8 @@ pub fn select_cases(data: &Dataset) -> Result<Vec<CaseInput>> {
             height: ch,
             width: cw,
             maps,
-            goal: clamp(d.goal),
+            border: None,
+            goal: Some(clamp(d.goal)),
             start: clamp(d.path[0]),
             max_rollout: (4 * (ch + cw)).min(MAX_GOLDEN_ROLLOUT),
         });
@@ -135,7 +143,57 @@ pub fn select_cases(data: &Dataset) -> Result<Vec<CaseInput>> {
         }
         cases.push(c);
     }
+    let base = cases[0].clone();
+    cases.extend(border_cases(&base));
     Ok(cases)
+}
+
+/// The border values of the golden cases for an `h x w` grid: `-RAMP_PER_CELL * (octile
+/// distance)` from each ring cell to a virtual goal at (-h, 2w) (beyond the top-right
+/// corner), shifted so that the largest is 0, as a global plan's values look around one
+/// tile.
+pub fn ramp_border(h: usize, w: usize) -> Vec<f32> {
+    let goal = (-(h as f64), 2.0 * w as f64);
+    let octile = |r: f64, c: f64| {
+        let (dr, dc) = ((r - goal.0).abs(), (c - goal.1).abs());
+        dr.max(dc) + (std::f64::consts::SQRT_2 - 1.0) * dr.min(dc)
+    };
+    let (hi, wi) = (h as i64, w as i64);
+    let mut ring: Vec<(i64, i64)> = (-1..=wi).map(|c| (-1, c)).collect();
+    ring.extend((-1..=wi).map(|c| (hi, c)));
+    ring.extend((0..hi).map(|r| (r, -1)));
+    ring.extend((0..hi).map(|r| (r, wi)));
+    let d: Vec<f64> = ring
+        .iter()
+        .map(|&(r, c)| octile(r as f64, c as f64))
+        .collect();
+    let near = d.iter().copied().fold(f64::INFINITY, f64::min);
+    d.iter()
+        .map(|&x| (RAMP_PER_CELL * (near - x)) as f32)
+        .collect()
+}
+
+/// Value lost per cell of distance in [`ramp_border`]: about twice the shipped terrain
+/// models' typical |R| per step (3.9), so that the best route crosses the tile toward the
+/// virtual goal instead of leaving it at the nearest edge.
+pub const RAMP_PER_CELL: f64 = 8.0;
+
+/// `border-beyond` (goal beyond the grid) and `border-goal` (the base case's goal kept)
+/// on the base case's map with [`ramp_border`]; the start is the base case's.
+pub fn border_cases(base: &CaseInput) -> Vec<CaseInput> {
+    let border = Some(ramp_border(base.height, base.width));
+    let beyond = CaseInput {
+        name: "border-beyond".into(),
+        border: border.clone(),
+        goal: None,
+        ..base.clone()
+    };
+    let with_goal = CaseInput {
+        name: "border-goal".into(),
+        border,
+        ..base.clone()
+    };
+    vec![beyond, with_goal]
 }
 
 fn le_words(v: impl IntoIterator<Item = u32>) -> Vec<u8> {
@@ -147,6 +205,7 @@ struct Owned {
     backend: Backend,
     input: CaseInput,
     maps: Vec<u8>,
+    border: Vec<u8>,
     reward: Vec<u8>,
     value: Vec<u8>,
     policy: Vec<u8>,
@@ -194,6 +253,7 @@ pub fn golden_file(name: &str, model_bytes: &[u8], cases: &[CaseInput]) -> Resul
             name: input.name.clone(),
             backend: out.backend,
             maps: le_words(input.maps.iter().map(|v| v.to_bits())),
+            border: le_words(input.border.iter().flatten().map(|v| v.to_bits())),
             reward: le_words(out.reward.iter().copied()),
             value: le_words(out.value.iter().copied()),
             policy: out.policy.clone(),
@@ -215,7 +275,8 @@ pub fn golden_file(name: &str, model_bytes: &[u8], cases: &[CaseInput]) -> Resul
             width: o.input.width as u16,
             map_channels: (o.input.maps.len() / (o.input.height * o.input.width)) as u8,
             maps: &o.maps,
-            goal: (o.input.goal.0 as u16, o.input.goal.1 as u16),
+            border: &o.border,
+            goal: o.input.goal.map(|(r, c)| (r as u16, c as u16)),
             start: (o.input.start.0 as u16, o.input.start.1 as u16),
             max_rollout: o.input.max_rollout as u16,
             reward: &o.reward,

@@ -7,6 +7,7 @@ pub mod data;
 pub mod deployed;
 pub mod figures;
 pub mod float_plan;
+pub mod global;
 pub mod golden_gen;
 pub mod io;
 pub mod metrics;

@@ -25,6 +25,8 @@ enum Command {
     Bench(cli::bench::Args),
     /// Quantize a trained model into a .svin file with its card and golden vectors.
     Export(cli::export::Args),
+    /// Rebuild a model's golden vectors from its golden file's inputs (no dataset needed).
+    Golden(cli::golden::Args),
 }
 
 fn main() {
@@ -37,6 +39,7 @@ fn main() {
         Command::Plan(a) => cli::plan::run(a),
         Command::Bench(a) => cli::bench::run(a),
         Command::Export(a) => cli::export::run(a),
+        Command::Golden(a) => cli::golden::run(a),
     };
     if let Err(e) = result {
         // One line: the context chain joined, e.g. "reading data/x.bin: unexpected end of file".

@@ -69,7 +69,7 @@ fn random_model(rng: &mut ChaCha8Rng) -> FloatModel {
 fn reference_matches_svin_core_bit_for_bit_on_random_models() {
     let mut wf = deployed::workspace::<f32>();
     let mut wq = deployed::workspace::<I16F16>();
-    let (mut compared, mut saturating, mut f32_errors) = (0, 0, 0);
+    let (mut compared, mut saturating, mut f32_errors, mut bordered) = (0, 0, 0, 0);
     for seed in 0..120u64 {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let fm = random_model(&mut rng);
@@ -93,17 +93,32 @@ fn reference_matches_svin_core_bit_for_bit_on_random_models() {
         let goal = (rng.random_range(0..h), rng.random_range(0..w));
         let start = (rng.random_range(0..h), rng.random_range(0..w));
         let max_rollout = rng.random_range(0..=h * w + 2);
+        // Every third plan has border values (half of those with the goal beyond the grid).
+        let border: Option<Vec<f32>> = (seed % 3 == 1).then(|| {
+            let scale = if extreme { 1.0e5 } else { 20.0 };
+            (0..2 * (h + w) + 4)
+                .map(|_| -rng.random_range(0.0f32..1.0) * scale)
+                .collect()
+        });
+        let beyond = border.is_some() && seed % 2 == 0;
         let input = RefInput {
             height: h,
             width: w,
             maps: &maps,
-            goal,
+            border: border.as_deref(),
+            goal: (!beyond).then_some(goal),
             start,
             max_rollout,
         };
         for backend in [Backend::F32, Backend::Q16] {
             let r = reference::run_backend(backend, &refm, &input);
-            let query = deployed::Query::new(&core, h, w, &maps, goal);
+            let mut query = deployed::Query::new(&core, h, w, &maps, goal);
+            if let Some(b) = &border {
+                query = query.with_border(b);
+            }
+            if beyond {
+                query = query.beyond();
+            }
             let k = match backend {
                 Backend::F32 => deployed::run_core(&mut wf, &query, start, max_rollout),
                 Backend::Q16 => deployed::run_core(&mut wq, &query, start, max_rollout),
@@ -120,6 +135,7 @@ fn reference_matches_svin_core_bit_for_bit_on_random_models() {
                     }
                     compared += 1;
                     saturating += usize::from(r.saturations > 0);
+                    bordered += usize::from(border.is_some());
                 }
                 (Err(_), Err(_)) => f32_errors += 1,
                 (r, k) => panic!(
@@ -131,9 +147,13 @@ fn reference_matches_svin_core_bit_for_bit_on_random_models() {
             }
         }
     }
-    eprintln!("{compared} plans equal bit for bit, {saturating} of them saturating Q16.16, {f32_errors} refused by both");
+    eprintln!("{compared} plans equal bit for bit, {saturating} of them saturating Q16.16, {f32_errors} refused by both, {bordered} with border values");
     assert!(compared >= 200, "too few comparisons: {compared}");
     assert!(saturating >= 10, "too few saturating cases: {saturating}");
+    assert!(
+        bordered >= 60,
+        "too few plans with border values: {bordered}"
+    );
 }
 
 #[test]
@@ -153,7 +173,8 @@ fn reference_detects_a_changed_weight() {
         height: 8,
         width: 8,
         maps: &maps,
-        goal: (3, 4),
+        border: None,
+        goal: Some((3, 4)),
         start: (7, 0),
         max_rollout: 64,
     };

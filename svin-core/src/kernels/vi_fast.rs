@@ -13,11 +13,16 @@
 //!   (the reference's saturating operations, each saturation counted once per use).
 //!   Exp and division: [`crate::arith::exp_q16_nonpos`] and [`super::vi_div`], equal to the reference's.
 //!
-//! Needs 3 free rows of scratch when gamma is not 1; with fewer, the reference runs.
+//! - Border values (when given) are the W rows above row 0 and below row h - 1 and the W
+//!   values left and right of each row ([`Sides`]), `gamma * B` computed once per sweep.
+//!
+//! Needs 3 free rows of scratch when gamma is not 1 (5 with border values); with fewer, the
+//! reference runs.
 
 use super::vi_arith::{Counting, Proven, SweepArith};
 use super::vi_reference::{self as reference, ViOutcome, ViParams};
-use super::vi_rows::{q_valid, row_update, RowCtx, Rows};
+use super::vi_rows::{q_valid, row_update, RowCtx, Rows, Sides};
+use crate::border::HaloView;
 use crate::model::UpdateRule;
 use crate::scalar::Scalar;
 use crate::{PlanError, Stage};
@@ -65,38 +70,61 @@ impl<S: Scalar> Prepared<S> {
 }
 
 /// The W = gamma * V rows of a sweep: V itself when gamma is 1, else a 3-row ring filled
-/// one row ahead (row i in slot i mod 3).
+/// one row ahead (row i in slot i mod 3); with border values, the W rows just outside the
+/// grid (`edges`: above, below) and the border's W values beside each row.
 struct WRows<'a, S, const W: usize> {
     v: &'a [[S; W]],
     ring: Option<&'a mut [[S; W]]>,
+    edges: [Option<&'a [S]>; 2],
+    halo: Option<HaloView<'a, S>>,
     gamma: S,
     h: usize,
     w: usize,
 }
 
 impl<'a, S: Scalar, const W: usize> WRows<'a, S, W> {
-    /// `None` when gamma is not 1 and `scratch` holds fewer than 3 rows.
-    fn new(p: &ViParams<S>, v: &'a [[S; W]], scratch: &'a mut [[S; W]]) -> Option<Self> {
-        let ring = if p.gamma.same_bits(S::ONE) {
-            None
-        } else {
-            Some(scratch.get_mut(..3)?)
+    /// `None` when gamma is not 1 and `scratch` holds fewer than 3 rows (5 with a border).
+    fn new(
+        p: &ViParams<S>,
+        v: &'a [[S; W]],
+        halo: Option<HaloView<'a, S>>,
+        scratch: &'a mut [[S; W]],
+    ) -> Option<Self> {
+        let (gamma, w) = (p.gamma, p.width);
+        let (ring, edges) = match (gamma.same_bits(S::ONE), halo) {
+            (true, None) => (None, [None, None]),
+            (true, Some(b)) => (None, [Some(b.top), Some(b.bottom)]),
+            (false, None) => (Some(scratch.get_mut(..3)?), [None, None]),
+            (false, Some(b)) => {
+                let (ring, rest) = scratch.split_at_mut_checked(3)?;
+                let [up, down, ..] = rest else {
+                    return None;
+                };
+                for (dst, src) in [(&mut *up, b.top), (&mut *down, b.bottom)] {
+                    for (d, &x) in dst.iter_mut().zip(src) {
+                        *d = gamma.mul_u(x);
+                    }
+                }
+                (Some(ring), [up.get(..w), down.get(..w)])
+            }
         };
         Some(Self {
             v,
             ring,
-            gamma: p.gamma,
+            edges,
+            halo,
+            gamma,
             h: p.height,
-            w: p.width,
+            w,
         })
     }
 
     /// Rows r - 1, r, r + 1 of W (rows are visited in increasing order). gamma is in
     /// (0, 1] (model validation), so gamma * V never saturates and needs no counting.
     fn around(&mut self, r: usize) -> Rows<'_, S> {
-        let (v, gamma, w, h) = (self.v, self.gamma, self.w, self.h);
+        let (v, gamma, w, h, edges) = (self.v, self.gamma, self.w, self.h, self.edges);
         let Some(ring) = self.ring.as_deref_mut() else {
-            return rows3(v, r, h, |i| i);
+            return rows3(v, r, h, edges, |i| i);
         };
         for i in [r, r + 1] {
             if (r == 0 || i > r) && i < h {
@@ -107,20 +135,38 @@ impl<'a, S: Scalar, const W: usize> WRows<'a, S, W> {
                 }
             }
         }
-        rows3(ring, r, h, |i| i % 3)
+        rows3(ring, r, h, edges, |i| i % 3)
+    }
+
+    /// W = gamma * B left and right of rows r - 1, r, r + 1 (`None` without a border).
+    fn sides(&self, r: usize) -> Sides<S> {
+        let b = self.halo?;
+        let side = |col: isize| {
+            [0, 1, 2].map(|i| {
+                let row = r as isize - 1 + i;
+                self.gamma.mul_u(b.at(row, col).unwrap_or(S::ZERO))
+            })
+        };
+        Some([side(-1), side(self.w as isize)])
     }
 }
 
-/// Rows r - 1, r, r + 1 of `buf` (slot of row i: `slot(i)`), `None` outside 0..h.
-fn rows3<S, const W: usize>(
-    buf: &[[S; W]],
+/// Rows r - 1, r, r + 1 of `buf` (slot of row i: `slot(i)`); outside 0..h the `edges`
+/// (above, below), `None` without a border.
+fn rows3<'b, S, const W: usize>(
+    buf: &'b [[S; W]],
     r: usize,
     h: usize,
+    edges: [Option<&'b [S]>; 2],
     slot: impl Fn(usize) -> usize,
-) -> Rows<'_, S> {
+) -> Rows<'b, S> {
     let at = |i: usize| buf.get(slot(i)).map(|x| &x[..]);
-    let below = if r + 1 < h { at(r + 1) } else { None };
-    [r.checked_sub(1).and_then(at), at(r), below]
+    let above = match r.checked_sub(1) {
+        Some(i) => at(i),
+        None => edges[0],
+    };
+    let below = if r + 1 < h { at(r + 1) } else { edges[1] };
+    [above, at(r), below]
 }
 
 /// Largest |V(s)| over the grid (Q16.16 bits; 0 for f32).
@@ -141,8 +187,9 @@ fn sweep<S: Scalar, const W: usize>(
     let (mut max_diff, mut fin) = (S::ZERO, S::ZERO);
     let src = rows.v;
     for (r, ((out, rew), old)) in dst.iter_mut().zip(reward).zip(src).take(h).enumerate() {
+        let sides = rows.sides(r);
         let around = rows.around(r);
-        let (d, f) = row_update(ar, cx, &around, (rew, old, out), track);
+        let (d, f) = row_update(ar, cx, &around, &sides, (rew, old, out), track);
         fin = fin.add_u(f);
         if d > max_diff {
             max_diff = d;
@@ -163,28 +210,31 @@ fn sweep<S: Scalar, const W: usize>(
 pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
     p: &ViParams<S>,
     reward: &[[S; W]; H],
+    halo: Option<HaloView<'_, S>>,
     value: &mut [[[S; W]; H]; 2],
     scratch: &mut [[S; W]],
     sat: &mut u32,
 ) -> Result<ViOutcome, PlanError> {
-    if WRows::new(p, &value[0], scratch).is_none() {
-        return reference::value_iteration(p, reward, value, sat);
+    if WRows::new(p, &value[0], halo, scratch).is_none() {
+        return reference::value_iteration(p, reward, halo.as_ref(), value, sat);
     }
+    let b_max = halo.map_or(0, |b| b.magnitude());
     let prep = Prepared::new(p, reward);
     let cx = prep.ctx(p);
     let soft = p.rule == UpdateRule::Soft;
     // Bound on |V_n| (Q16.16 bits) from the previous sweep's proof, None when not proven.
     let mut v_bound = Some(0u64);
-    reference::iterate(p, value, sat, |src, dst, sat| {
-        let proven = |vb| {
+    reference::iterate(p, halo.as_ref(), value, sat, |src, dst, sat| {
+        // Q reads V_n and the border values: bound both.
+        let proven = |vb: u64| {
             let lr = prep.lr_max?;
-            S::proven_bound(lr, vb, p.gamma, p.beta, soft)
+            S::proven_bound(lr, vb.max(b_max), p.gamma, p.beta, soft)
         };
         let next = v_bound
             .and_then(proven)
             .or_else(|| proven(v_max(src, p.height, p.width)));
         v_bound = next;
-        let Some(mut rows) = WRows::new(p, src, scratch) else {
+        let Some(mut rows) = WRows::new(p, src, halo, scratch) else {
             return Err(PlanError::Internal);
         };
         match next {
@@ -200,18 +250,19 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
 pub(crate) fn policy_map<S: Scalar, const H: usize, const W: usize>(
     p: &ViParams<S>,
     reward: &[[S; W]; H],
+    halo: Option<HaloView<'_, S>>,
     vk: &[[S; W]; H],
     policy: &mut [[u8; W]; H],
     scratch: &mut [[S; W]],
     sat: &mut u32,
 ) -> Result<(), PlanError> {
     let prep = Prepared::new(p, reward);
-    let vb = v_max(vk, p.height, p.width);
+    let vb = v_max(vk, p.height, p.width).max(halo.map_or(0, |b| b.magnitude()));
     let proven = prep
         .lr_max
         .and_then(|lr| S::proven_bound(lr, vb, p.gamma, p.beta, false));
-    let Some(mut rows) = WRows::new(p, vk, scratch) else {
-        return reference::policy_map(p, reward, vk, policy, sat);
+    let Some(mut rows) = WRows::new(p, vk, halo, scratch) else {
+        return reference::policy_map(p, reward, halo.as_ref(), vk, policy, sat);
     };
     match proven {
         Some(_) => greedy_rows(&mut Proven, p, reward, &mut rows, policy),
@@ -229,9 +280,10 @@ fn greedy_rows<S: Scalar, const H: usize, const W: usize>(
 ) -> Result<(), PlanError> {
     let rows_iter = policy.iter_mut().zip(reward.iter()).take(p.height);
     for (r, (p_row, r_row)) in rows_iter.enumerate() {
+        let sides = rows.sides(r);
         let around = rows.around(r);
         for (c, (a, &r_s)) in p_row.iter_mut().zip(r_row.iter()).take(p.width).enumerate() {
-            let (q, valid) = q_valid(ar, &around, c, p.width, r_s, &p.step);
+            let (q, valid) = q_valid(ar, &around, &sides, c, p.width, r_s, &p.step);
             *a = reference::greedy_of(q, valid)?;
         }
     }

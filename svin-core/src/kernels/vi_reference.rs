@@ -4,6 +4,7 @@
 //! (property test in `vi_tests`); plans fall back to them where the fast path's
 //! preconditions do not hold.
 
+use crate::border::HaloView;
 use crate::model::UpdateRule;
 use crate::scalar::Scalar;
 use crate::{PlanError, QValues, Stage, ACTIONS};
@@ -74,16 +75,12 @@ pub(crate) fn backup<S: Scalar>(
     }
 }
 
-/// Q_n(s, .) from reward `r_s = R(s)` and value map `v`:
-/// `q_a = (l_a * R(s)) + (gamma * V(s + d_a))` for actions inside the `h x w` grid.
+/// Q_n(s, .) from reward `r_s = R(s)` and `neighbour(d_row, d_col)`, the value V_n of the
+/// cell at that offset (or its border value), `None` where the action is invalid:
+/// `q_a = (l_a * R(s)) + (gamma * V(s + d_a))`.
 #[inline]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn q_of<S: Scalar, const W: usize>(
-    v: &[[S; W]],
-    h: usize,
-    w: usize,
-    row: usize,
-    col: usize,
+pub(crate) fn q_with<S: Scalar>(
+    neighbour: impl Fn(isize, isize) -> Option<S>,
     r_s: S,
     gamma: S,
     step: &[S; 9],
@@ -91,23 +88,39 @@ pub(crate) fn q_of<S: Scalar, const W: usize>(
 ) -> ([S; 9], [bool; 9]) {
     let mut q = [S::ZERO; 9];
     let mut valid = [false; 9];
-    for (a, &(dr, dc)) in ACTIONS.iter().enumerate() {
-        let nr = row.wrapping_add_signed(isize::from(dr));
-        let nc = col.wrapping_add_signed(isize::from(dc));
-        if nr >= h || nc >= w {
-            continue;
-        }
-        if let (Some(vn), Some(&la), Some(qa), Some(ok)) = (
-            v.get(nr).and_then(|r| r.get(nc)),
-            step.get(a),
-            q.get_mut(a),
-            valid.get_mut(a),
-        ) {
-            *qa = la.mul(r_s, sat).add(gamma.mul(*vn, sat), sat);
+    for ((&(dr, dc), &la), (qa, ok)) in ACTIONS.iter().zip(step).zip(q.iter_mut().zip(&mut valid)) {
+        if let Some(vn) = neighbour(isize::from(dr), isize::from(dc)) {
+            *qa = la.mul(r_s, sat).add(gamma.mul(vn, sat), sat);
             *ok = true;
         }
     }
     (q, valid)
+}
+
+/// Q_n(s, .) of cell (`row`, `col`) from value map `v` over the `h x w` grid, actions
+/// leaving the grid reading the border values `halo` (invalid without them).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn q_of<S: Scalar, const W: usize>(
+    v: &[[S; W]],
+    h: usize,
+    w: usize,
+    (row, col): (usize, usize),
+    r_s: S,
+    gamma: S,
+    step: &[S; 9],
+    halo: Option<&HaloView<'_, S>>,
+    sat: &mut u32,
+) -> ([S; 9], [bool; 9]) {
+    let neighbour = |dr: isize, dc: isize| {
+        let (nr, nc) = (row as isize + dr, col as isize + dc);
+        if (0..h as isize).contains(&nr) && (0..w as isize).contains(&nc) {
+            v.get(nr as usize).and_then(|r| r.get(nc as usize)).copied()
+        } else {
+            halo.and_then(|b| b.at(nr, nc))
+        }
+    };
+    q_with(neighbour, r_s, gamma, step, sat)
 }
 
 /// One Jacobi update V_{n+1} = backup(Q_n) over the grid; returns `max |V_{n+1} - V_n|`
@@ -115,6 +128,7 @@ pub(crate) fn q_of<S: Scalar, const W: usize>(
 pub(crate) fn sweep<S: Scalar, const W: usize>(
     p: &ViParams<S>,
     reward: &[[S; W]],
+    halo: Option<&HaloView<'_, S>>,
     src: &[[S; W]],
     dst: &mut [[S; W]],
     sat: &mut u32,
@@ -123,7 +137,7 @@ pub(crate) fn sweep<S: Scalar, const W: usize>(
     let mut max_diff = S::ZERO;
     for (row, (dst_row, r_row)) in dst.iter_mut().zip(reward.iter()).take(h).enumerate() {
         for (col, (d, &r_s)) in dst_row.iter_mut().zip(r_row.iter()).take(w).enumerate() {
-            let (q, valid) = q_of(src, h, w, row, col, r_s, p.gamma, &p.step, sat);
+            let (q, valid) = q_of(src, h, w, (row, col), r_s, p.gamma, &p.step, halo, sat);
             let v = backup(&q, &valid, p.rule, p.beta, sat);
             if !v.is_finite() {
                 return Err(PlanError::NonFinite {
@@ -147,19 +161,21 @@ pub(crate) fn sweep<S: Scalar, const W: usize>(
     Ok(max_diff)
 }
 
-/// Value iteration, Jacobi: V_0 = 0 in buffer 0; update n reads buffer `cur`, writes the
-/// other, until k updates or early stop. `sweep_fn` is one update (the reference
+/// Value iteration, Jacobi: V_0 = 0 in buffer 0 (the smallest border value with border
+/// values); update n reads buffer `cur`, writes the other, until k updates or early stop. `sweep_fn` is one update (the reference
 /// [`sweep`] or a fast kernel with the same results). Loop bound: k <= MAX_ITERATIONS.
 pub(crate) fn iterate<S: Scalar, const H: usize, const W: usize>(
     p: &ViParams<S>,
+    halo: Option<&HaloView<'_, S>>,
     value: &mut [[[S; W]; H]; 2],
     sat: &mut u32,
     mut sweep_fn: impl FnMut(&[[S; W]], &mut [[S; W]], &mut u32) -> Result<S, PlanError>,
 ) -> Result<ViOutcome, PlanError> {
     let [v0, v1] = value;
+    let start = halo.map_or(S::ZERO, |b| b.min());
     for row in v0.iter_mut().take(p.height) {
         for v in row.iter_mut().take(p.width) {
-            *v = S::ZERO;
+            *v = start;
         }
     }
     let mut cur = 0usize;
@@ -188,11 +204,12 @@ pub(crate) fn iterate<S: Scalar, const H: usize, const W: usize>(
 pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
     p: &ViParams<S>,
     reward: &[[S; W]; H],
+    halo: Option<&HaloView<'_, S>>,
     value: &mut [[[S; W]; H]; 2],
     sat: &mut u32,
 ) -> Result<ViOutcome, PlanError> {
-    iterate(p, value, sat, |src, dst, sat| {
-        sweep(p, reward, src, dst, sat)
+    iterate(p, halo, value, sat, |src, dst, sat| {
+        sweep(p, reward, halo, src, dst, sat)
     })
 }
 
@@ -200,6 +217,7 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
 pub(crate) fn policy_map<S: Scalar, const H: usize, const W: usize>(
     p: &ViParams<S>,
     reward: &[[S; W]; H],
+    halo: Option<&HaloView<'_, S>>,
     vk: &[[S; W]; H],
     policy: &mut [[u8; W]; H],
     sat: &mut u32,
@@ -207,7 +225,7 @@ pub(crate) fn policy_map<S: Scalar, const H: usize, const W: usize>(
     let (h, w) = (p.height, p.width);
     for (row, (p_row, r_row)) in policy.iter_mut().zip(reward.iter()).take(h).enumerate() {
         for (col, (a, &r_s)) in p_row.iter_mut().zip(r_row.iter()).take(w).enumerate() {
-            let (q, valid) = q_of(&vk[..], h, w, row, col, r_s, p.gamma, &p.step, sat);
+            let (q, valid) = q_of(&vk[..], h, w, (row, col), r_s, p.gamma, &p.step, halo, sat);
             *a = greedy_of(q, valid)?;
         }
     }

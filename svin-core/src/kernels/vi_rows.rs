@@ -9,8 +9,13 @@ use crate::ACTIONS;
 
 use super::vi_reference::ViParams;
 
-/// W rows above, at and below the current row (`None` outside the grid).
+/// W rows above, at and below the current row (`None` outside the grid without border
+/// values).
 pub(crate) type Rows<'a, S> = [Option<&'a [S]>; 3];
+
+/// With border values: W = gamma * B just left (`[0]`) and right (`[1]`) of the rows above,
+/// at and below the current row.
+pub(crate) type Sides<S> = Option<[[S; 3]; 2]>;
 
 /// What a row kernel needs besides the rows.
 pub(crate) struct RowCtx<'a, S> {
@@ -104,12 +109,13 @@ fn soft9<S: Scalar>(ar: &mut impl SweepArith<S>, q: [S; 9], beta: Option<S>) -> 
     soft_value(ar, m, acc)
 }
 
-/// Q values of cell (row of `rows[1]`, `c`) in action order and which actions stay on the
-/// grid (invalid ones are zero).
+/// Q values of cell (row of `rows[1]`, `c`) in action order and which actions are valid
+/// (stay on the grid or reach a border value; invalid ones are zero).
 #[inline(always)]
 pub(crate) fn q_valid<S: Scalar>(
     ar: &mut impl SweepArith<S>,
     rows: &Rows<'_, S>,
+    sides: &Sides<S>,
     c: usize,
     w: usize,
     r: S,
@@ -119,8 +125,14 @@ pub(crate) fn q_valid<S: Scalar>(
     let mut valid = [false; 9];
     for (((&(dr, dc), &la), qa), ok) in ACTIONS.iter().zip(l).zip(&mut q).zip(&mut valid) {
         let nc = c.wrapping_add_signed(isize::from(dc));
-        let row = rows.get((dr + 1) as usize).copied().flatten();
-        if let Some(&wn) = row.and_then(|row| row.get(..w)).and_then(|row| row.get(nc)) {
+        let i = (dr + 1) as usize;
+        let row = rows.get(i).copied().flatten();
+        let wn = match row.and_then(|row| row.get(..w)) {
+            Some(row) if nc < w => row.get(nc).copied(),
+            Some(_) => sides.and_then(|s| s.get(usize::from(dc > 0))?.get(i).copied()),
+            None => None,
+        };
+        if let Some(wn) = wn {
             let lr = ar.mul_uses(la, r, || 1);
             *qa = ar.add(lr, wn);
             *ok = true;
@@ -134,11 +146,11 @@ pub(crate) fn q_valid<S: Scalar>(
 fn cell_generic<S: Scalar>(
     ar: &mut impl SweepArith<S>,
     cx: &RowCtx<'_, S>,
-    rows: &Rows<'_, S>,
+    (rows, sides): (&Rows<'_, S>, &Sides<S>),
     c: usize,
     r: S,
 ) -> S {
-    let (q, valid) = q_valid(ar, rows, c, cx.p.width, r, &cx.p.step);
+    let (q, valid) = q_valid(ar, rows, sides, c, cx.p.width, r, &cx.p.step);
     let mut packed = [S::ZERO; 9];
     let mut n = 0;
     for (&x, _) in q.iter().zip(valid).filter(|(_, ok)| *ok) {
@@ -156,6 +168,7 @@ pub(crate) fn row_update<S: Scalar>(
     ar: &mut impl SweepArith<S>,
     cx: &RowCtx<'_, S>,
     rows: &Rows<'_, S>,
+    sides: &Sides<S>,
     (rew, old, out): (&[S], &[S], &mut [S]),
     track: bool,
 ) -> (S, S) {
@@ -174,17 +187,18 @@ pub(crate) fn row_update<S: Scalar>(
             ld,
             cx,
             rows,
+            sides,
         };
         fin = g.update(ar, rew, out);
         for c in [0, w - 1] {
             if let (Some(o), Some(&r)) = (out.get_mut(c), rew.get(c)) {
-                *o = cell_generic(ar, cx, rows, c, r);
+                *o = cell_generic(ar, cx, (rows, sides), c, r);
                 fin = S::finite_acc(fin, *o);
             }
         }
     } else {
         for (c, (o, &r)) in out.iter_mut().zip(rew.iter()).take(w).enumerate() {
-            *o = cell_generic(ar, cx, rows, c, r);
+            *o = cell_generic(ar, cx, (rows, sides), c, r);
             fin = S::finite_acc(fin, *o);
         }
     }
@@ -211,6 +225,7 @@ struct Interior<'a, S> {
     ld: S,
     cx: &'a RowCtx<'a, S>,
     rows: &'a Rows<'a, S>,
+    sides: &'a Sides<S>,
 }
 
 impl<S: Scalar> Interior<'_, S> {
@@ -312,7 +327,7 @@ impl<S: Scalar> Interior<'_, S> {
             vprev = vcur;
             vcur = vnext;
             if S::SIGNED_ZERO && mx.is_zero() {
-                *o = cell_generic(ar, self.cx, self.rows, c + 1, r);
+                *o = cell_generic(ar, self.cx, (self.rows, self.sides), c + 1, r);
                 fin = S::finite_acc(fin, *o);
                 continue;
             }
@@ -370,7 +385,7 @@ impl<S: Scalar> Interior<'_, S> {
                 vmax(s, ld.add_u(diag))
             };
             *o = if S::SIGNED_ZERO && best.is_zero() {
-                cell_generic(ar, self.cx, self.rows, c + 1, r)
+                cell_generic(ar, self.cx, (self.rows, self.sides), c + 1, r)
             } else {
                 best
             };

@@ -1,10 +1,11 @@
 //! Property test: the fast value iteration and policy map agree bit for bit with the
 //! reference on random reward maps, grids from 1x1 to 64x64, goals anywhere (borders
-//! included), both rules, both backends, early stop on and off, and Q16.16 inputs that
-//! saturate (the saturation count must agree too).
+//! included), with and without border values, both rules, both backends, early stop on and
+//! off, and Q16.16 inputs that saturate (the saturation count must agree too).
 
 use super::vi_fast;
 use super::vi_reference::{self as reference, ViOutcome, ViParams};
+use crate::border::{Halo, HaloView};
 use crate::model::UpdateRule;
 use crate::scalar::Scalar;
 use crate::{PlanError, I16F16};
@@ -34,21 +35,26 @@ impl Bits for I16F16 {
 /// Everything a plan's VI stage produces: outcome, V_k bits, policy, saturations.
 type Run = Result<(ViOutcome, Vec<u32>, Vec<u8>, u32), PlanError>;
 
-fn run<S: Bits>(p: &ViParams<S>, reward: &Grid<S>, lines: usize, fast: bool, sat0: u32) -> Run {
+fn run<S: Bits>(
+    p: &ViParams<S>,
+    reward: &Grid<S>,
+    halo: Option<HaloView<'_, S>>,
+    (lines, fast, sat0): (usize, bool, u32),
+) -> Run {
     let mut value: Box<[Grid<S>; 2]> = Box::new([[[S::ZERO; N]; N]; 2]);
     let mut policy: Box<[[u8; N]; N]> = Box::new([[0; N]; N]);
     let mut scratch = vec![[S::ONE; N]; lines];
     let mut sat = sat0;
     let vi = if fast {
-        vi_fast::value_iteration(p, reward, &mut value, &mut scratch, &mut sat)?
+        vi_fast::value_iteration(p, reward, halo, &mut value, &mut scratch, &mut sat)?
     } else {
-        reference::value_iteration(p, reward, &mut value, &mut sat)?
+        reference::value_iteration(p, reward, halo.as_ref(), &mut value, &mut sat)?
     };
     let vk = value.get(vi.cur).ok_or(PlanError::Internal)?;
     if fast {
-        vi_fast::policy_map(p, reward, vk, &mut policy, &mut scratch, &mut sat)?;
+        vi_fast::policy_map(p, reward, halo, vk, &mut policy, &mut scratch, &mut sat)?;
     } else {
-        reference::policy_map(p, reward, vk, &mut policy, &mut sat)?;
+        reference::policy_map(p, reward, halo.as_ref(), vk, &mut policy, &mut sat)?;
     }
     let (h, w) = (p.height, p.width);
     let bits = vk
@@ -77,6 +83,7 @@ struct Case {
     k: u16,
     tol: Option<f32>,
     lines: usize,
+    border: Option<Vec<f32>>,
 }
 
 fn side() -> impl Strategy<Value = usize> {
@@ -114,6 +121,10 @@ fn case() -> impl Strategy<Value = Case> {
             1u16..=10,
             prop_oneof![Just(None), Just(Some(0.0f32)), (0.0f32..2.0).prop_map(Some)],
             prop_oneof![Just(0usize), Just(3), Just(5)],
+            prop_oneof![
+                Just(None),
+                prop::collection::vec(reward_value(scale * 20.0), 2 * (h + w) + 4).prop_map(Some)
+            ],
         );
         let goal = prop_oneof![
             (0..h, 0..w),
@@ -141,6 +152,7 @@ fn case() -> impl Strategy<Value = Case> {
                 k: r.4,
                 tol: r.5,
                 lines: r.6,
+                border: r.7.clone(),
             })
     })
 }
@@ -173,8 +185,11 @@ fn check<S: Bits>(c: &Case) -> Result<(), TestCaseError> {
         iterations: c.k,
         tol: c.tol.map(|t| S::from_f32(t, &mut sat)),
     };
-    let want = run(&p, &reward, c.lines, false, sat);
-    let got = run(&p, &reward, c.lines, true, sat);
+    let mut halo: Box<Halo<S, N, N>> = Box::new(Halo::new());
+    halo.load(c.border.as_deref(), c.h, c.w, &mut sat);
+    let view = halo.view(c.h, c.w);
+    let want = run(&p, &reward, view, (c.lines, false, sat));
+    let got = run(&p, &reward, view, (c.lines, true, sat));
     prop_assert_eq!(got, want, "{} {:?}", S::NAME, c);
     Ok(())
 }

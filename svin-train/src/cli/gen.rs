@@ -19,6 +19,11 @@ pub enum Kind {
     /// cost.npy (inf = impassable), image.npy, elevation_m.npy, class.npy, rocks.npy,
     /// slope_deg.npy, and world.png.
     World,
+    /// One large terrain world (default 512x512) as a single .npy file (--out),
+    /// the input of `plan --global`: 2 x H x W float32, orbital image (0..1),
+    /// then ABSOLUTE elevation in metres. Same world as `world` with the same
+    /// --seed and --size.
+    TerrainWorld,
 }
 
 /// Options of `svin-train gen`.
@@ -30,15 +35,16 @@ pub enum Kind {
 #[command(after_help = "Examples:\n  \
     svin-train gen gridworld --seed 1 --out data/grid.svds            # 1000 maps x 50 demos\n  \
     svin-train gen terrain --seed 1 --tiles 500 --out data/t500.svds  # small terrain set\n  \
+    svin-train gen terrain-world --size 4096 --seed 1 --out world.npy # for plan --global\n  \
     svin-train gen --import-npz gridworld_8x8.npz --out data/vin8.svds")]
 pub struct Args {
-    /// Generator: `gridworld`, `terrain` or `world` (omit with --import-npz).
+    /// Generator: `gridworld`, `terrain`, `world` or `terrain-world` (omit with --import-npz).
     #[arg(value_enum, required_unless_present = "import_npz")]
     pub kind: Option<Kind>,
     /// Seed of the whole dataset.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Output dataset file (`.svds`), or folder for `world`.
+    /// Output dataset file (`.svds`), folder for `world`, `.npy` file for `terrain-world`.
     #[arg(long)]
     pub out: PathBuf,
     /// Grid world: number of maps [default: 1000].
@@ -120,6 +126,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.kind == Some(Kind::World) {
         return gen_world(&args);
     }
+    if args.kind == Some(Kind::TerrainWorld) {
+        return gen_terrain_world(&args);
+    }
     let ds = if let Some(npz) = &args.import_npz {
         crate::io::vin::import_npz(npz)?
     } else {
@@ -168,7 +177,9 @@ fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<crate::d
             pb.finish_and_clear();
             ds
         }
-        Kind::World => bail!("a world is map layers, not a dataset: see gen world --help"),
+        Kind::World | Kind::TerrainWorld => {
+            bail!("a world is map layers, not a dataset: see gen world --help")
+        }
         Kind::Terrain => {
             if args.maps.is_some() {
                 bail!("--maps is a grid-world option; use --tiles for terrain");
@@ -220,5 +231,31 @@ fn gen_world(args: &Args) -> anyhow::Result<()> {
         &format!("terrain world, seed {}, {size}x{size}", args.seed),
     )?;
     eprintln!("wrote {}: layers.npy, cost.npy, image.npy, elevation_m.npy, rocks.npy, slope_deg.npy, class.npy, world.png", dir.display());
+    Ok(())
+}
+
+/// `gen terrain-world`: the world of `gen world` (same seed, same size, same
+/// stream) as one C x H x W file of the terrain models' layers with absolute
+/// elevation, for `plan --global`. Same seed, same bytes.
+fn gen_terrain_world(args: &Args) -> anyhow::Result<()> {
+    use crate::global::WorldLayers;
+    use svin_core::model::MapChannel;
+    let t0 = Instant::now();
+    let size = args.size.unwrap_or(512);
+    if !(16..=8192).contains(&size) {
+        bail!("--size must be in 16..=8192 for a world, got {size}");
+    }
+    let mut rng = gridworld::item_rng(args.seed, 0);
+    let w = terrain::generate_world(size, size, &terrain::TerrainParams::default(), &mut rng);
+    let chans = [MapChannel::OrbitalImage, MapChannel::Elevation];
+    let layers = WorldLayers::from_terrain(&w, &chans);
+    drop(w);
+    crate::io::npy::write_layers_f32(&args.out, 2, size, size, &layers.data)?;
+    eprintln!(
+        "wrote {}: {size}x{size} terrain world (image, elevation in m), seed {}, {:.1} s",
+        args.out.display(),
+        args.seed,
+        t0.elapsed().as_secs_f64()
+    );
     Ok(())
 }

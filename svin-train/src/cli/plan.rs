@@ -2,7 +2,8 @@
 //! value iteration on a map; writes `value.npy` (float32 H x W) and
 //! `policy.npy` (uint8 H x W greedy actions, DESIGN.md section 3 order)
 //! into `--out`, plus `reward.npy` and `plan.png` (map, reward, value and
-//! policy panels) when a model made the reward.
+//! policy panels) when a model made the reward. `--global` is the global value
+//! map of a whole world ([`super::plan_global`]).
 
 use crate::figures::{render_plan_figure, PlanFigure};
 use crate::float_plan::{float_value_map, vi_params, Setup};
@@ -17,6 +18,15 @@ use svin_core::model::MapChannel;
 /// Options of `svin-train plan`.
 #[derive(clap::Args, Debug)]
 #[command(group = clap::ArgGroup::new("source").required(true).args(["reward", "model"]))]
+#[command(after_help = "Global value map of a whole world (any size):\n  \
+    svin-train gen terrain-world --size 4096 --seed 1 --out world.npy\n  \
+    svin-train plan --global --model weights/terrain-svin.float.json --map world.npy \\\n    \
+    --goal 3000,3500 --out out/global\n\
+With --global, --map is C x H x W float32 in the model's map-channel order \
+(terrain models: orbital image 0..1, then elevation) with the elevation layer as \
+ABSOLUTE elevation in metres: each block's window makes it relative to the window \
+mean / 10 m, as the training tiles. Writes global.svgl, value.npy, reward.npy and \
+global.png into --out.")]
 pub struct Args {
     /// H x W reward map (.npy, float32 or float64).
     #[arg(long, conflicts_with_all = ["model", "map"])]
@@ -24,9 +34,22 @@ pub struct Args {
     /// Float model file (model.json from `train`).
     #[arg(long, requires = "map")]
     pub model: Option<PathBuf>,
-    /// Map layers for --model: C x H x W (or H x W for one layer) .npy.
+    /// Map layers for --model: C x H x W (or H x W for one layer) .npy; with
+    /// --global the whole world, elevation in absolute metres (see below).
     #[arg(long)]
     pub map: Option<PathBuf>,
+    /// Global value map of the whole --map world toward --goal: the reward net
+    /// per block (goal-free), then the exact gamma = 1 hard value by Dijkstra.
+    #[arg(
+        long,
+        requires_all = ["model", "map"],
+        conflicts_with_all = ["reward", "k", "gamma", "hard", "beta"]
+    )]
+    pub global: bool,
+    /// --global: side of the reward-mosaic blocks (1..=the model grid side),
+    /// each computed on the model-grid window centred on it [default: 32].
+    #[arg(long, requires = "global")]
+    pub block: Option<usize>,
     /// Goal cell as ROW,COL.
     #[arg(long, value_parser = parse_cell)]
     pub goal: (usize, usize),
@@ -152,6 +175,9 @@ fn model_source(args: &Args, mpath: &Path, map: &Path) -> Result<Planned> {
 
 /// Runs `svin-train plan`.
 pub fn run(args: Args) -> Result<()> {
+    if args.global {
+        return super::plan_global::run(&args);
+    }
     let planned = match (&args.reward, &args.model, &args.map) {
         (Some(path), _, _) => reward_source(&args, path)?,
         (None, Some(mpath), Some(map)) => model_source(&args, mpath, map)?,

@@ -7,12 +7,14 @@
 //! written atomically with [`crate::io::atomic_write`].
 
 pub mod curves;
+mod global;
 mod maps;
 mod panel;
 mod plan;
 mod style;
 
 pub use curves::{read_metrics_log, render_curves, MetricRecord};
+pub use global::{render_global_figure, GlobalFigure};
 pub use maps::{channel_title, render_dataset_map, render_expert_figure, render_world};
 pub use panel::{finite_range, render_heatmap, render_panels, write_png, FieldSpec, Panel};
 pub use plan::{render_plan_figure, PlanFigure};

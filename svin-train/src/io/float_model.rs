@@ -10,7 +10,13 @@ use std::path::Path;
 /// Reads a float model file (JSON of [`FloatModel`]).
 pub fn load_float_model(path: &Path) -> Result<FloatModel> {
     let b = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    let m: FloatModel = serde_json::from_slice(&b)
+    parse_float_model(&b, path)
+}
+
+/// Parses and checks float model file bytes already read from `path` (named
+/// in errors), e.g. when the caller also needs the bytes' CRC.
+pub fn parse_float_model(b: &[u8], path: &Path) -> Result<FloatModel> {
+    let m: FloatModel = serde_json::from_slice(b)
         .with_context(|| format!("{}: not a float model JSON file", path.display()))?;
     Net::from_model(&m).with_context(|| format!("{}: invalid model", path.display()))?;
     vi_params(&m, m.grid_height, m.grid_width)

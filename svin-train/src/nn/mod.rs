@@ -280,11 +280,20 @@ pub struct NetWorkspace {
     gwt: Vec<f32>,
 }
 
-/// Network input: the map layers followed by the one-hot goal layer.
-pub fn make_input(layers: &[f32], h: usize, w: usize, goal: (usize, usize), out: &mut Vec<f32>) {
+/// Network input: the map layers followed by the one-hot goal layer (all zero
+/// for `None`: the global mosaic, whose goal is the value map's terminal).
+pub fn make_input(
+    layers: &[f32],
+    h: usize,
+    w: usize,
+    goal: Option<(usize, usize)>,
+    out: &mut Vec<f32>,
+) {
     out.clear();
     out.extend_from_slice(layers);
     let start = out.len();
     out.resize(start + h * w, 0.0);
-    out[start + goal.0 * w + goal.1] = 1.0;
+    if let Some(goal) = goal {
+        out[start + goal.0 * w + goal.1] = 1.0;
+    }
 }

@@ -12,8 +12,11 @@
 //! vectors of `weights/golden/` are its outputs.
 
 mod arith;
+mod vi;
 
 pub use arith::{Arith, F32Arith, Q16Arith};
+use vi::{greedy, value_iteration};
+pub use vi::{rollout, Border};
 
 use anyhow::{bail, ensure, Context, Result};
 use svin_core::model::{Activation, ModelFile, UpdateRule, MODEL_CRC};
@@ -182,8 +185,11 @@ pub struct RefInput<'a> {
     pub width: usize,
     /// Map layers `(ch * height + row) * width + col` (goal layer not included).
     pub maps: &'a [f32],
-    /// Goal (row, col).
-    pub goal: (usize, usize),
+    /// Values of the cells just outside the grid (svin-core's `MapInput::with_border`
+    /// order), `None`: actions leaving the grid are invalid.
+    pub border: Option<&'a [f32]>,
+    /// Goal (row, col); `None`: beyond the grid (goal layer all 0; needs a border).
+    pub goal: Option<(usize, usize)>,
     /// Rollout start (row, col).
     pub start: (usize, usize),
     /// Rollout length limit (cells, start included).
@@ -216,10 +222,25 @@ fn check_input(model: &RefModel, input: &RefInput) -> Result<()> {
         input.maps.iter().all(|v| v.is_finite()),
         "map values must be finite"
     );
-    ensure!(
-        input.goal.0 < h && input.goal.1 < w,
-        "goal outside the grid"
-    );
+    match input.goal {
+        Some(g) => ensure!(g.0 < h && g.1 < w, "goal outside the grid"),
+        None => ensure!(
+            input.border.is_some(),
+            "goal beyond the grid needs a border"
+        ),
+    }
+    if let Some(b) = input.border {
+        ensure!(
+            b.len() == 2 * (h + w) + 4,
+            "border has {} values, expected {}",
+            b.len(),
+            2 * (h + w) + 4
+        );
+        ensure!(
+            b.iter().all(|v| v.is_finite()),
+            "border values must be finite"
+        );
+    }
     ensure!(
         input.start.0 < h && input.start.1 < w,
         "start outside the grid"
@@ -228,25 +249,31 @@ fn check_input(model: &RefModel, input: &RefInput) -> Result<()> {
 }
 
 /// The planning parameters, converted once (Q16.16: f32_to_q16, each conversion may
-/// saturate): gamma, beta, l_a.
+/// saturate): gamma, beta, l_a, then the border values.
 struct Params<N> {
     gamma: N,
     beta: N,
     l: Vec<N>,
+    border: Option<Border<N>>,
 }
 
 /// Runs the whole contract: reward net, k updates, Q_k, greedy policy, rollout.
 pub fn run<A: Arith>(model: &RefModel, input: &RefInput, ar: &mut A) -> Result<RefOutputs> {
     check_input(model, input)?;
     let (h, w) = (input.height, input.width);
+    let gamma = ar.param(model.gamma);
+    let beta = ar.param(model.beta);
+    let l = model.step_weights.iter().map(|&x| ar.param(x)).collect();
+    let border = input.border.map(|b| Border::new(b, h, w, ar));
     let params = Params {
-        gamma: ar.param(model.gamma),
-        beta: ar.param(model.beta),
-        l: model.step_weights.iter().map(|&x| ar.param(x)).collect(),
+        gamma,
+        beta,
+        l,
+        border,
     };
     let reward = reward_net(model, input, ar)?;
     let v = value_iteration(model, &params, &reward, h, w, ar)?;
-    let (q_all, policy) = greedy(model, &params, &reward, &v, h, w, ar)?;
+    let (q_all, policy) = greedy(&params, &reward, &v, h, w, ar)?;
     let (path, outcome) = rollout(&policy, h, w, input.goal, input.start, input.max_rollout);
     Ok(RefOutputs {
         backend: A::BACKEND,
@@ -268,7 +295,7 @@ fn reward_net<A: Arith>(model: &RefModel, input: &RefInput, ar: &mut A) -> Resul
     let (h, w) = (input.height, input.width);
     let mut x: Vec<A::N> = input.maps.iter().map(|&v| ar.param(v)).collect();
     for cell in 0..h * w {
-        let is_goal = cell == input.goal.0 * w + input.goal.1;
+        let is_goal = input.goal.is_some_and(|g| cell == g.0 * w + g.1);
         x.push(if is_goal { A::one() } else { A::zero() });
     }
     for layer in &model.layers {
@@ -278,71 +305,6 @@ fn reward_net<A: Arith>(model: &RefModel, input: &RefInput, ar: &mut A) -> Resul
         bail!("reward map is not finite");
     }
     Ok(x)
-}
-
-/// Value iteration: V_0 = 0, k Jacobi updates.
-fn value_iteration<A: Arith>(
-    model: &RefModel,
-    p: &Params<A::N>,
-    reward: &[A::N],
-    h: usize,
-    w: usize,
-    ar: &mut A,
-) -> Result<Vec<A::N>> {
-    let mut v = vec![A::zero(); h * w];
-    for _ in 0..model.iterations {
-        let mut next = vec![A::zero(); h * w];
-        for r in 0..h {
-            for c in 0..w {
-                let q = q_values(model, &p.l, p.gamma, reward, &v, h, w, r, c, ar);
-                next[r * w + c] = if model.hard {
-                    max_q(&q)
-                } else {
-                    soft_value(&q, p.beta, ar)
-                };
-            }
-        }
-        if !next.iter().all(|&x| A::is_finite(x)) {
-            bail!("value map is not finite");
-        }
-        v = next;
-    }
-    Ok(v)
-}
-
-/// Q_k (raw bits, `cell * 9 + a`, invalid actions 0) and the greedy policy.
-fn greedy<A: Arith>(
-    model: &RefModel,
-    p: &Params<A::N>,
-    reward: &[A::N],
-    v: &[A::N],
-    h: usize,
-    w: usize,
-    ar: &mut A,
-) -> Result<(Vec<u32>, Vec<u8>)> {
-    let mut q_all = vec![0u32; h * w * 9];
-    let mut policy = vec![0u8; h * w];
-    for r in 0..h {
-        for c in 0..w {
-            let q = q_values(model, &p.l, p.gamma, reward, v, h, w, r, c, ar);
-            let mut best = 0usize;
-            let mut best_q = q[0].expect("stay is always valid");
-            for (a, qa) in q.iter().enumerate() {
-                if let Some(qa) = *qa {
-                    if !A::is_finite(qa) {
-                        bail!("Q map is not finite");
-                    }
-                    q_all[(r * w + c) * 9 + a] = A::bits(qa);
-                    if qa > best_q {
-                        best = a;
-                        best_q = qa;
-                    }
-                }
-            }
-            policy[r * w + c] = best as u8;
-        }
-    }
-    Ok((q_all, policy))
 }
 
 /// One convolution layer over the whole grid, stride 1, "same" size, taps outside the grid
@@ -380,97 +342,6 @@ fn conv_layer<A: Arith>(layer: &RefLayer, x: &[A::N], h: usize, w: usize, ar: &m
         }
     }
     out
-}
-
-/// `Q(s, a) = (l_a * R(s)) + (gamma * V(s + d_a))` for valid actions, `None` for invalid.
-#[allow(clippy::too_many_arguments)]
-fn q_values<A: Arith>(
-    _model: &RefModel,
-    l: &[A::N],
-    gamma: A::N,
-    reward: &[A::N],
-    v: &[A::N],
-    h: usize,
-    w: usize,
-    r: usize,
-    c: usize,
-    ar: &mut A,
-) -> [Option<A::N>; 9] {
-    let mut q = [None; 9];
-    for (a, slot) in q.iter_mut().enumerate() {
-        if let Some((nr, nc)) = target(h, w, r, c, a) {
-            let lr = ar.mul(l[a], reward[r * w + c]);
-            let gv = ar.mul(gamma, v[nr * w + nc]);
-            *slot = Some(ar.add(lr, gv));
-        }
-    }
-    q
-}
-
-/// max over valid actions, scanning from a = 0, replacing only on strictly greater.
-fn max_q<N: Copy + PartialOrd>(q: &[Option<N>; 9]) -> N {
-    let mut m = q[0].expect("stay is always valid");
-    for qa in q.iter().flatten() {
-        if *qa > m {
-            m = *qa;
-        }
-    }
-    m
-}
-
-/// The soft update `m + sum e_a d_a / sum e_a` with `d_a = Q_a - m`, `e_a = exp(beta d_a)`.
-fn soft_value<A: Arith>(q: &[Option<A::N>; 9], beta: A::N, ar: &mut A) -> A::N {
-    let m = max_q(q);
-    let mut se = A::zero();
-    let mut sq = A::zero();
-    for qa in q.iter().flatten() {
-        let d = ar.sub(*qa, m);
-        let bd = ar.mul(beta, d);
-        let e = ar.exp(bd);
-        se = ar.add(se, e);
-        let ed = ar.mul(e, d);
-        sq = ar.add(sq, ed);
-    }
-    let ratio = ar.div(sq, se);
-    ar.add(m, ratio)
-}
-
-/// Greedy rollout as documented for `Workspace::rollout`: at each cell, in this order,
-/// goal -> reached; greedy stay -> blocked; next cell already on the path -> loop; path
-/// holds `max_len` cells -> max length; else step.
-pub fn rollout(
-    policy: &[u8],
-    h: usize,
-    w: usize,
-    goal: (usize, usize),
-    start: (usize, usize),
-    max_len: usize,
-) -> (Vec<(u16, u16)>, Outcome) {
-    let mut path: Vec<(u16, u16)> = Vec::new();
-    if max_len == 0 {
-        return (path, Outcome::MaxLength);
-    }
-    let mut cur = start;
-    path.push((cur.0 as u16, cur.1 as u16));
-    loop {
-        if cur == goal {
-            return (path, Outcome::Reached);
-        }
-        let a = usize::from(policy[cur.0 * w + cur.1]);
-        if a == 0 {
-            return (path, Outcome::Blocked);
-        }
-        let next = target(h, w, cur.0, cur.1, a).expect("greedy actions stay on the grid");
-        let next16 = (next.0 as u16, next.1 as u16);
-        if path.contains(&next16) {
-            return (path, Outcome::Loop);
-        }
-        if path.len() >= max_len {
-            return (path, Outcome::MaxLength);
-        }
-        path.push(next16);
-        cur = next;
-    }
 }
 
 /// Runs the f32 backend.

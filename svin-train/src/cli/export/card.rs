@@ -86,7 +86,8 @@ pub struct CardCase {
     /// Grid.
     pub grid: (u16, u16),
     /// Goal.
-    pub goal: (u16, u16),
+    /// `None`: beyond the grid (a border-value case).
+    pub goal: Option<(u16, u16)>,
     /// Start.
     pub start: (u16, u16),
     /// Rollout outcome.
@@ -253,17 +254,22 @@ fn metrics_markdown(c: &Card) -> String {
 
 /// The golden-cases section.
 fn golden_markdown(c: &Card) -> String {
+    golden_table(&c.name, &c.golden)
+}
+
+/// The card's "Golden cases" section for model `name` (also rewritten by `svin-train golden`).
+pub fn golden_table(name: &str, cases: &[CardCase]) -> String {
     let mut s = String::from("\n## Golden cases (`golden/");
-    s += &c.name;
+    s += name;
     s += ".golden`)\n\n| case | backend | grid | goal | start | outcome | path | saturations | digest |\n|---|---|---|---|---|---|---|---|---|\n";
-    for g in &c.golden {
+    for g in cases {
         s += &format!(
-            "| {} | {} | {}x{} | {:?} | {:?} | {} | {} | {} | `{}` |\n",
+            "| {} | {} | {}x{} | {} | {:?} | {} | {} | {} | `{}` |\n",
             g.name,
             g.backend,
             g.grid.0,
             g.grid.1,
-            g.goal,
+            g.goal.map_or("beyond".to_string(), |g| format!("{g:?}")),
             g.start,
             g.outcome,
             g.path_len,

@@ -22,7 +22,8 @@ pub fn plan_figure(
         height: h,
         width: w,
         maps: &map.layers,
-        goal: (demo.goal.0 as usize, demo.goal.1 as usize),
+        border: None,
+        goal: Some((demo.goal.0 as usize, demo.goal.1 as usize)),
         start: (demo.path[0].0 as usize, demo.path[0].1 as usize),
         max_rollout: h * w,
     };

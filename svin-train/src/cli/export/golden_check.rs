@@ -17,10 +17,19 @@ pub fn check_golden_with_core(model_bytes: &[u8], golden_bytes: &[u8]) -> Result
             .map(|j| case.map_value(j))
             .collect();
         let (h, w) = (usize::from(case.height), usize::from(case.width));
-        let goal = (usize::from(case.goal.0), usize::from(case.goal.1));
+        let border: Vec<f32> = (0..case.border_len())
+            .map(|j| case.border_value(j))
+            .collect();
         let start = (usize::from(case.start.0), usize::from(case.start.1));
         let mr = usize::from(case.max_rollout);
-        let query = Query::new(&model, h, w, &maps, goal);
+        let (gr, gc) = case.goal.unwrap_or((0, 0));
+        let mut query = Query::new(&model, h, w, &maps, (usize::from(gr), usize::from(gc)));
+        if !border.is_empty() {
+            query = query.with_border(&border);
+        }
+        if case.goal.is_none() {
+            query = query.beyond();
+        }
         let out = match case.backend {
             Backend::F32 => deployed::run_core(&mut wf, &query, start, mr),
             Backend::Q16 => deployed::run_core(&mut wq, &query, start, mr),

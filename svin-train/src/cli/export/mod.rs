@@ -16,7 +16,7 @@ mod card_metrics;
 mod figure;
 mod golden_check;
 
-pub use card::{card_markdown, Card, CardCase, CardMetrics, TrainingFacts};
+pub use card::{card_markdown, golden_table, Card, CardCase, CardMetrics, TrainingFacts};
 pub use card_metrics::{deployed_metrics, held_out_sample};
 pub use golden_check::check_golden_with_core;
 
@@ -74,7 +74,7 @@ fn golden_vectors(name: &str, bytes: &[u8], data: &Dataset) -> Result<(Vec<u8>, 
 }
 
 /// The golden cases of a golden file as the card lists them.
-fn card_cases(golden_bytes: &[u8]) -> Result<Vec<CardCase>> {
+pub fn card_cases(golden_bytes: &[u8]) -> Result<Vec<CardCase>> {
     let gfile =
         golden::GoldenFile::parse(golden_bytes).map_err(|e| anyhow::anyhow!("golden file: {e}"))?;
     Ok(gfile

@@ -26,7 +26,7 @@ mod tiles;
 mod world;
 
 pub use noise::Noise;
-pub use tiles::{sample_demos, tile_layers, tile_map};
+pub use tiles::{relative_elevation, sample_demos, tile_layers, tile_map};
 pub use world::{generate_world, traversal_cost};
 
 use super::gridworld::{assemble, item_rng, train_map_count};

@@ -37,14 +37,7 @@ pub fn tile_layers(
     for ch in channels {
         match ch {
             MapChannel::OrbitalImage => out.extend(cut(&world.image)),
-            MapChannel::Elevation => {
-                let e = cut(&world.elevation);
-                let mean = e.iter().map(|&v| v as f64).sum::<f64>() / e.len() as f64;
-                out.extend(
-                    e.iter()
-                        .map(|&v| quantize_milli(((v as f64 - mean) / 10.0) as f32)),
-                );
-            }
+            MapChannel::Elevation => out.extend(relative_elevation(&cut(&world.elevation))),
             MapChannel::Obstacle => {
                 out.extend(
                     cut(&world.cost)
@@ -55,6 +48,17 @@ pub fn tile_layers(
         }
     }
     out
+}
+
+/// The elevation input layer of a window from its absolute elevations
+/// (metres, row-major): relative to the window mean, in units of 10 m, on
+/// 1 cm steps. Shared by [`tile_layers`] and the global reward mosaic so both
+/// see exactly the same inputs.
+pub fn relative_elevation(e: &[f32]) -> Vec<f32> {
+    let mean = e.iter().map(|&v| v as f64).sum::<f64>() / e.len() as f64;
+    e.iter()
+        .map(|&v| quantize_milli(((v as f64 - mean) / 10.0) as f32))
+        .collect()
 }
 
 /// Cuts a `size` x `size` tile at (`row0`, `col0`) into a dataset map: the
