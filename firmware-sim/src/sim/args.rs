@@ -120,7 +120,7 @@ fn optional_model(flag: &Option<PathBuf>, dir: &Path, default: &str) -> Result<P
 }
 
 /// Builds the methods of the command line: always `svin_q16`, `svin_f32` and
-/// `straight_line`; `svin_float` when a float model is found; `vin_q16` when a terrain VIN is
+/// `straight_line`; `svin_q16_global` and `svin_float` when a float model is found; `vin_q16` when a terrain VIN is
 /// found, else `hard_vi_q16`. Returns the skipped ones with the reason.
 pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, String>)> {
     let dir = weights_dir(args);
@@ -135,10 +135,13 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
     match optional_model(&args.float_model, &dir, "terrain-svin.float.json") {
         Ok(path) => {
             let m = svin_train::io::load_float_model(&path)?;
-            all.push(methods::svin_float(m, &path.display().to_string())?);
+            let fname = path.display().to_string();
+            all.push(methods::svin_q16_global(&bytes, &mname, m.clone(), &fname)?);
+            all.push(methods::svin_float(m, &fname)?);
         }
         Err(missing) => {
             let why = format!("{}: not found (pass --float-model FILE)", missing.display());
+            skipped.insert("svin_q16_global".into(), why.clone());
             skipped.insert("svin_float".into(), why);
         }
     }

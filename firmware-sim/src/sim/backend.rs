@@ -141,6 +141,35 @@ impl Planner {
         Self::default()
     }
 
+    /// svin-core's value map (`row * w + col`, as f32) of `layers` toward the `border`
+    /// values of the ring just outside the tile, the goal beyond the tile (no goal layer),
+    /// plus what it cost. Only for svin-core sources.
+    pub fn value_map_toward_border(
+        &mut self,
+        src: &Source,
+        layers: &[f32],
+        (h, w): (usize, usize),
+        border: &[f32],
+        out: &mut Vec<f32>,
+    ) -> Result<PlanStats> {
+        let t0 = Instant::now();
+        out.clear();
+        let Source::Core { bytes, arith } = src else {
+            bail!("border values need a svin-core model file");
+        };
+        let model = Model::parse(bytes).map_err(|e| anyhow::anyhow!("model: {e}"))?;
+        let query = Query::new(&model, h, w, layers, (0, 0))
+            .with_border(border)
+            .beyond();
+        let rep = self.workspaces.value_map(*arith, &query, out)?;
+        Ok(PlanStats {
+            iterations: rep.iterations as u32,
+            saturations: rep.saturations,
+            cell_updates: rep.iterations as u64 * (h * w) as u64,
+            seconds: t0.elapsed().as_secs_f64(),
+        })
+    }
+
     /// Value map (`row * w + col`, as f32) of `layers` (the model's channels, tile-sized)
     /// for tile goal `goal`, plus what it cost.
     pub fn value_map(

@@ -17,6 +17,8 @@ use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use svin_train::global::{self, WorldLayers};
+use svin_train::model::FloatModel;
 
 /// A batch to simulate.
 pub struct SimSetup {
@@ -124,10 +126,17 @@ fn drive_all(
         .map_init(Planner::new, |backend, &(s, m)| {
             let method = &setup.methods[m];
             let scn = &scenarios[s];
+            let global = match &method.ground {
+                Some(g) => Some(
+                    global_values(g, scn).with_context(|| format!("ground map of scenario {s}"))?,
+                ),
+                None => None,
+            };
             let guide = match (&method.source, calibrations[m]) {
                 (Some(source), Some(c)) => Guide::Value {
                     source,
                     scale: c.scale,
+                    global: global.as_deref(),
                 },
                 _ => Guide::StraightLine,
             };
@@ -143,6 +152,22 @@ fn drive_all(
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
     Ok(results)
+}
+
+/// The ground segment's global value map of a scenario's world toward its goal: the
+/// ground model's reward mosaic over the whole orbital map, then the converged value on it
+/// ([`svin_train::global`]), in the model's reward units.
+fn global_values(ground: &FloatModel, scn: &Scenario) -> Result<Vec<f32>> {
+    let world = &scn.world;
+    let layers = WorldLayers::from_terrain(world, &ground.map_channels);
+    let reward = global::reward_mosaic(ground, &layers, global::DEFAULT_BLOCK, &|| {})?;
+    Ok(global::global_value(
+        &reward,
+        world.height,
+        world.width,
+        scn.goal,
+        &ground.step_weights,
+    ))
 }
 
 /// A progress bar over `len` traverses, hidden unless `show`.

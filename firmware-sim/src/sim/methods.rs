@@ -14,6 +14,9 @@ pub struct MethodSpec {
     pub description: String,
     /// Value-map source; `None` = straight-line heuristic.
     pub source: Option<Source>,
+    /// The ground model of a long-range method: its reward mosaic of the whole world and the
+    /// global value toward the goal ([`svin_train::global`]) give each tile its border values.
+    pub ground: Option<Box<FloatModel>>,
 }
 
 /// `svin_q16` and `svin_f32`: svin-core in both arithmetics on the terrain SVIN model file
@@ -24,13 +27,34 @@ pub fn svin_core(bytes: &[u8], name: &str) -> Result<Vec<MethodSpec>> {
             name: "svin_q16".into(),
             description: format!("SVIN loop, svin-core Q16.16 on {name}"),
             source: Some(Source::core(bytes.to_vec(), Arith::Q16, name)?),
+            ground: None,
         },
         MethodSpec {
             name: "svin_f32".into(),
             description: format!("SVIN loop, svin-core f32 on {name}"),
             source: Some(Source::core(bytes.to_vec(), Arith::F32, name)?),
+            ground: None,
         },
     ])
+}
+
+/// `svin_q16_global`: svin-core Q16.16 on the terrain SVIN model file `bytes`, each tile
+/// planned toward the border values of a ground-computed global value map (the float
+/// model `ground`, read from `ground_name`) whenever the goal lies beyond the tile.
+pub fn svin_q16_global(
+    bytes: &[u8],
+    name: &str,
+    ground: FloatModel,
+    ground_name: &str,
+) -> Result<MethodSpec> {
+    Ok(MethodSpec {
+        name: "svin_q16_global".into(),
+        description: format!(
+            "SVIN loop toward a global value map: svin-core Q16.16 on {name}, border values from the ground map of {ground_name}"
+        ),
+        source: Some(Source::core(bytes.to_vec(), Arith::Q16, name)?),
+        ground: Some(Box::new(ground)),
+    })
 }
 
 /// `svin_float`: svin-train's float forward pass of the float model read from `name`.
@@ -39,6 +63,7 @@ pub fn svin_float(model: FloatModel, name: &str) -> Result<MethodSpec> {
         name: "svin_float".into(),
         description: format!("SVIN loop, svin-train float model {name}"),
         source: Some(Source::float(model, name)?),
+        ground: None,
     })
 }
 
@@ -48,6 +73,7 @@ pub fn vin_q16(bytes: Vec<u8>, name: &str) -> Result<MethodSpec> {
         name: "vin_q16".into(),
         description: format!("VIN loop (hard max), svin-core Q16.16 on {name}"),
         source: Some(Source::core(bytes, Arith::Q16, name)?),
+        ground: None,
     })
 }
 
@@ -59,6 +85,7 @@ pub fn hard_vi_q16(svin_bytes: &[u8], name: &str) -> Result<MethodSpec> {
         name: "hard_vi_q16".into(),
         description: format!("ablation: reward net of {name} with the hard (VIN) update, Q16.16"),
         source: Some(Source::core(hard, Arith::Q16, name)?),
+        ground: None,
     })
 }
 
@@ -69,6 +96,7 @@ pub fn straight_line() -> MethodSpec {
         description:
             "local planner alone, octile straight-line distance to the goal at the horizon".into(),
         source: None,
+        ground: None,
     }
 }
 

@@ -14,6 +14,7 @@ use super::world::Scenario;
 use anyhow::{bail, Result};
 use std::time::Instant;
 use svin_train::data::terrain::{tile_layers, TerrainWorld};
+use svin_train::global::border_ring;
 use svin_train::planner as expert;
 
 /// Loop settings shared by every method.
@@ -44,6 +45,9 @@ pub enum Guide<'a> {
         source: &'a Source,
         /// Cost units per value unit.
         scale: f64,
+        /// The world's global value map (`row * world_w + col`, reward units): tiles the
+        /// goal lies beyond are planned toward its values on their border ring.
+        global: Option<&'a [f32]>,
     },
     /// Octile straight-line distance to the goal (no map knowledge beyond the sensor).
     StraightLine,
@@ -171,11 +175,19 @@ pub fn drive(
         let t0 = Instant::now();
         r.replans += 1;
         let plan = match (guide, &info) {
-            (Guide::Value { source, scale }, Some(info)) => {
+            (
+                Guide::Value {
+                    source,
+                    scale,
+                    global,
+                },
+                Some(info),
+            ) => {
                 let cycle = ValueCycle {
                     source,
                     info,
                     scale: *scale,
+                    global: *global,
                 };
                 cycle.plan(scn, cfg, &rover, backend, &mut v, &mut r)?
             }
@@ -261,6 +273,8 @@ struct ValueCycle<'a> {
     info: &'a ModelInfo,
     /// Cost units per value unit.
     scale: f64,
+    /// Global value map for the border values, if the method has one.
+    global: Option<&'a [f32]>,
 }
 
 impl ValueCycle<'_> {
@@ -287,12 +301,23 @@ impl ValueCycle<'_> {
             cfg.safe_slope_deg,
         );
         let layers = tile_layers(world, tile.row0, tile.col0, gh, gw, &self.info.channels);
-        let st = backend.value_map(self.source, &layers, gh, gw, tg, v)?;
+        let border = self
+            .global
+            .filter(|_| !tile.contains(scn.goal))
+            .and_then(|g| border_ring(g, world.height, world.width, tile.row0, tile.col0, gh, gw));
+        let st = match &border {
+            Some(b) => backend.value_map_toward_border(self.source, &layers, (gh, gw), b, v)?,
+            None => backend.value_map(self.source, &layers, gh, gw, tg, v)?,
+        };
         r.value_seconds += st.seconds;
         r.iterations += st.iterations as u64;
         r.cell_updates += st.cell_updates;
         r.saturations += st.saturations as u64;
-        let vg = v[tg.0 * gw + tg.1] as f64;
+        // The reference value: the tile goal's, or toward a border the tile's best.
+        let vg = match border {
+            Some(_) => v.iter().copied().fold(f32::MIN, f32::max) as f64,
+            None => v[tg.0 * gw + tg.1] as f64,
+        };
         r.last_tile = Some((tile, v.clone(), tg));
         let scale = self.scale;
         let terminal = |c: (usize, usize)| {
