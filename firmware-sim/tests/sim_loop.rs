@@ -7,16 +7,49 @@ use firmware_sim::sim::backend::{Arith, Source};
 use firmware_sim::sim::local::{self, Window};
 use firmware_sim::sim::tile::{tile_goal, Tile};
 use firmware_sim::sim::traverse::LoopConfig;
-use firmware_sim::sim::{self, MethodSpec, SimSetup, STEP_WEIGHTS};
+use firmware_sim::sim::{self, methods, MethodSpec, SimSetup, STEP_WEIGHTS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use svin_core::model::{Activation, MapChannel, UpdateRule};
 use svin_core::ACTIONS;
 use svin_testkit::synthetic_model;
+use svin_train::model::{FloatLayer, FloatModel};
+
+/// The float twin of [`synthetic_model`]: `R = (6/127 * 10) * image + 10 * goal - 1.5`, the
+/// ground model of the long-range method in these tests.
+fn synthetic_float(grid: usize, k: usize) -> FloatModel {
+    FloatModel {
+        grid_height: grid,
+        grid_width: grid,
+        map_channels: vec![MapChannel::OrbitalImage],
+        gamma: 0.98,
+        iterations: k,
+        beta: 1.0,
+        step_weights: STEP_WEIGHTS,
+        update: UpdateRule::Soft,
+        layers: vec![FloatLayer {
+            in_channels: 2,
+            out_channels: 1,
+            kernel: 1,
+            activation: Activation::Identity,
+            weights: vec![60.0 / 127.0, 10.0],
+            biases: vec![-1.5],
+        }],
+    }
+}
 
 fn setup(seed: u64, scenarios: usize) -> SimSetup {
     let bytes = synthetic_model(16, 24);
+    let global = methods::svin_q16_global(
+        &bytes,
+        "synthetic",
+        synthetic_float(16, 24),
+        "synthetic float",
+    )
+    .unwrap();
     SimSetup {
         methods: vec![
+            global,
             MethodSpec {
                 name: "svin_q16".into(),
                 description: "synthetic".into(),
@@ -104,6 +137,12 @@ fn no_hazard_entries_across_seeded_scenarios() {
     // The loop must actually get somewhere on these small worlds.
     assert!(
         summary.methods["svin_q16"].successes >= 3,
+        "{}",
+        sim::table(&summary)
+    );
+    // The long-range method plans on the same tiles, toward the ground map's border values.
+    assert!(
+        summary.methods["svin_q16_global"].successes >= 3,
         "{}",
         sim::table(&summary)
     );

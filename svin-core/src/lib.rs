@@ -94,8 +94,9 @@
 //!
 //! ## Value iteration (`docs/DESIGN.md` section 3)
 //! - Runtime grid h x w. Actions a = 0..9 in [`ACTIONS`] order; an action whose target is
-//!   outside the grid is invalid and skipped everywhere (stay is always valid).
-//! - `V_0 = 0`. Each update n reads V_n and writes V_{n+1} (two buffers, Jacobi), visiting
+//!   outside the grid is invalid and skipped everywhere (stay is always valid), unless the
+//!   plan has border values (below).
+//! - `V_0 = 0` (`min B` with border values). Each update n reads V_n and writes V_{n+1} (two buffers, Jacobi), visiting
 //!   cells in row-major order (order does not affect results).
 //! - `Q_n(s, a) = (l_a * R(s)) + (gamma * V_n(s + d_a))`: f32 = mul, mul, add (products
 //!   rounded separately); Q16.16 = `add_q16(mul_q16(l_a, R), mul_q16(gamma, V))`.
@@ -112,6 +113,26 @@
 //!   then after update n, if `max_s |V_n(s) - V_{n-1}(s)| <= tol` (backend arithmetic;
 //!   Q16.16 `|.|` saturates) the loop stops; [`PlanReport::iterations`] says how many ran.
 //! - The f32 backend refuses (error) any V or final Q that is inf/NaN.
+//!
+//! ## Border values (optional input, [`MapInput::with_border`])
+//! A tile cut from a larger map can plan toward values that a global plan gave the cells
+//! just outside it (the long-range design of `docs/DESIGN.md`):
+//! - Input: `2 * (h + w) + 4` finite f32 values B ([`border_len`]): row -1 from column -1 to
+//!   w, row h from column -1 to w, column -1 for rows 0..h, column w for rows 0..h. Q16.16:
+//!   each converted once by [`arith::f32_to_q16`] in that order, after the tolerance and
+//!   before the map values (saturations counted there).
+//! - Every action from a grid cell to a ring cell is valid, with
+//!   `Q_n(s, a) = (l_a * R(s)) + (gamma * B(s + d_a))` (the same operations as inside; B
+//!   does not change between updates). Actions inside the grid are unchanged.
+//! - `V_0(s) = min B` for every grid cell (instead of 0): a plan that has not left the grid
+//!   after n updates is valued as if it left through the worst border cell, so with k at
+//!   least the length of the best route to the border, V_k orders cells by that route.
+//! - [`Goal::Beyond`]: the goal layer is all 0 (the goal is outside the grid); border values
+//!   are then required. A [`Goal::Cell`] may be combined with border values.
+//! - The greedy policy may choose an action leaving the grid; a rollout then ends with
+//!   [`RolloutOutcome::Exited`].
+//! - Added on 2026-12-15 within contract version 2: every output of a plan without border
+//!   values is unchanged.
 //!
 //! ## Outputs
 //! - Q_k from V_k with the Q formula above; greedy action = argmax over valid actions, scan

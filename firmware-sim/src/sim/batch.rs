@@ -143,7 +143,7 @@ fn drive_all(
             let r = traverse::drive(scn, &guide, &setup.loop_cfg, backend)
                 .with_context(|| format!("method {} on scenario {s}", method.name))?;
             let png = match &setup.png_dir {
-                Some(d) => Some(write_png(d, s, scn, &method.name, &r)?),
+                Some(d) => Some(write_png(d, (s, scn), &method.name, &r, global.as_deref())?),
                 None => None,
             };
             bar.inc(1);
@@ -160,7 +160,11 @@ fn drive_all(
 fn global_values(ground: &FloatModel, scn: &Scenario) -> Result<Vec<f32>> {
     let world = &scn.world;
     let layers = WorldLayers::from_terrain(world, &ground.map_channels);
-    let reward = global::reward_mosaic(ground, &layers, global::DEFAULT_BLOCK, &|| {})?;
+    // Blocks of half the model's tile (32 for the shipped 64x64 models): each block's
+    // reward comes from a window with a margin of a quarter tile around it.
+    let side = ground.grid_height.min(ground.grid_width);
+    let block = global::DEFAULT_BLOCK.min(side / 2).max(1);
+    let reward = global::reward_mosaic(ground, &layers, block, &|| {})?;
     Ok(global::global_value(
         &reward,
         world.height,
@@ -188,10 +192,10 @@ fn progress_bar(show: bool, len: usize) -> ProgressBar {
 /// Draws traverse `r` of method `method` on scenario number `s` into `dir`; returns its path.
 fn write_png(
     dir: &Path,
-    s: usize,
-    scn: &Scenario,
+    (s, scn): (usize, &Scenario),
     method: &str,
     r: &TraverseResult,
+    global: Option<&[f32]>,
 ) -> Result<String> {
     let path = dir.join(format!("scenario{s:02}_{method}.png"));
     let title = format!(
@@ -202,7 +206,7 @@ fn write_png(
         r.replans,
         r.hazard_entries
     );
-    render::render_traverse(&path, &title, scn, r)?;
+    render::render_traverse(&path, &title, scn, r, global)?;
     Ok(path.display().to_string())
 }
 

@@ -1,5 +1,7 @@
 //! One PNG per traverse: the world's orbital image with the hidden hazards, the driven and
-//! the expert path and the last tile's outline; beside it the last tile's value map.
+//! the expert path and the last tile's outline; beside it the last tile's value map, or for
+//! a long-range method the global value map of the whole world with every tile the rover
+//! planned on outlined.
 //!
 //! Cells are rastered straight into an RGB buffer (fast, exact); plotters (with the embedded
 //! DejaVu font, no system fonts) draws paths and text over it; the PNG is written atomically.
@@ -28,25 +30,37 @@ const DRIVEN: RGBColor = RGBColor(20, 200, 255);
 const EXPERT: RGBColor = RGBColor(255, 60, 255);
 const TILE: RGBColor = RGBColor(255, 160, 0);
 
-/// Draws the figure of one traverse into `out`.
+/// Draws the figure of one traverse into `out`; `global` is the method's global value map
+/// (`row * world_w + col`), if it has one.
 pub fn render_traverse(
     out: &Path,
     title: &str,
     scn: &Scenario,
     res: &TraverseResult,
+    global: Option<&[f32]>,
 ) -> Result<()> {
     init_font();
     let mut canvas = Canvas::new(MARGIN * 3 + PANEL * 2, TOP + PANEL + BOTTOM);
     canvas.raster_world(scn);
-    if let Some((tile, v, _)) = &res.last_tile {
-        canvas.raster_value_map(scn, tile, v);
+    match (global, &res.last_tile) {
+        (Some(g), _) => canvas.raster_global(scn, g),
+        (None, Some((tile, v, _))) => canvas.raster_value_map(scn, tile, v),
+        (None, None) => {}
     }
     let (width, height) = (canvas.width, canvas.height);
     {
         let root = BitMapBackend::with_buffer(&mut canvas.buf, (width, height)).into_drawing_area();
         let e = |e| anyhow!("drawing: {e:?}");
-        draw_paths(&root, scn, res).map_err(e)?;
-        draw_labels(&root, title, scn, res.last_tile.is_some()).map_err(e)?;
+        match global {
+            Some(_) => draw_global_paths(&root, scn, res).map_err(e)?,
+            None => draw_paths(&root, scn, res).map_err(e)?,
+        }
+        let right = match (global, &res.last_tile) {
+            (Some(_), _) => "global value map V (ground), tiles planned on outlined",
+            (None, Some(_)) => "last tile: value map V (dark = truly impassable)",
+            (None, None) => "no value map: straight-line heuristic at the horizon",
+        };
+        draw_labels(&root, title, scn, right).map_err(e)?;
         draw_legend(&root).map_err(e)?;
         root.present().map_err(e)?;
     }
@@ -125,6 +139,67 @@ impl Canvas {
     }
 }
 
+impl Canvas {
+    /// Panel 2 for a long-range method: the global value map of the whole world (viridis
+    /// over its finite range), truly impassable cells darkened.
+    fn raster_global(&mut self, scn: &Scenario, g: &[f32]) {
+        let world = &scn.world;
+        let (h, w) = (world.height, world.width);
+        let (lo, hi) = finite_range(g);
+        let span = if hi > lo { hi - lo } else { 1.0 };
+        let s = world_scale(scn);
+        for py in 0..PANEL {
+            for px in 0..PANEL {
+                let (r, c) = ((py as f32 / s) as usize, (px as f32 / s) as usize);
+                if r >= h || c >= w {
+                    continue;
+                }
+                let mut col = viridis((g[r * w + c] - lo) / span);
+                if !world.cost[r * w + c].is_finite() {
+                    col = (col.0 / 3, col.1 / 3, col.2 / 3);
+                }
+                self.put(X2 + px, TOP + py, col);
+            }
+        }
+    }
+}
+
+/// Paths on both panels (panel 2 is the whole world too) and the outline of every tile the
+/// rover planned on, on panel 1.
+fn draw_global_paths<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    scn: &Scenario,
+    res: &TraverseResult,
+) -> DrawResult<DB> {
+    let s = world_scale(scn);
+    for x0 in [MARGIN, X2] {
+        let to = |p: &(usize, usize)| {
+            (
+                (x0 as f32 + (p.1 as f32 + 0.5) * s) as i32,
+                (TOP as f32 + (p.0 as f32 + 0.5) * s) as i32,
+            )
+        };
+        if x0 == MARGIN {
+            for t in &res.tiles {
+                let a = to(&(t.row0, t.col0));
+                let b = to(&(t.row0 + t.h - 1, t.col0 + t.w - 1));
+                root.draw(&Rectangle::new([a, b], TILE.mix(0.35).stroke_width(1)))?;
+            }
+        }
+        let expert: Vec<(i32, i32)> = scn.expert_path.iter().map(to).collect();
+        let driven: Vec<(i32, i32)> = res.path.iter().map(to).collect();
+        root.draw(&PathElement::new(expert, EXPERT.stroke_width(2)))?;
+        root.draw(&PathElement::new(driven, DRIVEN.stroke_width(2)))?;
+        let (st, gl) = (to(&scn.start), to(&scn.goal));
+        root.draw(&Circle::new(st, 6, RGBColor(40, 220, 40).filled()))?;
+        root.draw(&Rectangle::new(
+            [(gl.0 - 6, gl.1 - 6), (gl.0 + 6, gl.1 + 6)],
+            RGBColor(255, 230, 0).filled(),
+        ))?;
+    }
+    Ok(())
+}
+
 /// Pixels per world cell in panel 1.
 fn world_scale(scn: &Scenario) -> f32 {
     PANEL as f32 / scn.world.height.max(scn.world.width) as f32
@@ -174,7 +249,7 @@ fn draw_labels<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     scn: &Scenario,
-    has_tile: bool,
+    right: &str,
 ) -> DrawResult<DB> {
     let (h, w) = (scn.world.height, scn.world.width);
     root.draw_text(title, &text(18.0), (MARGIN as i32, 8))?;
@@ -183,11 +258,6 @@ fn draw_labels<DB: DrawingBackend>(
         &text(14.0),
         (MARGIN as i32, (TOP - 20) as i32),
     )?;
-    let right = if has_tile {
-        "last tile: value map V (dark = truly impassable)"
-    } else {
-        "no value map: straight-line heuristic at the horizon"
-    };
     root.draw_text(right, &text(14.0), (X2 as i32, (TOP - 20) as i32))?;
     Ok(())
 }

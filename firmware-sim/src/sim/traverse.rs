@@ -80,6 +80,8 @@ pub struct TraverseResult {
     pub saturations: u64,
     /// The last tile, its value map (`row * w + col`) and tile goal (tile-local).
     pub last_tile: Option<(Tile, Vec<f32>, (usize, usize))>,
+    /// Every tile planned on, in replan order (for the figures).
+    pub tiles: Vec<Tile>,
 }
 
 /// Where the rover is and has been.
@@ -165,6 +167,7 @@ pub fn drive(
         cell_updates: 0,
         saturations: 0,
         last_tile: None,
+        tiles: Vec::new(),
     };
     let mut v = Vec::new();
     while rover.cell != scn.goal && rover.path.len() - 1 < max_steps {
@@ -319,6 +322,7 @@ impl ValueCycle<'_> {
             None => v[tg.0 * gw + tg.1] as f64,
         };
         r.last_tile = Some((tile, v.clone(), tg));
+        r.tiles.push(tile);
         let scale = self.scale;
         let terminal = |c: (usize, usize)| {
             debug_assert!(tile.contains(c));
