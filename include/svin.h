@@ -542,6 +542,27 @@ svin_status svin_plan(void *ws,
                       svin_plan_report *report);
 
 /**
+ * `svin_plan` with border values: the `border_len = 2 * (height + width) + 4` values of the
+ * ring of cells just outside the grid (row -1 from column -1 to width, row height likewise,
+ * column -1 for rows 0..height, column width for rows 0..height), a fixed boundary condition
+ * of value iteration (svin-core crate docs, "Border values"). `goal` NULL: the goal lies
+ * beyond the grid (no goal layer; a rollout may end with `SVIN_OUTCOME_EXITED`). Errors:
+ * those of `svin_plan`, plus BORDER_SIZE, NON_FINITE_BORDER.
+ *
+ * # Safety
+ * As `svin_plan`; `border`: NULL or `border_len` readable floats; `goal`: NULL or one
+ * readable `svin_cell`.
+ */
+svin_status svin_plan_border(void *ws,
+                             const svin_model *model,
+                             const svin_map *map,
+                             const float *border,
+                             size_t border_len,
+                             const svin_cell *goal,
+                             const svin_plan_options *options,
+                             svin_plan_report *report);
+
+/**
  * R(cell) of the last plan, f32 kinds. Errors: NULL_POINTER, MISALIGNED, BAD_WORKSPACE,
  * WRONG_KIND, NOT_PLANNED, CELL_OUT_OF_BOUNDS.
  *

@@ -63,9 +63,13 @@ impl<'m> MapInput<'m> {
     }
 }
 
-/// Number of border values of an `height x width` grid: `2 * (height + width) + 4`.
+/// Number of border values of an `height x width` grid: `2 * (height + width) + 4`
+/// (saturating, so any input is total).
 pub const fn border_len(height: usize, width: usize) -> usize {
-    2 * (height + width) + 4
+    height
+        .saturating_add(width)
+        .saturating_mul(2)
+        .saturating_add(4)
 }
 
 /// Where the plan's goal is.

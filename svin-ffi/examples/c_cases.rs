@@ -5,12 +5,15 @@
 //! `cargo run --release -p svin-ffi --example c_cases -- WEIGHTS_DIR OUT_FILE`
 //!
 //! Layout (all little-endian `u32` words unless said otherwise, every part 4-byte aligned):
-//! `"SVCC"`, version 1, model count, case count; per model: name (32 bytes, NUL-padded),
+//! `"SVCC"`, version 2, model count, case count; per model: name (32 bytes, NUL-padded),
 //! byte length, the `.svin` bytes (zero-padded to 4); per case: model index, backend (0 f32,
 //! 1 Q16.16), height, width, map channels, goal row, goal col, start row, start col, max
-//! rollout, outcome (0 reached, 1 loop, 2 blocked, 3 max length), saturations, path length,
-//! name (32 bytes), then maps (`C*H*W` f32), reward and value (`H*W` raw 32-bit each), policy
-//! (`H*W` bytes, zero-padded to 4) and path (one word per cell: `row | col << 16`).
+//! rollout, outcome (0 reached, 1 loop, 2 blocked, 3 max length, 4 exited), saturations, path
+//! length, goal beyond the grid (0 / 1), border values B (0 or `2(H+W)+4`), maps-from (the
+//! index of an earlier case whose maps and border this case shares, `0xFFFFFFFF` if they
+//! follow inline), name (32 bytes), then (inline only) maps (`C*H*W` f32) and border (B f32),
+//! then reward and value (`H*W` raw 32-bit each), policy (`H*W` bytes, zero-padded to 4) and
+//! path (one word per cell: `row | col << 16`).
 //!
 //! The only user of the golden-file reader in svin-ffi.
 
@@ -46,7 +49,9 @@ fn outcome_code(o: Outcome) -> u32 {
     }
 }
 
-fn case_record(out: &mut Vec<u8>, model: usize, case: &GoldenCase<'_>) {
+/// One case record; `maps_from`: the index of an earlier case with the same maps and border
+/// (they are then not repeated), `u32::MAX` when they follow inline.
+fn case_record(out: &mut Vec<u8>, model: usize, case: &GoldenCase<'_>, maps_from: u32) {
     let goal = case.goal.unwrap_or_default();
     let header = [
         model as u32,
@@ -62,13 +67,19 @@ fn case_record(out: &mut Vec<u8>, model: usize, case: &GoldenCase<'_>) {
         outcome_code(case.outcome),
         case.saturations,
         case.path_len() as u32,
+        u32::from(case.goal.is_none()),
+        case.border_len() as u32,
+        maps_from,
     ];
     for w in header {
         word(out, w);
     }
     name32(out, case.name);
     // Golden slices are little-endian already, like the case file.
-    out.extend_from_slice(case.maps);
+    if maps_from == u32::MAX {
+        out.extend_from_slice(case.maps);
+        out.extend_from_slice(case.border);
+    }
     out.extend_from_slice(case.reward);
     out.extend_from_slice(case.value);
     padded(out, case.policy);
@@ -91,6 +102,9 @@ fn convert(weights: &Path) -> Result<Vec<u8>, String> {
         .collect::<Result<_, _>>()?;
     let (mut models, mut cases) = (Vec::new(), Vec::new());
     let mut n_cases = 0u32;
+    // Every input is stored once per backend: later cases point at the first copy, which
+    // keeps the Cortex-M4F image well inside its 4 MiB of flash.
+    let mut inline: Vec<(usize, &[u8], &[u8], u32)> = Vec::new();
     for (i, bytes) in files.iter().enumerate() {
         let g = GoldenFile::parse(bytes).map_err(|e| format!("{}: {e}", goldens[i].display()))?;
         let path = weights.join(format!("{}.svin", g.model));
@@ -104,14 +118,22 @@ fn convert(weights: &Path) -> Result<Vec<u8>, String> {
         name32(&mut models, g.model);
         word(&mut models, model.len() as u32);
         padded(&mut models, &model);
-        // The C ABI has no border input yet: border-value cases run from Rust only.
-        for case in g.cases.iter().filter(|c| c.border.is_empty()) {
-            case_record(&mut cases, i, case);
+        for case in &g.cases {
+            let earlier = inline
+                .iter()
+                .find(|(m, maps, border, _)| {
+                    *m == i && *maps == case.maps && *border == case.border
+                })
+                .map(|e| e.3);
+            if earlier.is_none() {
+                inline.push((i, case.maps, case.border, n_cases));
+            }
+            case_record(&mut cases, i, case, earlier.unwrap_or(u32::MAX));
             n_cases += 1;
         }
     }
     let mut out = b"SVCC".to_vec();
-    for w in [1, files.len() as u32, n_cases] {
+    for w in [2, files.len() as u32, n_cases] {
         word(&mut out, w);
     }
     out.extend_from_slice(&models);

@@ -31,8 +31,8 @@ pub use model_api::{svin_model_check_kind, svin_model_info, svin_model_parse, Sv
 pub use plan_api::{
     svin_copy_policy_map, svin_copy_reward_map_f32, svin_copy_reward_map_q16,
     svin_copy_value_map_f32, svin_copy_value_map_q16, svin_greedy_action, svin_plan,
-    svin_q_values_f32, svin_q_values_q16, svin_reward_f32, svin_reward_q16, svin_rollout,
-    svin_value_f32, svin_value_q16,
+    svin_plan_border, svin_q_values_f32, svin_q_values_q16, svin_reward_f32, svin_reward_q16,
+    svin_rollout, svin_value_f32, svin_value_q16,
 };
 pub use status::{svin_error_message, SvinStatus};
 pub use types::{

@@ -4,7 +4,7 @@
 //! serve both.
 
 use core::ffi::c_void;
-use svin_core::{Cell, MapInput, PlanError, PlanOptions, PlanView, Scalar, I16F16};
+use svin_core::{Cell, Goal, MapInput, PlanError, PlanOptions, PlanView, Scalar, I16F16};
 
 use crate::memory::{self, SvinModel};
 use crate::status::{status_of, SvinStatus};
@@ -31,6 +31,88 @@ pub unsafe extern "C" fn svin_plan(
     model: *const SvinModel,
     map: *const SvinMap,
     goal: SvinCell,
+    options: *const SvinPlanOptions,
+    report: *mut SvinPlanReport,
+) -> SvinStatus {
+    // SAFETY: forwarded contract (no border).
+    unsafe {
+        plan_with(
+            ws,
+            model,
+            map,
+            None,
+            Goal::Cell(goal.into()),
+            options,
+            report,
+        )
+    }
+}
+
+/// `svin_plan` with border values: the `border_len = 2 * (height + width) + 4` values of the
+/// ring of cells just outside the grid (row -1 from column -1 to width, row height likewise,
+/// column -1 for rows 0..height, column width for rows 0..height), a fixed boundary condition
+/// of value iteration (svin-core crate docs, "Border values"). `goal` NULL: the goal lies
+/// beyond the grid (no goal layer; a rollout may end with `SVIN_OUTCOME_EXITED`). Errors:
+/// those of `svin_plan`, plus BORDER_SIZE, NON_FINITE_BORDER.
+///
+/// # Safety
+/// As `svin_plan`; `border`: NULL or `border_len` readable floats; `goal`: NULL or one
+/// readable `svin_cell`.
+#[no_mangle]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn svin_plan_border(
+    ws: *mut c_void,
+    model: *const SvinModel,
+    map: *const SvinMap,
+    border: *const f32,
+    border_len: usize,
+    goal: *const SvinCell,
+    options: *const SvinPlanOptions,
+    report: *mut SvinPlanReport,
+) -> SvinStatus {
+    let r = (|| -> Result<(Goal, &[f32]), SvinStatus> {
+        // Never a slice longer than the plan reads: a wrong length is BORDER_SIZE at once.
+        // SAFETY: forwarded contract.
+        let m = unsafe {
+            *memory::slice_in(map, 1)?
+                .first()
+                .ok_or(SvinStatus::Internal)?
+        };
+        if border_len != svin_core::border_len(m.height, m.width) {
+            return Err(SvinStatus::BorderSize);
+        }
+        // SAFETY: forwarded contract.
+        let border = unsafe { memory::slice_in(border, border_len)? };
+        let goal = if goal.is_null() {
+            Goal::Beyond
+        } else {
+            // SAFETY: non-null, so one readable `svin_cell` (caller contract).
+            let g = unsafe {
+                *memory::slice_in(goal, 1)?
+                    .first()
+                    .ok_or(SvinStatus::Internal)?
+            };
+            Goal::Cell(g.into())
+        };
+        Ok((goal, border))
+    })();
+    match r {
+        // SAFETY: forwarded contract.
+        Ok((goal, b)) => unsafe { plan_with(ws, model, map, Some(b), goal, options, report) },
+        Err(s) => s,
+    }
+}
+
+/// The body of `svin_plan` and `svin_plan_border`.
+///
+/// # Safety
+/// As `svin_plan`.
+unsafe fn plan_with(
+    ws: *mut c_void,
+    model: *const SvinModel,
+    map: *const SvinMap,
+    border: Option<&[f32]>,
+    goal: Goal,
     options: *const SvinPlanOptions,
     report: *mut SvinPlanReport,
 ) -> SvinStatus {
@@ -69,8 +151,11 @@ pub unsafe extern "C" fn svin_plan(
                 early_stop_tol: (o.early_stop != 0).then_some(o.early_stop_tol),
             }
         };
-        let input = MapInput::new(map.height, map.width, layers);
-        let r = ws.plan(model, &input, goal.into(), opts)?;
+        let mut input = MapInput::new(map.height, map.width, layers);
+        if let Some(b) = border {
+            input = input.with_border(b);
+        }
+        let r = ws.plan(model, &input, goal, opts)?;
         if report.is_null() {
             return Ok(());
         }

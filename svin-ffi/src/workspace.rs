@@ -7,7 +7,7 @@ use core::marker::PhantomData;
 use core::mem::{align_of, size_of};
 
 use svin_core::{
-    Cell, GridWorldF32, GridWorldQ16, MapInput, Model, ModelError, PlanError, PlanOptions,
+    Goal, GridWorldF32, GridWorldQ16, MapInput, Model, ModelError, PlanError, PlanOptions,
     PlanReport, PlanView, PolicyView, TerrainF32, TerrainQ16, I16F16,
 };
 
@@ -149,7 +149,7 @@ impl WsMut<'_> {
         &mut self,
         model: &Model<'_>,
         map: &MapInput<'_>,
-        goal: Cell,
+        goal: Goal,
         opts: PlanOptions,
     ) -> Result<PlanReport, PlanError> {
         // SAFETY (all arms): `workspace_mut` checked that the header names this kind, whose

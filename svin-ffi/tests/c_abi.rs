@@ -523,3 +523,52 @@ fn same_bits_as_the_rust_api() {
         (SvinStatus::Ok, 2, SvinOutcome::MaxLength)
     );
 }
+
+#[test]
+fn border_values() {
+    let m = model(GRID_MODEL);
+    let mut ws = workspace(GW_F32);
+    let layers = map4();
+    let map = SvinMap {
+        layers: layers.as_ptr(),
+        layers_len: layers.len(),
+        height: 4,
+        width: 4,
+    };
+    let ring = vec![-1.0f32; 2 * (4 + 4) + 4];
+    let goal = cell(3, 3);
+    let plan = |ws: &mut Buf, b: &[f32], len: usize, g: *const SvinCell| unsafe {
+        svin_plan_border(ws.ptr(), &*m, &map, b.as_ptr(), len, g, null(), null_mut())
+    };
+    assert_eq!(
+        plan(&mut ws, &ring, ring.len() - 1, &goal),
+        SvinStatus::BorderSize
+    );
+    // A claimed length beyond the ring is refused without reading past it.
+    assert_eq!(plan(&mut ws, &ring, 1 << 40, &goal), SvinStatus::BorderSize);
+    let s =
+        unsafe { svin_plan_border(ws.ptr(), &*m, &map, null(), 20, null(), null(), null_mut()) };
+    assert_eq!(s, SvinStatus::NullPointer);
+    let mut nan = ring.clone();
+    nan[7] = f32::NAN;
+    assert_eq!(
+        plan(&mut ws, &nan, nan.len(), &goal),
+        SvinStatus::NonFiniteBorder
+    );
+    // Goal beyond the grid: no goal cell, and the rollout leaves the grid.
+    let mut high = ring.clone();
+    high[0] = 50.0; // the top-left corner outside the grid is the best exit
+    assert_eq!(plan(&mut ws, &high, high.len(), null()), SvinStatus::Ok);
+    let mut path = [cell(0, 0); 16];
+    let mut roll = SvinRolloutResult {
+        len: 0,
+        outcome: SvinOutcome::Reached,
+    };
+    let s = unsafe { svin_rollout(ws.ptr(), cell(2, 2), 16, path.as_mut_ptr(), 16, &mut roll) };
+    assert_eq!(s, SvinStatus::Ok);
+    assert_eq!(roll.outcome, SvinOutcome::Exited);
+    // It ends at (0, 0), whose greedy move is onto the high corner value at (-1, -1).
+    assert_eq!((path[0], path[roll.len - 1]), (cell(2, 2), cell(0, 0)));
+    // With a goal cell the same border still plans.
+    assert_eq!(plan(&mut ws, &high, high.len(), &goal), SvinStatus::Ok);
+}

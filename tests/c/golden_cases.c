@@ -19,13 +19,16 @@
 
 extern const unsigned char svin_cases[];
 
-/* One case record of the case file: 13 words, then the name. */
+/* One case record of the case file: 16 words, then the name. */
 typedef struct {
     uint32_t model, backend, height, width, map_channels;
     uint32_t goal_row, goal_col, start_row, start_col, max_rollout;
-    uint32_t outcome, saturations, path_len;
+    uint32_t outcome, saturations, path_len, goal_beyond, border_len, maps_from;
     char name[32];
 } case_header;
+
+#define MAX_CASES 256
+#define INLINE 0xFFFFFFFFu
 
 typedef struct {
     char name[32];
@@ -38,6 +41,8 @@ static uint64_t workspace[SVIN_WS_TERRAIN_SIZE / 8];
 static uint32_t map_out[MAX_CELLS];
 static uint8_t policy_out[MAX_CELLS];
 static svin_cell path[SVIN_MAX_PATH];
+/* Where each case's maps (and border values) are: inline, or shared with an earlier case. */
+static const unsigned char *case_maps[MAX_CASES];
 
 static uint32_t word_at(const unsigned char *p) {
     uint32_t w;
@@ -101,19 +106,33 @@ static int check_map(const void *ws, const case_header *c, int value, const unsi
     return 1;
 }
 
-/* Plans one case and checks every output. `p` points at the case's maps. */
-static int run_case(void *ws, const case_header *c, const unsigned char *p) {
+/* Bytes of a case's inline maps and border values (0 when shared). */
+static size_t inline_bytes(const case_header *c) {
     const size_t n = (size_t)c->height * c->width;
-    const unsigned char *reward = p + 4 * n * c->map_channels;
+    return c->maps_from == INLINE ? 4 * n * c->map_channels + 4 * (size_t)c->border_len : 0;
+}
+
+/* Plans one case and checks every output. `maps` points at the case's maps (then border
+ * values), `p` at its expected outputs. */
+static int run_case(void *ws, const case_header *c, const unsigned char *maps,
+                    const unsigned char *p) {
+    const size_t n = (size_t)c->height * c->width;
+    const float *border = (const float *)(maps + 4 * n * c->map_channels);
+    const unsigned char *reward = p;
     const unsigned char *value = reward + 4 * n;
     const unsigned char *policy = value + 4 * n;
     const unsigned char *want_path = policy + pad4(n);
-    svin_map map = {(const float *)p, n * c->map_channels, c->height, c->width};
+    svin_map map = {(const float *)maps, n * c->map_channels, c->height, c->width};
     svin_cell goal = {(uint16_t)c->goal_row, (uint16_t)c->goal_col};
     svin_cell start = {(uint16_t)c->start_row, (uint16_t)c->start_col};
     svin_plan_report report;
     svin_rollout_result roll;
-    svin_status s = svin_plan(ws, &models[c->model].model, &map, goal, NULL, &report);
+    svin_status s;
+    if (c->border_len > 0)
+        s = svin_plan_border(ws, &models[c->model].model, &map, border, c->border_len,
+                             c->goal_beyond ? NULL : &goal, NULL, &report);
+    else
+        s = svin_plan(ws, &models[c->model].model, &map, goal, NULL, &report);
     if (s != SVIN_STATUS_OK) return fail(c, "plan", s);
     if (report.saturations != c->saturations) return fail(c, "saturations", s);
     if (!check_map(ws, c, 0, reward) || !check_map(ws, c, 1, value)) return 0;
@@ -133,7 +152,7 @@ static int run_case(void *ws, const case_header *c, const unsigned char *p) {
 /* Size of one case record after its header. */
 static size_t case_bytes(const case_header *c) {
     const size_t n = (size_t)c->height * c->width;
-    return 4 * n * c->map_channels + 8 * n + pad4(n) + 4 * (size_t)c->path_len;
+    return inline_bytes(c) + 8 * n + pad4(n) + 4 * (size_t)c->path_len;
 }
 
 /* The smallest workspace kind the case's model and backend fit. */
@@ -146,13 +165,13 @@ static uint32_t kind_for(const case_header *c) {
 
 int main(void) {
     const unsigned char *p = svin_cases;
-    if (memcmp(p, "SVCC", 4) != 0 || word_at(p + 4) != 1) {
-        printf("error: not a version-1 case file\n");
+    if (memcmp(p, "SVCC", 4) != 0 || word_at(p + 4) != 2) {
+        printf("error: not a version-2 case file\n");
         return 1;
     }
     const uint32_t n_models = word_at(p + 8), n_cases = word_at(p + 12);
     p += 16;
-    if (n_models > MAX_MODELS) return 1;
+    if (n_models > MAX_MODELS || n_cases > MAX_CASES) return 1;
     /* An unparsed model is refused, not used. */
     if (svin_model_info(&models[0].model, &(svin_model_config){0}) != SVIN_STATUS_BAD_MODEL) {
         printf("error: unparsed model accepted\n");
@@ -175,6 +194,8 @@ int main(void) {
         memcpy(&c, p, sizeof c);
         p += sizeof c;
         if (c.model >= n_models) return 1;
+        if (c.maps_from != INLINE && c.maps_from >= i) return 1;
+        case_maps[i] = c.maps_from == INLINE ? p : case_maps[c.maps_from];
         if (kind_for(&c) != kind) {
             kind = kind_for(&c);
             svin_status s = svin_workspace_init(workspace, sizeof workspace, kind);
@@ -183,7 +204,7 @@ int main(void) {
                 return 1;
             }
         }
-        matched += (uint32_t)run_case(workspace, &c, p);
+        matched += (uint32_t)run_case(workspace, &c, case_maps[i], p + inline_bytes(&c));
         p += case_bytes(&c);
     }
     printf("%u/%u golden cases match (C API, %s)\n", (unsigned)matched, (unsigned)n_cases,
