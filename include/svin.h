@@ -545,9 +545,10 @@ svin_status svin_plan(void *ws,
  * `svin_plan` with border values: the `border_len = 2 * (height + width) + 4` values of the
  * ring of cells just outside the grid (row -1 from column -1 to width, row height likewise,
  * column -1 for rows 0..height, column width for rows 0..height), a fixed boundary condition
- * of value iteration (svin-core crate docs, "Border values"). `goal` NULL: the goal lies
- * beyond the grid (no goal layer; a rollout may end with `SVIN_OUTCOME_EXITED`). Errors:
- * those of `svin_plan`, plus BORDER_SIZE, NON_FINITE_BORDER.
+ * of value iteration (svin-core crate docs, "Border values"); `border` NULL: none, as
+ * `svin_plan` (then `border_len` is ignored). `goal` NULL: the goal lies beyond the grid (no
+ * goal layer; needs border values; a rollout may end with `SVIN_OUTCOME_EXITED`). Errors:
+ * those of `svin_plan`, plus BORDER_SIZE, NON_FINITE_BORDER, MISSING_BORDER.
  *
  * # Safety
  * As `svin_plan`; `border`: NULL or `border_len` readable floats; `goal`: NULL or one

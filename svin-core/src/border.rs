@@ -7,11 +7,9 @@ use crate::scalar::Scalar;
 
 /// The border values of the last plan, converted to the backend, in the workspace (no
 /// capacity arithmetic in the types: `2 * (H + W) + 4` is split into rows, columns and
-/// corners).
+/// corners). Whether the last plan had them is [`crate::workspace::State`]'s `border`.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Halo<S, const H: usize, const W: usize> {
-    /// The last plan had border values.
-    pub(crate) on: bool,
     /// Row -1, columns 0..w.
     pub(crate) top: [S; W],
     /// Row h, columns 0..w.
@@ -28,7 +26,6 @@ impl<S: Scalar, const H: usize, const W: usize> Halo<S, H, W> {
     /// No border values.
     pub(crate) const fn new() -> Self {
         Self {
-            on: false,
             top: [S::ZERO; W],
             bottom: [S::ZERO; W],
             left: [S::ZERO; H],
@@ -38,11 +35,17 @@ impl<S: Scalar, const H: usize, const W: usize> Halo<S, H, W> {
     }
 
     /// Converts the (validated) border input of an `h x w` grid with [`Scalar::from_f32`], one
-    /// value at a time in input order (saturations counted in that order); `None` clears.
-    pub(crate) fn load(&mut self, border: Option<&[f32]>, h: usize, w: usize, sat: &mut u32) {
-        self.on = false;
+    /// value at a time in input order (saturations counted in that order); returns whether
+    /// there was one.
+    pub(crate) fn load(
+        &mut self,
+        border: Option<&[f32]>,
+        h: usize,
+        w: usize,
+        sat: &mut u32,
+    ) -> bool {
         let Some(b) = border else {
-            return;
+            return false;
         };
         let mut it = b.iter().map(|&x| S::from_f32(x, &mut *sat));
         let mut next = || it.next().unwrap_or(S::ZERO);
@@ -62,18 +65,40 @@ impl<S: Scalar, const H: usize, const W: usize> Halo<S, H, W> {
                 *v = next();
             }
         }
-        self.on = true;
+        true
     }
 
-    /// The capacity-free view for an `h x w` plan, `None` without border values.
+    /// The capacity-free view for an `h x w` plan (that had border values).
     pub(crate) fn view(&self, h: usize, w: usize) -> Option<HaloView<'_, S>> {
-        self.on.then_some(HaloView {
+        Some(HaloView {
             top: self.top.get(..w)?,
             bottom: self.bottom.get(..w)?,
             left: self.left.get(..h)?,
             right: self.right.get(..h)?,
             corners: &self.corners,
         })
+    }
+}
+
+/// The border values of the last plan as the queries read them: one pointer in
+/// [`crate::PlanView`], whatever the workspace capacity (the C ABI builds views of four
+/// workspace types, so a small view keeps its code small).
+pub(crate) trait BorderValues<S> {
+    /// B at (`row`, `col`) of an `h x w` plan that had border values, `None` unless the cell
+    /// is on the ring.
+    fn at(&self, grid: (usize, usize), row: isize, col: isize) -> Option<S>;
+}
+
+/// Named, not printed: a `Debug` in the vtable would link float formatting into flight code.
+impl<S> core::fmt::Debug for dyn BorderValues<S> + '_ {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("BorderValues")
+    }
+}
+
+impl<S: Scalar, const H: usize, const W: usize> BorderValues<S> for Halo<S, H, W> {
+    fn at(&self, (h, w): (usize, usize), row: isize, col: isize) -> Option<S> {
+        self.view(h, w)?.at(row, col)
     }
 }
 
@@ -105,22 +130,31 @@ impl<S: Scalar> HaloView<'_, S> {
         }
     }
 
-    /// Every border value: rows (corners included), then columns.
-    fn values(&self) -> impl Iterator<Item = S> + '_ {
-        let (t, b, l, r) = (self.top, self.bottom, self.left, self.right);
-        let rows = t.iter().chain(b).chain(self.corners.iter());
-        rows.chain(l).chain(r).copied()
+    /// Every border value, in storage order (a plain nested loop: small code).
+    fn fold<T>(&self, init: T, mut f: impl FnMut(T, S) -> T) -> T {
+        let mut acc = init;
+        for part in [
+            self.top,
+            self.bottom,
+            self.left,
+            self.right,
+            &self.corners[..],
+        ] {
+            for &x in part {
+                acc = f(acc, x);
+            }
+        }
+        acc
     }
 
     /// The smallest border value: `V_0` of a plan with border values.
     pub(crate) fn min(&self) -> S {
-        let mut it = self.values();
-        let first = it.next().unwrap_or(S::ZERO);
-        it.fold(first, |m, x| if x < m { x } else { m })
+        let first = self.corners[0];
+        self.fold(first, |m, x| if x < m { x } else { m })
     }
 
     /// Largest |B| (Q16.16 bits; 0 for f32), for the fast kernels' saturation proof.
     pub(crate) fn magnitude(&self) -> u64 {
-        self.values().map(|x| x.magnitude()).max().unwrap_or(0)
+        self.fold(0, |m, x| m.max(x.magnitude()))
     }
 }

@@ -49,12 +49,12 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         let (h, w) = (map.height, map.width);
         let mut sat = 0u32;
         let params = ViParams::convert(model.config(), opts, h, w, &mut sat);
-        self.halo.load(map.border, h, w, &mut sat);
+        let bordered = self.halo.load(map.border, h, w, &mut sat);
         clock.mark(PlanStage::Checked);
         self.infer(model.layers(), map, goal, &mut sat)?;
         self.check_reward(h, w)?;
         clock.mark(PlanStage::RewardNet);
-        let halo = self.halo.view(h, w);
+        let halo = self.halo.view(h, w).filter(|_| bordered);
         let sweeps = vi_fast::value_iteration(
             &params,
             &self.reward,
@@ -75,7 +75,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             &mut sat,
         )?;
         clock.mark(PlanStage::Policy);
-        self.keep_state(h, w, goal, &params, &sweeps);
+        self.keep_state((h, w, bordered), goal, &params, &sweeps);
         Ok(PlanReport {
             iterations: sweeps.done,
             early_stopped: sweeps.early,
@@ -98,8 +98,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     /// Records what the queries and the rollout need from a successful plan.
     fn keep_state(
         &mut self,
-        h: usize,
-        w: usize,
+        (h, w, border): (usize, usize, bool),
         goal: Option<Cell>,
         params: &ViParams<S>,
         sweeps: &ViOutcome,
@@ -108,6 +107,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             planned: true,
             height: h,
             width: w,
+            border,
             goal,
             cur: sweeps.cur,
             gamma: params.gamma,

@@ -5,7 +5,7 @@
 
 use core::num::NonZeroUsize;
 
-use crate::border::HaloView;
+use crate::border::BorderValues;
 use crate::error::PlanError;
 use crate::scalar::Scalar;
 use crate::types::{Cell, QValues};
@@ -36,7 +36,8 @@ pub struct PlanView<'a, S> {
     pub(crate) reward: &'a [S],
     pub(crate) value: &'a [S],
     pub(crate) state: &'a State<S>,
-    pub(crate) halo: Option<HaloView<'a, S>>,
+    /// The last plan's border values (answers `None` everywhere without them).
+    pub(crate) halo: &'a dyn BorderValues<S>,
     pub(crate) policy: PolicyView<'a>,
 }
 
@@ -167,8 +168,10 @@ impl<'a, S: Scalar> PlanView<'a, S> {
             let (nr, nc) = (ri + dr, ci + dc);
             if (0..h).contains(&nr) && (0..w).contains(&nc) {
                 at(self.value, p.stride, nr as usize, nc as usize).ok()
+            } else if self.state.border {
+                self.halo.at((p.height, p.width), nr, nc)
             } else {
-                self.halo.and_then(|b| b.at(nr, nc))
+                None
             }
         };
         let mut sat = 0;

@@ -14,6 +14,8 @@ pub(crate) struct State<S> {
     pub(crate) planned: bool,
     pub(crate) height: usize,
     pub(crate) width: usize,
+    /// The plan had border values (held in the workspace's `halo`).
+    pub(crate) border: bool,
     /// `None`: the goal lies beyond the grid.
     pub(crate) goal: Option<Cell>,
     /// Which of the two value buffers holds V_k.
@@ -71,6 +73,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
                 planned: false,
                 height: 0,
                 width: 0,
+                border: false,
                 goal: None,
                 cur: 0,
                 gamma: S::ZERO,
@@ -86,7 +89,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             reward: self.reward.as_flattened(),
             value: self.value.get(st.cur).map_or(&[][..], |v| v.as_flattened()),
             state: st,
-            halo: self.halo.view(st.height, st.width),
+            halo: &self.halo,
             policy: PolicyView {
                 policy: self.policy.as_flattened(),
                 stride: W,

@@ -34,26 +34,17 @@ pub unsafe extern "C" fn svin_plan(
     options: *const SvinPlanOptions,
     report: *mut SvinPlanReport,
 ) -> SvinStatus {
-    // SAFETY: forwarded contract (no border).
-    unsafe {
-        plan_with(
-            ws,
-            model,
-            map,
-            None,
-            Goal::Cell(goal.into()),
-            options,
-            report,
-        )
-    }
+    // SAFETY: forwarded contract (no border; `goal` lives across the call).
+    unsafe { svin_plan_border(ws, model, map, core::ptr::null(), 0, &goal, options, report) }
 }
 
 /// `svin_plan` with border values: the `border_len = 2 * (height + width) + 4` values of the
 /// ring of cells just outside the grid (row -1 from column -1 to width, row height likewise,
 /// column -1 for rows 0..height, column width for rows 0..height), a fixed boundary condition
-/// of value iteration (svin-core crate docs, "Border values"). `goal` NULL: the goal lies
-/// beyond the grid (no goal layer; a rollout may end with `SVIN_OUTCOME_EXITED`). Errors:
-/// those of `svin_plan`, plus BORDER_SIZE, NON_FINITE_BORDER.
+/// of value iteration (svin-core crate docs, "Border values"); `border` NULL: none, as
+/// `svin_plan` (then `border_len` is ignored). `goal` NULL: the goal lies beyond the grid (no
+/// goal layer; needs border values; a rollout may end with `SVIN_OUTCOME_EXITED`). Errors:
+/// those of `svin_plan`, plus BORDER_SIZE, NON_FINITE_BORDER, MISSING_BORDER.
 ///
 /// # Safety
 /// As `svin_plan`; `border`: NULL or `border_len` readable floats; `goal`: NULL or one
@@ -70,54 +61,16 @@ pub unsafe extern "C" fn svin_plan_border(
     options: *const SvinPlanOptions,
     report: *mut SvinPlanReport,
 ) -> SvinStatus {
-    let r = (|| -> Result<(Goal, &[f32]), SvinStatus> {
-        // Never a slice longer than the plan reads: a wrong length is BORDER_SIZE at once.
-        // SAFETY: forwarded contract.
-        let m = unsafe {
-            *memory::slice_in(map, 1)?
-                .first()
-                .ok_or(SvinStatus::Internal)?
-        };
-        if border_len != svin_core::border_len(m.height, m.width) {
-            return Err(SvinStatus::BorderSize);
-        }
-        // SAFETY: forwarded contract.
-        let border = unsafe { memory::slice_in(border, border_len)? };
+    let border = (!border.is_null()).then_some((border, border_len));
+    // The checks and the call, with `?` (the C function returns their status).
+    let r = (|| -> Result<(), SvinStatus> {
         let goal = if goal.is_null() {
             Goal::Beyond
         } else {
-            // SAFETY: non-null, so one readable `svin_cell` (caller contract).
-            let g = unsafe {
-                *memory::slice_in(goal, 1)?
-                    .first()
-                    .ok_or(SvinStatus::Internal)?
-            };
-            Goal::Cell(g.into())
+            // SAFETY: non-null, so one readable `svin_cell` (caller contract); read unaligned,
+            // so no alignment is asked of the caller.
+            Goal::Cell(unsafe { goal.read_unaligned() }.into())
         };
-        Ok((goal, border))
-    })();
-    match r {
-        // SAFETY: forwarded contract.
-        Ok((goal, b)) => unsafe { plan_with(ws, model, map, Some(b), goal, options, report) },
-        Err(s) => s,
-    }
-}
-
-/// The body of `svin_plan` and `svin_plan_border`.
-///
-/// # Safety
-/// As `svin_plan`.
-unsafe fn plan_with(
-    ws: *mut c_void,
-    model: *const SvinModel,
-    map: *const SvinMap,
-    border: Option<&[f32]>,
-    goal: Goal,
-    options: *const SvinPlanOptions,
-    report: *mut SvinPlanReport,
-) -> SvinStatus {
-    // The checks and the call, with `?` (the C function returns their status).
-    let r = (|| -> Result<(), SvinStatus> {
         // SAFETY: forwarded contract (each pointer as documented on `svin_plan`).
         let (mut ws, model, map) = unsafe {
             let ws = workspace::workspace_mut(ws)?;
@@ -138,6 +91,15 @@ unsafe fn plan_with(
         }
         // SAFETY: forwarded contract.
         let layers = unsafe { memory::slice_in(map.layers, map.layers_len)? };
+        // The same for the border: a wrong length is BORDER_SIZE before any read.
+        let border = match border {
+            Some((_, len)) if len != svin_core::border_len(map.height, map.width) => {
+                return Err(SvinStatus::BorderSize)
+            }
+            // SAFETY: forwarded contract.
+            Some((p, len)) => Some(unsafe { memory::slice_in(p, len)? }),
+            None => None,
+        };
         let opts = if options.is_null() {
             PlanOptions::default()
         } else {

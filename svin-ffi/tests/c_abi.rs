@@ -546,9 +546,10 @@ fn border_values() {
     );
     // A claimed length beyond the ring is refused without reading past it.
     assert_eq!(plan(&mut ws, &ring, 1 << 40, &goal), SvinStatus::BorderSize);
+    // No border values and no goal cell: nothing to plan toward.
     let s =
         unsafe { svin_plan_border(ws.ptr(), &*m, &map, null(), 20, null(), null(), null_mut()) };
-    assert_eq!(s, SvinStatus::NullPointer);
+    assert_eq!(s, SvinStatus::MissingBorder);
     let mut nan = ring.clone();
     nan[7] = f32::NAN;
     assert_eq!(

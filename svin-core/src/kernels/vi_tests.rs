@@ -186,8 +186,8 @@ fn check<S: Bits>(c: &Case) -> Result<(), TestCaseError> {
         tol: c.tol.map(|t| S::from_f32(t, &mut sat)),
     };
     let mut halo: Box<Halo<S, N, N>> = Box::new(Halo::new());
-    halo.load(c.border.as_deref(), c.h, c.w, &mut sat);
-    let view = halo.view(c.h, c.w);
+    let bordered = halo.load(c.border.as_deref(), c.h, c.w, &mut sat);
+    let view = halo.view(c.h, c.w).filter(|_| bordered);
     let want = run(&p, &reward, view, (c.lines, false, sat));
     let got = run(&p, &reward, view, (c.lines, true, sat));
     prop_assert_eq!(got, want, "{} {:?}", S::NAME, c);
