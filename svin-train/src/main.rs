@@ -25,6 +25,9 @@ enum Command {
     Bench(cli::bench::Args),
     /// Quantize a trained model into a .svin file with its card and golden vectors.
     Export(cli::export::Args),
+    /// Ceilings of a terrain dataset: the planner on the true cost, and on the generator's
+    /// cost formula fed with only the visible layers.
+    Ceiling(cli::ceiling::Args),
     /// Rebuild a model's golden vectors from its golden file's inputs (no dataset needed).
     Golden(cli::golden::Args),
 }
@@ -40,6 +43,7 @@ fn main() {
         Command::Bench(a) => cli::bench::run(a),
         Command::Export(a) => cli::export::run(a),
         Command::Golden(a) => cli::golden::run(a),
+        Command::Ceiling(a) => cli::ceiling::run(a),
     };
     if let Err(e) = result {
         // One line: the context chain joined, e.g. "reading data/x.bin: unexpected end of file".

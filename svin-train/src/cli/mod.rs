@@ -1,6 +1,7 @@
 //! One module per subcommand; each defines its clap `Args` and a `run`.
 
 pub mod bench;
+pub mod ceiling;
 pub mod eval;
 pub mod eval_svin;
 pub mod export;

@@ -139,6 +139,29 @@ pub fn optimal_actions(
     set
 }
 
+/// The exact planner's greedy policy on `cost` toward `goal`: at every cell the optimal
+/// action ([`optimal_actions`]) with the lowest index, "stay" at the goal and where the goal
+/// is unreachable.
+pub fn optimal_policy(
+    cost: &[f32],
+    h: usize,
+    w: usize,
+    goal: (usize, usize),
+    step_weights: &[f32; 9],
+) -> Vec<u8> {
+    let ctg = cost_to_go(cost, h, w, goal, step_weights);
+    (0..h * w)
+        .map(|s| {
+            let set = optimal_actions(cost, &ctg, h, w, (s / w, s % w), step_weights);
+            if set == 0 {
+                0
+            } else {
+                set.trailing_zeros() as u8
+            }
+        })
+        .collect()
+}
+
 /// The expert path from `start` to `goal` (both included), following at each
 /// state the optimal action with the lowest index; `None` if unreachable.
 pub fn expert_path(

@@ -23,10 +23,12 @@
 
 mod noise;
 mod tiles;
+mod visible;
 mod world;
 
 pub use noise::Noise;
 pub use tiles::{relative_elevation, sample_demos, tile_layers, tile_map};
+pub use visible::visible_cost;
 pub use world::{generate_world, traversal_cost};
 
 use super::gridworld::{assemble, item_rng, train_map_count};

@@ -158,7 +158,12 @@ fn add_crater(
 
 /// Slope (degrees) and downhill gradient per cell: central differences,
 /// one-sided at the edges.
-fn slopes(elevation: &[f32], h: usize, w: usize, p: &TerrainParams) -> (Vec<f32>, Vec<(f32, f32)>) {
+pub(crate) fn slopes(
+    elevation: &[f32],
+    h: usize,
+    w: usize,
+    p: &TerrainParams,
+) -> (Vec<f32>, Vec<(f32, f32)>) {
     let n = h * w;
     let mut slope_deg = vec![0f32; n];
     let mut grad = vec![(0f32, 0f32); n];
@@ -213,10 +218,8 @@ fn classes_and_rocks(
             TerrainClass::SmoothRegolith
         };
         let base = match class[i] {
-            TerrainClass::SmoothRegolith => 0.02,
-            TerrainClass::RockyGround => 0.08 + 0.7 * (rock - 0.18).max(0.0),
-            TerrainClass::SandRipples => 0.005,
-            TerrainClass::Bedrock => 0.04,
+            TerrainClass::RockyGround => base_rocks(class[i]) + 0.7 * (rock - 0.18).max(0.0),
+            other => base_rocks(other),
         };
         let fine = 0.04 * f.fine.fbm(x, y, 6.0, 2);
         rocks[i] = (base + fine + 0.5 * ejecta[i]).clamp(0.0, 0.6);
@@ -246,6 +249,41 @@ fn albedo_texture(f: &Fields, class: TerrainClass, i: usize, p: &TerrainParams) 
     }
 }
 
+/// Hillshade of a cell with elevation gradient `(dz/dx, dz/dy)` (x east, y south): the
+/// cosine of the angle to the sun (from the west-north-west, 35 degrees high), >= 0.
+pub(crate) fn hillshade((gx, gy): (f32, f32)) -> f32 {
+    let (el, az) = (35f32.to_radians(), 20f32.to_radians());
+    // Sun direction in (east, north, up); rows grow southwards.
+    let sun = (-el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+    // Normal of z(east, north): (-dz/de, -dz/dn, 1); dz/dn = -gy.
+    let (nx, ny, nz) = (-gx, gy, 1.0);
+    let norm = (nx * nx + ny * ny + nz * nz).sqrt();
+    ((nx * sun.0 + ny * sun.1 + nz * sun.2) / norm).max(0.0)
+}
+
+/// Brightness factor of a surface with hillshade `shade`: ambient plus direct light.
+pub(crate) fn illumination(shade: f32) -> f32 {
+    0.1 + 1.5 * shade
+}
+
+/// Albedo of each class without texture (what [`albedo_texture`] starts from).
+pub(crate) const CLASS_ALBEDO: [(TerrainClass, f32); 4] = [
+    (TerrainClass::SandRipples, 0.27),
+    (TerrainClass::RockyGround, 0.44),
+    (TerrainClass::SmoothRegolith, 0.50),
+    (TerrainClass::Bedrock, 0.68),
+];
+
+/// Rock abundance a class starts from before noise and ejecta ([`classes_and_rocks`]).
+pub(crate) fn base_rocks(class: TerrainClass) -> f32 {
+    match class {
+        TerrainClass::SmoothRegolith => 0.02,
+        TerrainClass::RockyGround => 0.08,
+        TerrainClass::SandRipples => 0.005,
+        TerrainClass::Bedrock => 0.04,
+    }
+}
+
 /// The orbital image: hillshade (sun from the west-north-west, 35 degrees high)
 /// times per-class albedo and texture, with rocks as bright faces or shadows.
 fn render_image(
@@ -257,22 +295,18 @@ fn render_image(
 ) -> Vec<f32> {
     let w = f.width;
     let (ox, oy) = f.offset;
-    let (el, az) = (35f32.to_radians(), 20f32.to_radians());
-    // Sun direction in (east, north, up); rows grow southwards.
-    let sun = (-el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
     let mut image = vec![0f32; grad.len()];
     for i in 0..grad.len() {
-        let (gx, gy) = grad[i];
-        // Normal of z(east, north): (-dz/de, -dz/dn, 1); dz/dn = -gy.
-        let (nx, ny, nz) = (-gx, gy, 1.0);
-        let norm = (nx * nx + ny * ny + nz * nz).sqrt();
-        let shade = ((nx * sun.0 + ny * sun.1 + nz * sun.2) / norm).max(0.0);
+        let shade = hillshade(grad[i]);
         let hv = hash2(
             f.speck,
             (i % w) as i64 + ox as i64,
             (i / w) as i64 + oy as i64,
         );
         let (albedo, tex) = albedo_texture(f, class[i], i, p);
+        debug_assert!(CLASS_ALBEDO
+            .iter()
+            .any(|&(c, a)| c == class[i] && a == albedo));
         // Rocks: bright lit faces or dark shadows on a share of the cells
         // that grows with the rock abundance.
         let rock_px = if unit(hv) < (rocks[i] - 0.03).max(0.0) * 2.5 {
@@ -284,7 +318,7 @@ fn render_image(
         } else {
             0.0
         };
-        let v = (albedo + tex + rock_px) * (0.1 + 1.5 * shade);
+        let v = (albedo + tex + rock_px) * illumination(shade);
         image[i] = quantize_unit(v);
     }
     image
