@@ -87,17 +87,23 @@ pub fn run(args: Args) -> Result<()> {
         return Ok(());
     }
     println!("{name}: {} demos ({:?} split)", demos.len(), args.split);
-    println!("planner                                  accuracy  tie-aware  rollout  cost ratio");
+    println!(
+        "planner                                  accuracy  tie-aware  rollout  cost ratio  failed: blocked/loop/impassable"
+    );
     for (label, r) in [
         ("(a) expert on the true cost", &truth),
         ("(c) generator formula on visible layers", &visible),
     ] {
+        let f = &r.rollout_failures;
         println!(
-            "{label:<40} {:>7.2}%  {:>8.2}%  {:>6.1}%  {:>10.4}",
+            "{label:<40} {:>7.2}%  {:>8.2}%  {:>6.1}%  {:>10.4}  {}/{}/{}",
             100.0 * r.accuracy,
             100.0 * r.tie_aware_accuracy,
             100.0 * r.rollout_success,
-            r.cost_ratio
+            r.cost_ratio,
+            f.blocked,
+            f.looped,
+            f.impassable
         );
     }
     Ok(())

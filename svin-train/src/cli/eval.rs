@@ -112,6 +112,11 @@ pub fn run(args: Args) -> Result<()> {
         println!("accuracy            {:.4}", result.accuracy);
         println!("tie_aware_accuracy  {:.4}", result.tie_aware_accuracy);
         println!("rollout_success     {:.4}", result.rollout_success);
+        let f = &result.rollout_failures;
+        println!(
+            "rollout_failures    blocked {}, loop {}, impassable {}",
+            f.blocked, f.looped, f.impassable
+        );
         println!("cost_ratio          {:.4}", result.cost_ratio);
         print_ties(&result.ties);
     }

@@ -17,6 +17,7 @@
 //!   is optimal); `null` in JSON (NaN) when no rollout succeeds.
 //! - *ties*: accuracy on labels where the expert had a choice and where it
 //!   had none, and the exact planner's score ([`ties`]).
+//! - *rollout failures*: the failed rollouts by how they ended ([`RolloutFailure`]).
 
 pub mod ties;
 
@@ -50,6 +51,41 @@ pub struct EvalResult {
     pub cost_ratio: f64,
     /// Accuracy on tie and non-tie labels, and the exact planner's score.
     pub ties: TieBreakdown,
+    /// Failed rollouts by how they ended.
+    pub rollout_failures: FailureCounts,
+}
+
+/// How a greedy rollout failed (the module docs' three ways).
+#[derive(Serialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RolloutFailure {
+    /// "Stay" before the goal: a value plateau or a local maximum of V.
+    Blocked,
+    /// The next cell was visited before: a cycle of the greedy policy.
+    Loop,
+    /// The next cell is impassable under the true cost (the reward did not see it).
+    Impassable,
+}
+
+/// Failed rollouts per [`RolloutFailure`].
+#[derive(Serialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FailureCounts {
+    /// "Stay" before the goal.
+    pub blocked: usize,
+    /// Revisited a cell.
+    pub looped: usize,
+    /// Entered an impassable cell.
+    pub impassable: usize,
+}
+
+impl FailureCounts {
+    fn add(&mut self, f: RolloutFailure) {
+        match f {
+            RolloutFailure::Blocked => self.blocked += 1,
+            RolloutFailure::Loop => self.looped += 1,
+            RolloutFailure::Impassable => self.impassable += 1,
+        }
+    }
 }
 
 #[derive(Default)]
@@ -60,6 +96,7 @@ struct DemoStats {
     tie_correct: usize,
     ties: TieCounts,
     success: bool,
+    failure: Option<RolloutFailure>,
     ratio: f64,
 }
 
@@ -102,8 +139,8 @@ pub struct PlanRequest<'a> {
     pub goal: (usize, usize),
 }
 
-/// Greedy rollout of a policy (`policy[cell]`) from `start`; `None` on
-/// failure (see the module docs).
+/// Greedy rollout of a policy (`policy[cell]`) from `start`: the path, or how it failed
+/// (see the module docs).
 pub fn rollout(
     policy: &[u8],
     cost: &[f32],
@@ -111,7 +148,7 @@ pub fn rollout(
     w: usize,
     start: (usize, usize),
     goal: (usize, usize),
-) -> Option<Vec<(usize, usize)>> {
+) -> Result<Vec<(usize, usize)>, RolloutFailure> {
     let mut seen = vec![false; h * w];
     let mut cur = start;
     let mut path = vec![cur];
@@ -119,19 +156,22 @@ pub fn rollout(
     while cur != goal {
         let s = cur.0 * w + cur.1;
         let a = policy[s] as usize;
-        if a == 0 {
-            return None;
-        }
-        let next = step(h, w, cur.0, cur.1, a)?;
+        // A policy never leaves the grid (off-grid actions are invalid): like stay.
+        let Some(next) = step(h, w, cur.0, cur.1, a).filter(|_| a != 0) else {
+            return Err(RolloutFailure::Blocked);
+        };
         let n = next.0 * w + next.1;
-        if seen[n] || !cost[n].is_finite() {
-            return None;
+        if seen[n] {
+            return Err(RolloutFailure::Loop);
+        }
+        if !cost[n].is_finite() {
+            return Err(RolloutFailure::Impassable);
         }
         seen[n] = true;
         path.push(next);
         cur = next;
     }
-    Some(path)
+    Ok(path)
 }
 
 fn demo_stats(data: &Dataset, demo: &Demo, labels: &[Label], out: &PlanOut) -> DemoStats {
@@ -155,16 +195,19 @@ fn demo_stats(data: &Dataset, demo: &Demo, labels: &[Label], out: &PlanOut) -> D
         st.ties.add(opt, a as usize, best);
     }
     let start = (demo.path[0].0 as usize, demo.path[0].1 as usize);
-    if let Some(path) = rollout(&out.policy, &map.cost, h, w, start, goal) {
-        let demo_path: Vec<(usize, usize)> = demo
-            .path
-            .iter()
-            .map(|&(r, c)| (r as usize, c as usize))
-            .collect();
-        let dc = path_cost(&map.cost, w, &demo_path, l);
-        let rc = path_cost(&map.cost, w, &path, l);
-        st.success = true;
-        st.ratio = if dc > 0.0 { rc / dc } else { 1.0 };
+    match rollout(&out.policy, &map.cost, h, w, start, goal) {
+        Err(f) => st.failure = Some(f),
+        Ok(path) => {
+            let demo_path: Vec<(usize, usize)> = demo
+                .path
+                .iter()
+                .map(|&(r, c)| (r as usize, c as usize))
+                .collect();
+            let dc = path_cost(&map.cost, w, &demo_path, l);
+            let rc = path_cost(&map.cost, w, &path, l);
+            st.success = true;
+            st.ratio = if dc > 0.0 { rc / dc } else { 1.0 };
+        }
     }
     st
 }
@@ -192,7 +235,11 @@ where
     let mut states = 0;
     let (mut loss, mut correct, mut tie, mut succ, mut ratio) = (0.0, 0, 0, 0, 0.0);
     let mut ties = TieCounts::default();
+    let mut failures = FailureCounts::default();
     for s in &stats {
+        if let Some(f) = s.failure {
+            failures.add(f);
+        }
         states += s.states;
         ties.merge(&s.ties);
         loss += s.loss;
@@ -217,6 +264,7 @@ where
             f64::NAN
         },
         ties: ties.breakdown(),
+        rollout_failures: failures,
     })
 }
 
@@ -235,4 +283,29 @@ pub fn evaluate_float(model: &FloatModel, data: &Dataset, demos: &[Demo]) -> Res
         let plan = float_value_map(&setup, &params, &req.map.layers, req.goal);
         Ok(PlanOut::from_q(plan.q_map(&setup)))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{rollout, RolloutFailure};
+
+    /// A 1x4 corridor, goal at column 3: E = action 3, W = action 7.
+    fn run(policy: [u8; 4], cost: [f32; 4]) -> Result<Vec<(usize, usize)>, RolloutFailure> {
+        rollout(&policy, &cost, 1, 4, (0, 0), (0, 3))
+    }
+
+    #[test]
+    fn rollout_failures_are_classified() {
+        let free = [1.0; 4];
+        assert_eq!(
+            run([3, 3, 3, 0], free),
+            Ok(vec![(0, 0), (0, 1), (0, 2), (0, 3)])
+        );
+        assert_eq!(run([3, 0, 3, 0], free), Err(RolloutFailure::Blocked));
+        assert_eq!(run([3, 7, 3, 0], free), Err(RolloutFailure::Loop));
+        let wall = [1.0, 1.0, f32::INFINITY, 1.0];
+        assert_eq!(run([3, 3, 3, 0], wall), Err(RolloutFailure::Impassable));
+        // An action off the grid counts as not moving.
+        assert_eq!(run([1, 3, 3, 0], free), Err(RolloutFailure::Blocked));
+    }
 }
