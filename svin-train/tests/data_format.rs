@@ -184,10 +184,18 @@ fn invalid_datasets_are_refused() {
 
 #[test]
 fn unwritable_folder_is_a_clear_error() {
+    // A missing folder is made; one that cannot be (a file is in the way, even for root)
+    // is a one-line error naming the file.
     let ds = grid();
-    let path = std::path::Path::new("/nonexistent-folder-svin/x.svds");
-    let msg = format!("{:#}", save_dataset(&ds, path).unwrap_err());
+    let file = std::env::temp_dir().join(format!("svin-not-a-folder-{}", std::process::id()));
+    std::fs::write(&file, b"x").unwrap();
+    let path = file.join("x.svds");
+    let msg = format!("{:#}", save_dataset(&ds, &path).unwrap_err());
+    std::fs::remove_file(&file).unwrap();
     assert!(msg.contains("x.svds"), "{msg}");
+    let dir = std::env::temp_dir().join(format!("svin-new-folder-{}", std::process::id()));
+    save_dataset(&ds, &dir.join("y.svds")).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

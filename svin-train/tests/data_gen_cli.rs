@@ -105,15 +105,12 @@ fn cli_errors_are_one_line_and_nonzero() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("bad.svds"), "{err}");
 
+    // An output folder that cannot be made (a file is in the way, even for root).
+    let blocker = dir.path().join("a-file");
+    std::fs::write(&blocker, b"x").unwrap();
     let out = bin()
-        .args([
-            "gen",
-            "gridworld",
-            "--maps",
-            "2",
-            "--out",
-            "/nonexistent-svin-dir/x.svds",
-        ])
+        .args(["gen", "gridworld", "--maps", "2", "--out"])
+        .arg(blocker.join("x.svds"))
         .output()
         .unwrap();
     assert!(!out.status.success());

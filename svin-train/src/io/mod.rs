@@ -17,7 +17,7 @@ pub use dataset_file::{load_dataset, read_dataset_bytes, save_dataset, write_dat
 pub use float_model::{load_float_model, save_float_model};
 
 /// Writes `path` atomically: `write` fills a buffered temporary file in the
-/// same folder, which is flushed, synced and then renamed over `path`. An
+/// same folder (made if missing), which is flushed, synced and then renamed over `path`. An
 /// interrupted or failed run leaves no partial file at `path` (the temporary
 /// file is removed on error). Errors name `path` and the cause, in one line.
 ///
@@ -39,6 +39,10 @@ where
 {
     let tmp = temp_path(path);
     let result = (|| -> anyhow::Result<()> {
+        // A missing output folder is made (`--out data/x.svds` in a fresh clone).
+        let dir = parent_of(path);
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create the folder {}", dir.display()))?;
         let file = File::create(&tmp).with_context(|| {
             format!(
                 "cannot create a temporary file in {}",
