@@ -43,7 +43,16 @@ pub fn render_traverse(
     let mut canvas = Canvas::new(MARGIN * 3 + PANEL * 2, TOP + PANEL + BOTTOM);
     canvas.raster_world(scn);
     match (global, &res.last_tile) {
-        (Some(g), _) => canvas.raster_global(scn, g),
+        (Some(g), _) => {
+            let (h, w) = (scn.world.height, scn.world.width);
+            let whole = Tile {
+                row0: 0,
+                col0: 0,
+                h,
+                w,
+            };
+            canvas.raster_value_map(scn, &whole, g)
+        }
         (None, Some((tile, v, _))) => canvas.raster_value_map(scn, tile, v),
         (None, None) => {}
     }
@@ -116,7 +125,8 @@ impl Canvas {
         }
     }
 
-    /// Panel 2: the last tile's value map `v`, truly impassable cells darkened.
+    /// Panel 2: the value map `v` of `tile` (the last tile's, or the global map's with the
+    /// whole world as the tile), truly impassable cells darkened.
     fn raster_value_map(&mut self, scn: &Scenario, tile: &Tile, v: &[f32]) {
         let w = scn.world.width;
         let (lo, hi) = finite_range(v);
@@ -139,31 +149,6 @@ impl Canvas {
     }
 }
 
-impl Canvas {
-    /// Panel 2 for a long-range method: the global value map of the whole world (viridis
-    /// over its finite range), truly impassable cells darkened.
-    fn raster_global(&mut self, scn: &Scenario, g: &[f32]) {
-        let world = &scn.world;
-        let (h, w) = (world.height, world.width);
-        let (lo, hi) = finite_range(g);
-        let span = if hi > lo { hi - lo } else { 1.0 };
-        let s = world_scale(scn);
-        for py in 0..PANEL {
-            for px in 0..PANEL {
-                let (r, c) = ((py as f32 / s) as usize, (px as f32 / s) as usize);
-                if r >= h || c >= w {
-                    continue;
-                }
-                let mut col = viridis((g[r * w + c] - lo) / span);
-                if !world.cost[r * w + c].is_finite() {
-                    col = (col.0 / 3, col.1 / 3, col.2 / 3);
-                }
-                self.put(X2 + px, TOP + py, col);
-            }
-        }
-    }
-}
-
 /// Paths on both panels (panel 2 is the whole world too) and the outline of every tile the
 /// rover planned on, on panel 1.
 fn draw_global_paths<DB: DrawingBackend>(
@@ -171,33 +156,59 @@ fn draw_global_paths<DB: DrawingBackend>(
     scn: &Scenario,
     res: &TraverseResult,
 ) -> DrawResult<DB> {
-    let s = world_scale(scn);
     for x0 in [MARGIN, X2] {
-        let to = |p: &(usize, usize)| {
-            (
-                (x0 as f32 + (p.1 as f32 + 0.5) * s) as i32,
-                (TOP as f32 + (p.0 as f32 + 0.5) * s) as i32,
-            )
-        };
+        let to = world_to_pixel(scn, x0);
         if x0 == MARGIN {
             for t in &res.tiles {
-                let a = to(&(t.row0, t.col0));
-                let b = to(&(t.row0 + t.h - 1, t.col0 + t.w - 1));
+                let (a, b) = (
+                    to(&(t.row0, t.col0)),
+                    to(&(t.row0 + t.h - 1, t.col0 + t.w - 1)),
+                );
                 root.draw(&Rectangle::new([a, b], TILE.mix(0.35).stroke_width(1)))?;
             }
         }
-        let expert: Vec<(i32, i32)> = scn.expert_path.iter().map(to).collect();
-        let driven: Vec<(i32, i32)> = res.path.iter().map(to).collect();
-        root.draw(&PathElement::new(expert, EXPERT.stroke_width(2)))?;
-        root.draw(&PathElement::new(driven, DRIVEN.stroke_width(2)))?;
-        let (st, gl) = (to(&scn.start), to(&scn.goal));
-        root.draw(&Circle::new(st, 6, RGBColor(40, 220, 40).filled()))?;
-        root.draw(&Rectangle::new(
-            [(gl.0 - 6, gl.1 - 6), (gl.0 + 6, gl.1 + 6)],
-            RGBColor(255, 230, 0).filled(),
-        ))?;
+        draw_routes(root, scn, res, &to)?;
+        draw_ends(root, scn, &to)?;
     }
     Ok(())
+}
+
+/// World cell -> pixel centre of a whole-world panel whose left edge is `x0`.
+fn world_to_pixel(scn: &Scenario, x0: u32) -> impl Fn(&(usize, usize)) -> (i32, i32) {
+    let s = world_scale(scn);
+    move |p| {
+        (
+            (x0 as f32 + (p.1 as f32 + 0.5) * s) as i32,
+            (TOP as f32 + (p.0 as f32 + 0.5) * s) as i32,
+        )
+    }
+}
+
+/// The expert and the driven path on a whole-world panel (`to`: [`world_to_pixel`]).
+fn draw_routes<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    scn: &Scenario,
+    res: &TraverseResult,
+    to: &impl Fn(&(usize, usize)) -> (i32, i32),
+) -> DrawResult<DB> {
+    let expert: Vec<(i32, i32)> = scn.expert_path.iter().map(to).collect();
+    let driven: Vec<(i32, i32)> = res.path.iter().map(to).collect();
+    root.draw(&PathElement::new(expert, EXPERT.stroke_width(2)))?;
+    root.draw(&PathElement::new(driven, DRIVEN.stroke_width(2)))
+}
+
+/// The start (green dot) and the goal (yellow square) on a whole-world panel.
+fn draw_ends<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    scn: &Scenario,
+    to: &impl Fn(&(usize, usize)) -> (i32, i32),
+) -> DrawResult<DB> {
+    let (st, gl) = (to(&scn.start), to(&scn.goal));
+    root.draw(&Circle::new(st, 6, RGBColor(40, 220, 40).filled()))?;
+    root.draw(&Rectangle::new(
+        [(gl.0 - 6, gl.1 - 6), (gl.0 + 6, gl.1 + 6)],
+        RGBColor(255, 230, 0).filled(),
+    ))
 }
 
 /// Pixels per world cell in panel 1.
@@ -213,31 +224,15 @@ fn draw_paths<DB: DrawingBackend>(
     scn: &Scenario,
     res: &TraverseResult,
 ) -> DrawResult<DB> {
-    let s = world_scale(scn);
-    let to1 = |p: &(usize, usize)| {
-        (
-            (MARGIN as f32 + (p.1 as f32 + 0.5) * s) as i32,
-            (TOP as f32 + (p.0 as f32 + 0.5) * s) as i32,
-        )
-    };
-    let expert: Vec<(i32, i32)> = scn.expert_path.iter().map(to1).collect();
-    let driven: Vec<(i32, i32)> = res.path.iter().map(to1).collect();
-    root.draw(&PathElement::new(expert, EXPERT.stroke_width(2)))?;
-    root.draw(&PathElement::new(driven, DRIVEN.stroke_width(2)))?;
+    let to1 = world_to_pixel(scn, MARGIN);
+    draw_routes(root, scn, res, &to1)?;
     if let Some((tile, _, tg)) = &res.last_tile {
         let a = to1(&(tile.row0, tile.col0));
         let b = to1(&(tile.row0 + tile.h - 1, tile.col0 + tile.w - 1));
         root.draw(&Rectangle::new([a, b], TILE.stroke_width(2)))?;
         draw_tile_overlay(root, tile, *tg, scn, res, X2, TOP)?;
     }
-    let st = to1(&scn.start);
-    let gl = to1(&scn.goal);
-    root.draw(&Circle::new(st, 6, RGBColor(40, 220, 40).filled()))?;
-    root.draw(&Rectangle::new(
-        [(gl.0 - 6, gl.1 - 6), (gl.0 + 6, gl.1 + 6)],
-        RGBColor(255, 230, 0).filled(),
-    ))?;
-    Ok(())
+    draw_ends(root, scn, &to1)
 }
 
 fn text(size: f64) -> TextStyle<'static> {
