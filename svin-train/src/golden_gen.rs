@@ -50,6 +50,21 @@ pub struct CaseInput {
 }
 
 impl CaseInput {
+    /// The inputs of a stored golden case.
+    pub fn of_case(c: &GoldenCase<'_>) -> CaseInput {
+        CaseInput {
+            name: c.name.to_string(),
+            height: usize::from(c.height),
+            width: usize::from(c.width),
+            maps: (0..c.maps.len() / 4).map(|j| c.map_value(j)).collect(),
+            border: (!c.border.is_empty())
+                .then(|| (0..c.border_len()).map(|j| c.border_value(j)).collect()),
+            goal: c.goal.map(|(r, c)| (usize::from(r), usize::from(c))),
+            start: (usize::from(c.start.0), usize::from(c.start.1)),
+            max_rollout: usize::from(c.max_rollout),
+        }
+    }
+
     /// As a reference input.
     pub fn as_ref_input(&self) -> RefInput<'_> {
         RefInput {

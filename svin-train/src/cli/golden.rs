@@ -98,20 +98,7 @@ fn case_inputs(bytes: &[u8]) -> Result<Vec<CaseInput>> {
         Some(1) => inputs_v1(bytes)?,
         _ => {
             let f = GoldenFile::parse(bytes).map_err(|e| anyhow::anyhow!("{e}"))?;
-            f.cases
-                .iter()
-                .map(|c| CaseInput {
-                    name: c.name.to_string(),
-                    height: usize::from(c.height),
-                    width: usize::from(c.width),
-                    maps: (0..c.maps.len() / 4).map(|j| c.map_value(j)).collect(),
-                    border: (!c.border.is_empty())
-                        .then(|| (0..c.border_len()).map(|j| c.border_value(j)).collect()),
-                    goal: c.goal.map(|(r, c)| (usize::from(r), usize::from(c))),
-                    start: (usize::from(c.start.0), usize::from(c.start.1)),
-                    max_rollout: usize::from(c.max_rollout),
-                })
-                .collect()
+            f.cases.iter().map(CaseInput::of_case).collect()
         }
     };
     let mut out: Vec<CaseInput> = Vec::new();

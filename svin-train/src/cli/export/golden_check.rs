@@ -1,6 +1,7 @@
 //! The export's gate: svin-core must reproduce every golden case bit for bit.
 
 use crate::deployed::{self, Query};
+use crate::golden_gen::CaseInput;
 use anyhow::{Context, Result};
 use svin_core::{Model, I16F16};
 use svin_golden::{self as golden, Backend};
@@ -13,21 +14,14 @@ pub fn check_golden_with_core(model_bytes: &[u8], golden_bytes: &[u8]) -> Result
     let mut wf = deployed::workspace::<f32>();
     let mut wq = deployed::workspace::<I16F16>();
     for (i, case) in file.cases.iter().enumerate() {
-        let maps: Vec<f32> = (0..case.maps.len() / 4)
-            .map(|j| case.map_value(j))
-            .collect();
-        let (h, w) = (usize::from(case.height), usize::from(case.width));
-        let border: Vec<f32> = (0..case.border_len())
-            .map(|j| case.border_value(j))
-            .collect();
-        let start = (usize::from(case.start.0), usize::from(case.start.1));
-        let mr = usize::from(case.max_rollout);
-        let (gr, gc) = case.goal.unwrap_or((0, 0));
-        let mut query = Query::new(&model, h, w, &maps, (usize::from(gr), usize::from(gc)));
-        if !border.is_empty() {
-            query = query.with_border(&border);
+        let input = CaseInput::of_case(case);
+        let (start, mr) = (input.start, input.max_rollout);
+        let goal = input.goal.unwrap_or((0, 0));
+        let mut query = Query::new(&model, input.height, input.width, &input.maps, goal);
+        if let Some(border) = &input.border {
+            query = query.with_border(border);
         }
-        if case.goal.is_none() {
+        if input.goal.is_none() {
             query = query.beyond();
         }
         let out = match case.backend {
