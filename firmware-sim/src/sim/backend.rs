@@ -129,6 +129,16 @@ pub fn with_hard_update(bytes: &[u8], name: &str) -> Result<Vec<u8>> {
         .with_context(|| format!("{name}: re-encoding with the hard update"))
 }
 
+/// What a tile's value map pulls toward.
+#[derive(Debug, Clone, Copy)]
+pub enum TileTarget<'a> {
+    /// The tile goal (tile-local).
+    Goal((usize, usize)),
+    /// The border values of the ring just outside the tile (svin-core's
+    /// `MapInput::with_border` order); the goal lies beyond the tile.
+    Border(&'a [f32]),
+}
+
 /// Per-thread planner state: svin-core workspaces of both arithmetics.
 #[derive(Default)]
 pub struct Planner {
@@ -141,52 +151,28 @@ impl Planner {
         Self::default()
     }
 
-    /// svin-core's value map (`row * w + col`, as f32) of `layers` toward the `border`
-    /// values of the ring just outside the tile, the goal beyond the tile (no goal layer),
-    /// plus what it cost. Only for svin-core sources.
-    pub fn value_map_toward_border(
-        &mut self,
-        src: &Source,
-        layers: &[f32],
-        (h, w): (usize, usize),
-        border: &[f32],
-        out: &mut Vec<f32>,
-    ) -> Result<PlanStats> {
-        let t0 = Instant::now();
-        out.clear();
-        let Source::Core { bytes, arith } = src else {
-            bail!("border values need a svin-core model file");
-        };
-        let model = Model::parse(bytes).map_err(|e| anyhow::anyhow!("model: {e}"))?;
-        let query = Query::new(&model, h, w, layers, (0, 0))
-            .with_border(border)
-            .beyond();
-        let rep = self.workspaces.value_map(*arith, &query, out)?;
-        Ok(PlanStats {
-            iterations: rep.iterations as u32,
-            saturations: rep.saturations,
-            cell_updates: rep.iterations as u64 * (h * w) as u64,
-            seconds: t0.elapsed().as_secs_f64(),
-        })
-    }
-
     /// Value map (`row * w + col`, as f32) of `layers` (the model's channels, tile-sized)
-    /// for tile goal `goal`, plus what it cost.
+    /// toward `target`, plus what it cost. Border values need a svin-core source.
     pub fn value_map(
         &mut self,
         src: &Source,
         layers: &[f32],
         h: usize,
         w: usize,
-        goal: (usize, usize),
+        target: TileTarget<'_>,
         out: &mut Vec<f32>,
     ) -> Result<PlanStats> {
         let t0 = Instant::now();
         out.clear();
-        let mut stats = match src {
-            Source::Core { bytes, arith } => {
+        let mut stats = match (src, target) {
+            (Source::Core { bytes, arith }, target) => {
                 let model = Model::parse(bytes).map_err(|e| anyhow::anyhow!("model: {e}"))?;
-                let query = Query::new(&model, h, w, layers, goal);
+                let query = match target {
+                    TileTarget::Goal(goal) => Query::new(&model, h, w, layers, goal),
+                    TileTarget::Border(b) => Query::new(&model, h, w, layers, (0, 0))
+                        .with_border(b)
+                        .beyond(),
+                };
                 let rep = self.workspaces.value_map(*arith, &query, out)?;
                 PlanStats {
                     iterations: rep.iterations as u32,
@@ -194,7 +180,10 @@ impl Planner {
                     ..Default::default()
                 }
             }
-            Source::Float(m) => {
+            (Source::Float(_), TileTarget::Border(_)) => {
+                bail!("border values need a svin-core model file")
+            }
+            (Source::Float(m), TileTarget::Goal(goal)) => {
                 let setup = Setup::from_model(m, h, w)?;
                 let params = setup.net.params_of(m);
                 out.extend(float_value_map(&setup, &params, layers, goal).value);

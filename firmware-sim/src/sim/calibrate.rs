@@ -8,7 +8,7 @@
 //! scenario), made once per method with that method's own value maps. The offset `a` is the
 //! same for every horizon cell, so it cannot change which one wins and is dropped.
 
-use super::backend::{Planner, Source};
+use super::backend::{Planner, Source, TileTarget};
 use super::tile::Tile;
 use super::traverse::LoopConfig;
 use anyhow::{bail, Result};
@@ -112,7 +112,7 @@ pub fn calibrate(source: &Source, cfg: &LoopConfig, backend: &mut Planner) -> Re
         };
         let ctg = expert::cost_to_go(&cost, gh, gw, goal, &cfg.step_weights);
         let layers = tile_layers(&world, tile.row0, tile.col0, gh, gw, &info.channels);
-        backend.value_map(source, &layers, gh, gw, goal, &mut v)?;
+        backend.value_map(source, &layers, gh, gw, TileTarget::Goal(goal), &mut v)?;
         let vg = v[goal.0 * gw + goal.1] as f64;
         for (s, &y) in ctg.iter().enumerate() {
             if y.is_finite() {

@@ -7,7 +7,7 @@
 //! `drive_steps` cells of the chosen path, replan. `scale` converts V's reward units into the
 //! planner's cost units ([`super::calibrate`]).
 
-use super::backend::{ModelInfo, Planner, Source};
+use super::backend::{ModelInfo, Planner, Source, TileTarget};
 use super::local::{self, octile, LocalPlan, Window};
 use super::tile::{tile_goal, Tile};
 use super::world::Scenario;
@@ -308,10 +308,11 @@ impl ValueCycle<'_> {
             .global
             .filter(|_| !tile.contains(scn.goal))
             .and_then(|g| border_ring(g, world.height, world.width, tile.row0, tile.col0, gh, gw));
-        let st = match &border {
-            Some(b) => backend.value_map_toward_border(self.source, &layers, (gh, gw), b, v)?,
-            None => backend.value_map(self.source, &layers, gh, gw, tg, v)?,
+        let target = match &border {
+            Some(b) => TileTarget::Border(b),
+            None => TileTarget::Goal(tg),
         };
+        let st = backend.value_map(self.source, &layers, gh, gw, target, v)?;
         r.value_seconds += st.seconds;
         r.iterations += st.iterations as u64;
         r.cell_updates += st.cell_updates;
