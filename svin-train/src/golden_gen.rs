@@ -173,12 +173,7 @@ pub fn ramp_border(h: usize, w: usize) -> Vec<f32> {
         let (dr, dc) = ((r - goal.0).abs(), (c - goal.1).abs());
         dr.max(dc) + (std::f64::consts::SQRT_2 - 1.0) * dr.min(dc)
     };
-    let (hi, wi) = (h as i64, w as i64);
-    let mut ring: Vec<(i64, i64)> = (-1..=wi).map(|c| (-1, c)).collect();
-    ring.extend((-1..=wi).map(|c| (hi, c)));
-    ring.extend((0..hi).map(|r| (r, -1)));
-    ring.extend((0..hi).map(|r| (r, wi)));
-    let d: Vec<f64> = ring
+    let d: Vec<f64> = crate::global::ring_cells(0, 0, h, w)
         .iter()
         .map(|&(r, c)| octile(r as f64, c as f64))
         .collect();

@@ -11,5 +11,6 @@ mod value;
 
 pub use file::{GlobalMap, GlobalMapError, GLOBAL_FORMAT_VERSION, GLOBAL_MAGIC};
 pub use mosaic::{block_count, reward_mosaic, window_around, WorldLayers, DEFAULT_BLOCK};
-pub use ring::{border_ring, ring_len};
+pub use ring::border_ring;
+pub(crate) use ring::ring_cells;
 pub use value::{cost_floor, global_value, step_costs, FLOOR_FRACTION};

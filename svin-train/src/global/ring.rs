@@ -1,17 +1,12 @@
 //! The border input of the onboard planner: global values on the ring of cells
 //! just outside a tile, in the svin-core border-input order.
 
-/// Number of ring values of an `h` x `w` tile: `2 (h + w) + 4`.
-pub fn ring_len(h: usize, w: usize) -> usize {
-    2 * (h + w) + 4
-}
-
 /// World cells of the ring around the `h` x `w` tile at (`row0`, `col0`), in
 /// the svin-core border order: top row (row0 - 1) from column -1 to w
 /// (w + 2 cells), bottom row (row0 + h) from column -1 to w (w + 2), left
 /// column (col0 - 1) rows 0..h, right column (col0 + w) rows 0..h; tile
 /// coordinates relative to (row0, col0). Cells may lie outside the world.
-fn ring_cells(row0: usize, col0: usize, h: usize, w: usize) -> Vec<(isize, isize)> {
+pub(crate) fn ring_cells(row0: usize, col0: usize, h: usize, w: usize) -> Vec<(isize, isize)> {
     let (r0, c0, h, w) = (row0 as isize, col0 as isize, h as isize, w as isize);
     let cols = (-1..=w).map(move |c| c0 + c);
     let rows = (0..h).map(move |r| r0 + r);
@@ -24,7 +19,7 @@ fn ring_cells(row0: usize, col0: usize, h: usize, w: usize) -> Vec<(isize, isize
 
 /// The ring values of the `h` x `w` tile at (`row0`, `col0`) of a
 /// `world_h` x `world_w` value map (`row * world_w + col`), in the order of
-/// [`ring_cells`] (length [`ring_len`]), shifted so that their maximum is 0.
+/// [`ring_cells`] (length `svin_core::border_len(h, w)`), shifted so that their maximum is 0.
 ///
 /// A ring cell outside the world gets the ring's own minimum over the cells
 /// inside: an exit out of the world is never better than the worst real exit,
@@ -85,7 +80,7 @@ mod tests {
     fn global_ring_order_inside_the_world() {
         let v = world();
         let ring = border_ring(&v, 6, 7, 1, 2, 3, 4).unwrap();
-        assert_eq!(ring.len(), ring_len(3, 4));
+        assert_eq!(ring.len(), svin_core::border_len(3, 4));
         // Raw ring: top row 0, cols 1..=6; bottom row 4, cols 1..=6;
         // left col 1, rows 1..=3; right col 6, rows 1..=3. Max is -1 (0, 1).
         let raw: Vec<f32> = [1, 2, 3, 4, 5, 6]
