@@ -299,7 +299,9 @@ impl<S: Scalar> Interior<'_, S> {
     /// `m` factored over the stay, straight and diagonal groups with a sliding column max
     /// (rounding is monotone, so it is the reference's value; an f32 zero is recomputed in
     /// action order for its sign), then each action's term from its group constant and W.
-    #[inline(always)]
+    // Not inlined: inside the sweep the register allocator spilled its hot loop (measured
+    // 305 -> 279 instructions per cell-iteration on the M4F with it out of line).
+    #[inline(never)]
     fn soft_factored(
         &self,
         ar: &mut impl SweepArith<S>,
@@ -356,7 +358,9 @@ impl<S: Scalar> Interior<'_, S> {
         fin
     }
 
-    /// Hard backup of columns 1..w-1, max factored (see [`Interior::update`]).
+    /// Hard backup of columns 1..w-1, max factored (see [`Interior::update`]). Not inlined,
+    /// like [`Interior::soft_factored`] (83.7 instead of 85.7 per cell-iteration).
+    #[inline(never)]
     fn hard_factored(&self, ar: &mut impl SweepArith<S>, rew: &[S], out: &mut [S]) -> S {
         let mut fin = S::ZERO;
         let (up, mid, dn) = (self.up, self.mid, self.dn);
