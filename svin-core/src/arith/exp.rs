@@ -129,14 +129,6 @@ pub fn exp_f32(x: f32) -> f32 {
     if x.is_nan() {
         return x;
     }
-    exp_f32_unless_nan(x)
-}
-
-/// [`exp_f32`] for every x but NaN (which gives 1.0 here): the soft backup's fast kernels
-/// call it because a NaN argument there comes from a NaN `d`, so `e * d` and the cell's
-/// value are NaN either way and the plan fails with the same error.
-#[inline(always)]
-pub(crate) fn exp_f32_unless_nan(x: f32) -> f32 {
     let y = x * EXP_F32_SCALE;
     // Saturating conversion; exact where it matters: |y| >= 2^23 is an integer, so the
     // range tests on t equal those on y.
@@ -144,12 +136,36 @@ pub(crate) fn exp_f32_unless_nan(x: f32) -> f32 {
     if t.wrapping_add(126 << 23) as u32 >= 254 << 23 {
         return if t < 0 { 0.0 } else { f32::INFINITY };
     }
+    exp2_of_t(t)
+}
+
+/// Steps 2-4 for `t` in the normal range, with the folded knots (wrapping, so no panic,
+/// outside it).
+#[inline(always)]
+fn exp2_of_t(t: i32) -> f32 {
     let hi = ((t >> 14) & 511) as usize;
     let lo = t & 0x3fff;
     let Some(&[base, slope]) = EXP2_FOLDED.get(hi) else {
         return 0.0; // unreachable: hi <= 511
     };
-    f32::from_bits((t + base + ((slope * lo) >> 14)) as u32)
+    f32::from_bits(
+        t.wrapping_add(base)
+            .wrapping_add(slope.wrapping_mul(lo) >> 14) as u32,
+    )
+}
+
+/// [`exp_f32`] for `x <= 0` (and NaN, which gives 1.0 here), the soft backup's argument
+/// `beta * (Q - m)`: a NaN there comes from a NaN `d`, so `e * d` and the cell's value are
+/// NaN either way and the plan fails with the same error. With `x <= 0` only the underflow
+/// test remains (one compare with an immediate; measured 18 instructions per cell less on
+/// the M4F than the two-sided test). For `x > 0` the result is unspecified (no panic).
+#[inline(always)]
+pub(crate) fn exp_f32_nonpos(x: f32) -> f32 {
+    let t = (x * EXP_F32_SCALE) as i32;
+    if t < -126 << 23 {
+        return 0.0;
+    }
+    exp2_of_t(t)
 }
 
 /// e^x in Q16.16 bits (contract v2), `(e, saturated)`.
@@ -231,6 +247,37 @@ mod tests {
             }
         }
         assert_eq!(EXP2_MANT[512], 1 << 23);
+    }
+
+    /// The kernels' one-sided exp equals the contract's on x <= 0: a sweep of bit patterns
+    /// from -0.0 to -inf, every pattern near the underflow edge, and specials; NaN gives 1.0.
+    #[test]
+    fn exp_f32_nonpos_is_exp_f32() {
+        let edge = -126.0 * 8_388_608.0 / EXP_F32_SCALE;
+        let specials = [
+            0.0,
+            -0.0,
+            -1e-30,
+            edge,
+            -87.3,
+            -87.4,
+            -1e30,
+            f32::MIN,
+            -f32::INFINITY,
+        ];
+        let sweep = (0..(1u32 << 31)).step_by(4099).map(|b| -f32::from_bits(b));
+        let near = (-50_000i32..50_000).map(|i| f32::from_bits((edge.to_bits() as i32 + i) as u32));
+        for x in specials.into_iter().chain(sweep).chain(near) {
+            if x.is_nan() || x > 0.0 {
+                continue;
+            }
+            assert_eq!(
+                exp_f32_nonpos(x).to_bits(),
+                exp_f32(x).to_bits(),
+                "x = {x:e}"
+            );
+        }
+        assert_eq!(exp_f32_nonpos(f32::NAN), 1.0);
     }
 
     #[test]

@@ -14,7 +14,7 @@
 pub const Q16_ONE: i32 = 1 << 16;
 
 mod exp;
-pub(crate) use exp::exp_f32_unless_nan;
+pub(crate) use exp::exp_f32_nonpos;
 #[cfg(feature = "fixed")]
 pub(crate) use exp::exp_q16_of_neg;
 pub use exp::{exp_f32, exp_q16, exp_q16_nonpos, EXP_F32_SCALE, EXP_Q16_MIN_ARG};

@@ -75,7 +75,7 @@ impl ViOps for f32 {
     }
     #[inline(always)]
     fn exp_nonpos(self) -> Self {
-        crate::arith::exp_f32_unless_nan(self)
+        crate::arith::exp_f32_nonpos(self)
     }
     type SoftGroup = f32;
     type SoftSums = (f32, f32);
