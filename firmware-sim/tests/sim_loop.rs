@@ -350,7 +350,8 @@ fn local_planner_is_optimal_on_small_windows() {
                 );
                 // The returned path is valid, safe, in the window, and costs what it claims.
                 assert_eq!(p.path[0], center);
-                let pc = svin_train::planner::path_cost(&cost, w, &p.path, &STEP_WEIGHTS);
+                let grid = svin_train::planner::CostGrid::new(&cost, h, w, &STEP_WEIGHTS);
+                let pc = grid.path_cost(&p.path);
                 assert!((pc - p.path_cost).abs() < 1e-9);
                 for &(r, c) in &p.path {
                     assert!(cost[r * w + c].is_finite());

@@ -2,7 +2,6 @@
 
 use svin_train::data::gridworld::{generate, GridParams};
 use svin_train::data::Dataset;
-use svin_train::planner;
 use svin_train::planner::TieRule;
 
 const RULES: [TieRule; 3] = [TieRule::Lowest, TieRule::Random, TieRule::Dijkstra];
@@ -63,10 +62,11 @@ fn demos_are_optimal_under(rule: TieRule) {
         assert_ne!(start, d.goal);
         assert!(m.cost[start.0 as usize * p.size + start.1 as usize].is_finite());
         assert!(m.cost[d.goal.0 as usize * p.size + d.goal.1 as usize].is_finite());
+        let grid = ds.cost_grid(d.map);
         let ctg = ds.cost_to_go(d);
         let s = ctg[start.0 as usize * p.size + start.1 as usize];
         assert!(s.is_finite(), "start not connected to goal");
-        let pc = planner::path_cost(&m.cost, p.size, &d.path_usize(), &p.step_weights);
+        let pc = grid.path_cost(&d.path_usize());
         assert!(
             (pc - s).abs() <= 1e-9 * s.max(1.0),
             "path cost {pc} != cost to go {s}"
@@ -77,8 +77,7 @@ fn demos_are_optimal_under(rule: TieRule) {
         assert_eq!(labels.last().unwrap().1, 0);
         for &(cell, a) in &labels[..labels.len() - 1] {
             let (r, c) = (cell as usize / p.size, cell as usize % p.size);
-            let set =
-                planner::optimal_actions(&m.cost, &ctg, p.size, p.size, (r, c), &p.step_weights);
+            let set = grid.optimal_actions(&ctg, (r, c));
             assert!(set & (1 << a) != 0, "non-optimal action {a} at ({r}, {c})");
         }
     }
@@ -135,11 +134,9 @@ fn tie_rules_share_maps_and_endpoints_and_differ_only_on_ties() {
     }
     // The lowest-index rule is the planner's own expert path.
     for d in &lowest.train {
-        let m = &lowest.maps[d.map];
         let ctg = lowest.cost_to_go(d);
         let (r, c) = (d.path[0].0 as usize, d.path[0].1 as usize);
-        let l = &lowest.meta.step_weights;
-        let want = planner::expert_path(&m.cost, &ctg, 32, 32, (r, c), l).unwrap();
+        let want = lowest.cost_grid(d.map).expert_path(&ctg, (r, c)).unwrap();
         assert_eq!(d.path_usize(), want);
     }
 }

@@ -5,7 +5,7 @@ use ndarray::{Array2, Array4};
 use ndarray_npy::NpzWriter;
 use svin_train::data::DEFAULT_STEP_WEIGHTS;
 use svin_train::io::vin::{import_npz, ours_to_vin, VIN_TO_OURS};
-use svin_train::planner;
+use svin_train::planner::CostGrid;
 
 const N: usize = 8;
 
@@ -42,9 +42,10 @@ fn trajs() -> Vec<Traj> {
             .iter()
             .map(|&o| if o > 0.5 { f32::INFINITY } else { 1.0 })
             .collect();
-        let ctg = planner::cost_to_go(&cost, N, N, goal, &DEFAULT_STEP_WEIGHTS);
+        let grid = CostGrid::new(&cost, N, N, &DEFAULT_STEP_WEIGHTS);
+        let ctg = grid.cost_to_go(goal);
         for s in starts {
-            let path = planner::expert_path(&cost, &ctg, N, N, s, &DEFAULT_STEP_WEIGHTS).unwrap();
+            let path = grid.expert_path(&ctg, s).unwrap();
             out.push(Traj {
                 obs: obs.clone(),
                 goal,

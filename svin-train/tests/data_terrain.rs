@@ -3,7 +3,7 @@
 use svin_core::model::MapChannel;
 use svin_train::data::gridworld::item_rng;
 use svin_train::data::terrain::*;
-use svin_train::planner;
+use svin_train::planner::CostGrid;
 
 fn params() -> TerrainDatasetParams {
     TerrainDatasetParams {
@@ -64,15 +64,10 @@ fn batch_statistics_are_sane() {
                 far >= p.size as f64 * p.min_dist_fraction - 0.5,
                 "start and goal too close"
             );
-            let ctg = planner::cost_to_go(
-                &map.cost,
-                p.size,
-                p.size,
-                (g.0 as usize, g.1 as usize),
-                &p.step_weights,
-            );
+            let grid = CostGrid::new(&map.cost, p.size, p.size, &p.step_weights);
+            let ctg = grid.cost_to_go((g.0 as usize, g.1 as usize));
             let want = ctg[s.0 as usize * p.size + s.1 as usize];
-            let got = planner::path_cost(&map.cost, p.size, &d.path_usize(), &p.step_weights);
+            let got = grid.path_cost(&d.path_usize());
             assert!(
                 (got - want).abs() <= 1e-9 * want,
                 "not minimum-time: {got} vs {want}"

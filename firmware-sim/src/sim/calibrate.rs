@@ -15,7 +15,7 @@ use anyhow::{bail, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use svin_train::data::terrain::{generate_world, tile_layers, TerrainParams};
-use svin_train::planner as expert;
+use svin_train::planner::CostGrid;
 
 /// Seed of the calibration world (fixed: the scale is a property of the model).
 pub const CALIBRATION_SEED: u64 = 0x5EED_CA1B;
@@ -110,7 +110,7 @@ pub fn calibrate(source: &Source, cfg: &LoopConfig, backend: &mut Planner) -> Re
         let Some(goal) = passable_goal(&mut rng, &tile, &cost, i == 0) else {
             continue;
         };
-        let ctg = expert::cost_to_go(&cost, gh, gw, goal, &cfg.step_weights);
+        let ctg = CostGrid::new(&cost, gh, gw, &cfg.step_weights).cost_to_go(goal);
         let layers = tile_layers(&world, tile.row0, tile.col0, gh, gw, &info.channels);
         backend.value_map(source, &layers, gh, gw, TileTarget::Goal(goal), &mut v)?;
         let vg = v[goal.0 * gw + goal.1] as f64;

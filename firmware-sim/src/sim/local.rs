@@ -3,7 +3,7 @@
 //!
 //! The window is the disk of radius `radius` cells around the rover (`dr^2 + dc^2 <= r^2`),
 //! clipped by the world. Moving with action a from cell u costs `l_a * cost(u)`, the model of
-//! `svin-train/src/planner.rs`. Only cells of finite cost are ever entered, so every path this
+//! `svin-train/src/planner/`. Only cells of finite cost are ever entered, so every path this
 //! planner returns is hazard-free: that is the rover's safety guarantee.
 //!
 //! Terminals: every *horizon* cell (a passable window cell with a world neighbour outside

@@ -15,7 +15,7 @@ use anyhow::{bail, Result};
 use std::time::Instant;
 use svin_train::data::terrain::{tile_layers, TerrainWorld};
 use svin_train::global::border_ring;
-use svin_train::planner as expert;
+use svin_train::planner::CostGrid;
 
 /// Loop settings shared by every method.
 #[derive(Debug, Clone, PartialEq)]
@@ -210,12 +210,9 @@ pub fn drive(
     if r.success {
         r.end = "goal";
     }
-    r.cost = expert::path_cost(
-        &scn.world.cost,
-        scn.world.width,
-        &rover.path,
-        &cfg.step_weights,
-    );
+    let world = &scn.world;
+    r.cost = CostGrid::new(&world.cost, world.height, world.width, &cfg.step_weights)
+        .path_cost(&rover.path);
     r.path = rover.path;
     Ok(r)
 }

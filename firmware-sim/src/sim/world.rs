@@ -6,7 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use svin_train::data::gridworld::free_components;
 use svin_train::data::terrain::{generate_world, TerrainParams, TerrainWorld};
-use svin_train::planner as expert;
+use svin_train::planner::CostGrid;
 
 /// One traverse problem. Every field is a pure function of (`seed`, `index`, `size`).
 #[derive(Debug, Clone)]
@@ -21,7 +21,7 @@ pub struct Scenario {
     pub start: (usize, usize),
     /// Goal cell (row, col), passable and connected to the start.
     pub goal: (usize, usize),
-    /// True cost-to-go to the goal of every cell (planner.rs), infinite where unreachable.
+    /// True cost-to-go to the goal of every cell (svin-train planner), infinite where unreachable.
     pub ctg: Vec<f64>,
     /// The expert's optimal path on the whole map (true cost).
     pub expert_path: Vec<(usize, usize)>,
@@ -73,10 +73,9 @@ pub fn make_scenario(
             if d2 < min_d2 {
                 continue;
             }
-            let ctg = expert::cost_to_go(&world.cost, size, size, (gr, gc), step_weights);
-            let Some(expert_path) =
-                expert::expert_path(&world.cost, &ctg, size, size, (sr, sc), step_weights)
-            else {
+            let grid = CostGrid::new(&world.cost, size, size, step_weights);
+            let ctg = grid.cost_to_go((gr, gc));
+            let Some(expert_path) = grid.expert_path(&ctg, (sr, sc)) else {
                 continue;
             };
             return Scenario {

@@ -8,7 +8,7 @@ use crate::data::terrain::{visible_cost, TerrainParams};
 use crate::data::{Dataset, DatasetKind};
 use crate::io::load_dataset;
 use crate::metrics::{evaluate_with, EvalResult, PlanOut, PlanRequest};
-use crate::planner::optimal_policy;
+use crate::planner::CostGrid;
 use anyhow::{ensure, Result};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -49,9 +49,9 @@ fn score(
     let l = data.meta.step_weights;
     evaluate_with(data, demos, |req| {
         let cost = cost_of(&req);
-        Ok(PlanOut::policy_only(optimal_policy(
-            &cost, h, w, req.goal, &l,
-        )))
+        Ok(PlanOut::policy_only(
+            CostGrid::new(&cost, h, w, &l).optimal_policy(req.goal),
+        ))
     })
 }
 

@@ -11,7 +11,7 @@
 use super::{Dataset, DatasetKind, DatasetMeta, Demo, Map, DEFAULT_STEP_WEIGHTS};
 use crate::planner;
 use crate::planner::tie_rule::Expert;
-use crate::planner::TieRule;
+use crate::planner::{CostGrid, TieRule};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use svin_core::model::MapChannel;
@@ -157,13 +157,14 @@ pub fn generate_item(p: &GridParams, seed: u64, index: u64) -> GridItem {
             continue;
         }
         let region: Vec<usize> = (0..n * n).filter(|&s| label[s] == big).collect();
+        let grid = CostGrid::new(&cost, n, n, &p.step_weights);
         let mut demos = Vec::with_capacity(p.demos_per_map);
         // A few goals per map, several starts per goal: saves Dijkstra runs
         // while still covering the map.
         while demos.len() < p.demos_per_map {
             let g = region[rng.random_range(0..region.len())];
             let goal = (g / n, g % n);
-            let expert = Expert::new(p.ties, &cost, n, n, goal, &p.step_weights);
+            let expert = Expert::new(p.ties, grid, goal);
             for _ in 0..5 {
                 if demos.len() == p.demos_per_map {
                     break;

@@ -4,7 +4,7 @@
 //! demonstrations (a goal and a path on one map). Train and test
 //! demonstrations refer to disjoint sets of maps (the split is by map).
 //!
-//! Planning model (DESIGN.md section 3): moving with action a from s costs
+//! Planning model (DESIGN.md section 5): moving with action a from s costs
 //! `l_a * cost(s)`; a cell with infinite cost is impassable. Expert paths are
 //! shortest paths under that cost. The demonstrated label at each path state
 //! is the action to the next state; the goal state contributes a "stay"
@@ -77,10 +77,10 @@ pub struct Dataset {
 pub mod gridworld;
 pub mod terrain;
 
-use crate::planner;
+use crate::planner::CostGrid;
 use svin_core::ACTIONS;
 
-/// The default per-action step weights l_a of DESIGN.md section 3: 1 for stay
+/// The default per-action step weights l_a of DESIGN.md section 5: 1 for stay
 /// and straight moves, sqrt(2) for diagonals.
 pub const DEFAULT_STEP_WEIGHTS: [f32; 9] = [
     1.0,
@@ -151,17 +151,21 @@ impl Dataset {
         self.meta.map_channels.len()
     }
 
-    /// The cost-to-go of the expert toward `demo`'s goal on its map (see
-    /// [`planner::cost_to_go`]), for tie-aware metrics and cost ratios.
-    pub fn cost_to_go(&self, demo: &Demo) -> Vec<f64> {
-        let m = &self.maps[demo.map];
-        planner::cost_to_go(
-            &m.cost,
+    /// Map `map`'s expert cost on the dataset's grid, with its step weights.
+    pub fn cost_grid(&self, map: usize) -> CostGrid<'_> {
+        CostGrid::new(
+            &self.maps[map].cost,
             self.meta.height,
             self.meta.width,
-            (demo.goal.0 as usize, demo.goal.1 as usize),
             &self.meta.step_weights,
         )
+    }
+
+    /// The cost-to-go of the expert toward `demo`'s goal on its map (see
+    /// [`CostGrid::cost_to_go`]), for tie-aware metrics and cost ratios.
+    pub fn cost_to_go(&self, demo: &Demo) -> Vec<f64> {
+        self.cost_grid(demo.map)
+            .cost_to_go((demo.goal.0 as usize, demo.goal.1 as usize))
     }
 
     /// Number of labelled states in a split (each path state, goal included).

@@ -174,19 +174,13 @@ pub fn render_expert_figure(
         .maps
         .get(demo.map)
         .with_context(|| format!("demo refers to missing map {}", demo.map))?;
+    let grid = ds.cost_grid(demo.map);
     let ctg = ds.cost_to_go(demo);
     let reward: Vec<f32> = m.cost.iter().map(|&c| -c).collect();
     let value: Vec<f32> = ctg.iter().map(|&v| -(v as f32)).collect();
     let policy: Vec<u8> = (0..h * w)
         .map(|s| {
-            let set = crate::planner::optimal_actions(
-                &m.cost,
-                &ctg,
-                h,
-                w,
-                (s / w, s % w),
-                &ds.meta.step_weights,
-            );
+            let set = grid.optimal_actions(&ctg, (s / w, s % w));
             (0..9).find(|a| set & (1 << a) != 0).unwrap_or(255) as u8
         })
         .collect();

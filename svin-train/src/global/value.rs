@@ -4,10 +4,10 @@
 //! `V(goal) = 0, V(s) = max_a (l_a R(s) + V(s + d_a))` is minus the cheapest
 //! path cost to the goal with edge cost `l_a * (-R(s))`. Value iteration would
 //! need as many sweeps as the longest path has steps (thousands on a 4096
-//! world); Dijkstra ([`crate::planner::cost_to_go`], in f64) is exact in one
+//! world); Dijkstra ([`crate::planner::CostGrid::cost_to_go`], in f64) is exact in one
 //! pass, but needs positive costs: hence the floor of [`cost_floor`].
 
-use crate::planner::cost_to_go;
+use crate::planner::CostGrid;
 
 /// [`cost_floor`] as a share of the median |R|.
 pub const FLOOR_FRACTION: f64 = 1e-3;
@@ -60,7 +60,8 @@ pub fn global_value(
     assert_eq!(reward.len(), h * w, "reward map size");
     assert!(goal.0 < h && goal.1 < w, "goal outside the map");
     let cost = step_costs(reward, cost_floor(reward));
-    cost_to_go(&cost, h, w, goal, step_weights)
+    CostGrid::new(&cost, h, w, step_weights)
+        .cost_to_go(goal)
         .iter()
         .map(|&c| -(c as f32))
         .collect()

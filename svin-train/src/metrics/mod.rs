@@ -6,7 +6,7 @@
 //! - *accuracy*: share of labelled states where argmax_a Q_k (lowest index on
 //!   ties) equals the demonstrated action (the goal's label is "stay").
 //! - *tie-aware accuracy*: share where that action is one of the optimal
-//!   actions under the expert's true cost-to-go ([`crate::planner::optimal_actions`]).
+//!   actions under the expert's true cost-to-go ([`crate::planner::CostGrid::optimal_actions`]).
 //! - *rollout success*: share of demos whose greedy rollout from the demo's
 //!   start reaches the goal. A rollout fails when it takes "stay" before the
 //!   goal, enters an impassable cell (true cost infinite) or revisits a cell;
@@ -24,7 +24,7 @@ pub mod ties;
 use crate::data::{Dataset, Demo, Label, Map};
 use crate::float_plan::{float_value_map, Setup};
 use crate::model::FloatModel;
-use crate::planner::{cost_to_go, optimal_actions, path_cost, step};
+use crate::planner::step;
 use crate::train::cross_entropy;
 use crate::vi::argmax9;
 use anyhow::{Context, Result};
@@ -177,9 +177,9 @@ pub fn rollout(
 fn demo_stats(data: &Dataset, demo: &Demo, labels: &[Label], out: &PlanOut) -> DemoStats {
     let (h, w) = (data.meta.height, data.meta.width);
     let map = &data.maps[demo.map];
-    let l = &data.meta.step_weights;
+    let grid = data.cost_grid(demo.map);
     let goal = (demo.goal.0 as usize, demo.goal.1 as usize);
-    let ctg = cost_to_go(&map.cost, h, w, goal, l);
+    let ctg = grid.cost_to_go(goal);
     let mut st = DemoStats::default();
     for &(cell, a) in labels {
         let cell = cell as usize;
@@ -190,7 +190,7 @@ fn demo_stats(data: &Dataset, demo: &Demo, labels: &[Label], out: &PlanOut) -> D
         let best = out.policy[cell] as usize;
         st.states += 1;
         st.correct += (best == a as usize) as usize;
-        let opt = optimal_actions(&map.cost, &ctg, h, w, (cell / w, cell % w), l);
+        let opt = grid.optimal_actions(&ctg, (cell / w, cell % w));
         st.tie_correct += (opt & (1 << best) != 0) as usize;
         st.ties.add(opt, a as usize, best);
     }
@@ -203,8 +203,8 @@ fn demo_stats(data: &Dataset, demo: &Demo, labels: &[Label], out: &PlanOut) -> D
                 .iter()
                 .map(|&(r, c)| (r as usize, c as usize))
                 .collect();
-            let dc = path_cost(&map.cost, w, &demo_path, l);
-            let rc = path_cost(&map.cost, w, &path, l);
+            let dc = grid.path_cost(&demo_path);
+            let rc = grid.path_cost(&path);
             st.success = true;
             st.ratio = if dc > 0.0 { rc / dc } else { 1.0 };
         }

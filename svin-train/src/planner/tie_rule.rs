@@ -5,7 +5,7 @@
 //! third of the labels. The rule is part of the data: a learner can only
 //! copy it through the near-ties of its own Q values.
 
-use super::{optimal_actions, reverse_dijkstra, step};
+use super::{step, CostGrid};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -17,7 +17,7 @@ pub enum TieRule {
     Lowest,
     /// Uniformly at random among the optimal actions (seeded).
     Random,
-    /// Follow the reverse-Dijkstra tree ([`reverse_dijkstra`]): the optimal
+    /// Follow the reverse-Dijkstra tree ([`CostGrid::reverse_dijkstra`]): the optimal
     /// successor settled first, like the public VIN generator's expert.
     Dijkstra,
 }
@@ -35,10 +35,7 @@ impl TieRule {
 
 /// The expert toward one goal on one cost map, under a tie rule.
 pub struct Expert<'a> {
-    cost: &'a [f32],
-    h: usize,
-    w: usize,
-    step_weights: &'a [f32; 9],
+    grid: CostGrid<'a>,
     rule: TieRule,
     ctg: Vec<f64>,
     next: Vec<usize>,
@@ -46,20 +43,10 @@ pub struct Expert<'a> {
 
 impl<'a> Expert<'a> {
     /// Runs the reverse Dijkstra search toward `goal`.
-    pub fn new(
-        rule: TieRule,
-        cost: &'a [f32],
-        h: usize,
-        w: usize,
-        goal: (usize, usize),
-        step_weights: &'a [f32; 9],
-    ) -> Self {
-        let (ctg, next) = reverse_dijkstra(cost, h, w, goal, step_weights);
+    pub fn new(rule: TieRule, grid: CostGrid<'a>, goal: (usize, usize)) -> Self {
+        let (ctg, next) = grid.reverse_dijkstra(goal);
         Expert {
-            cost,
-            h,
-            w,
-            step_weights,
+            grid,
             rule,
             ctg,
             next,
@@ -75,15 +62,9 @@ impl<'a> Expert<'a> {
     /// unreachable. Only [`TieRule::Random`] draws from `rng`, once per state
     /// with more than one optimal action.
     pub fn path(&self, start: (usize, usize), rng: &mut impl Rng) -> Option<Vec<(usize, usize)>> {
-        let (h, w) = (self.h, self.w);
-        super::expert_path_with(
-            self.cost,
-            &self.ctg,
-            h,
-            w,
-            start,
-            self.step_weights,
-            |cell, set| match self.rule {
+        let (h, w) = (self.grid.h, self.grid.w);
+        self.grid
+            .expert_path_with(&self.ctg, start, |cell, set| match self.rule {
                 TieRule::Lowest => lowest(set),
                 TieRule::Random if set.count_ones() > 1 => {
                     nth_set_bit(set, rng.random_range(0..set.count_ones()))
@@ -93,20 +74,12 @@ impl<'a> Expert<'a> {
                     let n = self.next[cell.0 * w + cell.1];
                     (1..9).find(|&a| step(h, w, cell.0, cell.1, a) == Some((n / w, n % w)))
                 }
-            },
-        )
+            })
     }
 
-    /// The optimal actions at `cell` as a bit set (see [`optimal_actions`]).
+    /// The optimal actions at `cell` as a bit set (see [`CostGrid::optimal_actions`]).
     pub fn optimal_actions(&self, cell: (usize, usize)) -> u16 {
-        optimal_actions(
-            self.cost,
-            &self.ctg,
-            self.h,
-            self.w,
-            cell,
-            self.step_weights,
-        )
+        self.grid.optimal_actions(&self.ctg, cell)
     }
 }
 
@@ -144,16 +117,14 @@ mod tests {
         let (h, w) = (5, 7);
         let cost = vec![1.0f32; h * w];
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let path = |rule, rng: &mut ChaCha8Rng| {
-            Expert::new(rule, &cost, h, w, (0, 2), &L)
-                .path((4, 0), rng)
-                .unwrap()
-        };
+        let grid = CostGrid::new(&cost, h, w, &L);
+        let path =
+            |rule, rng: &mut ChaCha8Rng| Expert::new(rule, grid, (0, 2)).path((4, 0), rng).unwrap();
         let lowest = path(TieRule::Lowest, &mut rng);
         let dijkstra = path(TieRule::Dijkstra, &mut rng);
-        let ctg = crate::planner::cost_to_go(&cost, h, w, (0, 2), &L);
+        let ctg = grid.cost_to_go((0, 2));
         for p in [&lowest, &dijkstra] {
-            let c = crate::planner::path_cost(&cost, w, p, &L);
+            let c = grid.path_cost(p);
             assert!((c - ctg[4 * w]).abs() < 1e-9);
         }
         // Lowest index: N (1) before NE (2), so the straight moves come first;

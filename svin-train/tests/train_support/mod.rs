@@ -6,7 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use svin_core::model::MapChannel;
 use svin_train::data::{Dataset, DatasetKind, DatasetMeta, Demo, Map};
-use svin_train::planner::{cost_to_go, expert_path};
+use svin_train::planner::CostGrid;
 use svin_train::vi::DEFAULT_STEP_WEIGHTS;
 
 /// Grid worlds of `n_maps` maps `h x w` with a border and random wall cells,
@@ -46,8 +46,9 @@ pub fn tiny_gridworld(n_maps: usize, per_map: usize, h: usize, w: usize, seed: u
                 continue;
             }
             let goal = (g / w, g % w);
-            let ctg = cost_to_go(&cost, h, w, goal, &l);
-            if let Some(p) = expert_path(&cost, &ctg, h, w, (s / w, s % w), &l) {
+            let grid = CostGrid::new(&cost, h, w, &l);
+            let ctg = grid.cost_to_go(goal);
+            if let Some(p) = grid.expert_path(&ctg, (s / w, s % w)) {
                 demos.push(Demo {
                     map: mi,
                     goal: (goal.0 as u16, goal.1 as u16),

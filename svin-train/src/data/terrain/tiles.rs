@@ -5,7 +5,7 @@ use super::TerrainWorld;
 use crate::data::gridworld::free_components;
 use crate::data::{Demo, Map};
 use crate::io::dataset_file::quantize_milli;
-use crate::planner;
+use crate::planner::CostGrid;
 use rand::Rng;
 use svin_core::model::MapChannel;
 
@@ -99,6 +99,7 @@ pub fn sample_demos(
         return Vec::new();
     }
     let region: Vec<usize> = (0..h * w).filter(|&s| label[s] == big).collect();
+    let grid = CostGrid::new(cost, h, w, step_weights);
     let mut demos = Vec::with_capacity(n);
     let mut tries = 0;
     while demos.len() < n && tries < 20 * n {
@@ -109,8 +110,8 @@ pub fn sample_demos(
         if gr.abs_diff(sr).max(gc.abs_diff(sc)) < min_dist {
             continue;
         }
-        let ctg = planner::cost_to_go(cost, h, w, (gr, gc), step_weights);
-        let Some(path) = planner::expert_path(cost, &ctg, h, w, (sr, sc), step_weights) else {
+        let ctg = grid.cost_to_go((gr, gc));
+        let Some(path) = grid.expert_path(&ctg, (sr, sc)) else {
             continue;
         };
         demos.push(Demo {
