@@ -1,4 +1,4 @@
-//! Parity item 1 of DESIGN.md section 5: the trainer's independent reference
+//! Parity item 1 of DESIGN.md section 7: the trainer's independent reference
 //! implementation of the arithmetic contract against svin-core, both backends,
 //! bit for bit, on random models and inputs (including inputs that saturate
 //! Q16.16, grids smaller than the model's and every kernel size).
@@ -181,4 +181,13 @@ fn reference_detects_a_changed_weight() {
     let ra = reference::run_q16(&a, &input).unwrap();
     let rb = reference::run_q16(&b, &input).unwrap();
     assert!(golden::compare(&ra, &rb).is_err());
+}
+
+#[test]
+fn reference_action_table_is_svin_cores() {
+    let core: Vec<(i32, i32)> = svin_core::ACTIONS
+        .iter()
+        .map(|&(dr, dc)| (i32::from(dr), i32::from(dc)))
+        .collect();
+    assert_eq!(reference::ACTIONS.to_vec(), core);
 }

@@ -1,5 +1,5 @@
 //! An independent reference implementation of svin-core's deployed arithmetic
-//! contract (svin-core crate docs, "Arithmetic contract"; DESIGN.md section 5),
+//! contract (svin-core crate docs, "Arithmetic contract"; DESIGN.md section 7),
 //! for both backends.
 //!
 //! Written from the contract text, for clarity, not speed: whole maps in
@@ -7,7 +7,7 @@
 //! primitives ([`svin_core::arith`]: exp, saturating Q16.16 ops, conversions,
 //! scale application) and decodes the model file with svin-core's serde schema
 //! types; it uses none of svin-core's layer, value-iteration, policy or
-//! rollout code. Parity item 1 of DESIGN.md section 5 is this module against
+//! rollout code. Parity item 1 of DESIGN.md section 7 is this module against
 //! svin-core, bit for bit (test `tests/reference_parity.rs`), and the golden
 //! vectors of `weights/golden/` are its outputs.
 
@@ -23,19 +23,30 @@ use svin_core::model::{Activation, ModelFile, UpdateRule, MODEL_CRC};
 use svin_core::RolloutOutcome as Outcome;
 use svin_golden::{Backend, PlanOutputs};
 
-/// Action offsets (d_row, d_col) of DESIGN.md section 3, in action order
-/// (written out here rather than taken from svin-core, on purpose).
-pub const ACTIONS: [(i32, i32); 9] = [
-    (0, 0),
-    (-1, 0),
-    (-1, 1),
-    (0, 1),
-    (1, 1),
-    (1, 0),
-    (1, -1),
-    (0, -1),
-    (-1, -1),
-];
+/// Action offsets (d_row, d_col) of DESIGN.md section 5, in action order: stay, then
+/// the eight compass moves clockwise from north, each diagonal the sum of its two
+/// straight moves. Built here from that text rather than taken from svin-core, on
+/// purpose: the reference must not share the table it checks.
+pub const ACTIONS: [(i32, i32); 9] = {
+    const N: (i32, i32) = (-1, 0);
+    const E: (i32, i32) = (0, 1);
+    const S: (i32, i32) = (1, 0);
+    const W: (i32, i32) = (0, -1);
+    const fn and(a: (i32, i32), b: (i32, i32)) -> (i32, i32) {
+        (a.0 + b.0, a.1 + b.1)
+    }
+    [
+        (0, 0),
+        N,
+        and(N, E),
+        E,
+        and(S, E),
+        S,
+        and(S, W),
+        W,
+        and(N, W),
+    ]
+};
 
 /// One int8 convolution layer.
 #[derive(Debug, Clone, PartialEq)]
