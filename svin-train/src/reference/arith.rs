@@ -120,7 +120,7 @@ pub struct Q16Arith {
 }
 
 impl Q16Arith {
-    fn count(&mut self, (v, saturated): (i32, bool)) -> i32 {
+    fn count<T>(&mut self, (v, saturated): (T, bool)) -> T {
         if saturated {
             self.saturations = self.saturations.saturating_add(1);
         }
@@ -143,11 +143,7 @@ impl Arith for Q16Arith {
         self.count(arith::f32_to_q16(x))
     }
     fn scale(&mut self, s: f32) -> i64 {
-        let (v, saturated) = arith::scale_to_q32(s);
-        if saturated {
-            self.saturations = self.saturations.saturating_add(1);
-        }
-        v
+        self.count(arith::scale_to_q32(s))
     }
     fn acc_zero() -> i64 {
         0
