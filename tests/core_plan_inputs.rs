@@ -39,7 +39,10 @@ fn bad_inputs<S: Scalar>() {
     // Queries before any plan.
     assert_eq!(ws.value(g), Err(PlanError::NotPlanned));
     let mut path: heapless::Vec<Cell, 8> = heapless::Vec::new();
-    assert_eq!(ws.rollout(g, 8, &mut path), Err(PlanError::NotPlanned));
+    assert_eq!(
+        ws.policy().rollout(g, 8, &mut path),
+        Err(PlanError::NotPlanned)
+    );
     // Dimensions.
     assert_eq!(
         ws.plan(&model, &MapInput::new(0, 8, &[]), g, &opts),
@@ -137,7 +140,7 @@ fn bad_inputs<S: Scalar>() {
         );
         assert_eq!(ws.greedy_action(c), Err(PlanError::CellOutOfBounds(c)));
         assert_eq!(
-            ws.rollout(c, 8, &mut path),
+            ws.policy().rollout(c, 8, &mut path),
             Err(PlanError::CellOutOfBounds(c))
         );
         assert!(path.is_empty());
@@ -196,11 +199,15 @@ fn extreme_values() {
                 assert!(rep.saturations > 0, "{fill}: {rep:?}");
             }
             let mut path: heapless::Vec<Cell, 300> = heapless::Vec::new();
-            wq.rollout(Cell::new(15, 15), 300, &mut path).unwrap();
+            wq.policy()
+                .rollout(Cell::new(15, 15), 300, &mut path)
+                .unwrap();
             let mut wf: Box<WsF> = Box::new(Workspace::new());
             match wf.plan(&model, &input, Cell::new(0, 0), &PlanOptions::default()) {
                 Ok(_) => {
-                    wf.rollout(Cell::new(15, 15), 300, &mut path).unwrap();
+                    wf.policy()
+                        .rollout(Cell::new(15, 15), 300, &mut path)
+                        .unwrap();
                 }
                 Err(PlanError::NonFinite { .. }) => {}
                 Err(e) => panic!("{fill}: {e:?}"),

@@ -51,7 +51,7 @@ fn plan_any<S: Scalar>(
         Ok(rep) => {
             assert!(rep.iterations >= 1 && rep.iterations <= model.config().iterations);
             let mut path: heapless::Vec<Cell, 200> = heapless::Vec::new();
-            match ws.rollout(start, 200, &mut path) {
+            match ws.policy().rollout(start, 200, &mut path) {
                 Ok(outcome) => {
                     assert!(!path.is_empty() && path.len() <= 200);
                     assert_eq!(path[0], start);

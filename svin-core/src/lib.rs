@@ -52,7 +52,7 @@
 //! assert_eq!(ws.reward(goal).unwrap(), 1.5);
 //!
 //! let mut path: heapless::Vec<Cell, 16> = heapless::Vec::new();
-//! let outcome = ws.rollout(Cell::new(0, 0), 16, &mut path).unwrap();
+//! let outcome = ws.policy().rollout(Cell::new(0, 0), 16, &mut path).unwrap();
 //! assert_eq!(outcome, RolloutOutcome::Reached);
 //! assert_eq!(path.as_slice(), &[Cell::new(0, 0), Cell::new(1, 1), Cell::new(2, 2), goal]);
 //! ```
@@ -138,7 +138,7 @@
 //! - Q_k from V_k with the Q formula above; greedy action = argmax over valid actions, scan
 //!   in increasing a from a = 0 replacing only on strictly greater (lowest index wins ties;
 //!   stay wins every tie it is part of).
-//! - Rollout: see [`Workspace::rollout`]. "Blocked" means the greedy action at a non-goal
+//! - Rollout: see [`PolicyView::rollout`] (`ws.policy().rollout(..)`). "Blocked" means the greedy action at a non-goal
 //!   cell is stay; "Loop" means the next greedy cell is already on the path.
 //!
 //! ## exp (contract v2)

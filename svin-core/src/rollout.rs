@@ -1,23 +1,10 @@
-//! Rollout: follow the greedy policy map of the last plan from a start cell.
+//! Rollout: follow the greedy policy map of the last plan from a start cell
+//! (`ws.policy().rollout(..)`: one entry point for every workspace kind).
 
 use crate::error::PlanError;
-use crate::scalar::Scalar;
 use crate::types::{Cell, RolloutOutcome};
 use crate::view::PolicyView;
-use crate::workspace::Workspace;
 use crate::ACTIONS;
-
-impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S, H, W, LINES> {
-    /// Follows the greedy policy from `start`: [`PolicyView::rollout`] on [`Workspace::view`].
-    pub fn rollout<const N: usize>(
-        &self,
-        start: Cell,
-        max_len: usize,
-        path: &mut heapless::Vec<Cell, N>,
-    ) -> Result<RolloutOutcome, PlanError> {
-        self.view().policy.rollout(start, max_len, path)
-    }
-}
 
 impl PolicyView<'_> {
     /// Follows the greedy policy from `start`, writing the visited cells (start first) into

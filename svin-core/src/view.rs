@@ -13,8 +13,10 @@ use crate::vi::q_with;
 use crate::workspace::State;
 
 /// The backend-free part of a workspace's last plan: its grid, its goal and the greedy
-/// policy map (from [`PlanView::policy`]). [`Workspace`](crate::Workspace)'s
-/// `greedy_action`, `copy_policy_map` and `rollout` delegate here.
+/// policy map (from [`Workspace::policy`](crate::Workspace::policy) or
+/// [`PlanView::policy`]), and the rollout along it ([`PolicyView::rollout`]).
+/// [`Workspace`](crate::Workspace)'s `grid`, `goal`, `greedy_action` and `copy_policy_map`
+/// delegate here.
 #[derive(Debug, Clone, Copy)]
 pub struct PolicyView<'a> {
     pub(crate) policy: &'a [u8],

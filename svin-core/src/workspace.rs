@@ -101,15 +101,21 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         }
     }
 
+    /// The backend-free part of the last plan: grid, goal, greedy policy, and the
+    /// rollout along it ([`PolicyView::rollout`]).
+    pub fn policy(&self) -> PolicyView<'_> {
+        self.view().policy
+    }
+
     /// (height, width) of the last successful plan.
     pub fn grid(&self) -> Result<(usize, usize), PlanError> {
-        self.view().policy.grid()
+        self.policy().grid()
     }
 
     /// Goal of the last successful plan ([`PlanError::GoalBeyondGrid`] for
     /// [`Goal::Beyond`](crate::Goal::Beyond)).
     pub fn goal(&self) -> Result<Cell, PlanError> {
-        self.view().policy.goal()
+        self.policy().goal()
     }
 
     /// R(s) of the last plan.
@@ -129,7 +135,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
 
     /// Greedy action at `c` (argmax_a Q_k, lowest index on ties), from the policy map.
     pub fn greedy_action(&self, c: Cell) -> Result<u8, PlanError> {
-        self.view().policy.greedy_action(c)
+        self.policy().greedy_action(c)
     }
 
     /// Copies the reward map (row-major, `height * width`) into `out`.
@@ -144,6 +150,6 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
 
     /// Copies the greedy policy map (action indices, row-major) into `out`.
     pub fn copy_policy_map(&self, out: &mut [u8]) -> Result<(), PlanError> {
-        self.view().policy.copy_policy_map(out)
+        self.policy().copy_policy_map(out)
     }
 }

@@ -344,31 +344,33 @@ fn rollout_outcomes() {
     );
     let mut path: heapless::Vec<Cell, 32> = heapless::Vec::new();
     assert_eq!(
-        ws.rollout(Cell::new(0, 0), 32, &mut path).unwrap(),
+        ws.policy().rollout(Cell::new(0, 0), 32, &mut path).unwrap(),
         RolloutOutcome::Reached
     );
     assert_eq!(path.first(), Some(&Cell::new(0, 0)));
     assert_eq!(path.last(), Some(&Cell::new(3, 3)));
     // Start at the goal: a one-cell path.
     assert_eq!(
-        ws.rollout(Cell::new(3, 3), 32, &mut path).unwrap(),
+        ws.policy().rollout(Cell::new(3, 3), 32, &mut path).unwrap(),
         RolloutOutcome::Reached
     );
     assert_eq!(path.as_slice(), &[Cell::new(3, 3)]);
     // MaxLength: the same path cut at 2 cells, and max_len 0 gives an empty path.
     assert_eq!(
-        ws.rollout(Cell::new(0, 0), 2, &mut path).unwrap(),
+        ws.policy().rollout(Cell::new(0, 0), 2, &mut path).unwrap(),
         RolloutOutcome::MaxLength
     );
     assert_eq!(path.len(), 2);
     let mut tiny: heapless::Vec<Cell, 2> = heapless::Vec::new();
     assert_eq!(
-        ws.rollout(Cell::new(0, 0), 100, &mut tiny).unwrap(),
+        ws.policy()
+            .rollout(Cell::new(0, 0), 100, &mut tiny)
+            .unwrap(),
         RolloutOutcome::MaxLength
     );
     assert_eq!(tiny.len(), 2);
     assert_eq!(
-        ws.rollout(Cell::new(0, 0), 0, &mut path).unwrap(),
+        ws.policy().rollout(Cell::new(0, 0), 0, &mut path).unwrap(),
         RolloutOutcome::MaxLength
     );
     assert!(path.is_empty());
@@ -388,7 +390,7 @@ fn rollout_outcomes() {
     );
     assert_eq!(ws.greedy_action(Cell::new(0, 0)).unwrap(), 4);
     assert_eq!(
-        ws.rollout(Cell::new(0, 0), 10, &mut path).unwrap(),
+        ws.policy().rollout(Cell::new(0, 0), 10, &mut path).unwrap(),
         RolloutOutcome::Loop
     );
     assert_eq!(path.as_slice(), &[Cell::new(0, 0), Cell::new(1, 1)]);
@@ -407,17 +409,17 @@ fn rollout_outcomes() {
         UpdateRule::Hard,
     );
     assert_eq!(
-        ws.rollout(Cell::new(0, 0), 10, &mut path).unwrap(),
+        ws.policy().rollout(Cell::new(0, 0), 10, &mut path).unwrap(),
         RolloutOutcome::Blocked
     );
     assert_eq!(path.as_slice(), &[Cell::new(0, 0)]);
     // ... and from elsewhere the path runs into the blocked cell.
     assert_eq!(
-        ws.rollout(Cell::new(2, 2), 10, &mut path).unwrap(),
+        ws.policy().rollout(Cell::new(2, 2), 10, &mut path).unwrap(),
         RolloutOutcome::Reached
     );
     assert_eq!(
-        ws.rollout(Cell::new(1, 1), 10, &mut path).unwrap(),
+        ws.policy().rollout(Cell::new(1, 1), 10, &mut path).unwrap(),
         RolloutOutcome::Blocked
     );
     assert_eq!(path.as_slice(), &[Cell::new(1, 1), Cell::new(0, 0)]);

@@ -512,7 +512,10 @@ fn same_bits_as_the_rust_api() {
     let s = unsafe { svin_rollout(cf.ptr(), cell(0, 0), 16, path.as_mut_ptr(), 16, &mut result) };
     assert_eq!(s, SvinStatus::Ok);
     let mut rust_path: heapless::Vec<Cell, 16> = heapless::Vec::new();
-    let outcome = f32_ws.rollout(Cell::new(0, 0), 16, &mut rust_path).unwrap();
+    let outcome = f32_ws
+        .policy()
+        .rollout(Cell::new(0, 0), 16, &mut rust_path)
+        .unwrap();
     assert_eq!(result.outcome, SvinOutcome::from(outcome));
     let c_path: Vec<Cell> = path[..result.len].iter().map(|&c| c.into()).collect();
     assert_eq!(c_path.as_slice(), rust_path.as_slice());

@@ -101,7 +101,9 @@ fn plan_and_roll<S: RawBits, const H: usize, const W: usize, const L: usize>(
 ) -> Result<(u32, RolloutOutcome), RunError> {
     let report = ws.plan_timed(model, map, case.plan_goal(), &PlanOptions::default(), clock)?;
     let start = Cell::new(case.start.0, case.start.1);
-    let outcome = ws.rollout(start, usize::from(case.max_rollout), path)?;
+    let outcome = ws
+        .policy()
+        .rollout(start, usize::from(case.max_rollout), path)?;
     Ok((report.saturations, outcome))
 }
 

@@ -162,6 +162,7 @@ pub fn run_core<S: RawBits>(
         .map_err(|e| anyhow!("svin-core outputs: {e:?}"))?;
     let mut path: heapless::Vec<Cell, MAX_PATH> = heapless::Vec::new();
     let outcome = ws
+        .policy()
         .rollout(cell(start), max_rollout, &mut path)
         .map_err(|e| anyhow!("svin-core rollout: {e:?}"))?;
     Ok(RefOutputs {

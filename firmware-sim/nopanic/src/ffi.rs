@@ -146,6 +146,6 @@ fn direct<S: svin_core::Scalar, const H: usize, const W: usize, const L: usize>(
     let policy = unsafe { &mut *addr_of_mut!(POLICY_OUT) };
     let _ = black_box(ws.copy_policy_map(&mut policy[..n]));
     let mut path: heapless::Vec<Cell, 64> = heapless::Vec::new();
-    let _ = black_box(ws.rollout(at, black_box(400), &mut path));
+    let _ = black_box(ws.policy().rollout(at, black_box(400), &mut path));
     black_box(&path);
 }

@@ -1,7 +1,7 @@
 //! Link-time proof that svin-core has no panic path (issue 6).
 //!
 //! This binary calls `Model::parse`, `Workspace::plan` on both backends, the
-//! output queries and `Workspace::rollout`, plus the golden-file parser,
+//! output queries and the rollout (`PolicyView::rollout`), plus the golden-file parser,
 //! runner, digest and comparison, on inputs hidden from the optimizer by
 //! `core::hint::black_box`, and every C function of svin-ffi (`ffi.rs`). Its `#[panic_handler]` calls
 //! `svin_core_panic_path_reached`, a function that exists nowhere: if any
@@ -62,7 +62,7 @@ fn exercise<S: svin_core::Scalar, const H: usize, const W: usize, const L: usize
     let _ = black_box(ws.grid());
     let _ = black_box(ws.goal());
     let mut path: heapless::Vec<Cell, 512> = heapless::Vec::new();
-    let _ = black_box(ws.rollout(at, black_box(400), &mut path));
+    let _ = black_box(ws.policy().rollout(at, black_box(400), &mut path));
     black_box(&path);
 }
 

@@ -22,7 +22,7 @@ fn run<S: Scalar>(
         .is_ok()
     {
         let mut path: heapless::Vec<Cell, 64> = heapless::Vec::new();
-        let _ = ws.rollout(start, 64, &mut path);
+        let _ = ws.policy().rollout(start, 64, &mut path);
         let _ = ws.q_values(start);
         let mut out = [S::ZERO; 256];
         let _ = ws.copy_value_map(out.get_mut(..h * w).unwrap_or(&mut []));
