@@ -65,30 +65,25 @@ pub(crate) struct WsHeader {
 const WS_TAG: u32 = u32::from_le_bytes(*b"SvWs");
 
 /// `$f32` or `$q16` (by backend, or `$any` for both) with `$T` standing for the workspace type of `$kind`: the
-/// one place that maps kinds to svin-core types.
+/// one place that maps kinds to svin-core types (the table in the second rule).
 macro_rules! by_kind {
-    ($kind:expr, $T:ident => $any:expr) => {
-        by_kind!($kind, $T => $any, $any)
+    (@match $kind:expr, $T:ident; $($variant:ident: $ty:ty => $arm:expr),+) => {
+        match $kind {
+            $(SvinWorkspaceKind::$variant => {
+                type $T = $ty;
+                $arm
+            })+
+        }
     };
     ($kind:expr, $T:ident => $f32:expr, $q16:expr) => {
-        match $kind {
-            SvinWorkspaceKind::GridWorldF32 => {
-                type $T = GridWorldF32;
-                $f32
-            }
-            SvinWorkspaceKind::GridWorldQ16 => {
-                type $T = GridWorldQ16;
-                $q16
-            }
-            SvinWorkspaceKind::TerrainF32 => {
-                type $T = TerrainF32;
-                $f32
-            }
-            SvinWorkspaceKind::TerrainQ16 => {
-                type $T = TerrainQ16;
-                $q16
-            }
-        }
+        by_kind!(@match $kind, $T;
+            GridWorldF32: GridWorldF32 => $f32,
+            GridWorldQ16: GridWorldQ16 => $q16,
+            TerrainF32: TerrainF32 => $f32,
+            TerrainQ16: TerrainQ16 => $q16)
+    };
+    ($kind:expr, $T:ident => $any:expr) => {
+        by_kind!($kind, $T => $any, $any)
     };
 }
 
