@@ -4,12 +4,12 @@
 //! pass and VI. Exported `.svin` files (recognized by their magic) run
 //! svin-core's f32 or Q16.16 backend.
 
+use super::ModelOnDataset;
 use crate::deployed::Arithmetic;
 use crate::io::{load_dataset, load_float_model};
 use crate::metrics::{evaluate_float, EvalResult, TieBreakdown};
 use anyhow::{Context, Result};
 use serde::Serialize;
-use std::path::PathBuf;
 
 /// Which demonstrations to evaluate.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -24,12 +24,9 @@ pub enum Split {
 /// Options of `svin-train eval`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Model file: float model JSON or exported `.svin`.
-    #[arg(long)]
-    pub model: PathBuf,
-    /// Dataset file (ours, or a VIN `.npz`).
-    #[arg(long)]
-    pub dataset: PathBuf,
+    /// `--model` and `--dataset`.
+    #[command(flatten)]
+    pub inputs: ModelOnDataset,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -56,8 +53,8 @@ struct Report<'a> {
 
 /// Runs `svin-train eval`.
 pub fn run(args: Args) -> Result<()> {
-    let bytes = crate::io::read_file(&args.model)?;
-    let data = load_dataset(&args.dataset)?;
+    let bytes = crate::io::read_file(&args.inputs.model)?;
+    let data = load_dataset(&args.inputs.dataset)?;
     let demos = match args.split {
         Split::Test => &data.test,
         Split::Train => &data.train,
@@ -69,7 +66,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     let (result, backend) = if bytes.starts_with(&svin_core::model::MODEL_MAGIC) {
         let r = super::eval_svin::evaluate_svin(&bytes, args.backend, &data, demos)
-            .with_context(|| format!("model {}", args.model.display()))?;
+            .with_context(|| format!("model {}", args.inputs.model.display()))?;
         (
             r,
             if args.backend == Arithmetic::F32 {
@@ -79,30 +76,30 @@ pub fn run(args: Args) -> Result<()> {
             },
         )
     } else {
-        let m = load_float_model(&args.model)?;
+        let m = load_float_model(&args.inputs.model)?;
         let r = evaluate_float(&m, &data, demos).with_context(|| {
             format!(
                 "evaluating {} on {}",
-                args.model.display(),
-                args.dataset.display()
+                args.inputs.model.display(),
+                args.inputs.dataset.display()
             )
         })?;
         (r, "float")
     };
     if args.json {
         let rep = Report {
-            model: args.model.display().to_string(),
-            dataset: args.dataset.display().to_string(),
+            model: args.inputs.model.display().to_string(),
+            dataset: args.inputs.dataset.display().to_string(),
             split: args.split,
             backend,
             result: &result,
         };
         println!("{}", serde_json::to_string(&rep)?);
     } else {
-        println!("model               {}", args.model.display());
+        println!("model               {}", args.inputs.model.display());
         println!(
             "dataset             {} ({:?} split, {} demos, {} states)",
-            args.dataset.display(),
+            args.inputs.dataset.display(),
             args.split,
             result.n,
             result.states

@@ -21,6 +21,7 @@ pub use card_metrics::{deployed_metrics, held_out_sample};
 pub use golden_check::check_golden_with_core;
 
 use super::train_log::{BEST_LINE_FILE, BEST_MODEL_FILE};
+use super::ModelOnDataset;
 use crate::data::Dataset;
 use crate::golden_gen;
 use crate::io::{atomic_write_bytes, load_dataset, load_float_model, Checkpoint};
@@ -37,12 +38,9 @@ use svin_golden as golden;
     svin-train export --model runs/grid-svin/model.json --dataset data/grid.svds \\\n    \
     --out weights/gridworld-svin.svin")]
 pub struct Args {
-    /// Trained float model (`model.json` written by `svin-train train`).
-    #[arg(long)]
-    pub model: PathBuf,
-    /// Dataset the model was trained on (its held-out split is evaluated).
-    #[arg(long)]
-    pub dataset: PathBuf,
+    /// `--model` and `--dataset`.
+    #[command(flatten)]
+    pub inputs: ModelOnDataset,
     /// Output model file, `weights/NAME.svin`; the card and golden file go beside it.
     #[arg(long)]
     pub out: PathBuf,
@@ -101,7 +99,7 @@ fn training_facts(args: &Args, data: &Dataset) -> Result<Option<TrainingFacts>> 
     let ck_path = args
         .checkpoint
         .clone()
-        .or_else(|| Some(args.model.with_file_name("checkpoint")).filter(|p| p.exists()));
+        .or_else(|| Some(args.inputs.model.with_file_name("checkpoint")).filter(|p| p.exists()));
     let Some(p) = ck_path else {
         return previous_training_facts(&args.out.with_extension("json"));
     };
@@ -114,7 +112,7 @@ fn training_facts(args: &Args, data: &Dataset) -> Result<Option<TrainingFacts>> 
         lr: ck.config.lr,
         batch: ck.config.batch,
         wall_s: ck.wall_s,
-        selected: selected_step(&args.model)?,
+        selected: selected_step(&args.inputs.model)?,
     }))
 }
 
@@ -162,6 +160,7 @@ fn card_of(name: &str, args: &Args, m: &FloatModel, data: &Dataset, bytes: &[u8]
         file_bytes: bytes.len(),
         model_crc: format!("{:#010x}", golden::file_crc(bytes)),
         dataset: args
+            .inputs
             .dataset
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
@@ -244,14 +243,14 @@ fn print_summary(out: &Path, card: &Card) {
 
 /// Runs `svin-train export`.
 pub fn run(args: Args) -> Result<()> {
-    let m = load_float_model(&args.model)?;
-    let data = load_dataset(&args.dataset)?;
+    let m = load_float_model(&args.inputs.model)?;
+    let data = load_dataset(&args.inputs.dataset)?;
     ensure!(
         m.map_channels == data.meta.map_channels
             && (m.grid_height, m.grid_width) == (data.meta.height, data.meta.width),
         "{}: model inputs/grid do not match dataset {}",
-        args.model.display(),
-        args.dataset.display()
+        args.inputs.model.display(),
+        args.inputs.dataset.display()
     );
     let name = args
         .out
@@ -259,8 +258,8 @@ pub fn run(args: Args) -> Result<()> {
         .and_then(|s| s.to_str())
         .with_context(|| format!("{}: not a file name", args.out.display()))?
         .to_string();
-    let bytes =
-        quant::quantize(&m).with_context(|| format!("quantizing {}", args.model.display()))?;
+    let bytes = quant::quantize(&m)
+        .with_context(|| format!("quantizing {}", args.inputs.model.display()))?;
     let (golden_bytes, golden_cases) = golden_vectors(&name, &bytes, &data)?;
     let metrics = if args.no_metrics {
         None
