@@ -29,6 +29,7 @@
 
 use crate::model::{Activation, MAX_KERNEL};
 use crate::{PlanError, Scalar};
+use core::marker::PhantomData;
 
 #[cfg(test)]
 mod reference;
@@ -140,15 +141,26 @@ pub(crate) fn conv_channel_row<S: Scalar, const W: usize>(
     dst: &mut [S; W],
     sat: &mut u32,
 ) -> Result<(), PlanError> {
-    let (t, wt, e) = (&TapRows::new(rows), weights, epilogue);
+    let taps = &TapRows::new(rows);
+    let input = ChannelInput {
+        rows,
+        taps,
+        weights,
+    };
     // The row for the layer's kernel side, accumulating with `$m`.
     macro_rules! by_kernel {
         ($m:ty) => {
             match rows.kernel {
-                1 => tiled_row::<S, $m, W, 1, TILE, TILE>(rows, t, wt, e, dst, sat),
-                3 => tiled_row::<S, $m, W, 3, TILE, { TILE + 2 }>(rows, t, wt, e, dst, sat),
-                5 => tiled_row::<S, $m, W, 5, TILE, { TILE + 4 }>(rows, t, wt, e, dst, sat),
-                7 => tiled_row::<S, $m, W, 7, TILE, { TILE + 6 }>(rows, t, wt, e, dst, sat),
+                1 => RowTiler::<S, $m, W, 1, TILE, TILE>::new(input).row(epilogue, dst, sat),
+                3 => {
+                    RowTiler::<S, $m, W, 3, TILE, { TILE + 2 }>::new(input).row(epilogue, dst, sat)
+                }
+                5 => {
+                    RowTiler::<S, $m, W, 5, TILE, { TILE + 4 }>::new(input).row(epilogue, dst, sat)
+                }
+                7 => {
+                    RowTiler::<S, $m, W, 7, TILE, { TILE + 6 }>::new(input).row(epilogue, dst, sat)
+                }
                 _ => Err(PlanError::Internal),
             }
         };
@@ -192,137 +204,166 @@ const LEFT: u8 = 1;
 /// The tile ends at the last column: taps right of the grid are skipped.
 const RIGHT: u8 = 2;
 
-/// The row for kernel side `K`, `T` columns per tile (`N = T + K - 1` input columns). Tiles go
-/// left to right: the first starts at column 0 ([`LEFT`]), the last ends at the last column
-/// ([`RIGHT`]) and may overlap the one before it, in which case only its columns not yet
-/// written are finished (so each output is finished, and its saturations counted, exactly
-/// once). Grids narrower than `T + 2 * (K / 2)` go column by column.
-fn tiled_row<
-    S: Scalar,
-    M: Accumulate<S>,
-    const W: usize,
-    const K: usize,
-    const T: usize,
-    const N: usize,
->(
-    rows: &ConvRows<'_, S, W>,
-    taps: &TapRows,
-    weights: &[u8],
-    epilogue: &Epilogue<S>,
-    dst: &mut [S; W],
-    sat: &mut u32,
-) -> Result<(), PlanError> {
-    let (w, p) = (rows.width.min(W), K / 2);
-    if w < T + 2 * p {
-        for (x, d) in dst.iter_mut().enumerate().take(w) {
-            let acc = column::<S, M, W>(rows, taps, weights, x).ok_or(PlanError::Internal)?;
-            *d = epilogue.apply(acc.into(), sat);
-        }
-        return Ok(());
-    }
-    let mut next = 0;
-    while next < w {
-        let (start, acc) = if next == 0 {
-            (0, tile::<S, M, W, K, T, N, LEFT>(rows, taps, weights, 0))
-        } else if next + T + p <= w {
-            (
-                next,
-                tile::<S, M, W, K, T, N, INTERIOR>(rows, taps, weights, next),
-            )
-        } else if next + T < w {
-            // More than a tile left, but its last taps would leave the grid: end p early.
-            let start = w - T - p;
-            (
-                start,
-                tile::<S, M, W, K, T, N, INTERIOR>(rows, taps, weights, start),
-            )
-        } else {
-            (
-                w - T,
-                tile::<S, M, W, K, T, N, RIGHT>(rows, taps, weights, w - T),
-            )
-        };
-        let acc = acc.ok_or(PlanError::Internal)?;
-        let out = dst.get_mut(start..start + T).ok_or(PlanError::Internal)?;
-        for (d, &a) in out.iter_mut().zip(acc.iter()).skip(next - start) {
-            *d = epilogue.apply(a.into(), sat);
-        }
-        next = start + T;
-    }
-    Ok(())
+/// What one output channel's row reads: the input rows, the kernel rows that fall on the
+/// grid, and the channel's `in * k * k` int8 weights (layout `[ci][ky][kx]`).
+struct ChannelInput<'a, S, const W: usize> {
+    rows: &'a ConvRows<'a, S, W>,
+    taps: &'a TapRows,
+    weights: &'a [u8],
 }
 
-/// Accumulators of the `T` outputs from column `start` (`T + 2 * (K / 2) <= width`; `start >= K / 2`
-/// unless `EDGE` is [`LEFT`]; `start + T + K / 2 <= width` unless it is [`RIGHT`]).
-#[inline]
-fn tile<
-    S: Scalar,
-    M: Accumulate<S>,
-    const W: usize,
-    const K: usize,
-    const T: usize,
-    const N: usize,
-    const EDGE: u8,
->(
-    rows: &ConvRows<'_, S, W>,
-    taps: &TapRows,
-    weights: &[u8],
-    start: usize,
-) -> Option<[M::A; T]> {
-    let p = K / 2;
-    // Input columns start - p .. start + T + p (N of them), clipped to the grid; tap (j, kx)
-    // reads the window's column j + kx, minus p after a left clip.
-    let span = match EDGE {
-        LEFT => 0..T + p,
-        RIGHT => start - p..start + T,
-        _ => start - p..start - p + N,
-    };
-    let mut acc = [M::A::default(); T];
-    for ci in 0..rows.in_channels {
-        let w_ci = weights.get(ci * K * K..(ci + 1) * K * K)?;
-        for ky in taps.ky_lo..taps.ky_hi {
-            let w_row: &[u8; K] = w_ci.get(ky * K..ky * K + K)?.try_into().ok()?;
-            let src = rows.pool.get(taps.ring.get(ky)? + ci)?;
-            let win = src.get(span.clone())?;
-            for (j, a) in acc.iter_mut().enumerate() {
-                for (kx, &wb) in w_row.iter().enumerate() {
-                    let v = j + kx;
-                    let tap = match EDGE {
-                        LEFT => v.checked_sub(p),
-                        RIGHT => (v < T + p).then_some(v),
-                        _ => Some(v),
-                    };
-                    if let Some(i) = tap {
-                        *a = M::mac(*a, wb as i8, *win.get(i)?);
+impl<S, const W: usize> Clone for ChannelInput<'_, S, W> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<S, const W: usize> Copy for ChannelInput<'_, S, W> {}
+
+/// The row for kernel side `K`, `T` columns per tile (`N = T + K - 1` input columns),
+/// accumulating with `M`.
+struct RowTiler<'a, S, M, const W: usize, const K: usize, const T: usize, const N: usize> {
+    input: ChannelInput<'a, S, W>,
+    acc: PhantomData<M>,
+}
+
+// By hand: a derive would require `S: Copy, M: Copy`, and the tiler is passed by value.
+impl<S, M, const W: usize, const K: usize, const T: usize, const N: usize> Clone
+    for RowTiler<'_, S, M, W, K, T, N>
+{
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<S, M, const W: usize, const K: usize, const T: usize, const N: usize> Copy
+    for RowTiler<'_, S, M, W, K, T, N>
+{
+}
+
+impl<
+        'a,
+        S: Scalar,
+        M: Accumulate<S>,
+        const W: usize,
+        const K: usize,
+        const T: usize,
+        const N: usize,
+    > RowTiler<'a, S, M, W, K, T, N>
+{
+    fn new(input: ChannelInput<'a, S, W>) -> Self {
+        Self {
+            input,
+            acc: PhantomData,
+        }
+    }
+
+    /// Tiles go left to right: the first starts at column 0 ([`LEFT`]), the last ends at the
+    /// last column ([`RIGHT`]) and may overlap the one before it, in which case only its
+    /// columns not yet written are finished (so each output is finished, and its saturations
+    /// counted, exactly once). Grids narrower than `T + 2 * (K / 2)` go column by column.
+    fn row(
+        &self,
+        epilogue: &Epilogue<S>,
+        dst: &mut [S; W],
+        sat: &mut u32,
+    ) -> Result<(), PlanError> {
+        let (w, p) = (self.input.rows.width.min(W), K / 2);
+        if w < T + 2 * p {
+            for (x, d) in dst.iter_mut().enumerate().take(w) {
+                let acc = self.column(x).ok_or(PlanError::Internal)?;
+                *d = epilogue.apply(acc.into(), sat);
+            }
+            return Ok(());
+        }
+        let mut next = 0;
+        while next < w {
+            let (start, acc) = if next == 0 {
+                (0, self.tile::<LEFT>(0))
+            } else if next + T + p <= w {
+                (next, self.tile::<INTERIOR>(next))
+            } else if next + T < w {
+                // More than a tile left, but its last taps would leave the grid: end p early.
+                let start = w - T - p;
+                (start, self.tile::<INTERIOR>(start))
+            } else {
+                (w - T, self.tile::<RIGHT>(w - T))
+            };
+            let acc = acc.ok_or(PlanError::Internal)?;
+            let out = dst.get_mut(start..start + T).ok_or(PlanError::Internal)?;
+            for (d, &a) in out.iter_mut().zip(acc.iter()).skip(next - start) {
+                *d = epilogue.apply(a.into(), sat);
+            }
+            next = start + T;
+        }
+        Ok(())
+    }
+
+    /// Accumulator of output column `x` over its in-grid taps (any column, any grid width).
+    fn column(self, x: usize) -> Option<M::A> {
+        let ChannelInput {
+            rows,
+            taps,
+            weights,
+        } = self.input;
+        let k = rows.kernel;
+        let p = k / 2;
+        let kx_lo = p.saturating_sub(x);
+        let kx_hi = k.min((rows.width + p).saturating_sub(x));
+        let mut acc = M::A::default();
+        for (ci, w_ci) in weights.chunks_exact((k * k).max(1)).enumerate() {
+            let tap_rows = w_ci.chunks_exact(k.max(1)).zip(taps.ring.iter());
+            for (w_row, &ring) in tap_rows.take(taps.ky_hi).skip(taps.ky_lo) {
+                let src = rows.pool.get(ring + ci)?;
+                let xs = src.get(x + kx_lo - p..x + kx_hi - p)?;
+                for (&wb, &v) in w_row.get(kx_lo..kx_hi)?.iter().zip(xs.iter()) {
+                    acc = M::mac(acc, wb as i8, v);
+                }
+            }
+        }
+        Some(acc)
+    }
+
+    /// Accumulators of the `T` outputs from column `start` (`T + 2 * (K / 2) <= width`;
+    /// `start >= K / 2` unless `EDGE` is [`LEFT`]; `start + T + K / 2 <= width` unless it is
+    /// [`RIGHT`]).
+    // Always inlined: measured on the M4F, 2.80 -> 2.77 instructions per MAC in f32 and
+    // 5.41 -> 5.01 in Q16.16 with i64 sums, though 4.17 -> 4.63 with i32 sums (typical maps).
+    #[inline(always)]
+    fn tile<const EDGE: u8>(self, start: usize) -> Option<[M::A; T]> {
+        let ChannelInput {
+            rows,
+            taps,
+            weights,
+        } = self.input;
+        let p = K / 2;
+        // Input columns start - p .. start + T + p (N of them), clipped to the grid; tap (j, kx)
+        // reads the window's column j + kx, minus p after a left clip.
+        let span = match EDGE {
+            LEFT => 0..T + p,
+            RIGHT => start - p..start + T,
+            _ => start - p..start - p + N,
+        };
+        let mut acc = [M::A::default(); T];
+        for ci in 0..rows.in_channels {
+            let w_ci = weights.get(ci * K * K..(ci + 1) * K * K)?;
+            for ky in taps.ky_lo..taps.ky_hi {
+                let w_row: &[u8; K] = w_ci.get(ky * K..ky * K + K)?.try_into().ok()?;
+                let src = rows.pool.get(taps.ring.get(ky)? + ci)?;
+                let win = src.get(span.clone())?;
+                for (j, a) in acc.iter_mut().enumerate() {
+                    for (kx, &wb) in w_row.iter().enumerate() {
+                        let v = j + kx;
+                        let tap = match EDGE {
+                            LEFT => v.checked_sub(p),
+                            RIGHT => (v < T + p).then_some(v),
+                            _ => Some(v),
+                        };
+                        if let Some(i) = tap {
+                            *a = M::mac(*a, wb as i8, *win.get(i)?);
+                        }
                     }
                 }
             }
         }
+        Some(acc)
     }
-    Some(acc)
-}
-
-/// Accumulator of output column `x` over its in-grid taps (any column, any grid width).
-fn column<S: Scalar, M: Accumulate<S>, const W: usize>(
-    rows: &ConvRows<'_, S, W>,
-    taps: &TapRows,
-    weights: &[u8],
-    x: usize,
-) -> Option<M::A> {
-    let k = rows.kernel;
-    let p = k / 2;
-    let kx_lo = p.saturating_sub(x);
-    let kx_hi = k.min((rows.width + p).saturating_sub(x));
-    let mut acc = M::A::default();
-    for (ci, w_ci) in weights.chunks_exact((k * k).max(1)).enumerate() {
-        let tap_rows = w_ci.chunks_exact(k.max(1)).zip(taps.ring.iter());
-        for (w_row, &ring) in tap_rows.take(taps.ky_hi).skip(taps.ky_lo) {
-            let src = rows.pool.get(ring + ci)?;
-            let xs = src.get(x + kx_lo - p..x + kx_hi - p)?;
-            for (&wb, &v) in w_row.get(kx_lo..kx_hi)?.iter().zip(xs.iter()) {
-                acc = M::mac(acc, wb as i8, v);
-            }
-        }
-    }
-    Some(acc)
 }
