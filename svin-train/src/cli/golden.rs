@@ -1,5 +1,5 @@
 //! `svin-train golden`: rebuilds a shipped model's golden vectors from the inputs of its
-//! existing golden file (format 1 or 2), without the dataset it was exported from: the
+//! existing golden file (the current format), without the dataset it was exported from: the
 //! outputs are recomputed by the independent reference, the border-value cases are made
 //! afresh ([`golden_gen::border_cases`]), svin-core is checked against the result before anything is written, and
 //! the golden tables of the model card beside the model are updated.
@@ -11,10 +11,8 @@ use super::export::{card_cases, check_golden_with_core, golden_table};
 use crate::golden_gen::{self, CaseInput};
 use crate::io::{atomic_write_bytes, read_file};
 use anyhow::{bail, Context, Result};
-use serde::Deserialize;
 use std::path::{Path, PathBuf};
-use svin_core::model::MODEL_CRC;
-use svin_golden::{Backend, GoldenFile};
+use svin_golden::GoldenFile;
 
 /// Options of `svin-train golden`.
 #[derive(clap::Args, Debug)]
@@ -30,79 +28,11 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
-/// Format-1 case (before border values): only the inputs are read.
-#[derive(Deserialize)]
-struct CaseV1<'a> {
-    name: &'a str,
-    _backend: Backend,
-    height: u16,
-    width: u16,
-    _map_channels: u8,
-    maps: &'a [u8],
-    goal: (u16, u16),
-    start: (u16, u16),
-    max_rollout: u16,
-}
-
-/// Format-1 file header and the cases' leading fields (postcard reads fields in order and
-/// each case's outputs follow its inputs, so the v1 cases are decoded one by one below).
-fn inputs_v1(bytes: &[u8]) -> Result<Vec<CaseInput>> {
-    #[derive(Deserialize)]
-    struct Full<'a> {
-        #[serde(borrow)]
-        head: CaseV1<'a>,
-        _reward: &'a [u8],
-        _value: &'a [u8],
-        _policy: &'a [u8],
-        _path: &'a [u8],
-        _outcome: u8,
-        _saturations: u32,
-        _digest: u64,
-    }
-    #[derive(Deserialize)]
-    struct FileV1<'a> {
-        _magic: [u8; 4],
-        _version: u8,
-        _model: &'a str,
-        _model_crc: u32,
-        #[serde(borrow)]
-        cases: Vec<Full<'a>>,
-    }
-    let f: FileV1 = postcard::from_bytes_crc32(bytes, MODEL_CRC.digest())
-        .map_err(|e| anyhow::anyhow!("format-1 golden file does not decode: {e}"))?;
-    Ok(f.cases.iter().map(|c| input_of(&c.head)).collect())
-}
-
-fn input_of(c: &CaseV1<'_>) -> CaseInput {
-    let (h, w) = (usize::from(c.height), usize::from(c.width));
-    let maps = c
-        .maps
-        .chunks_exact(4)
-        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect();
-    CaseInput {
-        name: c.name.to_string(),
-        height: h,
-        width: w,
-        maps,
-        border: None,
-        goal: Some((usize::from(c.goal.0), usize::from(c.goal.1))),
-        start: (usize::from(c.start.0), usize::from(c.start.1)),
-        max_rollout: usize::from(c.max_rollout),
-    }
-}
-
 /// The distinct inputs of a golden file (each is stored once per backend), in file order.
 fn case_inputs(bytes: &[u8]) -> Result<Vec<CaseInput>> {
-    let all = match bytes.get(4) {
-        Some(1) => inputs_v1(bytes)?,
-        _ => {
-            let f = GoldenFile::parse(bytes).map_err(|e| anyhow::anyhow!("{e}"))?;
-            f.cases.iter().map(CaseInput::of_case).collect()
-        }
-    };
+    let f = GoldenFile::parse(bytes).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut out: Vec<CaseInput> = Vec::new();
-    for c in all {
+    for c in f.cases.iter().map(CaseInput::of_case) {
         if !out.iter().any(|o| o.name == c.name) {
             out.push(c);
         }
