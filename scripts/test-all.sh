@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n==> %s\n' "$*"; }
+step() { printf '\n==> %s (at %ds)\n' "$*" "$SECONDS"; }
 
 step "set-up: Rust targets"
 for target in thumbv7em-none-eabihf powerpc-unknown-linux-gnu riscv64gc-unknown-linux-gnu; do
