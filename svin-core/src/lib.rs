@@ -138,8 +138,9 @@
 //! - Q_k from V_k with the Q formula above; greedy action = argmax over valid actions, scan
 //!   in increasing a from a = 0 replacing only on strictly greater (lowest index wins ties;
 //!   stay wins every tie it is part of).
-//! - Rollout: see [`PolicyView::rollout`] (`ws.policy().rollout(..)`). "Blocked" means the greedy action at a non-goal
-//!   cell is stay; "Loop" means the next greedy cell is already on the path.
+//! - Rollout: see [`PolicyView::rollout`] (`ws.policy().rollout(..)`). "Blocked" means the
+//!   greedy action at a non-goal cell is stay; "Loop" means the next greedy cell is already on
+//!   the path.
 //!
 //! ## exp (contract v2)
 //! Both exps are table-driven so that the soft backup needs a few integer operations per

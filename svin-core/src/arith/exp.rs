@@ -157,8 +157,8 @@ fn exp2_of_t(t: i32) -> f32 {
 /// [`exp_f32`] for `x <= 0` (and NaN, which gives 1.0 here), the soft backup's argument
 /// `beta * (Q - m)`: a NaN there comes from a NaN `d`, so `e * d` and the cell's value are
 /// NaN either way and the plan fails with the same error. With `x <= 0` only the underflow
-/// test remains (one compare with an immediate; measured 18 instructions per cell less on
-/// the M4F than the two-sided test). For `x > 0` the result is unspecified (no panic).
+/// test remains, one compare with an immediate (measured on the M4F: 279 -> 278 instructions
+/// per soft cell-iteration). For `x > 0` the result is unspecified (no panic).
 #[inline(always)]
 pub(crate) fn exp_f32_nonpos(x: f32) -> f32 {
     let t = (x * EXP_F32_SCALE) as i32;
