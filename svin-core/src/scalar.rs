@@ -64,7 +64,7 @@ pub trait Scalar:
     /// [`Scalar::NARROW_LIMIT`] allows: i32 for Q16.16, f32 itself for f32.
     type Narrow: Copy + Default;
     /// `Some(L)`: narrow sums equal [`Scalar::mac`]'s whenever `sum |w| * max |x|` (x as
-    /// [`crate::kernels::vi_ops::ViOps::magnitude`]) is at most L; `None`: always (f32).
+    /// its magnitude, Q16.16 bits) is at most L; `None`: always (f32).
     const NARROW_LIMIT: Option<u64>;
     /// `acc + w * x` in the narrow accumulator (exact under the limit; `Acc::from` widens).
     fn mac_narrow(acc: Self::Narrow, w: i8, x: Self) -> Self::Narrow;

@@ -11,8 +11,9 @@ fn div_slow(a: i32, b: i32) -> i32 {
 }
 
 /// `div_q16(a, b).0` for `a <= 0` and `b >= 1`, with 32-bit divisions when
-/// `-a < 2^21` and `b <= 9 * 2^16` (the soft backup: `a = sum e*d <= 0`, `b = sum e`,
-/// at most 9 terms of at most 1.0); other arguments take `div_q16` itself.
+/// `-a < 2^21` and `1.0 <= b <= 9.0` (the soft backup: `a = sum e*d <= 0`, `b = sum e`,
+/// at most 9 terms of at most 1.0, the max's term exactly 1.0); other arguments take
+/// `div_q16` itself. With `b >= 1.0` the quotient is below 2^21, so it never saturates.
 ///
 /// For a <= 0, `floor((a * 2^17 + b) / 2b) = -floor((u * 2^17 + b - 1) / 2b)` with
 /// `u = -a`, computed as two long-division steps of 11 and 6 bits (every intermediate
@@ -20,7 +21,7 @@ fn div_slow(a: i32, b: i32) -> i32 {
 #[inline(always)]
 pub(crate) fn div_q16_nonpos(a: i32, b: i32) -> i32 {
     let u = a.unsigned_abs();
-    if a > 0 || u >= 1 << 21 || !(1..=9 << 16).contains(&b) {
+    if a > 0 || u >= 1 << 21 || !(1 << 16..=9 << 16).contains(&b) {
         return div_slow(a, b);
     }
     let b = b as u32;
@@ -48,6 +49,8 @@ mod tests {
             (-1, 9 << 16),
             (i32::MIN, 65536),
             (-5, 1),
+            (-131_073, 1),
+            (-(1 << 21) + 1, 65535),
             (-5, (9 << 16) + 1),
             (7, 65536),
         ] {

@@ -21,7 +21,7 @@
 
 use super::vi_arith::{Counting, Proven, SweepArith};
 use super::vi_reference::{self as reference, ViOutcome, ViParams};
-use super::vi_rows::{q_valid, row_update, RowCtx, Rows, Sides};
+use super::vi_rows::{padded_row_update, q_valid, row_update, RowCtx, Rows, Sides};
 use crate::border::HaloView;
 use crate::model::UpdateRule;
 use crate::scalar::Scalar;
@@ -101,9 +101,7 @@ impl<'a, S: Scalar, const W: usize> WRows<'a, S, W> {
                     return None;
                 };
                 for (dst, src) in [(&mut *up, b.top), (&mut *down, b.bottom)] {
-                    for (d, &x) in dst.iter_mut().zip(src) {
-                        *d = gamma.mul_u(x);
-                    }
+                    scale_into(dst, src, gamma);
                 }
                 (Some(ring), [up.get(..w), down.get(..w)])
             }
@@ -119,23 +117,21 @@ impl<'a, S: Scalar, const W: usize> WRows<'a, S, W> {
         })
     }
 
-    /// Rows r - 1, r, r + 1 of W (rows are visited in increasing order). gamma is in
-    /// (0, 1] (model validation), so gamma * V never saturates and needs no counting.
+    /// Rows r - 1, r, r + 1 of W (rows are visited in increasing order).
     fn around(&mut self, r: usize) -> Rows<'_, S> {
         let (v, gamma, w, h, edges) = (self.v, self.gamma, self.w, self.h, self.edges);
         let Some(ring) = self.ring.as_deref_mut() else {
-            return rows3(v, r, h, edges, |i| i);
+            return rows3(r, h, edges, |i| v.get(i).map(|x| &x[..]));
         };
         for i in [r, r + 1] {
             if (r == 0 || i > r) && i < h {
                 if let (Some(dst), Some(src)) = (ring.get_mut(i % 3), v.get(i)) {
-                    for (d, &x) in dst.iter_mut().zip(src.iter()).take(w) {
-                        *d = gamma.mul_u(x);
-                    }
+                    scale_into(dst, src.get(..w).unwrap_or(&[]), gamma);
                 }
             }
         }
-        rows3(ring, r, h, edges, |i| i % 3)
+        let ring = &*ring;
+        rows3(r, h, edges, |i| ring.get(i % 3).map(|x| &x[..]))
     }
 
     /// W = gamma * B left and right of rows r - 1, r, r + 1 (`None` without a border).
@@ -151,16 +147,14 @@ impl<'a, S: Scalar, const W: usize> WRows<'a, S, W> {
     }
 }
 
-/// Rows r - 1, r, r + 1 of `buf` (slot of row i: `slot(i)`); outside 0..h the `edges`
-/// (above, below), `None` without a border.
-fn rows3<'b, S, const W: usize>(
-    buf: &'b [[S; W]],
+/// Rows r - 1, r, r + 1 of W, row i being `at(i)`; outside 0..h the `edges` (above,
+/// below), `None` without a border.
+fn rows3<'b, S>(
     r: usize,
     h: usize,
     edges: [Option<&'b [S]>; 2],
-    slot: impl Fn(usize) -> usize,
+    at: impl Fn(usize) -> Option<&'b [S]>,
 ) -> Rows<'b, S> {
-    let at = |i: usize| buf.get(slot(i)).map(|x| &x[..]);
     let above = match r.checked_sub(1) {
         Some(i) => at(i),
         None => edges[0],
@@ -169,27 +163,120 @@ fn rows3<'b, S, const W: usize>(
     [above, at(r), below]
 }
 
+/// `dst = gamma * src` element by element, a plain copy when gamma is 1 (the same bits:
+/// `x * 1` is `x` on both backends). gamma is in (0, 1] (model validation), so it never
+/// saturates and needs no counting.
+fn scale_into<S: Scalar>(dst: &mut [S], src: &[S], gamma: S) {
+    if gamma.same_bits(S::ONE) {
+        for (d, &x) in dst.iter_mut().zip(src) {
+            *d = x;
+        }
+    } else {
+        for (d, &x) in dst.iter_mut().zip(src) {
+            *d = gamma.mul_u(x);
+        }
+    }
+}
+
+/// Padded W rows of a sweep, for [`padded_row_update`]: row i of W in slot i mod 3 as
+/// `[pad, W(i, 0..w), pad]`, filled one row ahead, and the padded rows above row 0 and
+/// below row h - 1 (`edges`). A pad is gamma * B where border values are given, else the
+/// sentinel `off` ([`super::vi_ops::ViOps::off_grid`]). Needs `5 * (w + 2)` values of scratch.
+struct PaddedRows<'a, S, const W: usize> {
+    v: &'a [[S; W]],
+    ring: &'a mut [S],
+    edges: &'a mut [S],
+    halo: Option<HaloView<'a, S>>,
+    off: S,
+    gamma: S,
+    h: usize,
+    w: usize,
+}
+
+impl<'a, S: Scalar, const W: usize> PaddedRows<'a, S, W> {
+    /// `None` when `scratch` is too small.
+    fn new(
+        p: &ViParams<S>,
+        v: &'a [[S; W]],
+        halo: Option<HaloView<'a, S>>,
+        scratch: &'a mut [[S; W]],
+        off: S,
+    ) -> Option<Self> {
+        let (h, w, gamma) = (p.height, p.width, p.gamma);
+        let n = w + 2;
+        let (ring, rest) = scratch.as_flattened_mut().split_at_mut_checked(3 * n)?;
+        let edges = rest.get_mut(..2 * n)?;
+        let pad = pad_fn(halo, gamma, off);
+        // split_at, not chunks_exact: the latter keeps a panic for a chunk size of 0.
+        let (top, bottom) = edges.split_at_mut_checked(n)?;
+        for (dst, row) in [(top, -1), (bottom, h as isize)] {
+            for (d, c) in dst.iter_mut().zip(-1..) {
+                *d = pad(row, c);
+            }
+        }
+        Some(Self {
+            v,
+            ring,
+            edges,
+            halo,
+            off,
+            gamma,
+            h,
+            w,
+        })
+    }
+
+    /// Padded rows r - 1, r, r + 1 of W (rows are visited in increasing order).
+    fn around(&mut self, r: usize) -> Rows<'_, S> {
+        let (h, w, n) = (self.h, self.w, self.w + 2);
+        let pad = pad_fn(self.halo, self.gamma, self.off);
+        for i in [r, r + 1] {
+            if (r == 0 || i > r) && i < h {
+                let dst = self.ring.get_mut(i % 3 * n..(i % 3 + 1) * n);
+                let src = self.v.get(i).and_then(|x| x.get(..w));
+                if let (Some([first, mid @ .., last]), Some(src)) = (dst, src) {
+                    (*first, *last) = (pad(i as isize, -1), pad(i as isize, w as isize));
+                    scale_into(mid, src, self.gamma);
+                }
+            }
+        }
+        let (ring, edges) = (&*self.ring, &*self.edges);
+        let edges = [edges.get(..n), edges.get(n..2 * n)];
+        rows3(r, h, edges, |i| ring.get(i % 3 * n..(i % 3 + 1) * n))
+    }
+}
+
+/// The W value at (row, col) beside the grid: gamma * B with border values, else `off`.
+fn pad_fn<S: Scalar>(
+    halo: Option<HaloView<'_, S>>,
+    gamma: S,
+    off: S,
+) -> impl Fn(isize, isize) -> S + '_ {
+    move |row, col| match halo {
+        Some(b) => gamma.mul_u(b.at(row, col).unwrap_or(S::ZERO)),
+        None => off,
+    }
+}
+
 /// Largest |V(s)| over the grid (Q16.16 bits; 0 for f32).
 fn v_max<S: Scalar, const W: usize>(v: &[[S; W]], h: usize, w: usize) -> u64 {
     let cells = v.iter().take(h).flat_map(|row| row.iter().take(w));
     cells.map(|x| x.magnitude()).max().unwrap_or(0)
 }
 
-/// One fast Jacobi update; returns `max |V_{n+1} - V_n|` when early stop is on.
+/// One fast Jacobi update, each output row by `row(r, (reward row, V_n row, V_{n+1} row))`
+/// (which returns that row's max change and finiteness accumulator); returns
+/// `max |V_{n+1} - V_n|` when early stop is on.
 fn sweep<S: Scalar, const W: usize>(
-    ar: &mut impl SweepArith<S>,
-    cx: &RowCtx<'_, S>,
+    p: &ViParams<S>,
     reward: &[[S; W]],
-    rows: &mut WRows<'_, S, W>,
-    dst: &mut [[S; W]],
+    (src, dst): (&[[S; W]], &mut [[S; W]]),
+    mut row: impl FnMut(usize, (&[S], &[S], &mut [S])) -> Result<(S, S), PlanError>,
 ) -> Result<S, PlanError> {
-    let (h, track) = (cx.p.height, cx.p.tol.is_some());
     let (mut max_diff, mut fin) = (S::ZERO, S::ZERO);
-    let src = rows.v;
-    for (r, ((out, rew), old)) in dst.iter_mut().zip(reward).zip(src).take(h).enumerate() {
-        let sides = rows.sides(r);
-        let around = rows.around(r);
-        let (d, f) = row_update(ar, cx, &around, &sides, (rew, old, out), track);
+    let rows = dst.iter_mut().zip(reward).zip(src).take(p.height);
+    for (r, ((out, rew), old)) in rows.enumerate() {
+        let (d, f) = row(r, (rew, old, out))?;
         fin = fin.add_u(f);
         if d > max_diff {
             max_diff = d;
@@ -201,6 +288,37 @@ fn sweep<S: Scalar, const W: usize>(
         });
     }
     Ok(max_diff)
+}
+
+/// A sweep on unpadded W rows: interior cells factored under [`Proven`], border cells (or
+/// all, under [`Counting`]) on the generic path.
+fn sweep_unpadded<S: Scalar, const W: usize>(
+    ar: &mut impl SweepArith<S>,
+    cx: &RowCtx<'_, S>,
+    reward: &[[S; W]],
+    rows: &mut WRows<'_, S, W>,
+    dst: &mut [[S; W]],
+) -> Result<S, PlanError> {
+    let track = cx.p.tol.is_some();
+    sweep(cx.p, reward, (rows.v, dst), |r, bufs| {
+        let sides = rows.sides(r);
+        let around = rows.around(r);
+        Ok(row_update(ar, cx, &around, &sides, bufs, track))
+    })
+}
+
+/// A sweep on padded W rows: every cell factored (see [`PaddedRows`]).
+fn sweep_padded<S: Scalar, const W: usize>(
+    cx: &RowCtx<'_, S>,
+    reward: &[[S; W]],
+    rows: &mut PaddedRows<'_, S, W>,
+    dst: &mut [[S; W]],
+) -> Result<S, PlanError> {
+    let track = cx.p.tol.is_some();
+    sweep(cx.p, reward, (rows.v, dst), |r, bufs| {
+        let around = rows.around(r);
+        padded_row_update(&mut Proven, cx, around, bufs, track).ok_or(PlanError::Internal)
+    })
 }
 
 /// `V_0 = 0`, then up to k Jacobi sweeps over the two value buffers (early stop per
@@ -225,21 +343,31 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
     // Bound on |V_n| (Q16.16 bits) from the previous sweep's proof, None when not proven.
     let mut v_bound = Some(0u64);
     reference::iterate(p, halo.as_ref(), value, sat, |src, dst, sat| {
-        // Q reads V_n and the border values: bound both.
-        let proven = |vb: u64| {
-            let lr = prep.lr_max?;
-            S::proven_bound(lr, vb.max(b_max), p.gamma, p.beta, soft)
+        // Q reads V_n and the border values: bound both. A proof gives the bound on
+        // |V_{n+1}| and, where it also holds, the padded path's off-grid value.
+        let proof = |vb: u64| {
+            let (lr, wb) = (prep.lr_max?, vb.max(b_max));
+            let next = S::proven_bound(lr, wb, p.gamma, p.beta, soft)?;
+            Some((
+                next,
+                S::off_grid(lr, wb, p.beta).filter(|_| prep.groups.is_some()),
+            ))
         };
-        let next = v_bound
-            .and_then(proven)
-            .or_else(|| proven(v_max(src, p.height, p.width)));
-        v_bound = next;
+        let proof = v_bound
+            .and_then(proof)
+            .or_else(|| proof(v_max(src, p.height, p.width)));
+        v_bound = proof.map(|(next, _)| next);
+        if let Some((_, Some(off))) = proof {
+            if let Some(mut rows) = PaddedRows::new(p, src, halo, scratch, off) {
+                return sweep_padded(&cx, reward, &mut rows, dst);
+            }
+        }
         let Some(mut rows) = WRows::new(p, src, halo, scratch) else {
             return Err(PlanError::Internal);
         };
-        match next {
-            Some(_) => sweep(&mut Proven, &cx, reward, &mut rows, dst),
-            None => sweep(&mut Counting { sat }, &cx, reward, &mut rows, dst),
+        match proof {
+            Some(_) => sweep_unpadded(&mut Proven, &cx, reward, &mut rows, dst),
+            None => sweep_unpadded(&mut Counting { sat }, &cx, reward, &mut rows, dst),
         }
     })
 }

@@ -47,8 +47,16 @@ pub trait ViOps: Copy + PartialOrd {
     fn same_bits(self, other: Self) -> bool;
     /// `acc` turned non-finite when `v` is (f32: `acc + (v - v)`; Q16.16: `acc`).
     fn finite_acc(acc: Self, v: Self) -> Self;
-    /// Magnitude bound as an integer (Q16.16: `|bits|`; f32: 0, unused).
+    /// Magnitude as an integer, monotone in |x| (Q16.16: `|bits|`; f32: the bits of |x|,
+    /// NaN above infinity).
     fn magnitude(self) -> u64;
+    /// The padded path's W value for an action off the grid where there is no border value:
+    /// its Q is below every real Q and its soft term is exactly zero (e = +0, e * d = -0 or
+    /// +0), so the factored backups over all nine actions give the reference's bits over the
+    /// valid ones. `Some` only when that is proven from `lr_max` (bound on every |l_a R(s)|),
+    /// `w_max` (bound on every |V_n(s)| and |B|, f32: on |B|) and beta, all as
+    /// [`ViOps::magnitude`]; else the sweep keeps its unpadded path.
+    fn off_grid(lr_max: u64, w_max: u64, beta: Self) -> Option<Self>;
     /// With |l_a R(s)| <= `lr_max` and |V_n(s)| <= `v_max` for every cell: `Some(bound on
     /// |V_{n+1}|)` when no primitive of the sweep (its Q values, backups, policy and
     /// early-stop differences) can saturate, `None` when that is not proven.
@@ -113,7 +121,20 @@ impl ViOps for f32 {
     }
     #[inline(always)]
     fn magnitude(self) -> u64 {
-        0
+        u64::from(self.to_bits() & 0x7fff_ffff)
+    }
+    /// -2^120, when |l_a R(s)| <= 2^96, |B| <= 2^96 and beta >= 2^-110. Then for every
+    /// plan (k < 2^16): a soft backup is a softmax-weighted mean of its Q values, so with
+    /// rounding |V_{n+1}| <= A (1 + 40 u) for A = max |Q| (u = 2^-24), and |V_n| <= 2 n
+    /// (2^96 + 2^96) < 2^114; every real |Q| < 2^115. The sentinel's Q and d = Q - m are
+    /// within 2^-4 of -2^120 (finite, below every real Q), beta * d < -88 (or -inf), whose
+    /// exp underflows to +0; e * d = -0 then leaves both sums' bits as they were.
+    fn off_grid(lr_max: u64, w_max: u64, beta: Self) -> Option<Self> {
+        const LIMIT: u64 = (127 + 96) << 23; // bits of 2^96
+        const BETA_MIN: u32 = (127 - 110) << 23; // bits of 2^-110
+        let ok =
+            lr_max <= LIMIT && w_max <= LIMIT && beta.to_bits() >= BETA_MIN && beta.is_finite();
+        ok.then_some(f32::from_bits(0xfb80_0000)) // -2^120
     }
     #[inline(always)]
     fn proven_bound(_: u64, _: u64, _: Self, _: Self, _: bool) -> Option<u64> {
@@ -212,6 +233,17 @@ mod q16 {
         fn magnitude(self) -> u64 {
             u64::from(self.to_bits().unsigned_abs())
         }
+        /// -16384.0 (bits -2^30), when A = lr_max + w_max + 1 < 2^28 (gamma <= 1, so every
+        /// real |Q| <= A) and beta's bits are in [97, 2^17]. The sentinel's Q = l_a R - 2^30
+        /// does not wrap and is below -A. Its soft term: u = (m - l_a R) + 2^30 is in
+        /// [2^29, 2^30 + 2^29], and so is above exp's cutoff 12 * 2^16, also scaled by beta
+        /// ((beta * u) >> 16 is in (12 * 2^16, 2^32): no truncation to 32 bits); e = 0 adds 0
+        /// to both sums.
+        fn off_grid(lr_max: u64, w_max: u64, beta: Self) -> Option<Self> {
+            let a = lr_max + w_max + 1;
+            let beta_ok = (97..=1 << 17).contains(&beta.to_bits());
+            (a < 1 << 28 && beta_ok).then_some(I16F16::from_bits(-(1 << 30)))
+        }
         /// A = lr_max + |gamma V|max bounds every |Q| (mul_q16 rounds by at most one unit).
         /// Hard: V_{n+1} is in [-A, A]. Soft: d = Q - m is in [-2A, 0] and beta * d needs
         /// beta * 2A < 2^47; each |e * d| is at most 2A and at most [`soft_term_bound`], so
@@ -255,7 +287,67 @@ mod q16 {
 
 #[cfg(all(test, feature = "fixed"))]
 mod tests {
+    use super::ViOps;
     use crate::arith::{exp_q16, mul_q16};
+    use fixed::types::I16F16;
+
+    /// f32 sentinel at the limits `off_grid` admits (|l_a R|, |B| = 2^96, beta from 2^-110
+    /// up, every real Q and max within 2^115): its Q is below every real Q and its soft term
+    /// leaves both sums' bits as they were; one step past a limit, no sentinel.
+    #[test]
+    fn f32_sentinel_vanishes_at_its_limits() {
+        let (lim, beta_min) = (2f32.powi(96), 2f32.powi(-110));
+        let bits = |x: f32| u64::from(x.to_bits());
+        let off = f32::off_grid(bits(lim), bits(lim), beta_min).expect("at the limits");
+        let above = f32::from_bits(lim.to_bits() + 1);
+        assert!(f32::off_grid(bits(above), bits(lim), beta_min).is_none());
+        assert!(f32::off_grid(bits(lim), bits(above), beta_min).is_none());
+        assert!(
+            f32::off_grid(bits(lim), bits(lim), f32::from_bits(beta_min.to_bits() - 1)).is_none()
+        );
+        assert!(f32::off_grid(bits(lim), bits(lim), f32::INFINITY).is_none());
+        let real = 2f32.powi(115);
+        for lr in [-lim, -1.0, 0.0, lim] {
+            for m in [-real, -1.0, -0.0, 0.0, 1.0, real] {
+                for beta in [beta_min, 1e-3, 1.0, 1e30, f32::MAX] {
+                    assert!(lr + off < -real);
+                    for sums in [(1.0f32, 0.0f32), (1.0, -0.0), (9.0, -real)] {
+                        let (se, sq) =
+                            f32::soft_add(sums, f32::soft_group(lr, m), off, m, Some(beta));
+                        assert_eq!(
+                            (se.to_bits(), sq.to_bits()),
+                            (sums.0.to_bits(), sums.1.to_bits())
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// Q16.16 sentinel at the limits `off_grid` admits (lr_max + w_max + 1 = 2^28 - 1, beta
+    /// bits 97 to 2^17): below every real Q, exp term exactly 0; one step past, no sentinel.
+    #[test]
+    fn q16_sentinel_vanishes_at_its_limits() {
+        let (lr_max, w_max) = (1u64 << 27, (1u64 << 27) - 2);
+        let q = I16F16::from_bits;
+        let off = I16F16::off_grid(lr_max, w_max, q(97)).expect("at the limits");
+        assert!(I16F16::off_grid(lr_max, w_max + 1, q(97)).is_none());
+        assert!(I16F16::off_grid(lr_max, w_max, q(96)).is_none());
+        assert!(I16F16::off_grid(lr_max, w_max, q((1 << 17) + 1)).is_none());
+        let a = (lr_max + w_max + 1) as i32;
+        let lr_max = lr_max as i32;
+        for lr in [-lr_max, -1, 0, lr_max] {
+            for m in [-a, -1, 0, 1, a] {
+                for beta in [97, 1000, 1 << 16, 1 << 17] {
+                    assert!(lr + off.to_bits() < -a);
+                    for sums in [(1 << 16, 0u32), (9 << 16, 12345)] {
+                        let g = I16F16::soft_group(q(lr), q(m));
+                        assert_eq!(I16F16::soft_add(sums, g, off, q(m), Some(q(beta))), sums);
+                    }
+                }
+            }
+        }
+    }
 
     /// Largest |e * d| (Q16.16 bits) of a soft term, d = -big, over the |d| that matter:
     /// a dense range, every |d| around the analytic maximum 2^32 / beta, and a geometric

@@ -120,7 +120,7 @@ fn case() -> impl Strategy<Value = Case> {
             any::<bool>(),
             1u16..=10,
             prop_oneof![Just(None), Just(Some(0.0f32)), (0.0f32..2.0).prop_map(Some)],
-            prop_oneof![Just(0usize), Just(3), Just(5)],
+            prop_oneof![Just(0usize), Just(3), Just(5), Just(7)],
             prop_oneof![
                 Just(None),
                 prop::collection::vec(reward_value(scale * 20.0), 2 * (h + w) + 4).prop_map(Some)
@@ -195,7 +195,7 @@ fn check<S: Bits>(c: &Case) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig::with_cases(super::proptest_cases(400)))]
     #[test]
     fn fast_vi_matches_reference_bit_for_bit(c in case()) {
         check::<f32>(&c)?;

@@ -13,7 +13,7 @@ pub enum ModelError {
         /// Bytes given.
         len: usize,
     },
-    /// Bytes 0..4 are not [`MODEL_MAGIC`]: not a model file.
+    /// Bytes 0..4 are not [`super::MODEL_MAGIC`]: not a model file.
     BadMagic {
         /// The first four bytes.
         found: [u8; 4],
@@ -30,8 +30,8 @@ pub enum ModelError {
         /// CRC computed over the body.
         computed: u32,
     },
-    /// The CRC matched but the body is not a valid postcard [`ModelFile`] (this includes more
-    /// than [`MAX_LAYERS`] layers, [`MAX_MAP_CHANNELS`] map channels or [`MAX_CHANNELS`] scales).
+    /// The CRC matched but the body is not a valid postcard [`super::ModelFile`] (this includes more
+    /// than [`super::MAX_LAYERS`] layers, [`super::MAX_MAP_CHANNELS`] map channels or [`MAX_CHANNELS`] scales).
     Decode,
     /// The body decoded but bytes are left between it and the CRC trailer.
     TrailingBytes,

@@ -163,7 +163,7 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(2000))]
+        #![proptest_config(ProptestConfig::with_cases(crate::kernels::proptest_cases(2000)))]
 
         /// f32: inputs of every magnitude a layer sees (activations up to ~1e3, signed).
         #[test]

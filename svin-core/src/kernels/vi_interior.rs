@@ -1,0 +1,315 @@
+//! The interior row kernel of the fast value iteration: every cell whose nine neighbours
+//! all lie in the given W rows (columns 1..w-1 of an unpadded row, every column of a padded
+//! one), without per-action bounds checks; under [`super::vi_arith::Proven`] its max is
+//! factored over the stay, straight and diagonal groups.
+
+use super::vi_arith::SweepArith;
+use super::vi_rows::{first_max, soft_term, soft_value, RowCtx};
+use crate::model::UpdateRule;
+use crate::scalar::Scalar;
+
+/// max(straight, stay) as the reference's scan finds it: the stay action comes first and
+/// wins ties, so the straight group must be strictly greater.
+#[inline(always)]
+fn l0_merge<S: Scalar>(straight: S, stay: S) -> S {
+    if straight > stay {
+        straight
+    } else {
+        stay
+    }
+}
+
+/// The soft backup (`vi_rows::backup`) of an interior cell, its nine terms unrolled so Q stays in registers.
+#[inline(always)]
+fn soft9<S: Scalar>(ar: &mut impl SweepArith<S>, q: [S; 9], beta: Option<S>) -> S {
+    let m = first_max(&q);
+    let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = q;
+    let mut acc = soft_term(ar, (S::ZERO, S::ZERO), q0, m, beta);
+    acc = soft_term(ar, acc, q1, m, beta);
+    acc = soft_term(ar, acc, q2, m, beta);
+    acc = soft_term(ar, acc, q3, m, beta);
+    acc = soft_term(ar, acc, q4, m, beta);
+    acc = soft_term(ar, acc, q5, m, beta);
+    acc = soft_term(ar, acc, q6, m, beta);
+    acc = soft_term(ar, acc, q7, m, beta);
+    acc = soft_term(ar, acc, q8, m, beta);
+    soft_value(ar, m, acc)
+}
+
+/// Three W rows whose windows of three are the neighbourhoods of consecutive output
+/// cells, starting at column `first` (1 on unpadded rows: columns 1..w-1; 0 on padded rows:
+/// every column), and the group weights (stay, straight, diagonal).
+pub(super) struct Interior<'a, S> {
+    up: &'a [S],
+    mid: &'a [S],
+    dn: &'a [S],
+    first: usize,
+    l0: S,
+    ls: S,
+    ld: S,
+    cx: &'a RowCtx<'a, S>,
+}
+
+impl<'a, S: Scalar> Interior<'a, S> {
+    pub(super) fn new(
+        cx: &'a RowCtx<'a, S>,
+        [l0, ls, ld]: [S; 3],
+        [up, mid, dn]: [&'a [S]; 3],
+        first: usize,
+    ) -> Self {
+        Self {
+            up,
+            mid,
+            dn,
+            first,
+            l0,
+            ls,
+            ld,
+            cx,
+        }
+    }
+}
+
+impl<S: Scalar> Interior<'_, S> {
+    /// `l_g * R(s)` for the stay, straight and diagonal groups (one, four and four uses).
+    #[inline(always)]
+    fn group_rewards(&self, ar: &mut impl SweepArith<S>, r: S) -> (S, S, S) {
+        (
+            ar.mul_uses(self.l0, r, || 1),
+            ar.mul_uses(self.ls, r, || 4),
+            ar.mul_uses(self.ld, r, || 4),
+        )
+    }
+
+    /// The nine Q values in action order of the cell whose neighbourhood is windows `u`,
+    /// `m`, `d` (above, at, below), with the group rewards `(l0, ls, ld)` of the cell.
+    #[inline(always)]
+    fn q9(
+        ar: &mut impl SweepArith<S>,
+        (l0, ls, ld): (S, S, S),
+        [u0, u1, u2]: [S; 3],
+        [m0, m1, m2]: [S; 3],
+        [d0, d1, d2]: [S; 3],
+    ) -> [S; 9] {
+        [
+            ar.add(l0, m1),
+            ar.add(ls, u1),
+            ar.add(ld, u2),
+            ar.add(ls, m2),
+            ar.add(ld, d2),
+            ar.add(ls, d1),
+            ar.add(ld, d0),
+            ar.add(ls, m0),
+            ar.add(ld, u0),
+        ]
+    }
+
+    /// The nine Q values in action order of window `c`'s cell, for the rare f32 zero of a
+    /// factored max, whose sign only the action order decides.
+    #[inline(always)]
+    fn q9_at(&self, ar: &mut impl SweepArith<S>, c: usize, r: S) -> [S; 9] {
+        let win = |row: &[S]| match row.get(c..c + 3) {
+            Some(&[a, b, d]) => [a, b, d],
+            _ => [S::ZERO; 3],
+        };
+        let g = self.group_rewards(ar, r);
+        Self::q9(ar, g, win(self.up), win(self.mid), win(self.dn))
+    }
+
+    /// The reference's hard backup of window `c`'s cell (see [`Interior::q9_at`]). Cold and
+    /// out of line so the hot loop keeps its registers.
+    #[cold]
+    #[inline(never)]
+    fn first_max_at(&self, ar: &mut impl SweepArith<S>, c: usize, r: S) -> S {
+        first_max(&self.q9_at(ar, c, r))
+    }
+
+    /// The reference's soft backup of window `c`'s cell (see [`Interior::q9_at`]). Cold and
+    /// out of line: inlined, it made the soft loop spill (M4F 257 -> 299 per cell-iteration).
+    #[cold]
+    #[inline(never)]
+    fn soft_at(&self, ar: &mut impl SweepArith<S>, c: usize, r: S, beta: Option<S>) -> S {
+        let q = self.q9_at(ar, c, r);
+        soft9(ar, q, beta)
+    }
+
+    /// Every window's cell, all nine actions valid: `backup` of each cell's Q values (in
+    /// action order) into `out`; returns the finiteness accumulator.
+    #[inline(always)]
+    fn each_cell<A: SweepArith<S>>(
+        &self,
+        ar: &mut A,
+        rew: &[S],
+        out: &mut [S],
+        backup: impl Fn(&mut A, [S; 9]) -> S,
+    ) -> S {
+        let mut fin = S::ZERO;
+        let (up, mid, dn, first) = (self.up, self.mid, self.dn, self.first);
+        let cells = up.windows(3).zip(mid.windows(3)).zip(dn.windows(3));
+        let cols = out.iter_mut().skip(first).zip(rew.iter().skip(first));
+        for (((u, m), d), (o, &r)) in cells.zip(cols) {
+            let (&[u0, u1, u2], &[m0, m1, m2], &[d0, d1, d2]) = (u, m, d) else {
+                continue;
+            };
+            let g = self.group_rewards(ar, r);
+            let q = Self::q9(ar, g, [u0, u1, u2], [m0, m1, m2], [d0, d1, d2]);
+            *o = backup(ar, q);
+            fin = S::finite_acc(fin, *o);
+        }
+        fin
+    }
+
+    /// The backup of every window's cell by the plan's rule; returns the finiteness accumulator.
+    /// Without saturation ([`SweepArith::FACTOR`]) the max is factored over the stay,
+    /// straight and diagonal groups (`l_g R + max W` per group, a sliding column max):
+    /// rounding is monotone, so the value is the same; only `+0` / `-0` can differ, so an
+    /// f32 zero result is recomputed in action order. Else each action's Q is computed (and
+    /// counted) as the reference does. Padded rows skip the finiteness accumulator: their
+    /// sweep's proof ([`super::vi_ops::ViOps::off_grid`]) bounds every value far below
+    /// f32's overflow, so it could never fire.
+    pub(super) fn update<A: SweepArith<S>>(&self, ar: &mut A, rew: &[S], out: &mut [S]) -> S {
+        let padded = self.first == 0;
+        match (self.cx.p.rule, A::FACTOR, self.cx.beta) {
+            (UpdateRule::Soft, true, b) if padded => self.soft_factored::<false>(ar, rew, out, b),
+            (UpdateRule::Soft, true, b) => self.soft_factored::<true>(ar, rew, out, b),
+            (UpdateRule::Soft, false, None) => {
+                self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, None))
+            }
+            (UpdateRule::Soft, false, Some(b)) => {
+                self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, Some(b)))
+            }
+            (UpdateRule::Hard, true, _) if padded => self.hard_factored::<false>(ar, rew, out),
+            (UpdateRule::Hard, true, _) => self.hard_factored::<true>(ar, rew, out),
+            (UpdateRule::Hard, false, _) => self.each_cell(ar, rew, out, |_, q| first_max(&q)),
+        }
+    }
+
+    /// Soft backup of every window's cell without saturation ([`SweepArith::FACTOR`]): the max
+    /// `m` factored over the stay, straight and diagonal groups with a sliding column max
+    /// (rounding is monotone, so it is the reference's value; an f32 zero is recomputed in
+    /// action order for its sign, [`Interior::soft_at`]), then each action's term from its
+    /// group constant and W.
+    // Not inlined: inside the sweep the register allocator spilled its hot loop (measured
+    // 305 -> 279 instructions per cell-iteration on the M4F with it out of line).
+    #[inline(never)]
+    fn soft_factored<const CHECK: bool>(
+        &self,
+        ar: &mut impl SweepArith<S>,
+        rew: &[S],
+        out: &mut [S],
+        beta: Option<S>,
+    ) -> S {
+        let mut fin = S::ZERO;
+        let (up, mid, dn) = (self.up, self.mid, self.dn);
+        let vmax = |a: S, b: S| if b > a { b } else { a };
+        let (mut vprev, mut vcur) = match (up, dn) {
+            ([u0, u1, ..], [d0, d1, ..]) => (vmax(*u0, *d0), vmax(*u1, *d1)),
+            _ => return fin,
+        };
+        let cells = up.windows(3).zip(mid.windows(3)).zip(dn.windows(3));
+        let cols = out
+            .iter_mut()
+            .skip(self.first)
+            .zip(rew.iter().skip(self.first));
+        for (c, (((u, m), d), (o, &r))) in cells.zip(cols).enumerate() {
+            let (&[u0, u1, u2], &[m0, m1, m2], &[d0, d1, d2]) = (u, m, d) else {
+                continue;
+            };
+            let vnext = vmax(u2, d2);
+            let (l0, ls, ld) = self.group_rewards(ar, r);
+            let straight = l0_merge(ls.add_u(vmax(vmax(vcur, m0), m2)), l0.add_u(m1));
+            let mx = vmax(straight, ld.add_u(vmax(vprev, vnext)));
+            vprev = vcur;
+            vcur = vnext;
+            if S::SIGNED_ZERO && mx.is_zero() {
+                *o = self.soft_at(ar, c, r, beta);
+                if CHECK {
+                    fin = S::finite_acc(fin, *o);
+                }
+                continue;
+            }
+            let (g0, gs, gd) = (
+                S::soft_group(l0, mx),
+                S::soft_group(ls, mx),
+                S::soft_group(ld, mx),
+            );
+            let mut sums = S::SOFT_START;
+            for (g, w) in [
+                (g0, m1),
+                (gs, u1),
+                (gd, u2),
+                (gs, m2),
+                (gd, d2),
+                (gs, d1),
+                (gd, d0),
+                (gs, m0),
+                (gd, u0),
+            ] {
+                sums = S::soft_add(sums, g, w, mx, beta);
+            }
+            *o = S::soft_value(sums, mx);
+            if CHECK {
+                fin = S::finite_acc(fin, *o);
+            }
+        }
+        fin
+    }
+
+    /// Hard backup of every window's cell, max factored (see [`Interior::update`]). Not inlined,
+    /// like [`Interior::soft_factored`] (83.7 instead of 85.7 per cell-iteration). Its
+    /// streams are plain slices, not `skip` adaptors, so the zip runs on one index (with the
+    /// padded rows' finiteness skip, M4F 63.2 -> 57.3 per cell-iteration).
+    #[inline(never)]
+    fn hard_factored<const CHECK: bool>(
+        &self,
+        ar: &mut impl SweepArith<S>,
+        rew: &[S],
+        out: &mut [S],
+    ) -> S {
+        let mut fin = S::ZERO;
+        let (up, mid, dn) = (self.up, self.mid, self.dn);
+        let vmax = |a: S, b: S| if b > a { b } else { a };
+        let merged = self.l0.same_bits(self.ls);
+        let (mut vprev, mut vcur) = match (up, dn) {
+            ([u0, u1, ..], [d0, d1, ..]) => (vmax(*u0, *d0), vmax(*u1, *d1)),
+            _ => return fin,
+        };
+        let slices = (
+            up.get(2..),
+            dn.get(2..),
+            out.get_mut(self.first..),
+            rew.get(self.first..),
+        );
+        let (Some(u2s), Some(d2s), Some(out), Some(rew)) = slices else {
+            return fin;
+        };
+        let rest = u2s.iter().zip(d2s);
+        let cols = rest.zip(mid.windows(3)).zip(out.iter_mut().zip(rew));
+        for (c, (((&u2, &d2), m), (o, &r))) in cols.enumerate() {
+            let &[m0, m1, m2] = m else {
+                continue;
+            };
+            let vnext = vmax(u2, d2);
+            let straight = vmax(vmax(vcur, m0), m2);
+            let diag = vmax(vprev, vnext);
+            let (ls, ld) = (S::step_times(self.ls, r), S::step_times(self.ld, r));
+            let best = if merged {
+                vmax(ls.add_u(vmax(m1, straight)), ld.add_u(diag))
+            } else {
+                let s = vmax(S::step_times(self.l0, r).add_u(m1), ls.add_u(straight));
+                vmax(s, ld.add_u(diag))
+            };
+            *o = if S::SIGNED_ZERO && best.is_zero() {
+                self.first_max_at(ar, c, r)
+            } else {
+                best
+            };
+            if CHECK {
+                fin = S::finite_acc(fin, *o);
+            }
+            vprev = vcur;
+            vcur = vnext;
+        }
+        fin
+    }
+}
