@@ -22,8 +22,9 @@ OUT=${OUT:-weights}
 GRID_SVIN_STEPS=${GRID_SVIN_STEPS:-${GRID_STEPS:-20000}}
 GRID_VIN_STEPS=${GRID_VIN_STEPS:-${GRID_STEPS:-20000}}
 GRID_EVAL_EVERY=${GRID_EVAL_EVERY:-1000}
-TERRAIN_STEPS=${TERRAIN_STEPS:-5000}
-TERRAIN_EVAL_EVERY=${TERRAIN_EVAL_EVERY:-250}
+# Terrain: 10 epochs (21,870 steps) by default; TERRAIN_STEPS=N overrides.
+TERRAIN_EPOCHS=${TERRAIN_EPOCHS:-10}
+TERRAIN_EVAL_EVERY=${TERRAIN_EVAL_EVERY:-1000}
 TERRAIN_LR=${TERRAIN_LR:-0.001}
 TERRAIN_MAX_TEST=${TERRAIN_MAX_TEST:-300}
 GRID_MAX_TEST=${GRID_MAX_TEST:-1000}
@@ -64,27 +65,34 @@ if want grid; then
 fi
 
 if want terrain; then
-    # The shipped terrain models predate issue 12's validation split: they keep
-    # their settings (--val-fraction 0, the last step's model) until issue 13
-    # retrains them.
+    # Terrain on the settings of issue 13: discount 1 (the trainer's default), lr
+    # 1e-3 on a cosine schedule over 10 epochs, 10% of the training maps validate
+    # (200 demos per evaluation); the shipped model is the best by validation
+    # accuracy (best-model.json).
     step "terrain dataset"
     [ -f "$DATA/terrain.svds" ] || $BIN gen terrain --seed 2 --out "$DATA/terrain.svds"
-    step "train terrain SVIN ($TERRAIN_STEPS steps, lr $TERRAIN_LR)"
-    $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-svin" --steps "$TERRAIN_STEPS" \
-        --lr "$TERRAIN_LR" --seed 1 --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 100 --threads "$THREADS" --val-fraction 0 --quiet
-    step "train terrain VIN, hard baseline for the replanning simulator ($TERRAIN_STEPS steps, lr $TERRAIN_LR)"
-    $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin" --hard --steps "$TERRAIN_STEPS" \
-        --lr "$TERRAIN_LR" --seed 1 --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 100 --threads "$THREADS" --val-fraction 0 --quiet
+    length=(--epochs "$TERRAIN_EPOCHS")
+    [ -z "${TERRAIN_STEPS:-}" ] || length=(--steps "$TERRAIN_STEPS")
+    for m in svin vin; do
+        hard=()
+        [ "$m" = vin ] && hard=(--hard)
+        step "train terrain $m (${length[*]}, lr $TERRAIN_LR cosine)"
+        $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-$m" "${hard[@]}" "${length[@]}" \
+            --lr "$TERRAIN_LR" --lr-schedule cosine --seed 1 --eval-every "$TERRAIN_EVAL_EVERY" \
+            --eval-limit 200 --threads "$THREADS" --quiet
+    done
     step "export terrain"
     for m in svin vin; do
-        $BIN export --model "$RUNS/terrain-$m/model.json" --dataset "$DATA/terrain.svds" \
+        $BIN export --model "$RUNS/terrain-$m/best-model.json" --dataset "$DATA/terrain.svds" \
             --out "$OUT/terrain-$m.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST"
     done
     # The replanning simulator's svin_float method runs the float terrain model.
-    cp "$RUNS/terrain-svin/model.json" "$OUT/terrain-svin.float.json"
-    $BIN render curves --log "$RUNS/terrain-svin/metrics.jsonl" --label "terrain SVIN" \
-        --log "$RUNS/terrain-vin/metrics.jsonl" --label "terrain VIN" --metric accuracy --title "terrain 64x64: held-out accuracy" \
-        --out "$OUT/figures/terrain-accuracy.png"
+    cp "$RUNS/terrain-svin/best-model.json" "$OUT/terrain-svin.float.json"
+    for metric in accuracy rollout_success cost_ratio; do
+        $BIN render curves --log "$RUNS/terrain-svin/metrics.jsonl" --label "terrain SVIN" \
+            --log "$RUNS/terrain-vin/metrics.jsonl" --label "terrain VIN" --metric "$metric" \
+            --title "terrain 64x64: $metric" --out "$OUT/figures/terrain-$metric.png"
+    done
 fi
 
 step "done: $OUT/*.svin, cards, golden/, figures/"

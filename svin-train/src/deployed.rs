@@ -220,3 +220,16 @@ pub fn q_and_policy<S: RawBits>(ws: &mut Ws<S>, query: &Query) -> Result<PlanOut
     }
     Ok(PlanOut::with_q(q, policy))
 }
+
+/// Plans with svin-core and returns the reward map R and the value map V_k (`row * w +
+/// col`, as f32), for figures of a plan.
+pub fn reward_and_value<S: RawBits>(ws: &mut Ws<S>, query: &Query) -> Result<(Vec<f32>, Vec<f32>)> {
+    plan(ws, query)?;
+    let mut reward = vec![S::ZERO; query.cells()];
+    let mut value = vec![S::ZERO; query.cells()];
+    ws.copy_reward_map(&mut reward)
+        .and_then(|_| ws.copy_value_map(&mut value))
+        .map_err(|e| anyhow!("svin-core outputs: {e:?}"))?;
+    let f = |v: &[S]| v.iter().map(|x| x.to_f32()).collect();
+    Ok((f(&reward), f(&value)))
+}

@@ -1,6 +1,7 @@
 //! svin-train: datasets, expert planners, differentiable SVIN/VIN training,
 //! metrics, figures and quantized export for Rover SVIN.
 
+pub mod batch_order;
 pub mod bench;
 pub mod cli;
 pub mod data;
@@ -16,6 +17,7 @@ pub mod nn;
 pub mod planner;
 pub mod quant;
 pub mod reference;
+pub mod regress;
 pub mod schedule;
 pub mod selection;
 pub mod simd;

@@ -25,8 +25,9 @@ enum Command {
     Bench(cli::bench::Args),
     /// Quantize a trained model into a .svin file with its card and golden vectors.
     Export(cli::export::Args),
-    /// Ceilings of a terrain dataset: the planner on the true cost, and on the generator's
-    /// cost formula fed with only the visible layers.
+    /// Ceilings of a terrain dataset: the planner on the true cost, on the cost the terrain
+    /// net regresses from the visible layers with the true cost as supervision, and on the
+    /// generator's cost formula fed with only the visible layers.
     Ceiling(cli::ceiling::Args),
     /// Rebuild a model's golden vectors from its golden file's inputs (no dataset needed).
     Golden(cli::golden::Args),

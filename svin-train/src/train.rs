@@ -11,14 +11,14 @@
 //! Determinism: every sample of a batch is processed by one thread into its
 //! own gradient vector; the vectors are summed in sample order, so the
 //! result does not depend on the thread count. Batch composition is a
-//! function of (seed, step) only: global item `i = step * batch + j` is
-//! item `i mod n` of epoch `i / n`'s permutation, drawn from ChaCha8(seed)
-//! on stream `epoch + 1` (stream 0 initializes the weights).
+//! function of (seed, step) only ([`EpochOrder`] over the training demos;
+//! stream 0 of ChaCha8(seed) initializes the weights).
 //!
 //! Model selection: the run's [`ValidationSplit`] holds some training maps
 //! out ([`Trainer::validation_demos`]); the learning rate of each update
 //! follows the run's [`LrSchedule`].
 
+use crate::batch_order::EpochOrder;
 use crate::data::{Dataset, Demo, Label};
 use crate::float_plan::{float_reward, FloatScratch, Setup};
 use crate::io::checkpoint::{Checkpoint, DatasetId};
@@ -29,9 +29,6 @@ use crate::schedule::LrSchedule;
 use crate::selection::ValidationSplit;
 use crate::vi::ViTape;
 use anyhow::{bail, ensure, Result};
-use rand::seq::SliceRandom;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
@@ -215,7 +212,7 @@ pub struct Trainer {
     train_idx: Vec<usize>,
     val_idx: Vec<usize>,
     dataset: DatasetId,
-    perm: Option<(u64, Vec<usize>)>,
+    order: EpochOrder,
 }
 
 impl Trainer {
@@ -291,6 +288,7 @@ impl Trainer {
         let (train_idx, val_idx) = config.validation.carve(&data.train);
         let train: Vec<Demo> = train_idx.iter().map(|&i| data.train[i].clone()).collect();
         let labels = data.labels_of(&train)?;
+        let order = EpochOrder::new(config.seed, labels.len());
         Ok(Trainer {
             config,
             model,
@@ -302,7 +300,7 @@ impl Trainer {
             train_idx,
             val_idx,
             dataset: DatasetId::of(data),
-            perm: None,
+            order,
         })
     }
 
@@ -326,23 +324,9 @@ impl Trainer {
         pick(&data.train, &self.val_idx, limit)
     }
 
-    fn item(&mut self, i: u64) -> usize {
-        let n = self.labels.len() as u64;
-        let (epoch, pos) = (i / n, (i % n) as usize);
-        if self.perm.as_ref().map(|p| p.0) != Some(epoch) {
-            let mut rng = ChaCha8Rng::seed_from_u64(self.config.seed);
-            rng.set_stream(epoch + 1);
-            let mut p: Vec<usize> = (0..n as usize).collect();
-            p.shuffle(&mut rng);
-            self.perm = Some((epoch, p));
-        }
-        self.perm.as_ref().expect("set above").1[pos]
-    }
-
     /// Demo indices of the next batch.
     pub fn next_batch(&mut self) -> Vec<usize> {
-        let b = self.config.batch as u64;
-        (0..b).map(|j| self.item(self.step * b + j)).collect()
+        self.order.batch(self.step, self.config.batch)
     }
 
     /// One optimizer step; returns the batch's mean loss before the update.

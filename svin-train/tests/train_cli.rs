@@ -5,11 +5,7 @@ mod train_support;
 
 use std::path::Path;
 use std::process::Command;
-use train_support::tiny_gridworld;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_svin-train"))
-}
+use train_support::{bin, run_err, tiny_gridworld};
 
 fn run_ok(c: &mut Command) -> String {
     let o = c.output().unwrap();
@@ -19,15 +15,6 @@ fn run_ok(c: &mut Command) -> String {
         String::from_utf8_lossy(&o.stderr)
     );
     String::from_utf8(o.stdout).unwrap()
-}
-
-/// Runs a command that must fail with one error line naming `needle`.
-fn run_err(c: &mut Command, needle: &str) {
-    let o = c.output().unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(err.trim().lines().count(), 1, "not one line: {err}");
-    assert!(err.contains(needle), "{err:?} does not name {needle:?}");
 }
 
 fn write_npy_f64(path: &Path, h: usize, w: usize, v: &[f64]) {

@@ -1,15 +1,19 @@
 //! `svin-train ceiling`: what a planner can reach on a terrain dataset's held-out split when
 //! it knows more than a reward net can learn (issue 13): (a) the expert planner on the true
-//! hidden cost (only ties keep it below 100%), (c) the generator's own cost formula fed with
-//! only what the input layers show ([`visible_cost`]). The metrics are `eval`'s.
+//! hidden cost (only ties keep it below 100%), (b) the expert planner on the cost that the
+//! terrain reward net regresses from the visible layers when trained on the true cost of
+//! every training map ([`crate::regress`], [`super::ceiling_regress`]): what IRL could reach
+//! with that net if it recovered the cost exactly, (c) the generator's own cost formula fed
+//! with only what the input layers show ([`visible_cost`]). The metrics are `eval`'s.
 
-use super::eval::Split;
+use super::ceiling_regress::{self, RegressArgs, RegressReport};
+use super::eval::{split_demos, Split};
 use crate::data::terrain::{visible_cost, TerrainParams};
 use crate::data::{Dataset, DatasetKind};
 use crate::io::load_dataset;
 use crate::metrics::{evaluate_with, EvalResult, PlanOut, PlanRequest};
 use crate::planner::CostGrid;
-use anyhow::{ensure, Result};
+use anyhow::{ensure, Context, Result};
 use serde::Serialize;
 use std::path::PathBuf;
 use svin_core::model::MapChannel;
@@ -29,6 +33,12 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Ceiling (b)'s regression.
+    #[command(flatten)]
+    pub regress: RegressArgs,
+    /// Worker threads [default: all cores]; results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 #[derive(Serialize)]
@@ -36,6 +46,9 @@ struct Ceilings<'a> {
     dataset: String,
     demos: usize,
     true_cost: &'a EvalResult,
+    /// `None` with `--regress-steps 0`.
+    regressed_cost: Option<&'a EvalResult>,
+    regression: Option<&'a RegressReport>,
     visible_formula: &'a EvalResult,
 }
 
@@ -57,6 +70,36 @@ fn score(
 
 /// Runs `svin-train ceiling`.
 pub fn run(args: Args) -> Result<()> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .context("starting worker threads")?;
+    pool.install(|| run_inner(args))
+}
+
+/// Ceiling (b): regression on the training maps, then the planner on its cost over `demos`.
+fn regressed(
+    args: &RegressArgs,
+    name: &str,
+    data: &Dataset,
+    demos: &[crate::data::Demo],
+) -> Result<Option<(EvalResult, RegressReport)>> {
+    if args.regress_steps == 0 {
+        return Ok(None);
+    }
+    let (r, mut report) = ceiling_regress::train(args, data).with_context(|| name.to_string())?;
+    let (costs, mse) = ceiling_regress::predicted_costs(&r, data, demos);
+    report.split_mse = mse;
+    let result = score(data, demos, |req| {
+        costs[req.map_index]
+            .clone()
+            .expect("predicted for every scored map")
+    })?;
+    Ok(Some((result, report)))
+}
+
+fn run_inner(args: Args) -> Result<()> {
+    args.regress.validate()?;
     let data = load_dataset(&args.dataset)?;
     let name = args.dataset.display().to_string();
     ensure!(
@@ -64,23 +107,19 @@ pub fn run(args: Args) -> Result<()> {
             && data.meta.map_channels == [MapChannel::OrbitalImage, MapChannel::Elevation],
         "{name}: not a terrain dataset with the orbital image and elevation layers"
     );
-    let demos = match args.split {
-        Split::Test => &data.test,
-        Split::Train => &data.train,
-    };
-    let demos = match args.limit {
-        0 => &demos[..],
-        n => &demos[..n.min(demos.len())],
-    };
+    let demos = split_demos(&data, args.split, args.limit);
     let (h, w) = (data.meta.height, data.meta.width);
     let p = TerrainParams::default();
     let truth = score(&data, demos, |r| r.map.cost.clone())?;
     let visible = score(&data, demos, |r| visible_cost(&r.map.layers, h, w, &p))?;
+    let reg = regressed(&args.regress, &name, &data, demos)?;
     if args.json {
         let c = Ceilings {
             dataset: name,
             demos: demos.len(),
             true_cost: &truth,
+            regressed_cost: reg.as_ref().map(|r| &r.0),
+            regression: reg.as_ref().map(|r| &r.1),
             visible_formula: &visible,
         };
         println!("{}", serde_json::to_string(&c)?);
@@ -90,10 +129,12 @@ pub fn run(args: Args) -> Result<()> {
     println!(
         "planner                                  accuracy  tie-aware  rollout  cost ratio  failed: blocked/loop/impassable"
     );
-    for (label, r) in [
-        ("(a) expert on the true cost", &truth),
-        ("(c) generator formula on visible layers", &visible),
-    ] {
+    let mut rows = vec![("(a) expert on the true cost", &truth)];
+    if let Some((r, _)) = &reg {
+        rows.push(("(b) terrain net regressed on true cost", r));
+    }
+    rows.push(("(c) generator formula on visible layers", &visible));
+    for (label, r) in rows {
         let f = &r.rollout_failures;
         println!(
             "{label:<40} {:>7.2}%  {:>8.2}%  {:>6.1}%  {:>10.4}  {}/{}/{}",
@@ -106,5 +147,28 @@ pub fn run(args: Args) -> Result<()> {
             f.impassable
         );
     }
+    if let Some((_, rep)) = &reg {
+        println!("{}", describe(rep));
+    }
     Ok(())
+}
+
+/// One line on ceiling (b)'s regression run.
+fn describe(r: &RegressReport) -> String {
+    let last = r.curve.last().map_or(f64::NAN, |p| p.train_mse);
+    format!(
+        "(b): {} steps x {} of {} training maps, lr {} cosine, cap {}, seed {}, {:.0} s; \
+         MSE of ln cost: first batch {:.4}, training at step {} {:.4}, scored split {:.4}",
+        r.steps,
+        r.batch,
+        r.train_maps,
+        r.lr,
+        r.cap,
+        r.seed,
+        r.wall_s,
+        r.initial_mse,
+        r.curve.last().map_or(0, |p| p.step),
+        last,
+        r.split_mse
+    )
 }

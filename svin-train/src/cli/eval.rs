@@ -2,12 +2,14 @@
 //!
 //! Float models (`model.json` from `train`) run the trainer's own forward
 //! pass and VI. Exported `.svin` files (recognized by their magic) run
-//! svin-core's f32 or Q16.16 backend.
+//! svin-core's f32 or Q16.16 backend ([`super::eval_model`]).
 
+use super::eval_model::EvalModel;
 use super::ModelOnDataset;
+use crate::data::{Dataset, Demo};
 use crate::deployed::Arithmetic;
-use crate::io::{load_dataset, load_float_model};
-use crate::metrics::{evaluate_float, EvalResult, TieBreakdown};
+use crate::io::load_dataset;
+use crate::metrics::{EvalResult, TieBreakdown};
 use anyhow::{Context, Result};
 use serde::Serialize;
 
@@ -51,41 +53,37 @@ struct Report<'a> {
     result: &'a EvalResult,
 }
 
-/// Runs `svin-train eval`.
-pub fn run(args: Args) -> Result<()> {
-    let bytes = crate::io::read_file(&args.inputs.model)?;
-    let data = load_dataset(&args.inputs.dataset)?;
-    let demos = match args.split {
+impl Split {
+    /// The split's name on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Split::Test => "test",
+            Split::Train => "train",
+        }
+    }
+}
+
+/// The first `limit` demos of `split` (0 = all).
+pub fn split_demos(data: &Dataset, split: Split, limit: usize) -> &[Demo] {
+    let demos = match split {
         Split::Test => &data.test,
         Split::Train => &data.train,
     };
-    let demos = if args.limit == 0 {
-        &demos[..]
-    } else {
-        &demos[..args.limit.min(demos.len())]
-    };
-    let (result, backend) = if bytes.starts_with(&svin_core::model::MODEL_MAGIC) {
-        let r = super::eval_svin::evaluate_svin(&bytes, args.backend, &data, demos)
-            .with_context(|| format!("model {}", args.inputs.model.display()))?;
-        (
-            r,
-            if args.backend == Arithmetic::F32 {
-                "svin-f32"
-            } else {
-                "svin-q16"
-            },
-        )
-    } else {
-        let m = load_float_model(&args.inputs.model)?;
-        let r = evaluate_float(&m, &data, demos).with_context(|| {
-            format!(
-                "evaluating {} on {}",
-                args.inputs.model.display(),
-                args.inputs.dataset.display()
-            )
-        })?;
-        (r, "float")
-    };
+    match limit {
+        0 => demos,
+        n => &demos[..n.min(demos.len())],
+    }
+}
+
+/// Runs `svin-train eval`.
+pub fn run(args: Args) -> Result<()> {
+    let model = EvalModel::load(&args.inputs.model, args.backend)?;
+    let data = load_dataset(&args.inputs.dataset)?;
+    let demos = split_demos(&data, args.split, args.limit);
+    let backend = model.backend();
+    let result = model
+        .evaluate(&data, demos)
+        .with_context(|| format!("evaluating on {}", args.inputs.dataset.display()))?;
     if args.json {
         let rep = Report {
             model: args.inputs.model.display().to_string(),

@@ -4,9 +4,12 @@ use std::path::PathBuf;
 
 pub mod bench;
 pub mod ceiling;
+pub mod ceiling_regress;
 pub mod eval;
+pub mod eval_model;
 pub mod eval_svin;
 pub mod export;
+pub mod failures;
 pub mod gen;
 pub mod golden;
 pub mod plan;

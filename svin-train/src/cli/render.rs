@@ -95,6 +95,12 @@ enum What {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Failed held-out greedy rollouts of a model, one column each: map with the true
+    /// impassable cells, reward and value, with paths and the failure cell.
+    ///
+    /// Example: render failures --model weights/terrain-vin.svin --dataset terrain.svds
+    /// --kind impassable:4 --kind blocked:2 --out failures.png
+    Failures(super::failures::Args),
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -174,6 +180,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             figures::render_heatmap(&out, &title, &v, h, w, cmap)?;
             eprintln!("wrote {}", out.display());
         }
+        What::Failures(a) => super::failures::run(a)?,
     }
     Ok(())
 }

@@ -64,7 +64,7 @@ pub struct Args {
     /// Value-iteration updates [default: 64 grid world, 150 terrain].
     #[arg(long)]
     pub k: Option<usize>,
-    /// Discount [default: 1 grid world, 0.98 terrain].
+    /// Discount [default: 1].
     #[arg(long)]
     pub gamma: Option<f32>,
     /// Soft-update inverse temperature.
@@ -80,7 +80,9 @@ pub struct Args {
     /// (the first N of each; 0 = all).
     #[arg(long, default_value_t = 1000)]
     pub eval_limit: usize,
-    /// Resume from this checkpoint (its hyper-parameters win over the flags).
+    /// Resume from this checkpoint (its hyper-parameters win over the flags). The
+    /// evaluation cadence is not stored in it: pass the run's own --eval-every and
+    /// --eval-limit to keep its metrics log uniform.
     #[arg(long)]
     pub resume: Option<PathBuf>,
     /// Worker threads [default: all cores]; results do not depend on it.
@@ -100,10 +102,12 @@ pub struct KindDefaults {
     pub k: usize,
     /// Adam learning rate.
     pub lr: f32,
-    /// Discount. Grid world: 1, because with gamma < 1 the discount breaks
-    /// ties between equally long paths toward the one that puts its costly
-    /// (diagonal) moves last, against an expert that takes them first
-    /// (weights/RESULTS.md, issue 12).
+    /// Discount: 1 on both kinds, because the expert minimises undiscounted
+    /// cost. Grid world: with gamma < 1 the discount breaks ties between
+    /// equally long paths toward the one that puts its costly (diagonal) moves
+    /// last, against an expert that takes them first (issue 12). Terrain: the
+    /// same 10-epoch SVIN run is ahead with gamma 1 at every evaluation
+    /// (weights/RESULTS.md, "Discount: gamma 1", issue 13).
     pub gamma: f32,
 }
 
@@ -120,7 +124,7 @@ pub fn defaults(kind: DatasetKind) -> KindDefaults {
             net: NetPreset::Terrain,
             k: 150,
             lr: 1e-4,
-            gamma: 0.98,
+            gamma: 1.0,
         },
     }
 }
@@ -260,7 +264,7 @@ fn total_steps(args: &Args, train_len: usize, batch: usize) -> Result<u64> {
 }
 
 /// The step progress bar (hidden with `--quiet`).
-fn progress_bar(quiet: bool, steps: u64) -> ProgressBar {
+pub(crate) fn progress_bar(quiet: bool, steps: u64) -> ProgressBar {
     let bar = if quiet {
         ProgressBar::hidden()
     } else {

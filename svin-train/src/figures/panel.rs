@@ -30,7 +30,12 @@ pub struct Panel<'a> {
     pub starts: Vec<(u16, u16)>,
     /// Goal markers (yellow squares).
     pub goals: Vec<(u16, u16)>,
+    /// Failure markers (orange crosses outlined in black): where a rollout failed.
+    pub marks: Vec<(u16, u16)>,
 }
+
+/// Colour of the failure markers ([`Panel::marks`]).
+const MARK: RGBColor = RGBColor(255, 140, 0);
 
 const FIELD_PX: u32 = 320;
 const TITLE_PX: u32 = 30;
@@ -280,7 +285,7 @@ fn draw_arrow(
     Ok(())
 }
 
-/// Paths, then start circles, then goal squares.
+/// Paths, then start circles, goal squares and failure crosses.
 fn draw_paths_and_markers(area: &Area, fr: &Frame, p: &Panel) -> anyhow::Result<()> {
     let lw = if fr.s >= 6.0 { 3 } else { 2 };
     for (kind, path) in &p.paths {
@@ -303,6 +308,23 @@ fn draw_paths_and_markers(area: &Area, fr: &Frame, p: &Panel) -> anyhow::Result<
             .map_err(drawing)?;
         area.draw(&Rectangle::new(rect, BLACK.stroke_width(1)))
             .map_err(drawing)?;
+    }
+    for &(r, c) in &p.marks {
+        draw_cross(area, fr.center(r, c), mr + 3)?;
+    }
+    Ok(())
+}
+
+/// A failure cross of half-size `d` centred on `(x, y)`: orange over black.
+fn draw_cross(area: &Area, (x, y): (i32, i32), d: i32) -> anyhow::Result<()> {
+    for (colour, width) in [(BLACK, 6), (MARK, 3)] {
+        for (a, b) in [
+            ((x - d, y - d), (x + d, y + d)),
+            ((x - d, y + d), (x + d, y - d)),
+        ] {
+            area.draw(&PathElement::new(vec![a, b], colour.stroke_width(width)))
+                .map_err(drawing)?;
+        }
     }
     Ok(())
 }
@@ -421,6 +443,12 @@ fn draw_legend(root: &Area, height: u32, panels: &[Panel]) -> anyhow::Result<()>
         ))
         .map_err(drawing)?;
         root.draw_text("goal", &text_style(13), (lx + 16, ly))
+            .map_err(drawing)?;
+        lx += 70;
+    }
+    if panels.iter().any(|p| !p.marks.is_empty()) {
+        draw_cross(root, (lx + 6, ly + 7), 6)?;
+        root.draw_text("rollout failed here", &text_style(13), (lx + 18, ly))
             .map_err(drawing)?;
     }
     Ok(())

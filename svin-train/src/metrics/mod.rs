@@ -17,20 +17,22 @@
 //!   is optimal); `null` in JSON (NaN) when no rollout succeeds.
 //! - *ties*: accuracy on labels where the expert had a choice and where it
 //!   had none, and the exact planner's score ([`ties`]).
-//! - *rollout failures*: the failed rollouts by how they ended ([`RolloutFailure`]).
+//! - *rollout failures*: the failed rollouts by how they ended ([`RolloutFailure`]);
+//!   where each one ended: [`trace`].
 
 pub mod ties;
+pub mod trace;
 
 use crate::data::{Dataset, Demo, Label, Map};
 use crate::float_plan::{float_value_map, Setup};
 use crate::model::FloatModel;
-use crate::planner::step;
 use crate::train::cross_entropy;
 use crate::vi::argmax9;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 pub use ties::{TieBreakdown, TieCounts};
+pub use trace::{demo_rollout, rollouts_with, trace_rollout, DemoRollout, Failed, RolloutTrace};
 
 /// Metrics of a model on a set of demonstrations.
 #[derive(Serialize, Debug, Clone, PartialEq)]
@@ -79,7 +81,8 @@ pub struct FailureCounts {
 }
 
 impl FailureCounts {
-    fn add(&mut self, f: RolloutFailure) {
+    /// Counts one more failure of kind `f`.
+    pub fn add(&mut self, f: RolloutFailure) {
         match f {
             RolloutFailure::Blocked => self.blocked += 1,
             RolloutFailure::Loop => self.looped += 1,
@@ -140,7 +143,7 @@ pub struct PlanRequest<'a> {
 }
 
 /// Greedy rollout of a policy (`policy[cell]`) from `start`: the path, or how it failed
-/// (see the module docs).
+/// (see the module docs; [`trace_rollout`] also says where).
 pub fn rollout(
     policy: &[u8],
     cost: &[f32],
@@ -149,34 +152,24 @@ pub fn rollout(
     start: (usize, usize),
     goal: (usize, usize),
 ) -> Result<Vec<(usize, usize)>, RolloutFailure> {
-    let mut seen = vec![false; h * w];
-    let mut cur = start;
-    let mut path = vec![cur];
-    seen[cur.0 * w + cur.1] = true;
-    while cur != goal {
-        let s = cur.0 * w + cur.1;
-        let a = policy[s] as usize;
-        // A policy never leaves the grid (off-grid actions are invalid): like stay.
-        let Some(next) = step(h, w, cur.0, cur.1, a).filter(|_| a != 0) else {
-            return Err(RolloutFailure::Blocked);
-        };
-        let n = next.0 * w + next.1;
-        if seen[n] {
-            return Err(RolloutFailure::Loop);
-        }
-        if !cost[n].is_finite() {
-            return Err(RolloutFailure::Impassable);
-        }
-        seen[n] = true;
-        path.push(next);
-        cur = next;
+    let t = trace_rollout(policy, cost, (h, w), start, goal);
+    match t.failure {
+        None => Ok(t.path),
+        Some(f) => Err(f.kind),
     }
-    Ok(path)
+}
+
+/// The plan request of `demo`: its map and goal.
+fn request<'a>(data: &'a Dataset, demo: &Demo) -> PlanRequest<'a> {
+    PlanRequest {
+        map_index: demo.map,
+        map: &data.maps[demo.map],
+        goal: (demo.goal.0 as usize, demo.goal.1 as usize),
+    }
 }
 
 fn demo_stats(data: &Dataset, demo: &Demo, labels: &[Label], out: &PlanOut) -> DemoStats {
-    let (h, w) = (data.meta.height, data.meta.width);
-    let map = &data.maps[demo.map];
+    let w = data.meta.width;
     let grid = data.cost_grid(demo.map);
     let goal = (demo.goal.0 as usize, demo.goal.1 as usize);
     let ctg = grid.cost_to_go(goal);
@@ -194,20 +187,11 @@ fn demo_stats(data: &Dataset, demo: &Demo, labels: &[Label], out: &PlanOut) -> D
         st.tie_correct += (opt & (1 << best) != 0) as usize;
         st.ties.add(opt, a as usize, best);
     }
-    let start = (demo.path[0].0 as usize, demo.path[0].1 as usize);
-    match rollout(&out.policy, &map.cost, h, w, start, goal) {
-        Err(f) => st.failure = Some(f),
-        Ok(path) => {
-            let demo_path: Vec<(usize, usize)> = demo
-                .path
-                .iter()
-                .map(|&(r, c)| (r as usize, c as usize))
-                .collect();
-            let dc = grid.path_cost(&demo_path);
-            let rc = grid.path_cost(&path);
-            st.success = true;
-            st.ratio = if dc > 0.0 { rc / dc } else { 1.0 };
-        }
+    let r = demo_rollout(data, demo, &out.policy);
+    st.failure = r.trace.failure.map(|f| f.kind);
+    if let Some(ratio) = r.cost_ratio {
+        st.success = true;
+        st.ratio = ratio;
     }
     st
 }
@@ -223,12 +207,7 @@ where
         .zip(&labels)
         .enumerate()
         .map(|(i, (d, labels))| {
-            let request = PlanRequest {
-                map_index: d.map,
-                map: &data.maps[d.map],
-                goal: (d.goal.0 as usize, d.goal.1 as usize),
-            };
-            let out = plan(request).with_context(|| format!("demo {i}"))?;
+            let out = plan(request(data, d)).with_context(|| format!("demo {i}"))?;
             Ok(demo_stats(data, d, labels, &out))
         })
         .collect::<Result<_>>()?;
@@ -268,21 +247,39 @@ where
     })
 }
 
-/// Evaluates a float model on `demos` of `data`.
-pub fn evaluate_float(model: &FloatModel, data: &Dataset, demos: &[Demo]) -> Result<EvalResult> {
-    let (h, w) = (data.meta.height, data.meta.width);
+/// A planner as [`evaluate_with`] and [`rollouts_with`] call it: one map and goal to
+/// a [`PlanOut`].
+pub type Planner<'a> = dyn Fn(PlanRequest) -> Result<PlanOut> + Sync + 'a;
+
+/// A float model's setup on `data`'s grid, its inputs checked against the dataset's.
+pub fn float_setup(model: &FloatModel, data: &Dataset) -> Result<Setup> {
     anyhow::ensure!(
         model.map_channels == data.meta.map_channels,
         "model inputs {:?} do not match the dataset's {:?}",
         model.map_channels,
         data.meta.map_channels
     );
-    let setup = Setup::from_model(model, h, w)?;
+    Setup::from_model(model, data.meta.height, data.meta.width)
+}
+
+/// Runs `run` with the float model's planner on `data`'s maps: the trainer's forward
+/// pass and VI, the policy the argmax of Q_k.
+pub fn with_float_planner<R>(
+    model: &FloatModel,
+    data: &Dataset,
+    run: impl FnOnce(&Planner) -> Result<R>,
+) -> Result<R> {
+    let setup = float_setup(model, data)?;
     let params = setup.net.params_of(model);
-    evaluate_with(data, demos, |req| {
+    run(&|req: PlanRequest| {
         let plan = float_value_map(&setup, &params, &req.map.layers, req.goal);
         Ok(PlanOut::from_q(plan.q_map(&setup)))
     })
+}
+
+/// Evaluates a float model on `demos` of `data`.
+pub fn evaluate_float(model: &FloatModel, data: &Dataset, demos: &[Demo]) -> Result<EvalResult> {
+    with_float_planner(model, data, |plan| evaluate_with(data, demos, plan))
 }
 
 #[cfg(test)]

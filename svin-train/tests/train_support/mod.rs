@@ -4,6 +4,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::process::Command;
 use svin_core::model::MapChannel;
 use svin_train::data::{Dataset, DatasetKind, DatasetMeta, Demo, Map};
 use svin_train::planner::CostGrid;
@@ -77,4 +78,18 @@ pub fn tiny_gridworld(n_maps: usize, per_map: usize, h: usize, w: usize, seed: u
         train,
         test,
     }
+}
+
+/// The `svin-train` binary of this build.
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_svin-train"))
+}
+
+/// Runs a command that must fail with one error line naming `needle`.
+pub fn run_err(c: &mut Command, needle: &str) {
+    let o = c.output().unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(needle), "{err:?} does not name {needle:?}");
 }
