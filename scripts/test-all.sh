@@ -78,14 +78,22 @@ step "no-panic proof: svin-core parse/plan/rollout and the svin-ffi C functions 
     exit 1
 }
 
+# On the emulated targets (about 50x slower per case) the property tests run 64 cases
+# each, and the 64x64 k=150 cost-map bound test is left to the host: what an emulated
+# target must show is its own bits, which the golden parity test after each checks whole.
+emulated_core_tests() {
+    PROPTEST_CASES=64 cargo test --release --target "$1" -p svin-core --features fixed \
+        -- --skip q16_vs_f32_within_bound_cost_maps
+}
+
 step "big-endian PowerPC (qemu-ppc): svin-core tests"
-cargo test --release --target powerpc-unknown-linux-gnu -p svin-core --features fixed
+emulated_core_tests powerpc-unknown-linux-gnu
 
 step "big-endian PowerPC (qemu-ppc): golden parity, x86-64-written fixture and shipped files"
 SVIN_GOLDEN_DIRS="$fixture" cargo test --release --target powerpc-unknown-linux-gnu -p rover-svin --test parity_golden
 
 step "RISC-V 64 (qemu-riscv64): svin-core tests"
-cargo test --release --target riscv64gc-unknown-linux-gnu -p svin-core --features fixed
+emulated_core_tests riscv64gc-unknown-linux-gnu
 
 step "RISC-V 64 (qemu-riscv64): golden parity, x86-64-written fixture and shipped files"
 SVIN_GOLDEN_DIRS="$fixture" cargo test --release --target riscv64gc-unknown-linux-gnu -p rover-svin --test parity_golden
