@@ -37,6 +37,10 @@ pub trait Scalar:
     const ACC_ZERO: Self::Acc;
     /// Short backend name for reports.
     const NAME: &'static str;
+    /// True when convolution sums are exact integers (Q16.16: i64, or i32 under
+    /// [`Scalar::NARROW_LIMIT`]), so any order of the taps gives the same sum; false for f32,
+    /// whose contract fixes the order ci, ky, kx.
+    const EXACT_SUMS: bool;
 
     /// Converts a finite f32 (model parameters, map inputs, tolerances).
     fn from_f32(x: f32, sat: &mut u32) -> Self;
@@ -81,6 +85,7 @@ impl Scalar for f32 {
     type Scale = f32;
     const ACC_ZERO: f32 = 0.0;
     const NAME: &'static str = "f32";
+    const EXACT_SUMS: bool = false;
 
     #[inline]
     fn from_f32(x: f32, _sat: &mut u32) -> Self {
@@ -166,6 +171,7 @@ mod q16 {
         type Scale = i64;
         const ACC_ZERO: i64 = 0;
         const NAME: &'static str = "q16.16";
+        const EXACT_SUMS: bool = true;
 
         #[inline]
         fn from_f32(x: f32, sat: &mut u32) -> Self {

@@ -40,6 +40,9 @@ mod reference;
 /// (4.16 instructions per MAC on the terrain net) faster than 4 (5.01).
 const TILE: usize = 8;
 
+/// Output columns of a tile with i32 sums.
+const NARROW_TILE: usize = 8;
+
 /// The inputs of one output row of a layer.
 pub(crate) struct ConvRows<'a, S, const W: usize> {
     /// The layer's ring of input rows: row `y`, channel `ci` at `((y % kernel) * in + ci)`.
@@ -149,32 +152,32 @@ pub(crate) fn conv_channel_row<S: Scalar, const W: usize>(
     };
     // The row for the layer's kernel side, accumulating with `$m`.
     macro_rules! by_kernel {
-        ($m:ty) => {
+        ($m:ty, $t:expr) => {
             match rows.kernel {
-                1 => RowTiler::<S, $m, W, 1, TILE, TILE>::new(input).row(epilogue, dst, sat),
-                3 => {
-                    RowTiler::<S, $m, W, 3, TILE, { TILE + 2 }>::new(input).row(epilogue, dst, sat)
-                }
-                5 => {
-                    RowTiler::<S, $m, W, 5, TILE, { TILE + 4 }>::new(input).row(epilogue, dst, sat)
-                }
-                7 => {
-                    RowTiler::<S, $m, W, 7, TILE, { TILE + 6 }>::new(input).row(epilogue, dst, sat)
-                }
+                1 => RowTiler::<S, $m, W, 1, $t, $t>::new(input).row(epilogue, dst, sat),
+                3 => RowTiler::<S, $m, W, 3, $t, { $t + 2 }>::new(input).row(epilogue, dst, sat),
+                5 => RowTiler::<S, $m, W, 5, $t, { $t + 4 }>::new(input).row(epilogue, dst, sat),
+                7 => RowTiler::<S, $m, W, 7, $t, { $t + 6 }>::new(input).row(epilogue, dst, sat),
                 _ => Err(PlanError::Internal),
             }
         };
     }
-    if narrow {
-        by_kernel!(Narrow)
+    if narrow && S::EXACT_SUMS {
+        by_kernel!(Narrow, NARROW_TILE)
+    } else if narrow {
+        by_kernel!(Narrow, TILE)
     } else {
-        by_kernel!(Wide)
+        by_kernel!(Wide, TILE)
     }
 }
 
 /// How a tile sums its taps (`into` widens a sum for the epilogue).
 trait Accumulate<S: Scalar> {
     type A: Copy + Default + Into<S::Acc>;
+    /// Whether the tile goes kernel row by kernel row ([`RowTiler::tile_by_tap_row`]): only
+    /// for exact integer sums, and measured faster only for i32 ones (M4F, terrain net:
+    /// 4.62 -> 3.78 instructions per MAC; i64 sums 4.98 -> 5.41, so they keep the order).
+    const BY_TAP_ROW: bool;
     fn mac(a: Self::A, w: i8, x: S) -> Self::A;
 }
 
@@ -185,6 +188,7 @@ struct Narrow;
 
 impl<S: Scalar> Accumulate<S> for Wide {
     type A = S::Acc;
+    const BY_TAP_ROW: bool = false;
     fn mac(a: S::Acc, w: i8, x: S) -> S::Acc {
         S::mac(a, w, x)
     }
@@ -192,6 +196,7 @@ impl<S: Scalar> Accumulate<S> for Wide {
 
 impl<S: Scalar> Accumulate<S> for Narrow {
     type A = S::Narrow;
+    const BY_TAP_ROW: bool = S::EXACT_SUMS;
     fn mac(a: S::Narrow, w: i8, x: S) -> S::Narrow {
         S::mac_narrow(a, w, x)
     }
@@ -305,43 +310,87 @@ impl<
     /// Accumulators of the `T` outputs from column `start` (`T + 2 * (K / 2) <= width`;
     /// `start >= K / 2` unless `EDGE` is [`LEFT`]; `start + T + K / 2 <= width` unless it is
     /// [`RIGHT`]).
-    // Always inlined: measured on the M4F, 2.80 -> 2.77 instructions per MAC in f32 and
-    // 5.41 -> 4.99 in Q16.16 with i64 sums, though 4.17 -> 4.63 with i32 sums (typical maps).
     #[inline(always)]
     fn tile<const EDGE: u8>(&self, start: usize) -> Option<[M::A; T]> {
+        if M::BY_TAP_ROW {
+            self.tile_by_tap_row::<EDGE>(start)
+        } else {
+            self.tile_in_order::<EDGE>(start)
+        }
+    }
+
+    /// Input columns `start - p .. start + T + p` (`N` of them), clipped to the grid; tap
+    /// `(j, kx)` reads the window's column `j + kx`, minus `p` after a left clip.
+    #[inline(always)]
+    fn span<const EDGE: u8>(start: usize) -> core::ops::Range<usize> {
+        let p = K / 2;
+        match EDGE {
+            LEFT => 0..T + p,
+            RIGHT => start - p..start + T,
+            _ => start - p..start - p + N,
+        }
+    }
+
+    /// Adds one kernel row's taps (`w_row`, over the input row window `win`) to the tile.
+    #[inline(always)]
+    fn add_tap_row<const EDGE: u8>(acc: &mut [M::A; T], w_row: &[u8; K], win: &[S]) -> Option<()> {
+        let p = K / 2;
+        for (j, a) in acc.iter_mut().enumerate() {
+            for (kx, &wb) in w_row.iter().enumerate() {
+                let v = j + kx;
+                let tap = match EDGE {
+                    LEFT => v.checked_sub(p),
+                    RIGHT => (v < T + p).then_some(v),
+                    _ => Some(v),
+                };
+                if let Some(i) = tap {
+                    *a = M::mac(*a, wb as i8, *win.get(i)?);
+                }
+            }
+        }
+        Some(())
+    }
+
+    /// The tile in the contract's order ci, ky, kx (f32, whose sums depend on it).
+    // Always inlined: measured on the M4F, 2.80 -> 2.77 instructions per MAC in f32.
+    #[inline(always)]
+    fn tile_in_order<const EDGE: u8>(&self, start: usize) -> Option<[M::A; T]> {
         let ChannelInput {
             rows,
             taps,
             weights,
         } = &self.input;
-        let p = K / 2;
-        // Input columns start - p .. start + T + p (N of them), clipped to the grid; tap (j, kx)
-        // reads the window's column j + kx, minus p after a left clip.
-        let span = match EDGE {
-            LEFT => 0..T + p,
-            RIGHT => start - p..start + T,
-            _ => start - p..start - p + N,
-        };
+        let span = Self::span::<EDGE>(start);
         let mut acc = [M::A::default(); T];
         for ci in 0..rows.in_channels {
             let w_ci = weights.get(ci * K * K..(ci + 1) * K * K)?;
             for ky in taps.ky_lo..taps.ky_hi {
                 let w_row: &[u8; K] = w_ci.get(ky * K..ky * K + K)?.try_into().ok()?;
                 let src = rows.pool.get(taps.ring.get(ky)? + ci)?;
-                let win = src.get(span.clone())?;
-                for (j, a) in acc.iter_mut().enumerate() {
-                    for (kx, &wb) in w_row.iter().enumerate() {
-                        let v = j + kx;
-                        let tap = match EDGE {
-                            LEFT => v.checked_sub(p),
-                            RIGHT => (v < T + p).then_some(v),
-                            _ => Some(v),
-                        };
-                        if let Some(i) = tap {
-                            *a = M::mac(*a, wb as i8, *win.get(i)?);
-                        }
-                    }
-                }
+                Self::add_tap_row::<EDGE>(&mut acc, w_row, src.get(span.clone())?)?;
+            }
+        }
+        Some(acc)
+    }
+
+    /// The tile for exact integer sums ([`Scalar::EXACT_SUMS`]), whose value no order
+    /// changes: kernel rows outer, input channels inner, so that one kernel row's input rows
+    /// are one run of the ring, checked once, and the channel loop is a plain zip.
+    #[inline(always)]
+    fn tile_by_tap_row<const EDGE: u8>(&self, start: usize) -> Option<[M::A; T]> {
+        let ChannelInput {
+            rows,
+            taps,
+            weights,
+        } = &self.input;
+        let span = Self::span::<EDGE>(start);
+        let mut acc = [M::A::default(); T];
+        for ky in taps.ky_lo..taps.ky_hi {
+            let first = *taps.ring.get(ky)?;
+            let srcs = rows.pool.get(first..first + rows.in_channels)?;
+            for (src, w_ci) in srcs.iter().zip(weights.chunks_exact(K * K)) {
+                let w_row: &[u8; K] = w_ci.get(ky * K..ky * K + K)?.try_into().ok()?;
+                Self::add_tap_row::<EDGE>(&mut acc, w_row, src.get(span.clone())?)?;
             }
         }
         Some(acc)
