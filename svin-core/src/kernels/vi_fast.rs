@@ -20,7 +20,7 @@
 //! reference runs.
 
 use super::vi_arith::{Counting, Proven, SweepArith};
-use super::vi_reference::{self as reference, ViOutcome, ViParams};
+use super::vi_reference::{self as reference, Repeats, ViOutcome, ViParams};
 use super::vi_rows::{padded_row_update, q_valid, row_update, RowCtx, Rows, Sides};
 use crate::border::HaloView;
 use crate::model::UpdateRule;
@@ -342,34 +342,41 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
     let soft = p.rule == UpdateRule::Soft;
     // Bound on |V_n| (Q16.16 bits) from the previous sweep's proof, None when not proven.
     let mut v_bound = Some(0u64);
-    reference::iterate(p, halo.as_ref(), value, sat, |src, dst, sat| {
-        // Q reads V_n and the border values: bound both. A proof gives the bound on
-        // |V_{n+1}| and, where it also holds, the padded path's off-grid value.
-        let proof = |vb: u64| {
-            let (lr, wb) = (prep.lr_max?, vb.max(b_max));
-            let next = S::proven_bound(lr, wb, p.gamma, p.beta, soft)?;
-            Some((
-                next,
-                S::off_grid(lr, wb, p.beta).filter(|_| prep.groups.is_some()),
-            ))
-        };
-        let proof = v_bound
-            .and_then(proof)
-            .or_else(|| proof(v_max(src, p.height, p.width)));
-        v_bound = proof.map(|(next, _)| next);
-        if let Some((_, Some(off))) = proof {
-            if let Some(mut rows) = PaddedRows::new(p, src, halo, scratch, off) {
-                return sweep_padded(&cx, reward, &mut rows, dst);
+    reference::iterate(
+        p,
+        halo.as_ref(),
+        value,
+        sat,
+        Repeats::SkipSaturatedFixpoint,
+        |src, dst, sat| {
+            // Q reads V_n and the border values: bound both. A proof gives the bound on
+            // |V_{n+1}| and, where it also holds, the padded path's off-grid value.
+            let proof = |vb: u64| {
+                let (lr, wb) = (prep.lr_max?, vb.max(b_max));
+                let next = S::proven_bound(lr, wb, p.gamma, p.beta, soft)?;
+                Some((
+                    next,
+                    S::off_grid(lr, wb, p.beta).filter(|_| prep.groups.is_some()),
+                ))
+            };
+            let proof = v_bound
+                .and_then(proof)
+                .or_else(|| proof(v_max(src, p.height, p.width)));
+            v_bound = proof.map(|(next, _)| next);
+            if let Some((_, Some(off))) = proof {
+                if let Some(mut rows) = PaddedRows::new(p, src, halo, scratch, off) {
+                    return sweep_padded(&cx, reward, &mut rows, dst);
+                }
             }
-        }
-        let Some(mut rows) = WRows::new(p, src, halo, scratch) else {
-            return Err(PlanError::Internal);
-        };
-        match proof {
-            Some(_) => sweep_unpadded(&mut Proven, &cx, reward, &mut rows, dst),
-            None => sweep_unpadded(&mut Counting { sat }, &cx, reward, &mut rows, dst),
-        }
-    })
+            let Some(mut rows) = WRows::new(p, src, halo, scratch) else {
+                return Err(PlanError::Internal);
+            };
+            match proof {
+                Some(_) => sweep_unpadded(&mut Proven, &cx, reward, &mut rows, dst),
+                None => sweep_unpadded(&mut Counting { sat }, &cx, reward, &mut rows, dst),
+            }
+        },
+    )
 }
 
 /// The greedy policy map: argmax over valid actions of Q_k (lowest index on ties) for every

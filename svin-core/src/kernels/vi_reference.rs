@@ -161,14 +161,30 @@ pub(crate) fn sweep<S: Scalar, const W: usize>(
     Ok(max_diff)
 }
 
+/// How [`iterate`] may end a run of updates early without changing its result.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Repeats {
+    /// Every update is performed (the reference).
+    All,
+    /// After an update that saturated and left V unchanged bit for bit, the remaining ones
+    /// are not performed: each would read the same V and R, so it would write the same V
+    /// and count the same saturations, which are added as if performed. (A saturated map
+    /// reaches such a fixpoint within a few updates; an unsaturated one almost never, so
+    /// unsaturated updates skip the comparison.)
+    SkipSaturatedFixpoint,
+}
+
 /// Value iteration, Jacobi: V_0 = 0 in buffer 0 (the smallest border value with border
-/// values); update n reads buffer `cur`, writes the other, until k updates or early stop. `sweep_fn` is one update (the reference
-/// [`sweep`] or a fast kernel with the same results). Loop bound: k <= MAX_ITERATIONS.
+/// values); update n reads buffer `cur`, writes the other, until k updates or early stop.
+/// `sweep_fn` is one update (the reference [`sweep`] or a fast kernel with the same
+/// results); `repeats` may skip the updates that cannot change anything. Loop bound:
+/// k <= MAX_ITERATIONS.
 pub(crate) fn iterate<S: Scalar, const H: usize, const W: usize>(
     p: &ViParams<S>,
     halo: Option<&HaloView<'_, S>>,
     value: &mut [[[S; W]; H]; 2],
     sat: &mut u32,
+    repeats: Repeats,
     mut sweep_fn: impl FnMut(&[[S; W]], &mut [[S; W]], &mut u32) -> Result<S, PlanError>,
 ) -> Result<ViOutcome, PlanError> {
     let [v0, v1] = value;
@@ -187,6 +203,7 @@ pub(crate) fn iterate<S: Scalar, const H: usize, const W: usize>(
         } else {
             (&*v1, &mut *v0)
         };
+        let before = *sat;
         let max_diff = sweep_fn(&src[..], &mut dst[..], sat)?;
         cur = 1 - cur;
         done += 1;
@@ -196,8 +213,26 @@ pub(crate) fn iterate<S: Scalar, const H: usize, const W: usize>(
                 break;
             }
         }
+        let fixpoint = repeats == Repeats::SkipSaturatedFixpoint
+            && *sat != before
+            && same_bits(&src[..], &dst[..], p.height, p.width);
+        if fixpoint {
+            let rest = p.iterations - done;
+            // The counter saturates at u32::MAX, as `rest` more increments of it would.
+            *sat = sat.saturating_add((*sat - before).saturating_mul(u32::from(rest)));
+            cur ^= usize::from(rest % 2 == 1);
+            done = p.iterations;
+            break;
+        }
     }
     Ok(ViOutcome { cur, done, early })
+}
+
+/// Whether the first `h` x `w` cells of two value maps have the same bits.
+fn same_bits<S: Scalar, const W: usize>(a: &[[S; W]], b: &[[S; W]], h: usize, w: usize) -> bool {
+    let rows = a.iter().zip(b).take(h);
+    rows.flat_map(|(ra, rb)| ra.iter().zip(rb).take(w))
+        .all(|(x, y)| x.same_bits(*y))
 }
 
 /// The reference value iteration: [`iterate`] with the literal [`sweep`].
@@ -208,7 +243,7 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
     value: &mut [[[S; W]; H]; 2],
     sat: &mut u32,
 ) -> Result<ViOutcome, PlanError> {
-    iterate(p, halo, value, sat, |src, dst, sat| {
+    iterate(p, halo, value, sat, Repeats::All, |src, dst, sat| {
         sweep(p, reward, halo, src, dst, sat)
     })
 }

@@ -202,3 +202,35 @@ proptest! {
         check::<I16F16>(&c)?;
     }
 }
+
+/// A saturated map reaches a bitwise fixpoint after a few updates, where the fast path stops
+/// and adds the remaining updates' saturations ([`reference::Repeats`]): values, buffer,
+/// update count and saturation count must still be the reference's, for an even and an odd
+/// number of remaining updates, hard and soft, with and without border values.
+#[test]
+fn saturated_fixpoint_matches_reference() {
+    for (k, soft, border) in [
+        (150, true, false),
+        (149, false, false),
+        (150, false, true),
+        (77, true, true),
+    ] {
+        let (h, w) = (12, 17);
+        let c = Case {
+            h,
+            w,
+            reward: (0..h * w).map(|i| -30000.0 - (i % 7) as f32).collect(),
+            goal: (3, 5),
+            goal_reward: 1.0e30,
+            gamma: 1.0,
+            beta: 1.0,
+            step: [1.0, 1.0, 1.5, 1.0, 1.5, 1.0, 1.5, 1.0, 1.5],
+            soft,
+            k,
+            tol: None,
+            lines: 0,
+            border: border.then(|| vec![-20000.0; 2 * (h + w) + 4]),
+        };
+        check::<I16F16>(&c).expect("fast path equals the reference");
+    }
+}
