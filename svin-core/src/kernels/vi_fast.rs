@@ -290,12 +290,92 @@ fn sweep<S: Scalar, const W: usize>(
     Ok(max_diff)
 }
 
-/// A sweep on unpadded W rows: interior cells factored under [`Proven`], border cells (or
-/// all, under [`Counting`]) on the generic path.
+/// `l_g R(s)` of the stay, straight and diagonal groups as maps, computed once per plan so
+/// that a [`Proven`] sweep reads them instead of multiplying per cell and sweep (the same
+/// products, so the same bits). A group whose weight is 1 reads the reward map itself
+/// (`1 * R` is `R` on both backends), one with the weight of an earlier group shares its map.
+type GroupMaps<'a, S, const W: usize> = [&'a [[S; W]]; 3];
+
+/// Scratch rows a sweep needs besides the group maps: the W ring (3 rows, 5 with a border)
+/// or the padded rows (`5 * (w + 2)` values).
+fn sweep_rows(w: usize, width_cap: usize) -> usize {
+    (5 * (w + 2))
+        .checked_div(width_cap)
+        .map_or(5, |n| n.max(5) + 1)
+}
+
+/// Computes the [`GroupMaps`] into the front of `scratch` when the backend gains by them
+/// ([`super::vi_ops::ViOps::GROUP_MAPS`]), the plan's step weights are grouped, no
+/// `l_a R(s)` saturates and `scratch` has room for them beside
+/// [`sweep_rows`]; returns them (or `None`) and the scratch left for the sweeps.
+fn group_maps<'a, S: Scalar, const W: usize>(
+    p: &ViParams<S>,
+    prep: &Prepared<S>,
+    reward: &'a [[S; W]],
+    scratch: &'a mut [[S; W]],
+) -> (Option<GroupMaps<'a, S, W>>, &'a mut [[S; W]]) {
+    let (h, w) = (p.height, p.width);
+    let (Some(l), Some(_), true) = (prep.groups, prep.lr_max, S::GROUP_MAPS) else {
+        return (None, scratch);
+    };
+    // Which map each group reads: None = R itself, Some(i) = computed map i.
+    let mut slot = [None; 3];
+    let mut weights = [S::ONE; 3];
+    let mut maps = 0;
+    for (s, &lg) in slot.iter_mut().zip(&l) {
+        if lg.same_bits(S::ONE) {
+            continue;
+        }
+        let earlier = weights.iter().take(maps).position(|x| x.same_bits(lg));
+        *s = Some(earlier.unwrap_or(maps));
+        if let (None, Some(new)) = (earlier, weights.get_mut(maps)) {
+            *new = lg;
+            maps += 1;
+        }
+    }
+    if scratch.len() < maps * h + sweep_rows(w, W) {
+        return (None, scratch);
+    }
+    // Cannot fail after the test above; split_at without a panic path.
+    let (front, rest) = match scratch.split_at_mut_checked(maps * h) {
+        Some(parts) => parts,
+        None => (&mut [][..], &mut [][..]),
+    };
+    // Row i * h + y of `front` is row y of map i.
+    let mut dst_rows = front.iter_mut();
+    for &lg in weights.iter().take(maps) {
+        for (dst, src) in dst_rows.by_ref().zip(reward).take(h) {
+            for (d, &r) in dst.iter_mut().zip(src).take(w) {
+                *d = S::step_times(lg, r);
+            }
+        }
+    }
+    let front = &*front;
+    let map = |s: Option<usize>| match s {
+        None => Some(reward),
+        Some(i) => front.get(i * h..(i + 1) * h),
+    };
+    match (map(slot[0]), map(slot[1]), map(slot[2])) {
+        (Some(a), Some(b), Some(c)) => (Some([a, b, c]), rest),
+        _ => (None, rest),
+    }
+}
+
+/// Row `r` of the group maps.
+fn group_row<'a, S, const W: usize>(
+    maps: Option<&GroupMaps<'a, S, W>>,
+    r: usize,
+) -> Option<[&'a [S]; 3]> {
+    let [a, b, c] = maps?;
+    Some([&a.get(r)?[..], &b.get(r)?[..], &c.get(r)?[..]])
+}
+
+/// A sweep on unpadded W rows: interior cells factored under [`Proven`] (reading `maps`
+/// when given), border cells (or all, under [`Counting`]) on the generic path.
 fn sweep_unpadded<S: Scalar, const W: usize>(
     ar: &mut impl SweepArith<S>,
     cx: &RowCtx<'_, S>,
-    reward: &[[S; W]],
+    (reward, maps): (&[[S; W]], Option<&GroupMaps<'_, S, W>>),
     rows: &mut WRows<'_, S, W>,
     dst: &mut [[S; W]],
 ) -> Result<S, PlanError> {
@@ -303,21 +383,23 @@ fn sweep_unpadded<S: Scalar, const W: usize>(
     sweep(cx.p, reward, (rows.v, dst), |r, bufs| {
         let sides = rows.sides(r);
         let around = rows.around(r);
-        Ok(row_update(ar, cx, &around, &sides, bufs, track))
+        let lr = group_row(maps, r);
+        Ok(row_update(ar, cx, &around, &sides, bufs, lr, track))
     })
 }
 
 /// A sweep on padded W rows: every cell factored (see [`PaddedRows`]).
 fn sweep_padded<S: Scalar, const W: usize>(
     cx: &RowCtx<'_, S>,
-    reward: &[[S; W]],
+    (reward, maps): (&[[S; W]], Option<&GroupMaps<'_, S, W>>),
     rows: &mut PaddedRows<'_, S, W>,
     dst: &mut [[S; W]],
 ) -> Result<S, PlanError> {
     let track = cx.p.tol.is_some();
     sweep(cx.p, reward, (rows.v, dst), |r, bufs| {
         let around = rows.around(r);
-        padded_row_update(&mut Proven, cx, around, bufs, track).ok_or(PlanError::Internal)
+        let lr = group_row(maps, r);
+        padded_row_update(&mut Proven, cx, around, bufs, lr, track).ok_or(PlanError::Internal)
     })
 }
 
@@ -339,6 +421,8 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
     let b_max = halo.map_or(0, |b| b.magnitude());
     let prep = Prepared::new(p, reward);
     let cx = prep.ctx(p);
+    let (maps, scratch) = group_maps(p, &prep, reward, scratch);
+    let maps = maps.as_ref();
     let soft = p.rule == UpdateRule::Soft;
     // Bound on |V_n| (Q16.16 bits) from the previous sweep's proof, None when not proven.
     let mut v_bound = Some(0u64);
@@ -365,15 +449,15 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
             v_bound = proof.map(|(next, _)| next);
             if let Some((_, Some(off))) = proof {
                 if let Some(mut rows) = PaddedRows::new(p, src, halo, scratch, off) {
-                    return sweep_padded(&cx, reward, &mut rows, dst);
+                    return sweep_padded(&cx, (reward, maps), &mut rows, dst);
                 }
             }
             let Some(mut rows) = WRows::new(p, src, halo, scratch) else {
                 return Err(PlanError::Internal);
             };
             match proof {
-                Some(_) => sweep_unpadded(&mut Proven, &cx, reward, &mut rows, dst),
-                None => sweep_unpadded(&mut Counting { sat }, &cx, reward, &mut rows, dst),
+                Some(_) => sweep_unpadded(&mut Proven, &cx, (reward, maps), &mut rows, dst),
+                None => sweep_unpadded(&mut Counting { sat }, &cx, (reward, None), &mut rows, dst),
             }
         },
     )

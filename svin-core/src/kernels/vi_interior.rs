@@ -8,6 +8,56 @@ use super::vi_rows::{first_max, soft_term, soft_value, RowCtx};
 use crate::model::UpdateRule;
 use crate::scalar::Scalar;
 
+/// A cell's group rewards `l_g R(s)` (stay, straight, diagonal): read from the plan's maps,
+/// or computed from the weights when asked, so that the hard backup with merged stay and
+/// straight weights never computes the stay one (f32 hard: 62.9 -> 56.3 per cell-iteration).
+trait GroupRewards<S>: Copy {
+    fn stay(self) -> S;
+    fn straight(self) -> S;
+    fn diagonal(self) -> S;
+    fn all(self) -> (S, S, S) {
+        (self.stay(), self.straight(), self.diagonal())
+    }
+}
+
+/// Precomputed `(l_0 R, l_s R, l_d R)`.
+impl<S: Copy> GroupRewards<S> for (S, S, S) {
+    #[inline(always)]
+    fn stay(self) -> S {
+        self.0
+    }
+    #[inline(always)]
+    fn straight(self) -> S {
+        self.1
+    }
+    #[inline(always)]
+    fn diagonal(self) -> S {
+        self.2
+    }
+}
+
+/// `R(s)` and the group weights `(l_0, l_s, l_d)`.
+#[derive(Clone, Copy)]
+struct Weighted<S> {
+    r: S,
+    l: [S; 3],
+}
+
+impl<S: Scalar> GroupRewards<S> for Weighted<S> {
+    #[inline(always)]
+    fn stay(self) -> S {
+        S::step_times(self.l[0], self.r)
+    }
+    #[inline(always)]
+    fn straight(self) -> S {
+        S::step_times(self.l[1], self.r)
+    }
+    #[inline(always)]
+    fn diagonal(self) -> S {
+        S::step_times(self.l[2], self.r)
+    }
+}
+
 /// max(straight, stay) as the reference's scan finds it: the stay action comes first and
 /// wins ties, so the straight group must be strictly greater.
 #[inline(always)]
@@ -104,15 +154,14 @@ impl<S: Scalar> Interior<'_, S> {
         ]
     }
 
-    /// The nine Q values in action order of window `c`'s cell, for the rare f32 zero of a
-    /// factored max, whose sign only the action order decides.
+    /// The nine Q values in action order of window `c`'s cell with group rewards `g`, for
+    /// the rare f32 zero of a factored max, whose sign only the action order decides.
     #[inline(always)]
-    fn q9_at(&self, ar: &mut impl SweepArith<S>, c: usize, r: S) -> [S; 9] {
+    fn q9_at(&self, ar: &mut impl SweepArith<S>, c: usize, g: (S, S, S)) -> [S; 9] {
         let win = |row: &[S]| match row.get(c..c + 3) {
             Some(&[a, b, d]) => [a, b, d],
             _ => [S::ZERO; 3],
         };
-        let g = self.group_rewards(ar, r);
         Self::q9(ar, g, win(self.up), win(self.mid), win(self.dn))
     }
 
@@ -120,16 +169,16 @@ impl<S: Scalar> Interior<'_, S> {
     /// out of line so the hot loop keeps its registers.
     #[cold]
     #[inline(never)]
-    fn first_max_at(&self, ar: &mut impl SweepArith<S>, c: usize, r: S) -> S {
-        first_max(&self.q9_at(ar, c, r))
+    fn first_max_at(&self, ar: &mut impl SweepArith<S>, c: usize, g: (S, S, S)) -> S {
+        first_max(&self.q9_at(ar, c, g))
     }
 
     /// The reference's soft backup of window `c`'s cell (see [`Interior::q9_at`]). Cold and
     /// out of line: inlined, it made the soft loop spill (M4F 257 -> 299 per cell-iteration).
     #[cold]
     #[inline(never)]
-    fn soft_at(&self, ar: &mut impl SweepArith<S>, c: usize, r: S, beta: Option<S>) -> S {
-        let q = self.q9_at(ar, c, r);
+    fn soft_at(&self, ar: &mut impl SweepArith<S>, c: usize, g: (S, S, S), beta: Option<S>) -> S {
+        let q = self.q9_at(ar, c, g);
         soft9(ar, q, beta)
     }
 
@@ -163,24 +212,66 @@ impl<S: Scalar> Interior<'_, S> {
     /// Without saturation ([`SweepArith::FACTOR`]) the max is factored over the stay,
     /// straight and diagonal groups (`l_g R + max W` per group, a sliding column max):
     /// rounding is monotone, so the value is the same; only `+0` / `-0` can differ, so an
-    /// f32 zero result is recomputed in action order. Else each action's Q is computed (and
-    /// counted) as the reference does. Padded rows skip the finiteness accumulator: their
-    /// sweep's proof ([`super::vi_ops::ViOps::off_grid`]) bounds every value far below
-    /// f32's overflow, so it could never fire.
-    pub(super) fn update<A: SweepArith<S>>(&self, ar: &mut A, rew: &[S], out: &mut [S]) -> S {
-        let padded = self.first == 0;
-        match (self.cx.p.rule, A::FACTOR, self.cx.beta) {
-            (UpdateRule::Soft, true, b) if padded => self.soft_factored::<false>(ar, rew, out, b),
-            (UpdateRule::Soft, true, b) => self.soft_factored::<true>(ar, rew, out, b),
-            (UpdateRule::Soft, false, None) => {
-                self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, None))
+    /// f32 zero result is recomputed in action order. Its group rewards `l_g R` are read
+    /// from `lr` (the plan's rows of them, same columns as `rew`) when given, else computed
+    /// per cell. Else each action's Q is computed (and counted) as the reference does.
+    /// Padded rows skip the finiteness accumulator: their sweep's proof
+    /// ([`super::vi_ops::ViOps::off_grid`]) bounds every value far below f32's overflow, so it
+    /// could never fire.
+    pub(super) fn update<A: SweepArith<S>>(
+        &self,
+        ar: &mut A,
+        rew: &[S],
+        lr: Option<[&[S]; 3]>,
+        out: &mut [S],
+    ) -> S {
+        if A::FACTOR {
+            let first = self.first;
+            fn skip<T>(row: &[T], first: usize) -> &[T] {
+                row.get(first..).unwrap_or(&[])
             }
-            (UpdateRule::Soft, false, Some(b)) => {
+            // Only backends that use maps get this loop compiled (f32 never has them).
+            return match lr.filter(|_| S::GROUP_MAPS) {
+                Some([l0, ls, ld]) => {
+                    let g = skip(l0, first)
+                        .iter()
+                        .zip(skip(ls, first))
+                        .zip(skip(ld, first));
+                    self.factored(ar, g.map(|((&a, &b), &c)| (a, b, c)), out)
+                }
+                None => {
+                    let l = [self.l0, self.ls, self.ld];
+                    let g = skip(rew, first).iter().map(move |&r| Weighted { r, l });
+                    self.factored(ar, g, out)
+                }
+            };
+        }
+        match (self.cx.p.rule, self.cx.beta) {
+            (UpdateRule::Soft, None) => self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, None)),
+            (UpdateRule::Soft, Some(b)) => {
                 self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, Some(b)))
             }
-            (UpdateRule::Hard, true, _) if padded => self.hard_factored::<false>(ar, rew, out),
-            (UpdateRule::Hard, true, _) => self.hard_factored::<true>(ar, rew, out),
-            (UpdateRule::Hard, false, _) => self.each_cell(ar, rew, out, |_, q| first_max(&q)),
+            (UpdateRule::Hard, _) => self.each_cell(ar, rew, out, |_, q| first_max(&q)),
+        }
+    }
+
+    /// The factored backups (see [`Interior::update`]) with each cell's group rewards from
+    /// `groups`.
+    #[inline(always)]
+    fn factored<A: SweepArith<S>>(
+        &self,
+        ar: &mut A,
+        groups: impl Iterator<Item = impl GroupRewards<S>>,
+        out: &mut [S],
+    ) -> S {
+        let padded = self.first == 0;
+        let out = out.get_mut(self.first..).unwrap_or(&mut []);
+        let beta = self.cx.beta;
+        match self.cx.p.rule {
+            UpdateRule::Soft if padded => self.soft_factored::<false>(ar, groups, out, beta),
+            UpdateRule::Soft => self.soft_factored::<true>(ar, groups, out, beta),
+            UpdateRule::Hard if padded => self.hard_factored::<false>(ar, groups, out),
+            UpdateRule::Hard => self.hard_factored::<true>(ar, groups, out),
         }
     }
 
@@ -195,7 +286,7 @@ impl<S: Scalar> Interior<'_, S> {
     fn soft_factored<const CHECK: bool>(
         &self,
         ar: &mut impl SweepArith<S>,
-        rew: &[S],
+        groups: impl Iterator<Item = impl GroupRewards<S>>,
         out: &mut [S],
         beta: Option<S>,
     ) -> S {
@@ -207,22 +298,19 @@ impl<S: Scalar> Interior<'_, S> {
             _ => return fin,
         };
         let cells = up.windows(3).zip(mid.windows(3)).zip(dn.windows(3));
-        let cols = out
-            .iter_mut()
-            .skip(self.first)
-            .zip(rew.iter().skip(self.first));
-        for (c, (((u, m), d), (o, &r))) in cells.zip(cols).enumerate() {
+        let cols = out.iter_mut().zip(groups);
+        for (c, (((u, m), d), (o, g))) in cells.zip(cols).enumerate() {
             let (&[u0, u1, u2], &[m0, m1, m2], &[d0, d1, d2]) = (u, m, d) else {
                 continue;
             };
             let vnext = vmax(u2, d2);
-            let (l0, ls, ld) = self.group_rewards(ar, r);
+            let (l0, ls, ld) = g.all();
             let straight = l0_merge(ls.add_u(vmax(vmax(vcur, m0), m2)), l0.add_u(m1));
             let mx = vmax(straight, ld.add_u(vmax(vprev, vnext)));
             vprev = vcur;
             vcur = vnext;
             if S::SIGNED_ZERO && mx.is_zero() {
-                *o = self.soft_at(ar, c, r, beta);
+                *o = self.soft_at(ar, c, (l0, ls, ld), beta);
                 if CHECK {
                     fin = S::finite_acc(fin, *o);
                 }
@@ -256,14 +344,14 @@ impl<S: Scalar> Interior<'_, S> {
     }
 
     /// Hard backup of every window's cell, max factored (see [`Interior::update`]). Not inlined,
-    /// like [`Interior::soft_factored`] (83.7 instead of 85.7 per cell-iteration). Its
+    /// like [`Interior::soft_factored`] (83.7 instead of 85.7 per cell-iteration). Its W
     /// streams are plain slices, not `skip` adaptors, so the zip runs on one index (with the
     /// padded rows' finiteness skip, M4F 63.2 -> 57.3 per cell-iteration).
     #[inline(never)]
     fn hard_factored<const CHECK: bool>(
         &self,
         ar: &mut impl SweepArith<S>,
-        rew: &[S],
+        groups: impl Iterator<Item = impl GroupRewards<S>>,
         out: &mut [S],
     ) -> S {
         let mut fin = S::ZERO;
@@ -274,33 +362,27 @@ impl<S: Scalar> Interior<'_, S> {
             ([u0, u1, ..], [d0, d1, ..]) => (vmax(*u0, *d0), vmax(*u1, *d1)),
             _ => return fin,
         };
-        let slices = (
-            up.get(2..),
-            dn.get(2..),
-            out.get_mut(self.first..),
-            rew.get(self.first..),
-        );
-        let (Some(u2s), Some(d2s), Some(out), Some(rew)) = slices else {
+        let (Some(u2s), Some(d2s)) = (up.get(2..), dn.get(2..)) else {
             return fin;
         };
         let rest = u2s.iter().zip(d2s);
-        let cols = rest.zip(mid.windows(3)).zip(out.iter_mut().zip(rew));
-        for (c, (((&u2, &d2), m), (o, &r))) in cols.enumerate() {
+        let cols = rest.zip(mid.windows(3)).zip(out.iter_mut().zip(groups));
+        for (c, (((&u2, &d2), m), (o, g))) in cols.enumerate() {
             let &[m0, m1, m2] = m else {
                 continue;
             };
             let vnext = vmax(u2, d2);
             let straight = vmax(vmax(vcur, m0), m2);
             let diag = vmax(vprev, vnext);
-            let (ls, ld) = (S::step_times(self.ls, r), S::step_times(self.ld, r));
+            let (ls, ld) = (g.straight(), g.diagonal());
             let best = if merged {
                 vmax(ls.add_u(vmax(m1, straight)), ld.add_u(diag))
             } else {
-                let s = vmax(S::step_times(self.l0, r).add_u(m1), ls.add_u(straight));
+                let s = vmax(g.stay().add_u(m1), ls.add_u(straight));
                 vmax(s, ld.add_u(diag))
             };
             *o = if S::SIGNED_ZERO && best.is_zero() {
-                self.first_max_at(ar, c, r)
+                self.first_max_at(ar, c, g.all())
             } else {
                 best
             };

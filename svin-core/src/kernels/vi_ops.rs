@@ -8,6 +8,11 @@ pub trait ViOps: Copy + PartialOrd {
     /// True for f32: `+0` and `-0` compare equal but differ in bits, so a reordered max
     /// must recheck zero results.
     const SIGNED_ZERO: bool;
+    /// Whether Proven sweeps read `l_g R(s)` from maps computed once per plan
+    /// (`vi_fast::GroupMaps`) rather than multiplying per cell: measured on the M4F, Q16.16
+    /// soft 295.7 -> 282.1 and hard 64.4 -> 48.8 instructions per cell-iteration, f32
+    /// (one VMUL per product) soft 252.7 -> 260.9 and hard 56.3 -> 66.7.
+    const GROUP_MAPS: bool;
     /// `self + rhs`.
     fn add_u(self, rhs: Self) -> Self;
     /// `self - rhs`.
@@ -65,6 +70,7 @@ pub trait ViOps: Copy + PartialOrd {
 
 impl ViOps for f32 {
     const SIGNED_ZERO: bool = true;
+    const GROUP_MAPS: bool = false;
     #[inline(always)]
     fn add_u(self, rhs: Self) -> Self {
         self + rhs
@@ -151,6 +157,7 @@ mod q16 {
 
     impl ViOps for I16F16 {
         const SIGNED_ZERO: bool = false;
+        const GROUP_MAPS: bool = true;
         #[inline(always)]
         fn add_u(self, rhs: Self) -> Self {
             I16F16::from_bits(self.to_bits().wrapping_add(rhs.to_bits()))

@@ -136,13 +136,15 @@ fn cell_generic<S: Scalar>(
 }
 
 /// One output row: V_{n+1} into `out`; returns (max |V_{n+1} - V_n| over the row if `track`,
-/// finiteness accumulator).
+/// finiteness accumulator). `lr`: the row's group rewards `l_g R` (stay, straight,
+/// diagonal) when the plan computed them ([`Interior::update`]).
 pub(crate) fn row_update<S: Scalar>(
     ar: &mut impl SweepArith<S>,
     cx: &RowCtx<'_, S>,
     rows: &Rows<'_, S>,
     sides: &Sides<S>,
     (rew, old, out): (&[S], &[S], &mut [S]),
+    lr: Option<[&[S]; 3]>,
     track: bool,
 ) -> (S, S) {
     let w = cx.p.width;
@@ -150,7 +152,7 @@ pub(crate) fn row_update<S: Scalar>(
     let mut fin = S::ZERO;
     if let (Some(groups), Some(up), Some(mid), Some(dn), true) = (cx.groups, up, mid, dn, w >= 3) {
         let g = Interior::new(cx, groups, [up, mid, dn], 1);
-        fin = g.update(ar, rew, out);
+        fin = g.update(ar, rew, lr, out);
         for c in [0, w - 1] {
             if let (Some(o), Some(&r)) = (out.get_mut(c), rew.get(c)) {
                 *o = cell_generic(ar, cx, (rows, sides), c, r);
@@ -176,6 +178,7 @@ pub(crate) fn padded_row_update<S: Scalar>(
     cx: &RowCtx<'_, S>,
     rows: Rows<'_, S>,
     (rew, old, out): (&[S], &[S], &mut [S]),
+    lr: Option<[&[S]; 3]>,
     track: bool,
 ) -> Option<(S, S)> {
     let w = cx.p.width;
@@ -183,7 +186,7 @@ pub(crate) fn padded_row_update<S: Scalar>(
     let [Some(up), Some(mid), Some(dn)] = rows else {
         return None;
     };
-    let fin = Interior::new(cx, cx.groups?, [up, mid, dn], 0).update(ar, rew, out);
+    let fin = Interior::new(cx, cx.groups?, [up, mid, dn], 0).update(ar, rew, lr, out);
     Some((max_change(ar, out, old, w, track), fin))
 }
 

@@ -120,7 +120,17 @@ fn case() -> impl Strategy<Value = Case> {
             any::<bool>(),
             1u16..=10,
             prop_oneof![Just(None), Just(Some(0.0f32)), (0.0f32..2.0).prop_map(Some)],
-            prop_oneof![Just(0usize), Just(3), Just(5), Just(7)],
+            // Scratch rows: none, the sweeps' minimum, and room for one, two or three
+            // group maps of up to 64 rows (`vi_fast::GroupMaps`).
+            prop_oneof![
+                Just(0usize),
+                Just(3),
+                Just(5),
+                Just(7),
+                Just(69),
+                Just(133),
+                Just(197)
+            ],
             prop_oneof![
                 Just(None),
                 prop::collection::vec(reward_value(scale * 20.0), 2 * (h + w) + 4).prop_map(Some)
