@@ -4,7 +4,7 @@
 //! form is kept as `reference` for the tests): every output keeps its own accumulator and
 //! its own order ci, ky, kx, and taps outside the grid are skipped, never added as zeros.
 //! What changes is only how outputs are grouped:
-//! - columns go a tile at a time ([`TILE`] columns), the taps left of the
+//! - columns go a tile at a time (8 or 16 columns, [`FLOAT_TILE`]), the taps left of the
 //!   first tile and right of the last one skipped at compile time: each weight is
 //!   loaded (and, in f32, converted) once for the whole tile, each input once per tap row,
 //!   and the tile's accumulators live in registers;
@@ -34,14 +34,14 @@ use core::marker::PhantomData;
 #[cfg(test)]
 mod reference;
 
-/// Output columns computed together. 8 f32 accumulators fit the Cortex-M4F's 32
-/// single-precision registers beside the tap window; for Q16.16 (i64 accumulators, which
-/// partly spill) 8 measured faster than 2, 4, 12 or 16, and for its i32 accumulators 8
-/// (4.16 instructions per MAC on the terrain net) faster than 4 (5.01).
-const TILE: usize = 8;
-
-/// Output columns of a tile with i32 sums.
-const NARROW_TILE: usize = 8;
+/// Output columns computed together, measured on the M4F (terrain net, instructions per
+/// MAC): f32 16 (2.16; 8: 2.77, 12: 2.68, 20: 2.69, 24: 2.52, 32: 2.44), its accumulators
+/// half of the 32 single-precision registers and the inputs streamed through the rest.
+const FLOAT_TILE: usize = 16;
+/// Q16.16 with i32 sums: 8 (3.78; 4: 5.0, 6: 4.12, 10: 3.81).
+const I32_TILE: usize = 8;
+/// Q16.16 with i64 sums (which partly spill): 8, faster than 2, 4, 12 or 16.
+const I64_TILE: usize = 8;
 
 /// The inputs of one output row of a layer.
 pub(crate) struct ConvRows<'a, S, const W: usize> {
@@ -162,12 +162,11 @@ pub(crate) fn conv_channel_row<S: Scalar, const W: usize>(
             }
         };
     }
-    if narrow && S::EXACT_SUMS {
-        by_kernel!(Narrow, NARROW_TILE)
-    } else if narrow {
-        by_kernel!(Narrow, TILE)
-    } else {
-        by_kernel!(Wide, TILE)
+    // f32's narrow accumulator is f32 itself: it always takes it.
+    match (S::EXACT_SUMS, narrow) {
+        (false, _) => by_kernel!(Narrow, FLOAT_TILE),
+        (true, true) => by_kernel!(Narrow, I32_TILE),
+        (true, false) => by_kernel!(Wide, I64_TILE),
     }
 }
 

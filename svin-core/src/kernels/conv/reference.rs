@@ -57,8 +57,8 @@ mod tests {
     // proptest's re-exports of alloc types: this crate stays `no_std` even in its tests.
     use proptest::std_facade::{vec, Vec};
 
-    /// Widest grid the test uses: several tiles plus a partial one.
-    const CAP: usize = 40;
+    /// Widest grid the test uses: several tiles (8 or 16 columns) plus a partial one.
+    const CAP: usize = 72;
 
     /// One random layer, ring and output row.
     #[derive(Debug, Clone)]
