@@ -93,19 +93,22 @@ const EXP2_MANT: [u32; 513] = exp2_mantissas();
 /// with `t = n * 2^23 + hi * 2^14 + lo`, the result bits `((n + 127) << 23) + M[hi] +
 /// ((S * lo) >> 14)`, `S = M[hi + 1] - M[hi]`, equal `t + BASE[hi] + ((SLOPE[hi] * lo) >> 14)`
 /// (arithmetic shift) with `BASE[hi] = M[hi] - hi * 2^14 + 127 * 2^23` and
-/// `SLOPE[hi] = S - 2^14`, because `lo` is an integer. 4 KiB of flash.
-/// Stored as `[BASE, SLOPE]` pairs, one load of two words per exp.
-static EXP2_FOLDED: [[i32; 2]; 512] = folded(&EXP2_MANT);
+/// `SLOPE[hi] = S - 2^14`, because `lo` is an integer. 2 x 2 KiB of flash, as two arrays so
+/// that both loads take the index register (one address add fewer per exp than pairs).
+static EXP2_BASE: [i32; 512] = folded(&EXP2_MANT).0;
+/// See [`EXP2_BASE`].
+static EXP2_SLOPE: [i32; 512] = folded(&EXP2_MANT).1;
 
-const fn folded(m: &[u32; 513]) -> [[i32; 2]; 512] {
-    let mut out = [[0i32; 2]; 512];
+const fn folded(m: &[u32; 513]) -> ([i32; 512], [i32; 512]) {
+    let mut base = [0i32; 512];
+    let mut slope = [0i32; 512];
     let mut k = 0;
     while k < 512 {
-        out[k][0] = m[k] as i32 - ((k as i32) << 14) + (127 << 23);
-        out[k][1] = (m[k + 1] - m[k]) as i32 - (1 << 14);
+        base[k] = m[k] as i32 - ((k as i32) << 14) + (127 << 23);
+        slope[k] = (m[k + 1] - m[k]) as i32 - (1 << 14);
         k += 1;
     }
-    out
+    (base, slope)
 }
 
 /// f32 `log2(e) * 2^23`, rounded to nearest: 12102203 (exact in f32).
@@ -145,7 +148,7 @@ pub fn exp_f32(x: f32) -> f32 {
 fn exp2_of_t(t: i32) -> f32 {
     let hi = ((t >> 14) & 511) as usize;
     let lo = t & 0x3fff;
-    let Some(&[base, slope]) = EXP2_FOLDED.get(hi) else {
+    let (Some(&base), Some(&slope)) = (EXP2_BASE.get(hi), EXP2_SLOPE.get(hi)) else {
         return 0.0; // unreachable: hi <= 511
     };
     f32::from_bits(
@@ -167,7 +170,6 @@ pub(crate) fn exp_f32_nonpos(x: f32) -> f32 {
     }
     exp2_of_t(t)
 }
-
 /// e^x in Q16.16 bits (contract v2), `(e, saturated)`.
 ///
 /// - `x > 0`: `(1.0, true)`, clamped (the planner never passes x > 0: beta > 0, d <= 0).
@@ -241,7 +243,7 @@ mod tests {
                 let t = (hi << 14 | lo) as i32;
                 let (m0, m1) = (EXP2_MANT[hi as usize], EXP2_MANT[hi as usize + 1]);
                 let want = (127 << 23) + m0 + (((m1 - m0) * lo) >> 14);
-                let [base, s] = EXP2_FOLDED[hi as usize];
+                let (base, s) = (EXP2_BASE[hi as usize], EXP2_SLOPE[hi as usize]);
                 let got = (t + base + ((s * lo as i32) >> 14)) as u32;
                 assert_eq!(got, want, "hi {hi} lo {lo}");
             }
