@@ -6,6 +6,7 @@ pub(crate) mod vi_arith;
 #[cfg(feature = "fixed")]
 pub(crate) mod vi_div;
 pub(crate) mod vi_fast;
+mod vi_group_maps;
 mod vi_interior;
 pub(crate) mod vi_ops;
 pub(crate) mod vi_reference;

@@ -20,6 +20,7 @@
 //! reference runs.
 
 use super::vi_arith::{Counting, Proven, SweepArith};
+use super::vi_group_maps::{group_maps, group_row, GroupMaps};
 use super::vi_reference::{self as reference, Repeats, ViOutcome, ViParams};
 use super::vi_rows::{padded_row_update, q_valid, row_update, RowCtx, Rows, Sides};
 use crate::border::HaloView;
@@ -290,86 +291,6 @@ fn sweep<S: Scalar, const W: usize>(
     Ok(max_diff)
 }
 
-/// `l_g R(s)` of the stay, straight and diagonal groups as maps, computed once per plan so
-/// that a [`Proven`] sweep reads them instead of multiplying per cell and sweep (the same
-/// products, so the same bits). A group whose weight is 1 reads the reward map itself
-/// (`1 * R` is `R` on both backends), one with the weight of an earlier group shares its map.
-type GroupMaps<'a, S, const W: usize> = [&'a [[S; W]]; 3];
-
-/// Scratch rows a sweep needs besides the group maps: the W ring (3 rows, 5 with a border)
-/// or the padded rows (`5 * (w + 2)` values).
-fn sweep_rows(w: usize, width_cap: usize) -> usize {
-    (5 * (w + 2))
-        .checked_div(width_cap)
-        .map_or(5, |n| n.max(5) + 1)
-}
-
-/// Computes the [`GroupMaps`] into the front of `scratch` when the backend gains by them
-/// ([`super::vi_ops::ViOps::GROUP_MAPS`]), the plan's step weights are grouped, no
-/// `l_a R(s)` saturates and `scratch` has room for them beside
-/// [`sweep_rows`]; returns them (or `None`) and the scratch left for the sweeps.
-fn group_maps<'a, S: Scalar, const W: usize>(
-    p: &ViParams<S>,
-    prep: &Prepared<S>,
-    reward: &'a [[S; W]],
-    scratch: &'a mut [[S; W]],
-) -> (Option<GroupMaps<'a, S, W>>, &'a mut [[S; W]]) {
-    let (h, w) = (p.height, p.width);
-    let (Some(l), Some(_), true) = (prep.groups, prep.lr_max, S::GROUP_MAPS) else {
-        return (None, scratch);
-    };
-    // Which map each group reads: None = R itself, Some(i) = computed map i.
-    let mut slot = [None; 3];
-    let mut weights = [S::ONE; 3];
-    let mut maps = 0;
-    for (s, &lg) in slot.iter_mut().zip(&l) {
-        if lg.same_bits(S::ONE) {
-            continue;
-        }
-        let earlier = weights.iter().take(maps).position(|x| x.same_bits(lg));
-        *s = Some(earlier.unwrap_or(maps));
-        if let (None, Some(new)) = (earlier, weights.get_mut(maps)) {
-            *new = lg;
-            maps += 1;
-        }
-    }
-    if scratch.len() < maps * h + sweep_rows(w, W) {
-        return (None, scratch);
-    }
-    // Cannot fail after the test above; split_at without a panic path.
-    let (front, rest) = match scratch.split_at_mut_checked(maps * h) {
-        Some(parts) => parts,
-        None => (&mut [][..], &mut [][..]),
-    };
-    // Row i * h + y of `front` is row y of map i.
-    let mut dst_rows = front.iter_mut();
-    for &lg in weights.iter().take(maps) {
-        for (dst, src) in dst_rows.by_ref().zip(reward).take(h) {
-            for (d, &r) in dst.iter_mut().zip(src).take(w) {
-                *d = S::step_times(lg, r);
-            }
-        }
-    }
-    let front = &*front;
-    let map = |s: Option<usize>| match s {
-        None => Some(reward),
-        Some(i) => front.get(i * h..(i + 1) * h),
-    };
-    match (map(slot[0]), map(slot[1]), map(slot[2])) {
-        (Some(a), Some(b), Some(c)) => (Some([a, b, c]), rest),
-        _ => (None, rest),
-    }
-}
-
-/// Row `r` of the group maps.
-fn group_row<'a, S, const W: usize>(
-    maps: Option<&GroupMaps<'a, S, W>>,
-    r: usize,
-) -> Option<[&'a [S]; 3]> {
-    let [a, b, c] = maps?;
-    Some([&a.get(r)?[..], &b.get(r)?[..], &c.get(r)?[..]])
-}
-
 /// A sweep on unpadded W rows: interior cells factored under [`Proven`] (reading `maps`
 /// when given), border cells (or all, under [`Counting`]) on the generic path.
 fn sweep_unpadded<S: Scalar, const W: usize>(
@@ -421,7 +342,9 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
     let b_max = halo.map_or(0, |b| b.magnitude());
     let prep = Prepared::new(p, reward);
     let cx = prep.ctx(p);
-    let (maps, scratch) = group_maps(p, &prep, reward, scratch);
+    // The maps need every l_a R(s) unsaturated, which `lr_max` proves.
+    let grouped = prep.groups.filter(|_| prep.lr_max.is_some());
+    let (maps, scratch) = group_maps(p, grouped, reward, scratch);
     let maps = maps.as_ref();
     let soft = p.rule == UpdateRule::Soft;
     // Bound on |V_n| (Q16.16 bits) from the previous sweep's proof, None when not proven.

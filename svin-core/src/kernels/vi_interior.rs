@@ -10,7 +10,7 @@ use crate::scalar::Scalar;
 
 /// A cell's group rewards `l_g R(s)` (stay, straight, diagonal): read from the plan's maps,
 /// or computed from the weights when asked, so that the hard backup with merged stay and
-/// straight weights never computes the stay one (f32 hard: 62.9 -> 56.3 per cell-iteration).
+/// straight weights never computes the stay one (f32 hard: 62.9 -> 58.9 per cell-iteration).
 trait GroupRewards<S>: Copy {
     fn stay(self) -> S;
     fn straight(self) -> S;
