@@ -89,24 +89,30 @@ const fn concat(hi: &[u32; LO_AT], lo: &[u32; 1024]) -> [u32; LO_AT + 1024] {
 /// [`exp2_mantissas`] (compile time only: the kernels use the folded tables below).
 const EXP2_MANT: [u32; 513] = exp2_mantissas();
 
-/// The f32 exp's knots folded for a 32-bit core (same results as the contract's formula):
-/// with `t = n * 2^23 + hi * 2^14 + lo`, the result bits `((n + 127) << 23) + M[hi] +
-/// ((S * lo) >> 14)`, `S = M[hi + 1] - M[hi]`, equal `t + BASE[hi] + ((SLOPE[hi] * lo) >> 14)`
-/// (arithmetic shift) with `BASE[hi] = M[hi] - hi * 2^14 + 127 * 2^23` and
-/// `SLOPE[hi] = S - 2^14`, because `lo` is an integer. 2 x 2 KiB of flash, as two arrays so
-/// that both loads take the index register (one address add fewer per exp than pairs).
-static EXP2_BASE: [i32; 512] = folded(&EXP2_MANT).0;
+/// The f32 exp's knots folded for a 32-bit core (same results as the contract's formula).
+/// With `t = n * 2^23 + hi * 2^14 + lo` and `b` bit 13 of `t` (the top bit of `lo`), the
+/// result bits `((n + 127) << 23) + M[hi] + ((S * lo) >> 14)`, `S = M[hi + 1] - M[hi]`, equal
+/// `t + BASE[h] + smmul(SLOPE[h], t << 18)` for `h = (t >> 13) & 1023 = 2 hi + b`, where
+/// `smmul(a, x) = (a * x) >> 32` (signed, 64-bit product), `SLOPE[h] = S - 2^14` and
+/// `BASE[h] = M[hi] - hi * 2^14 + 127 * 2^23 + b * SLOPE[h]`. Why: `t << 18` as i32 is
+/// `lo * 2^18 - b * 2^32`, so the high word of the product is
+/// `((SLOPE * lo) >> 14) - b * SLOPE`, and `t` itself adds `lo`; one multiply-high replaces
+/// the mask, multiply and shift of `lo` (one instruction fewer per exp on the M4F). 2 x 4 KiB
+/// of flash, as two arrays so that both loads take the index register.
+static EXP2_BASE: [i32; 1024] = folded(&EXP2_MANT).0;
 /// See [`EXP2_BASE`].
-static EXP2_SLOPE: [i32; 512] = folded(&EXP2_MANT).1;
+static EXP2_SLOPE: [i32; 1024] = folded(&EXP2_MANT).1;
 
-const fn folded(m: &[u32; 513]) -> ([i32; 512], [i32; 512]) {
-    let mut base = [0i32; 512];
-    let mut slope = [0i32; 512];
-    let mut k = 0;
-    while k < 512 {
-        base[k] = m[k] as i32 - ((k as i32) << 14) + (127 << 23);
-        slope[k] = (m[k + 1] - m[k]) as i32 - (1 << 14);
-        k += 1;
+const fn folded(m: &[u32; 513]) -> ([i32; 1024], [i32; 1024]) {
+    let mut base = [0i32; 1024];
+    let mut slope = [0i32; 1024];
+    let mut h = 0;
+    while h < 1024 {
+        let k = h / 2;
+        let s = (m[k + 1] - m[k]) as i32 - (1 << 14);
+        slope[h] = s;
+        base[h] = m[k] as i32 - ((k as i32) << 14) + (127 << 23) + (h as i32 % 2) * s;
+        h += 1;
     }
     (base, slope)
 }
@@ -139,36 +145,34 @@ pub fn exp_f32(x: f32) -> f32 {
     if t.wrapping_add(126 << 23) as u32 >= 254 << 23 {
         return if t < 0 { 0.0 } else { f32::INFINITY };
     }
-    exp2_of_t(t)
+    f32::from_bits(exp2_of_t(t) as u32)
 }
 
-/// Steps 2-4 for `t` in the normal range, with the folded knots (wrapping, so no panic,
-/// outside it).
+/// Steps 2-4 for `t` in the normal range, with the folded knots ([`EXP2_BASE`]; wrapping,
+/// so no panic, outside it: below the range the bits are those of step 4 with a
+/// non-positive exponent field, under 2^23).
 #[inline(always)]
-fn exp2_of_t(t: i32) -> f32 {
-    let hi = ((t >> 14) & 511) as usize;
-    let lo = t & 0x3fff;
-    let (Some(&base), Some(&slope)) = (EXP2_BASE.get(hi), EXP2_SLOPE.get(hi)) else {
-        return 0.0; // unreachable: hi <= 511
+fn exp2_of_t(t: i32) -> i32 {
+    let h = ((t >> 13) & 1023) as usize;
+    let (Some(&base), Some(&slope)) = (EXP2_BASE.get(h), EXP2_SLOPE.get(h)) else {
+        return 0; // unreachable: h <= 1023
     };
-    f32::from_bits(
-        t.wrapping_add(base)
-            .wrapping_add(slope.wrapping_mul(lo) >> 14) as u32,
-    )
+    let high = ((i64::from(slope) * i64::from(t << 18)) >> 32) as i32;
+    t.wrapping_add(base).wrapping_add(high)
 }
 
 /// [`exp_f32`] for `x <= 0` (and NaN, which gives 1.0 here), the soft backup's argument
 /// `beta * (Q - m)`: a NaN there comes from a NaN `d`, so `e * d` and the cell's value are
 /// NaN either way and the plan fails with the same error. With `x <= 0` only the underflow
-/// test remains, one compare with an immediate (measured on the M4F: 279 -> 278 instructions
-/// per soft cell-iteration). For `x > 0` the result is unspecified (no panic).
+/// remains, and it needs no branch: `t < -126 * 2^23` exactly when the folded bits are
+/// below 2^23 (exponent field <= 0; they stay above -2^31 + 2^23 for every t), and those are
+/// masked to +0 by the sign of `bits - 2^23` (M4F: 2 instructions for the compare, branch
+/// and default move). For `x > 0` the result is unspecified (no panic).
 #[inline(always)]
 pub(crate) fn exp_f32_nonpos(x: f32) -> f32 {
-    let t = (x * EXP_F32_SCALE) as i32;
-    if t < -126 << 23 {
-        return 0.0;
-    }
-    exp2_of_t(t)
+    let bits = exp2_of_t((x * EXP_F32_SCALE) as i32);
+    let normal = !(bits.wrapping_sub(1 << 23) >> 31);
+    f32::from_bits((bits & normal) as u32)
 }
 /// e^x in Q16.16 bits (contract v2), `(e, saturated)`.
 ///
@@ -237,15 +241,18 @@ mod tests {
             );
         }
         assert_eq!(EXP2_MANT[0], 0);
-        // The folded tables give the contract's formula on every knot and both segment ends.
-        for hi in 0..512u32 {
-            for lo in [0u32, 1, 8191, 16383] {
-                let t = (hi << 14 | lo) as i32;
-                let (m0, m1) = (EXP2_MANT[hi as usize], EXP2_MANT[hi as usize + 1]);
-                let want = (127 << 23) + m0 + (((m1 - m0) * lo) >> 14);
-                let (base, s) = (EXP2_BASE[hi as usize], EXP2_SLOPE[hi as usize]);
-                let got = (t + base + ((s * lo as i32) >> 14)) as u32;
-                assert_eq!(got, want, "hi {hi} lo {lo}");
+        // The folded tables give the contract's formula on every knot, on both halves of
+        // every segment (bit 13 of t) and at the segment ends, for exponents around 0 and at
+        // the bottom of the normal range.
+        for n in [-126i32, -1, 0] {
+            for hi in 0..512u32 {
+                for lo in [0u32, 1, 8191, 8192, 8193, 16383] {
+                    let t = (n << 23) | (hi << 14 | lo) as i32;
+                    let (m0, m1) = (EXP2_MANT[hi as usize], EXP2_MANT[hi as usize + 1]);
+                    let mant = m0 + (((m1 - m0) * lo) >> 14);
+                    let want = (((n + 127) as u32) << 23) + mant;
+                    assert_eq!(exp2_of_t(t) as u32, want, "n {n} hi {hi} lo {lo}");
+                }
             }
         }
         assert_eq!(EXP2_MANT[512], 1 << 23);

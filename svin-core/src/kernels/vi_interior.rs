@@ -267,11 +267,18 @@ impl<S: Scalar> Interior<'_, S> {
         let padded = self.first == 0;
         let out = out.get_mut(self.first..).unwrap_or(&mut []);
         let beta = self.cx.beta;
-        match self.cx.p.rule {
-            UpdateRule::Soft if padded => self.soft_factored::<false>(ar, groups, out, beta),
-            UpdateRule::Soft => self.soft_factored::<true>(ar, groups, out, beta),
-            UpdateRule::Hard if padded => self.hard_factored::<false>(ar, groups, out),
-            UpdateRule::Hard => self.hard_factored::<true>(ar, groups, out),
+        // beta is a const parameter of the loop, so that the cell loop does not test it.
+        match (self.cx.p.rule, beta) {
+            (UpdateRule::Soft, None) if padded => {
+                self.soft_factored::<false, false>(ar, groups, out, S::ONE)
+            }
+            (UpdateRule::Soft, None) => self.soft_factored::<true, false>(ar, groups, out, S::ONE),
+            (UpdateRule::Soft, Some(b)) if padded => {
+                self.soft_factored::<false, true>(ar, groups, out, b)
+            }
+            (UpdateRule::Soft, Some(b)) => self.soft_factored::<true, true>(ar, groups, out, b),
+            (UpdateRule::Hard, _) if padded => self.hard_factored::<false>(ar, groups, out),
+            (UpdateRule::Hard, _) => self.hard_factored::<true>(ar, groups, out),
         }
     }
 
@@ -283,13 +290,14 @@ impl<S: Scalar> Interior<'_, S> {
     // Not inlined: inside the sweep the register allocator spilled its hot loop (measured
     // 305 -> 279 instructions per cell-iteration on the M4F with it out of line).
     #[inline(never)]
-    fn soft_factored<const CHECK: bool>(
+    fn soft_factored<const CHECK: bool, const SCALED: bool>(
         &self,
         ar: &mut impl SweepArith<S>,
         groups: impl Iterator<Item = impl GroupRewards<S>>,
         out: &mut [S],
-        beta: Option<S>,
+        beta: S,
     ) -> S {
+        let beta = SCALED.then_some(beta);
         let mut fin = S::ZERO;
         let (up, mid, dn) = (self.up, self.mid, self.dn);
         let vmax = |a: S, b: S| if b > a { b } else { a };
