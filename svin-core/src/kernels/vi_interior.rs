@@ -12,6 +12,8 @@ use crate::scalar::Scalar;
 /// or computed from the weights when asked, so that the hard backup with merged stay and
 /// straight weights never computes the stay one (f32 hard: 62.9 -> 58.9 per cell-iteration).
 trait GroupRewards<S>: Copy {
+    /// The stay and straight rewards are the same value, known at compile time.
+    const MERGED: bool = false;
     fn stay(self) -> S;
     fn straight(self) -> S;
     fn diagonal(self) -> S;
@@ -33,6 +35,31 @@ impl<S: Copy> GroupRewards<S> for (S, S, S) {
     #[inline(always)]
     fn diagonal(self) -> S {
         self.2
+    }
+}
+
+/// `R(s)` with stay and straight weights 1 (the usual l_a: 1 straight, sqrt 2 diagonal):
+/// `1 * R = R` exactly on both backends, so only the diagonal product is computed, and the
+/// stay and straight groups share one max (f32 soft: one VMUL and one VADD fewer per cell).
+#[derive(Clone, Copy)]
+struct UnitStraight<S> {
+    r: S,
+    ld: S,
+}
+
+impl<S: Scalar> GroupRewards<S> for UnitStraight<S> {
+    const MERGED: bool = true;
+    #[inline(always)]
+    fn stay(self) -> S {
+        self.r
+    }
+    #[inline(always)]
+    fn straight(self) -> S {
+        self.r
+    }
+    #[inline(always)]
+    fn diagonal(self) -> S {
+        S::step_times(self.ld, self.r)
     }
 }
 
@@ -177,8 +204,14 @@ impl<S: Scalar> Interior<'_, S> {
     /// out of line: inlined, it made the soft loop spill (M4F 257 -> 299 per cell-iteration).
     #[cold]
     #[inline(never)]
-    fn soft_at(&self, ar: &mut impl SweepArith<S>, c: usize, g: (S, S, S), beta: Option<S>) -> S {
-        let q = self.q9_at(ar, c, g);
+    fn soft_at(
+        &self,
+        ar: &mut impl SweepArith<S>,
+        c: usize,
+        g: impl GroupRewards<S>,
+        beta: Option<S>,
+    ) -> S {
+        let q = self.q9_at(ar, c, g.all());
         soft9(ar, q, beta)
     }
 
@@ -239,6 +272,13 @@ impl<S: Scalar> Interior<'_, S> {
                         .zip(skip(ld, first));
                     self.factored(ar, g.map(|((&a, &b), &c)| (a, b, c)), out)
                 }
+                None if self.l0.same_bits(S::ONE) && self.ls.same_bits(S::ONE) => {
+                    let ld = self.ld;
+                    let g = skip(rew, first)
+                        .iter()
+                        .map(move |&r| UnitStraight { r, ld });
+                    self.factored(ar, g, out)
+                }
                 None => {
                     let l = [self.l0, self.ls, self.ld];
                     let g = skip(rew, first).iter().map(move |&r| Weighted { r, l });
@@ -270,13 +310,15 @@ impl<S: Scalar> Interior<'_, S> {
         // beta is a const parameter of the loop, so that the cell loop does not test it.
         match (self.cx.p.rule, beta) {
             (UpdateRule::Soft, None) if padded => {
-                self.soft_factored::<false, false>(ar, groups, out, S::ONE)
+                self.soft_factored::<_, false, false>(ar, groups, out, S::ONE)
             }
-            (UpdateRule::Soft, None) => self.soft_factored::<true, false>(ar, groups, out, S::ONE),
+            (UpdateRule::Soft, None) => {
+                self.soft_factored::<_, true, false>(ar, groups, out, S::ONE)
+            }
             (UpdateRule::Soft, Some(b)) if padded => {
-                self.soft_factored::<false, true>(ar, groups, out, b)
+                self.soft_factored::<_, false, true>(ar, groups, out, b)
             }
-            (UpdateRule::Soft, Some(b)) => self.soft_factored::<true, true>(ar, groups, out, b),
+            (UpdateRule::Soft, Some(b)) => self.soft_factored::<_, true, true>(ar, groups, out, b),
             (UpdateRule::Hard, _) if padded => self.hard_factored::<false>(ar, groups, out),
             (UpdateRule::Hard, _) => self.hard_factored::<true>(ar, groups, out),
         }
@@ -290,10 +332,10 @@ impl<S: Scalar> Interior<'_, S> {
     // Not inlined: inside the sweep the register allocator spilled its hot loop (measured
     // 305 -> 279 instructions per cell-iteration on the M4F with it out of line).
     #[inline(never)]
-    fn soft_factored<const CHECK: bool, const SCALED: bool>(
+    fn soft_factored<G: GroupRewards<S>, const CHECK: bool, const SCALED: bool>(
         &self,
         ar: &mut impl SweepArith<S>,
-        groups: impl Iterator<Item = impl GroupRewards<S>>,
+        groups: impl Iterator<Item = G>,
         out: &mut [S],
         beta: S,
     ) -> S {
@@ -313,12 +355,16 @@ impl<S: Scalar> Interior<'_, S> {
             };
             let vnext = vmax(u2, d2);
             let (l0, ls, ld) = g.all();
-            let straight = l0_merge(ls.add_u(vmax(vmax(vcur, m0), m2)), l0.add_u(m1));
+            let straight = if G::MERGED {
+                ls.add_u(vmax(vmax(vmax(vcur, m0), m2), m1))
+            } else {
+                l0_merge(ls.add_u(vmax(vmax(vcur, m0), m2)), l0.add_u(m1))
+            };
             let mx = vmax(straight, ld.add_u(vmax(vprev, vnext)));
             vprev = vcur;
             vcur = vnext;
             if S::SIGNED_ZERO && mx.is_zero() {
-                *o = self.soft_at(ar, c, (l0, ls, ld), beta);
+                *o = self.soft_at(ar, c, g, beta);
                 if CHECK {
                     fin = S::finite_acc(fin, *o);
                 }
