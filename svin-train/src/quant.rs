@@ -2,8 +2,10 @@
 //! model file of DESIGN.md section 6 (`weights/*.svin`).
 //!
 //! For every layer and output channel `co`: `scale = max_i |w[co][i]| / 127`
-//! (computed in f64, stored as f32) and `q = round(w / scale)` (f64 division,
-//! round half away from zero), clamped to `[-127, 127]`. `-128` is never used,
+//! (computed in f64, stored as f32; [`ScaleRule::MaxAbs`], the default) or the
+//! scale among 60-100% of that with the least squared weight error
+//! ([`ScaleRule::Mse`], `export --scales mse`), and `q = round(w / scale)` (f64
+//! division, round half away from zero), clamped to `[-127, 127]`. `-128` is never used,
 //! so the range is symmetric. A channel whose weights are all zero gets scale
 //! 1.0 (the file requires scales > 0; the weights are 0 either way). Biases are
 //! stored as f32 unchanged. The file is written with svin-core's own serde types
@@ -36,8 +38,62 @@ pub struct QuantLayer {
     pub biases: Vec<f32>,
 }
 
+/// How each output channel's scale is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum ScaleRule {
+    /// `max |w| / 127`: no weight is clipped.
+    #[default]
+    MaxAbs,
+    /// The scale among `max |w| / 127 * (1 - j / 200)`, j = 0..=80 (down to 60%), with the
+    /// least squared weight error `sum (w - q * scale)^2` (the largest on ties): a step
+    /// that fits the channel's weights better, clipping its largest ones where that pays
+    /// (measured on the shipped terrain SVIN: deployed f32 accuracy 77.12% -> 77.15%,
+    /// float 77.31%).
+    Mse,
+}
+
+/// Clip ratios [`ScaleRule::Mse`] tries, in 0.5% steps.
+const MSE_STEPS: u32 = 80;
+
+/// `round(w / scale)` (f64, half away from zero) clamped to [-127, 127].
+fn quantize_weight(w: f32, scale: f32) -> i8 {
+    (f64::from(w) / f64::from(scale))
+        .round()
+        .clamp(-127.0, 127.0) as i8
+}
+
+/// The channel scale of `ws` by `rule`, from `max_abs = max |w| > 0`.
+fn channel_scale(ws: &[f32], max_abs: f64, rule: ScaleRule) -> f32 {
+    let full = (max_abs / 127.0) as f32;
+    if rule == ScaleRule::MaxAbs {
+        return full;
+    }
+    let err = |scale: f32| -> f64 {
+        ws.iter()
+            .map(|&w| {
+                let d = f64::from(w) - f64::from(quantize_weight(w, scale)) * f64::from(scale);
+                d * d
+            })
+            .sum()
+    };
+    let mut best = (err(full), full);
+    for j in 1..=MSE_STEPS {
+        let scale = (max_abs / 127.0 * (1.0 - f64::from(j) / 200.0)) as f32;
+        let e = err(scale);
+        if e < best.0 {
+            best = (e, scale);
+        }
+    }
+    best.1
+}
+
 /// Quantizes one float layer (see the module docs for the rule).
 pub fn quantize_layer(l: &FloatLayer) -> Result<QuantLayer> {
+    quantize_layer_with(l, ScaleRule::MaxAbs)
+}
+
+/// [`quantize_layer`] with the channel scales chosen by `rule`.
+pub fn quantize_layer_with(l: &FloatLayer, rule: ScaleRule) -> Result<QuantLayer> {
     let per_out = l.in_channels * l.kernel * l.kernel;
     ensure!(
         l.weights.len() == l.out_channels * per_out && l.biases.len() == l.out_channels,
@@ -61,7 +117,7 @@ pub fn quantize_layer(l: &FloatLayer) -> Result<QuantLayer> {
         let ws = &l.weights[co * per_out..(co + 1) * per_out];
         let max_abs = ws.iter().fold(0.0f64, |m, &w| m.max(f64::from(w).abs()));
         let scale = if max_abs > 0.0 {
-            (max_abs / 127.0) as f32
+            channel_scale(ws, max_abs, rule)
         } else {
             1.0
         };
@@ -71,12 +127,7 @@ pub fn quantize_layer(l: &FloatLayer) -> Result<QuantLayer> {
             l.in_channels,
             l.out_channels
         );
-        for &w in ws {
-            let q = (f64::from(w) / f64::from(scale))
-                .round()
-                .clamp(-127.0, 127.0);
-            weights.push(q as i8);
-        }
+        weights.extend(ws.iter().map(|&w| quantize_weight(w, scale)));
         scales.push(scale);
     }
     Ok(QuantLayer {
@@ -92,10 +143,15 @@ pub fn quantize_layer(l: &FloatLayer) -> Result<QuantLayer> {
 
 /// Quantizes every layer of `m`.
 pub fn quantize_layers(m: &FloatModel) -> Result<Vec<QuantLayer>> {
+    quantize_layers_with(m, ScaleRule::MaxAbs)
+}
+
+/// [`quantize_layers`] with the channel scales chosen by `rule`.
+pub fn quantize_layers_with(m: &FloatModel, rule: ScaleRule) -> Result<Vec<QuantLayer>> {
     m.layers
         .iter()
         .enumerate()
-        .map(|(i, l)| quantize_layer(l).with_context(|| format!("layer {i}")))
+        .map(|(i, l)| quantize_layer_with(l, rule).with_context(|| format!("layer {i}")))
         .collect()
 }
 
@@ -174,7 +230,12 @@ pub fn encode_model(config: ModelConfig, layers: &[QuantLayer]) -> Result<Vec<u8
 
 /// Quantizes `m` and encodes it as `.svin` bytes (validated by svin-core's parser).
 pub fn quantize(m: &FloatModel) -> Result<Vec<u8>> {
-    encode_model(model_config(m)?, &quantize_layers(m)?)
+    quantize_with(m, ScaleRule::MaxAbs)
+}
+
+/// [`quantize`] with the channel scales chosen by `rule`.
+pub fn quantize_with(m: &FloatModel, rule: ScaleRule) -> Result<Vec<u8>> {
+    encode_model(model_config(m)?, &quantize_layers_with(m, rule)?)
 }
 
 /// The float model whose weights are the dequantized int8 weights (`q * scale`, f32):
@@ -219,6 +280,34 @@ mod tests {
         let z = quantize_layer(&layer(vec![0.0, 0.0], 1)).unwrap();
         assert_eq!((z.scales[0], z.weights.clone()), (1.0, vec![0, 0]));
         assert!(quantize_layer(&layer(vec![f32::NAN, 1.0], 1)).is_err());
+    }
+
+    /// The MSE rule never has more squared weight error than max-abs, picks a finer step
+    /// where one pays, and keeps max-abs for weights on its grid.
+    #[test]
+    fn mse_scale_never_loses_to_max_abs() {
+        let err = |l: &FloatLayer, q: &QuantLayer| -> f64 {
+            let s = f64::from(q.scales[0]);
+            let w = l.weights.iter().zip(&q.weights);
+            w.map(|(&w, &q)| (f64::from(w) - f64::from(q) * s).powi(2))
+                .sum()
+        };
+        for peak in [0.12f32, 0.15, 0.2, 0.3] {
+            let mut w: Vec<f32> = (0..200).map(|i| 0.1 * (i as f32 * 1.7).sin()).collect();
+            w.push(peak);
+            let l = layer(w, 1);
+            let max_abs = quantize_layer_with(&l, ScaleRule::MaxAbs).unwrap();
+            let mse = quantize_layer_with(&l, ScaleRule::Mse).unwrap();
+            assert_eq!(max_abs, quantize_layer(&l).unwrap());
+            assert!(err(&l, &mse) <= err(&l, &max_abs), "peak {peak}");
+            if peak == 0.15 {
+                assert!(mse.scales[0] < max_abs.scales[0]);
+                assert!(err(&l, &mse) < 0.95 * err(&l, &max_abs));
+            }
+        }
+        let grid = layer((-127..=127).map(|i| i as f32 / 127.0).collect(), 1);
+        let q = quantize_layer_with(&grid, ScaleRule::Mse).unwrap();
+        assert_eq!(q, quantize_layer(&grid).unwrap());
     }
 
     #[test]

@@ -55,6 +55,11 @@ pub struct Args {
     /// Skip the held-out metrics (card lists golden cases only); for quick checks.
     #[arg(long)]
     pub no_metrics: bool,
+    /// How each output channel's int8 scale is chosen: `max-abs` (max |w| / 127, nothing
+    /// clipped) or `mse` (the clip ratio, 60-100% of that, with the least squared weight
+    /// error).
+    #[arg(long, value_enum, default_value_t = quant::ScaleRule::MaxAbs)]
+    pub scales: quant::ScaleRule,
     /// Also draw paper-style plan figures (Fig. 1/6/7) of two held-out demos, from the
     /// deployed Q16.16 backend, into this folder (`NAME-demo-N.png`).
     #[arg(long)]
@@ -258,7 +263,7 @@ pub fn run(args: Args) -> Result<()> {
         .and_then(|s| s.to_str())
         .with_context(|| format!("{}: not a file name", args.out.display()))?
         .to_string();
-    let bytes = quant::quantize(&m)
+    let bytes = quant::quantize_with(&m, args.scales)
         .with_context(|| format!("quantizing {}", args.inputs.model.display()))?;
     let (golden_bytes, golden_cases) = golden_vectors(&name, &bytes, &data)?;
     let metrics = if args.no_metrics {
