@@ -166,8 +166,11 @@ fn exp2_of_t(t: i32) -> i32 {
 /// NaN either way and the plan fails with the same error. With `x <= 0` only the underflow
 /// remains, and it needs no branch: `t < -126 * 2^23` exactly when the folded bits are
 /// below 2^23 (exponent field <= 0; they stay above -2^31 + 2^23 for every t), and those are
-/// masked to +0 by the sign of `bits - 2^23` (M4F: 2 instructions for the compare, branch
-/// and default move). For `x > 0` the result is unspecified (no panic).
+/// masked to +0 by the sign of `bits - 2^23` (LLVM emits SUBS, IT, MOVMI: one instruction
+/// fewer than the compare, branch and default move, but the table work is always done, so
+/// where most terms underflow, as next to grid-world walls, it costs more: measured soft f32
+/// terrain 248 -> 237 per cell-iteration with the folded knots, grid world 234 -> 245).
+/// For `x > 0` the result is unspecified (no panic).
 #[inline(always)]
 pub(crate) fn exp_f32_nonpos(x: f32) -> f32 {
     let bits = exp2_of_t((x * EXP_F32_SCALE) as i32);
