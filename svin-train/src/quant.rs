@@ -87,13 +87,8 @@ fn channel_scale(ws: &[f32], max_abs: f64, rule: ScaleRule) -> f32 {
     best.1
 }
 
-/// Quantizes one float layer (see the module docs for the rule).
-pub fn quantize_layer(l: &FloatLayer) -> Result<QuantLayer> {
-    quantize_layer_with(l, ScaleRule::MaxAbs)
-}
-
-/// [`quantize_layer`] with the channel scales chosen by `rule`.
-pub fn quantize_layer_with(l: &FloatLayer, rule: ScaleRule) -> Result<QuantLayer> {
+/// Quantizes one float layer, its channel scales chosen by `rule` (see the module docs).
+pub fn quantize_layer(l: &FloatLayer, rule: ScaleRule) -> Result<QuantLayer> {
     let per_out = l.in_channels * l.kernel * l.kernel;
     ensure!(
         l.weights.len() == l.out_channels * per_out && l.biases.len() == l.out_channels,
@@ -141,17 +136,12 @@ pub fn quantize_layer_with(l: &FloatLayer, rule: ScaleRule) -> Result<QuantLayer
     })
 }
 
-/// Quantizes every layer of `m`.
-pub fn quantize_layers(m: &FloatModel) -> Result<Vec<QuantLayer>> {
-    quantize_layers_with(m, ScaleRule::MaxAbs)
-}
-
-/// [`quantize_layers`] with the channel scales chosen by `rule`.
-pub fn quantize_layers_with(m: &FloatModel, rule: ScaleRule) -> Result<Vec<QuantLayer>> {
+/// Quantizes every layer of `m` by `rule`.
+pub fn quantize_layers(m: &FloatModel, rule: ScaleRule) -> Result<Vec<QuantLayer>> {
     m.layers
         .iter()
         .enumerate()
-        .map(|(i, l)| quantize_layer_with(l, rule).with_context(|| format!("layer {i}")))
+        .map(|(i, l)| quantize_layer(l, rule).with_context(|| format!("layer {i}")))
         .collect()
 }
 
@@ -228,21 +218,16 @@ pub fn encode_model(config: ModelConfig, layers: &[QuantLayer]) -> Result<Vec<u8
     Ok(out)
 }
 
-/// Quantizes `m` and encodes it as `.svin` bytes (validated by svin-core's parser).
-pub fn quantize(m: &FloatModel) -> Result<Vec<u8>> {
-    quantize_with(m, ScaleRule::MaxAbs)
-}
-
-/// [`quantize`] with the channel scales chosen by `rule`.
-pub fn quantize_with(m: &FloatModel, rule: ScaleRule) -> Result<Vec<u8>> {
-    encode_model(model_config(m)?, &quantize_layers_with(m, rule)?)
+/// Quantizes `m` by `rule` and encodes it as `.svin` bytes (validated by svin-core's parser).
+pub fn quantize(m: &FloatModel, rule: ScaleRule) -> Result<Vec<u8>> {
+    encode_model(model_config(m)?, &quantize_layers(m, rule)?)
 }
 
 /// The float model whose weights are the dequantized int8 weights (`q * scale`, f32):
 /// what the deployed backends compute, in float arithmetic (used to separate
 /// quantization error from backend arithmetic error).
-pub fn dequantized(m: &FloatModel) -> Result<FloatModel> {
-    let layers = quantize_layers(m)?;
+pub fn dequantized(m: &FloatModel, rule: ScaleRule) -> Result<FloatModel> {
+    let layers = quantize_layers(m, rule)?;
     let mut out = m.clone();
     for (fl, ql) in out.layers.iter_mut().zip(&layers) {
         let per_out = ql.in_channels * ql.kernel * ql.kernel;
@@ -271,15 +256,19 @@ mod tests {
 
     #[test]
     fn per_channel_scale_and_rounding() {
-        let q = quantize_layer(&layer(vec![127.0, -63.5, 2.5, 0.5, 0.0, -0.25], 2)).unwrap();
+        let q = quantize_layer(
+            &layer(vec![127.0, -63.5, 2.5, 0.5, 0.0, -0.25], 2),
+            ScaleRule::MaxAbs,
+        )
+        .unwrap();
         assert_eq!(q.scales, vec![1.0, 0.5 / 127.0]);
         assert_eq!(&q.weights[..3], &[127, -64, 3]); // halves round away from zero
         assert_eq!(&q.weights[3..], &[127, 0, -64]);
         assert_eq!(q.biases, vec![0.25, 0.25]);
         // All-zero channel: scale 1, weights 0.
-        let z = quantize_layer(&layer(vec![0.0, 0.0], 1)).unwrap();
+        let z = quantize_layer(&layer(vec![0.0, 0.0], 1), ScaleRule::MaxAbs).unwrap();
         assert_eq!((z.scales[0], z.weights.clone()), (1.0, vec![0, 0]));
-        assert!(quantize_layer(&layer(vec![f32::NAN, 1.0], 1)).is_err());
+        assert!(quantize_layer(&layer(vec![f32::NAN, 1.0], 1), ScaleRule::MaxAbs).is_err());
     }
 
     /// The MSE rule never has more squared weight error than max-abs, picks a finer step
@@ -296,9 +285,8 @@ mod tests {
             let mut w: Vec<f32> = (0..200).map(|i| 0.1 * (i as f32 * 1.7).sin()).collect();
             w.push(peak);
             let l = layer(w, 1);
-            let max_abs = quantize_layer_with(&l, ScaleRule::MaxAbs).unwrap();
-            let mse = quantize_layer_with(&l, ScaleRule::Mse).unwrap();
-            assert_eq!(max_abs, quantize_layer(&l).unwrap());
+            let max_abs = quantize_layer(&l, ScaleRule::MaxAbs).unwrap();
+            let mse = quantize_layer(&l, ScaleRule::Mse).unwrap();
             assert!(err(&l, &mse) <= err(&l, &max_abs), "peak {peak}");
             if peak == 0.15 {
                 assert!(mse.scales[0] < max_abs.scales[0]);
@@ -306,8 +294,8 @@ mod tests {
             }
         }
         let grid = layer((-127..=127).map(|i| i as f32 / 127.0).collect(), 1);
-        let q = quantize_layer_with(&grid, ScaleRule::Mse).unwrap();
-        assert_eq!(q, quantize_layer(&grid).unwrap());
+        let q = quantize_layer(&grid, ScaleRule::Mse).unwrap();
+        assert_eq!(q, quantize_layer(&grid, ScaleRule::MaxAbs).unwrap());
     }
 
     #[test]
@@ -333,18 +321,18 @@ mod tests {
                 layer(vec![0.5, -1.0, 2.0], 1),
             ],
         };
-        let bytes = quantize(&m).unwrap();
+        let bytes = quantize(&m, ScaleRule::MaxAbs).unwrap();
         let parsed = svin_core::Model::parse(&bytes).unwrap();
         drop(parsed);
         let file: ModelFile = postcard::from_bytes_crc32(&bytes, MODEL_CRC.digest()).unwrap();
         assert_eq!(file.layers.len(), 2);
         assert_eq!(file.layers[1].weights, &[32u8, (-64i8) as u8, 127]);
         // Dequantized weights are within half a step of the float ones.
-        let dq = dequantized(&m).unwrap();
+        let dq = dequantized(&m, ScaleRule::MaxAbs).unwrap();
         for (a, b) in dq.layers[0].weights.iter().zip(&m.layers[0].weights) {
             assert!((a - b).abs() <= 27.0 / 13.0 / 127.0 / 2.0 + 1e-6);
         }
         // Same model, same bytes.
-        assert_eq!(quantize(&m).unwrap(), bytes);
+        assert_eq!(quantize(&m, ScaleRule::MaxAbs).unwrap(), bytes);
     }
 }

@@ -73,7 +73,7 @@ fn reference_matches_svin_core_bit_for_bit_on_random_models() {
     for seed in 0..120u64 {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let fm = random_model(&mut rng);
-        let bytes = quant::quantize(&fm).expect("quantize");
+        let bytes = quant::quantize(&fm, quant::ScaleRule::MaxAbs).expect("quantize");
         let core = Model::parse(&bytes).expect("svin-core parses the export");
         let refm = RefModel::from_bytes(&bytes).expect("reference decodes");
         let h = rng.random_range(1..=16);
@@ -161,7 +161,7 @@ fn reference_detects_a_changed_weight() {
     // The check can fail: perturb one int8 weight and the outputs must differ.
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let fm = random_model(&mut rng);
-    let bytes = quant::quantize(&fm).unwrap();
+    let bytes = quant::quantize(&fm, quant::ScaleRule::MaxAbs).unwrap();
     let a = RefModel::from_bytes(&bytes).unwrap();
     let mut b = a.clone();
     let wt = &mut b.layers[0].weights[0];

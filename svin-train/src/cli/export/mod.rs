@@ -263,7 +263,7 @@ pub fn run(args: Args) -> Result<()> {
         .and_then(|s| s.to_str())
         .with_context(|| format!("{}: not a file name", args.out.display()))?
         .to_string();
-    let bytes = quant::quantize_with(&m, args.scales)
+    let bytes = quant::quantize(&m, args.scales)
         .with_context(|| format!("quantizing {}", args.inputs.model.display()))?;
     let (golden_bytes, golden_cases) = golden_vectors(&name, &bytes, &data)?;
     let metrics = if args.no_metrics {
