@@ -2,7 +2,7 @@
 //! ring of line buffers, so no layer's whole activation map is ever held.
 
 use crate::error::PlanError;
-use crate::kernels::conv::{conv_channel_row, layer_weight_bound, ConvRows, Epilogue};
+use crate::kernels::conv::{conv_channel_row, layer_weight_bound, ConvRows, Epilogue, LastChannel};
 use crate::model::{LayerSpec, MAX_LAYERS};
 use crate::scalar::Scalar;
 use crate::types::{Cell, MapInput};
@@ -53,7 +53,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             match deepest_ready(layers, &produced, &received, h)? {
                 Some(l) => {
                     let o = produced.get(l).copied().ok_or(PlanError::Internal)?;
-                    self.conv_row(layers, &base, l, o, h, w, sat)?;
+                    self.conv_row(layers, &base, (l, o), goal, (h, w), sat)?;
                     if let Some(p) = produced.get_mut(l) {
                         *p += 1;
                     }
@@ -121,16 +121,15 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     /// For each output channel co, column x: `acc = ACC_ZERO`; for ci in 0..in, ky in 0..k,
     /// kx in 0..k (that nesting, innermost last), skipping taps outside the grid:
     /// `acc = mac(acc, w[co][ci][ky][kx], in[ci][o+ky-p][x+kx-p])`; then
-    /// `y = finish(acc, scale[co], bias[co])`, then ReLU if the layer has it.
-    #[allow(clippy::too_many_arguments)]
+    /// `y = finish(acc, scale[co], bias[co])`, then ReLU if the layer has it. Layer 0's last
+    /// input channel is the goal layer, one-hot at `goal` ([`LastChannel::OneHot`]).
     fn conv_row(
         &mut self,
         layers: &[LayerSpec<'_>],
         base: &[(usize, u64); MAX_LAYERS],
-        l: usize,
-        o: usize,
-        h: usize,
-        w: usize,
+        (l, o): (usize, usize),
+        goal: Option<Cell>,
+        (h, w): (usize, usize),
         sat: &mut u32,
     ) -> Result<(), PlanError> {
         let layer = layers.get(l).ok_or(PlanError::Internal)?;
@@ -168,6 +167,10 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             out_row: o,
             height: h,
             width: w,
+            last: match l {
+                0 => LastChannel::OneHot(goal.map(|g| (usize::from(g.row), usize::from(g.col)))),
+                _ => LastChannel::Dense,
+            },
         };
         let narrow = rows.fits_narrow(sum_w);
         for co in 0..cout {

@@ -57,6 +57,24 @@ pub(crate) struct ConvRows<'a, S, const W: usize> {
     pub height: usize,
     /// Runtime grid columns (<= W).
     pub width: usize,
+    /// What the last input channel holds.
+    pub last: LastChannel,
+}
+
+/// The last input channel of a layer: ordinary values, or the goal layer (layer 0), exactly
+/// 1 at one cell `(row, col)` and 0 elsewhere (`None`: a goal beyond the grid, all 0).
+///
+/// The goal layer's zero taps are skipped and only its tap on the goal cell is added, last,
+/// as in the contract's order: a zero product is `+0` or `-0`, and a sum that starts at `+0`
+/// is never `-0` (an f32 sum is `-0` only if both terms are; an exact cancellation rounds to
+/// `+0`), so adding a signed zero never changes its bits; integer sums trivially. On the
+/// terrain net that is a third of layer 0's taps (M4F, f32 and Q16.16: see `weights/RESULTS.md`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum LastChannel {
+    /// Summed like every other channel.
+    Dense,
+    /// The one-hot goal layer.
+    OneHot(Option<(usize, usize)>),
 }
 
 /// What follows the sum for each output value: scale and bias, then the activation.
@@ -145,10 +163,22 @@ pub(crate) fn conv_channel_row<S: Scalar, const W: usize>(
     sat: &mut u32,
 ) -> Result<(), PlanError> {
     let taps = &TapRows::new(rows);
+    let (dense, goal) = match rows.last {
+        LastChannel::Dense => (rows.in_channels, None),
+        LastChannel::OneHot(cell) => {
+            let dense = rows.in_channels.checked_sub(1).ok_or(PlanError::Internal)?;
+            (
+                dense,
+                cell.and_then(|c| GoalTap::new(rows, weights, dense, c)),
+            )
+        }
+    };
     let input = ChannelInput {
         rows,
         taps,
         weights,
+        dense,
+        goal,
     };
     // The row for the layer's kernel side, accumulating with `$m`.
     macro_rules! by_kernel {
@@ -209,11 +239,56 @@ const LEFT: u8 = 1;
 const RIGHT: u8 = 2;
 
 /// What one output channel's row reads: the input rows, the kernel rows that fall on the
-/// grid, and the channel's `in * k * k` int8 weights (layout `[ci][ky][kx]`).
+/// grid, the channel's `in * k * k` int8 weights (layout `[ci][ky][kx]`), how many input
+/// channels are summed tap by tap, and the goal layer's one tap ([`LastChannel::OneHot`]).
 struct ChannelInput<'a, S, const W: usize> {
     rows: &'a ConvRows<'a, S, W>,
     taps: &'a TapRows,
     weights: &'a [u8],
+    dense: usize,
+    goal: Option<GoalTap<'a>>,
+}
+
+/// The goal layer's nonzero taps for one output row: the goal's column and the goal
+/// channel's kernel row that falls on the goal's row.
+#[derive(Clone, Copy)]
+struct GoalTap<'a> {
+    col: usize,
+    w_row: &'a [u8],
+}
+
+impl<'a> GoalTap<'a> {
+    /// `None` when the goal's row is not under the kernel of output row `rows.out_row`.
+    fn new<S, const W: usize>(
+        rows: &ConvRows<'_, S, W>,
+        weights: &'a [u8],
+        goal_channel: usize,
+        (row, col): (usize, usize),
+    ) -> Option<Self> {
+        let k = rows.kernel;
+        let ky = (row + k / 2)
+            .checked_sub(rows.out_row)
+            .filter(|&ky| ky < k)?;
+        let first = (goal_channel * k + ky) * k;
+        let w_row = weights.get(first..first + k)?;
+        Some(Self { col, w_row })
+    }
+
+    /// Adds the goal tap, `w * 1`, to the accumulators of output columns `start..` (`acc[j]`
+    /// is column `start + j`) whose kernel covers the goal.
+    #[inline]
+    fn add_to<S: Scalar, M: Accumulate<S>>(&self, acc: &mut [M::A], start: usize) {
+        let p = self.w_row.len() / 2;
+        for (kx, &wb) in self.w_row.iter().enumerate() {
+            // Output column x reads input column x + kx - p = col.
+            let j = (self.col + p)
+                .checked_sub(kx)
+                .and_then(|x| x.checked_sub(start));
+            if let Some(a) = j.and_then(|j| acc.get_mut(j)) {
+                *a = M::mac(*a, wb as i8, S::ONE);
+            }
+        }
+    }
 }
 
 /// The row for kernel side `K`, `T` columns per tile (`N = T + K - 1` input columns),
@@ -253,8 +328,11 @@ impl<
         let (w, p) = (self.input.rows.width.min(W), K / 2);
         if w < T + 2 * p {
             for (x, d) in dst.iter_mut().enumerate().take(w) {
-                let acc = self.column(x).ok_or(PlanError::Internal)?;
-                *d = epilogue.apply(acc.into(), sat);
+                let mut acc = [self.column(x).ok_or(PlanError::Internal)?];
+                if let Some(g) = &self.input.goal {
+                    g.add_to::<S, M>(&mut acc, x);
+                }
+                *d = epilogue.apply(acc[0].into(), sat);
             }
             return Ok(());
         }
@@ -271,7 +349,10 @@ impl<
             } else {
                 (w - T, self.tile::<RIGHT>(w - T))
             };
-            let acc = acc.ok_or(PlanError::Internal)?;
+            let mut acc = acc.ok_or(PlanError::Internal)?;
+            if let Some(g) = &self.input.goal {
+                g.add_to::<S, M>(&mut acc, start);
+            }
             let out = dst.get_mut(start..start + T).ok_or(PlanError::Internal)?;
             for (d, &a) in out.iter_mut().zip(acc.iter()).skip(next - start) {
                 *d = epilogue.apply(a.into(), sat);
@@ -287,13 +368,19 @@ impl<
             rows,
             taps,
             weights,
+            dense,
+            ..
         } = &self.input;
         let k = rows.kernel;
         let p = k / 2;
         let kx_lo = p.saturating_sub(x);
         let kx_hi = k.min((rows.width + p).saturating_sub(x));
         let mut acc = M::A::default();
-        for (ci, w_ci) in weights.chunks_exact((k * k).max(1)).enumerate() {
+        for (ci, w_ci) in weights
+            .chunks_exact((k * k).max(1))
+            .enumerate()
+            .take(*dense)
+        {
             let tap_rows = w_ci.chunks_exact(k.max(1)).zip(taps.ring.iter());
             for (w_row, &ring) in tap_rows.take(taps.ky_hi).skip(taps.ky_lo) {
                 let src = rows.pool.get(ring + ci)?;
@@ -358,10 +445,12 @@ impl<
             rows,
             taps,
             weights,
+            dense,
+            ..
         } = &self.input;
         let span = Self::span::<EDGE>(start);
         let mut acc = [M::A::default(); T];
-        for ci in 0..rows.in_channels {
+        for ci in 0..*dense {
             let w_ci = weights.get(ci * K * K..(ci + 1) * K * K)?;
             for ky in taps.ky_lo..taps.ky_hi {
                 let w_row: &[u8; K] = w_ci.get(ky * K..ky * K + K)?.try_into().ok()?;
@@ -381,12 +470,14 @@ impl<
             rows,
             taps,
             weights,
+            dense,
+            ..
         } = &self.input;
         let span = Self::span::<EDGE>(start);
         let mut acc = [M::A::default(); T];
         for ky in taps.ky_lo..taps.ky_hi {
             let first = *taps.ring.get(ky)?;
-            let srcs = rows.pool.get(first..first + rows.in_channels)?;
+            let srcs = rows.pool.get(first..first + dense)?;
             for (src, w_ci) in srcs.iter().zip(weights.chunks_exact(K * K)) {
                 let w_row: &[u8; K] = w_ci.get(ky * K..ky * K + K)?.try_into().ok()?;
                 Self::add_tap_row::<EDGE>(&mut acc, w_row, src.get(span.clone())?)?;

@@ -3,7 +3,7 @@
 
 #[cfg(test)]
 use super::layer_weight_bound;
-use super::{conv_channel_row, ConvRows, Epilogue};
+use super::{conv_channel_row, ConvRows, Epilogue, LastChannel};
 use crate::model::Activation;
 use crate::{PlanError, Scalar};
 
@@ -74,6 +74,9 @@ mod tests {
         relu: bool,
         /// Raw ring values: f32 input and, as bits, Q16.16 input.
         pool: Vec<u32>,
+        /// The last channel is a one-hot goal layer at this cell (`Some(None)`: all zero),
+        /// which the fast kernel is told and the literal one is not.
+        one_hot: Option<Option<(usize, usize)>>,
     }
 
     fn case() -> impl Strategy<Value = Case> {
@@ -93,19 +96,23 @@ mod tests {
                 -8.0f32..8.0,
                 any::<bool>(),
                 prop::collection::vec(any::<u32>(), n_pool),
+                prop::option::of(prop::option::of((0..height, 0..width))),
             )
-                .prop_map(move |(out_row, weights, scale, bias, relu, pool)| Case {
-                    kernel,
-                    cin,
-                    height,
-                    width,
-                    out_row,
-                    weights,
-                    scale,
-                    bias,
-                    relu,
-                    pool,
-                })
+                .prop_map(
+                    move |(out_row, weights, scale, bias, relu, pool, one_hot)| Case {
+                        kernel,
+                        cin,
+                        height,
+                        width,
+                        out_row,
+                        weights,
+                        scale,
+                        bias,
+                        relu,
+                        pool,
+                        one_hot,
+                    },
+                )
         })
     }
 
@@ -119,6 +126,7 @@ mod tests {
             out_row: c.out_row,
             height: c.height,
             width: c.width,
+            last: c.one_hot.map_or(LastChannel::Dense, LastChannel::OneHot),
         };
         let mut s = 0;
         let epilogue = Epilogue {
@@ -149,8 +157,17 @@ mod tests {
         )
     }
 
-    fn rings<T: Copy + Default>(c: &Case, conv: impl Fn(u32) -> T) -> Vec<[T; CAP]> {
-        c.pool
+    /// The ring of `c` (slot `(y % kernel) * cin + ci` holds row y, channel ci, for the rows
+    /// under the kernel of `out_row`), its values converted by `conv`; with
+    /// [`Case::one_hot`], the last channel is `zero` everywhere but `one` at the goal cell.
+    fn rings<T: Copy + Default>(
+        c: &Case,
+        conv: impl Fn(u32) -> T,
+        zero: T,
+        one: T,
+    ) -> Vec<[T; CAP]> {
+        let mut pool: Vec<[T; CAP]> = c
+            .pool
             .chunks_exact(CAP)
             .map(|r| {
                 let mut row = [T::default(); CAP];
@@ -159,7 +176,18 @@ mod tests {
                 }
                 row
             })
-            .collect()
+            .collect();
+        if let Some(goal) = c.one_hot {
+            let p = c.kernel / 2;
+            let under = (0..c.kernel).map(|ky| (c.out_row + ky).wrapping_sub(p));
+            for y in under.filter(|&y| y < c.height) {
+                let slot = (y % c.kernel) * c.cin + c.cin - 1;
+                for (x, v) in pool[slot].iter_mut().enumerate() {
+                    *v = if goal == Some((y, x)) { one } else { zero };
+                }
+            }
+        }
+        pool
     }
 
     proptest! {
@@ -168,7 +196,7 @@ mod tests {
         /// f32: inputs of every magnitude a layer sees (activations up to ~1e3, signed).
         #[test]
         fn fast_conv_matches_reference_f32(c in case()) {
-            let pool = rings(&c, |x| (x as i32 as f32) * 1e-6);
+            let pool = rings(&c, |x| (x as i32 as f32) * 1e-6, 0.0, 1.0);
             let ((fast, _), (reference, _)) = both::<f32>(&c, &pool);
             let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             prop_assert_eq!(bits(&fast), bits(&reference));
@@ -178,7 +206,7 @@ mod tests {
         /// counts equal.
         #[test]
         fn fast_conv_matches_reference_q16(c in case()) {
-            let pool = rings(&c, |x| I16F16::from_bits(x as i32));
+            let pool = rings(&c, |x| I16F16::from_bits(x as i32), I16F16::ZERO, I16F16::ONE);
             let (fast, reference) = both::<I16F16>(&c, &pool);
             prop_assert_eq!(fast, reference);
         }
@@ -187,7 +215,7 @@ mod tests {
         /// i32 and the i64 accumulator run, on both sides of the bound.
         #[test]
         fn fast_conv_matches_reference_q16_scaled(c in case(), shift in 0u32..=28) {
-            let pool = rings(&c, |x| I16F16::from_bits((x as i32) >> shift));
+            let pool = rings(&c, |x| I16F16::from_bits((x as i32) >> shift), I16F16::ZERO, I16F16::ONE);
             let (fast, reference) = both::<I16F16>(&c, &pool);
             prop_assert_eq!(fast, reference);
         }
@@ -214,8 +242,14 @@ mod tests {
                     bias: 0.0,
                     relu: false,
                     pool: vec![(sign * x) as u32; kernel * cin * CAP],
+                    one_hot: None,
                 };
-                let pool = rings(&c, |x| I16F16::from_bits(x as i32));
+                let pool = rings(
+                    &c,
+                    |x| I16F16::from_bits(x as i32),
+                    I16F16::ZERO,
+                    I16F16::ONE,
+                );
                 let (fast, reference) = both::<I16F16>(&c, &pool);
                 assert_eq!(fast, reference, "w {wb:#x} x {}", sign * x);
             }
