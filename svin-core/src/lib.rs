@@ -57,7 +57,7 @@
 //! assert_eq!(path.as_slice(), &[Cell::new(0, 0), Cell::new(1, 1), Cell::new(2, 2), goal]);
 //! ```
 //!
-//! # Arithmetic contract, version 2 ([`CONTRACT_VERSION`]; `docs/DESIGN.md` section 7)
+//! # Arithmetic contract, version 3 ([`CONTRACT_VERSION`]; `docs/DESIGN.md` section 7)
 //!
 //! This section is the specification a bit-exact reimplementation follows. "f32 op" means
 //! one IEEE-754 binary32 operation, round to nearest-even, no fused multiply-add, no
@@ -103,12 +103,18 @@
 //! - `m` = max over valid actions scanned in increasing a, starting from Q(s, 0), replacing
 //!   only on strictly greater.
 //! - Hard: `V_{n+1}(s) = m`.
-//! - Soft: `se = 0; sq = 0; for valid a increasing { d = Q(s,a) - m; e = exp(beta * d);
-//!   se = se + e; sq = sq + (e * d) }; V_{n+1}(s) = m + (sq / se)`. Q16.16: `d = sub_q16`,
+//! - Soft: `se = 0; sq = 0; for valid a increasing { d = d(s,a); e = exp(beta * d);
+//!   se = se + e; sq = sq + (e * d) }; V_{n+1}(s) = m + (sq / se)`, where
+//!   `d(s,a) = Q(s,a) - m` in Q16.16 and, since contract v3,
+//!   `d(s,a) = (gamma * V_n(s + d_a)) - (m - (l_a * R(s)))` in f32 (the two products are the
+//!   ones of Q; the same value in real arithmetic, but one f32 subtraction per action once
+//!   `m - l_a R` is formed per group of equal l_a). Q16.16: `d = sub_q16`,
 //!   `beta * d = mul_q16(beta, d)`, `exp = exp_q16`, `se = add_q16`, `e * d = mul_q16(e, d)`,
 //!   `sq = add_q16`, `sq / se = div_q16` (round to nearest, ties toward +inf), final
-//!   `add_q16`. f32: the same sequence of single f32 ops with [`arith::exp_f32`]. `se >= 1`
-//!   because the arg-max action contributes `exp(0) = 1` exactly in both backends.
+//!   `add_q16`. f32: single f32 ops with [`arith::exp_f32_soft`]. In Q16.16 `se >= 1`
+//!   because the arg-max action contributes `exp(0) = 1` exactly; in f32 the arg-max's `d` is
+//!   0 up to rounding (a few units in the last place of `m`, either sign), so `se` is 1 up
+//!   to rounding.
 //! - Exactly k updates (model `iterations`) unless [`PlanOptions::early_stop_tol`] is set:
 //!   then after update n, if `max_s |V_n(s) - V_{n-1}(s)| <= tol` (backend arithmetic;
 //!   Q16.16 `|.|` saturates) the loop stops; [`PlanReport::iterations`] says how many ran.
@@ -142,7 +148,7 @@
 //!   greedy action at a non-goal cell is stay; "Loop" means the next greedy cell is already on
 //!   the path.
 //!
-//! ## exp (contract v2)
+//! ## exp (contract v2; the soft f32 form since v3)
 //! Both exps are table-driven so that the soft backup needs a few integer operations per
 //! action on a 32-bit core (contract v1, before 2026-12-15, used a Cephes polynomial in f32
 //! and a degree-9 Horner series in Q16.16). The tables are integers fixed by their formula
@@ -153,6 +159,10 @@
 //!   Returns 0 below about -87.3, +inf from about 88.7; exactly 1 at 0; monotone. Relative
 //!   error against f64 `exp`: at most 3.3e-7 + |x| * 7.5e-8 (1.04e-6 worst on [-12, 12];
 //!   test `exp_f32_error_bound`).
+//! - f32 soft backup (since v3): [`arith::exp_f32_soft`], the same formula without the
+//!   range tests: exactly [`arith::exp_f32`] while `x * 12102203 < 2^30` (x below about
+//!   88.7; the soft backup's `beta * d` exceeds 0 only by rounding), +0 on underflow, and a
+//!   stated wrapping result above (inf/NaN bits for one exponent step, then +0); NaN gives 1.
 //! - Q16.16: [`arith::exp_q16`]: for x <= 0, with `u = -x`, 0 when `u > 12 * 2^16`, else
 //!   `(((HI[u >> 10] * LO[u & 1023]) >> 32) + 2^13) >> 14` with
 //!   `HI[a] = round(e^(-a/64) * 2^31)`, `LO[b] = round(e^(-b/65536) * 2^31)`. At most
@@ -212,8 +222,11 @@ pub use fixed::types::I16F16;
 
 /// Version of the arithmetic contract (crate docs) this build implements. Golden vectors and
 /// model cards name the version that made them; a change of any deployed bit bumps it.
-/// 1: the first contract (polynomial exps). 2 (2026-12-15): table-driven exps.
-pub const CONTRACT_VERSION: u32 = 2;
+/// 1: the first contract (polynomial exps). 2 (2026-12-15): table-driven exps. 3
+/// (2026-12-22): the soft f32 backup's `d = W - (m - l_a R)` instead of `Q - m`, with
+/// [`arith::exp_f32_soft`] (one f32 addition fewer per action: M4F soft f32 232.9 -> 226.9
+/// instructions per cell-iteration); Q16.16 and the hard backup are unchanged.
+pub const CONTRACT_VERSION: u32 = 3;
 
 /// Most value-iteration updates a model may ask for.
 pub const MAX_ITERATIONS: u16 = 1024;

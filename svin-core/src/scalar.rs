@@ -54,7 +54,13 @@ pub trait Scalar:
     fn mul(self, rhs: Self, sat: &mut u32) -> Self;
     /// Division by a positive divisor.
     fn div(self, rhs: Self, sat: &mut u32) -> Self;
-    /// The backend's exp.
+    /// How the soft backup forms `d` for an action with `Q = lr + w` (`lr = l_a R(s)`,
+    /// `w = gamma V(s + d_a)`) under the max `m` (crate docs, contract v3): `true` (f32)
+    /// `w - (m - lr)`, which the fast kernel gets with one subtraction per action after one
+    /// per group; `false` (Q16.16) `Q - m`, the same integer when nothing saturates.
+    const SOFT_D_FROM_W: bool;
+    /// The soft backup's exp (f32: [`crate::arith::exp_f32_soft`]; Q16.16:
+    /// [`crate::arith::exp_q16`]).
     fn exp(self, sat: &mut u32) -> Self;
     /// `|self - rhs|` (for the early-stop test).
     fn abs_diff(self, rhs: Self, sat: &mut u32) -> Self;
@@ -86,6 +92,7 @@ impl Scalar for f32 {
     const ACC_ZERO: f32 = 0.0;
     const NAME: &'static str = "f32";
     const EXACT_SUMS: bool = false;
+    const SOFT_D_FROM_W: bool = true;
 
     #[inline]
     fn from_f32(x: f32, _sat: &mut u32) -> Self {
@@ -113,7 +120,7 @@ impl Scalar for f32 {
     }
     #[inline]
     fn exp(self, _sat: &mut u32) -> Self {
-        crate::arith::exp_f32(self)
+        crate::arith::exp_f32_soft(self)
     }
     #[inline]
     fn abs_diff(self, rhs: Self, _sat: &mut u32) -> Self {
@@ -172,6 +179,7 @@ mod q16 {
         const ACC_ZERO: i64 = 0;
         const NAME: &'static str = "q16.16";
         const EXACT_SUMS: bool = true;
+        const SOFT_D_FROM_W: bool = false;
 
         #[inline]
         fn from_f32(x: f32, sat: &mut u32) -> Self {

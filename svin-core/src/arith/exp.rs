@@ -161,18 +161,25 @@ fn exp2_of_t(t: i32) -> i32 {
     t.wrapping_add(base).wrapping_add(high)
 }
 
-/// [`exp_f32`] for `x <= 0` (and NaN, which gives 1.0 here), the soft backup's argument
-/// `beta * (Q - m)`: a NaN there comes from a NaN `d`, so `e * d` and the cell's value are
-/// NaN either way and the plan fails with the same error. With `x <= 0` only the underflow
-/// remains, and it needs no branch: `t < -126 * 2^23` exactly when the folded bits are
-/// below 2^23 (exponent field <= 0; they stay above -2^31 + 2^23 for every t), and those are
-/// masked to +0 by the sign of `bits - 2^23` (LLVM emits SUBS, IT, MOVMI: one instruction
-/// fewer than the compare, branch and default move, but the table work is always done, so
-/// where most terms underflow, as next to grid-world walls, it costs more: measured soft f32
+/// The soft backup's exp in f32 (contract v3): [`exp_f32`]'s steps 2-4 on
+/// `t = trunc(x * 12102203)` (saturating; NaN gives t = 0), without its range tests, as
+/// wrapping i32 arithmetic (`bits = ((n + 127) << 23) + mant` mod 2^32), then **+0 where
+/// `bits - 2^23` is negative** as i32. So:
+/// - `x * 12102203 < 2^30` (x below about 88.72, NaN excluded): exactly [`exp_f32`];
+/// - `2^30 <= t < 2^30 + 2^23`: the bits of +inf or a NaN; larger t: +0;
+/// - NaN: 1.0 (a NaN argument comes from a NaN `d`, so `e * d` and the value are NaN
+///   either way and the plan fails with the same error).
+///
+/// The soft backup's argument `beta * d` is at most a few roundings above 0 (`d` is exactly
+/// 0 or below only for `Q - m`; `w - (m - lr)` can exceed it by rounding), far below 88.
+/// The underflow needs no branch: `t < -126 * 2^23` exactly when the folded bits are below
+/// 2^23 (exponent field <= 0; they stay above -2^31 + 2^23 for every t), and those are masked
+/// to +0 by the sign of `bits - 2^23` (LLVM emits SUBS, IT, MOVMI: one instruction fewer
+/// than the compare, branch and default move, but the table work is always done, so where
+/// most terms underflow, as next to grid-world walls, it costs more: measured soft f32
 /// terrain 248 -> 237 per cell-iteration with the folded knots, grid world 234 -> 245).
-/// For `x > 0` the result is unspecified (no panic).
 #[inline(always)]
-pub(crate) fn exp_f32_nonpos(x: f32) -> f32 {
+pub fn exp_f32_soft(x: f32) -> f32 {
     let bits = exp2_of_t((x * EXP_F32_SCALE) as i32);
     let normal = !(bits.wrapping_sub(1 << 23) >> 31);
     f32::from_bits((bits & normal) as u32)
@@ -261,10 +268,12 @@ mod tests {
         assert_eq!(EXP2_MANT[512], 1 << 23);
     }
 
-    /// The kernels' one-sided exp equals the contract's on x <= 0: a sweep of bit patterns
-    /// from -0.0 to -inf, every pattern near the underflow edge, and specials; NaN gives 1.0.
+    /// The soft backup's exp equals [`exp_f32`] below `x * 12102203 = 2^30`: a sweep of bit
+    /// patterns from -0.0 to -inf and from +0 up to the edge, every pattern near the
+    /// underflow edge, and specials; NaN gives 1.0; above the edge, inf or NaN bits for one
+    /// exponent step, then +0.
     #[test]
-    fn exp_f32_nonpos_is_exp_f32() {
+    fn exp_f32_soft_is_exp_f32() {
         let edge = -126.0 * 8_388_608.0 / EXP_F32_SCALE;
         let specials = [
             0.0,
@@ -279,17 +288,22 @@ mod tests {
         ];
         let sweep = (0..(1u32 << 31)).step_by(4099).map(|b| -f32::from_bits(b));
         let near = (-50_000i32..50_000).map(|i| f32::from_bits((edge.to_bits() as i32 + i) as u32));
-        for x in specials.into_iter().chain(sweep).chain(near) {
-            if x.is_nan() || x > 0.0 {
+        let top = (1u32 << 30) as f32 / EXP_F32_SCALE;
+        let positive = (0..top.to_bits()).step_by(4099).map(f32::from_bits);
+        let below_top = (1..50_000u32).map(|i| f32::from_bits(top.to_bits() - i));
+        let all = specials.into_iter().chain(sweep).chain(near);
+        for x in all.chain(positive).chain(below_top) {
+            if x.is_nan() || (x * EXP_F32_SCALE) as i32 >= 1 << 30 {
                 continue;
             }
-            assert_eq!(
-                exp_f32_nonpos(x).to_bits(),
-                exp_f32(x).to_bits(),
-                "x = {x:e}"
-            );
+            assert_eq!(exp_f32_soft(x).to_bits(), exp_f32(x).to_bits(), "x = {x:e}");
         }
-        assert_eq!(exp_f32_nonpos(f32::NAN), 1.0);
+        assert_eq!(exp_f32_soft(f32::NAN), 1.0);
+        // One exponent step past the edge: exponent field 255 (inf at the edge itself).
+        assert!(!exp_f32_soft(top * 1.000_001).is_finite());
+        for x in [100.0, 1e10, f32::MAX, f32::INFINITY] {
+            assert_eq!(exp_f32_soft(x).to_bits(), 0, "x = {x:e}");
+        }
     }
 
     #[test]

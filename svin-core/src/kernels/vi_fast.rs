@@ -425,7 +425,7 @@ fn greedy_rows<S: Scalar, const H: usize, const W: usize>(
         let sides = rows.sides(r);
         let around = rows.around(r);
         for (c, (a, &r_s)) in p_row.iter_mut().zip(r_row.iter()).take(p.width).enumerate() {
-            let (q, valid) = q_valid(ar, &around, &sides, c, p.width, r_s, &p.step);
+            let (q, valid, _) = q_valid(ar, &around, &sides, c, p.width, r_s, &p.step);
             *a = reference::greedy_of(q, valid)?;
         }
     }

@@ -98,18 +98,24 @@ fn l0_merge<S: Scalar>(straight: S, stay: S) -> S {
 
 /// The soft backup (`vi_rows::backup`) of an interior cell, its nine terms unrolled so Q stays in registers.
 #[inline(always)]
-fn soft9<S: Scalar>(ar: &mut impl SweepArith<S>, q: [S; 9], beta: Option<S>) -> S {
+fn soft9<S: Scalar>(
+    ar: &mut impl SweepArith<S>,
+    q: [S; 9],
+    parts: [(S, S); 9],
+    beta: Option<S>,
+) -> S {
     let m = first_max(&q);
     let [q0, q1, q2, q3, q4, q5, q6, q7, q8] = q;
-    let mut acc = soft_term(ar, (S::ZERO, S::ZERO), q0, m, beta);
-    acc = soft_term(ar, acc, q1, m, beta);
-    acc = soft_term(ar, acc, q2, m, beta);
-    acc = soft_term(ar, acc, q3, m, beta);
-    acc = soft_term(ar, acc, q4, m, beta);
-    acc = soft_term(ar, acc, q5, m, beta);
-    acc = soft_term(ar, acc, q6, m, beta);
-    acc = soft_term(ar, acc, q7, m, beta);
-    acc = soft_term(ar, acc, q8, m, beta);
+    let [p0, p1, p2, p3, p4, p5, p6, p7, p8] = parts;
+    let mut acc = soft_term(ar, (S::ZERO, S::ZERO), q0, p0, m, beta);
+    acc = soft_term(ar, acc, q1, p1, m, beta);
+    acc = soft_term(ar, acc, q2, p2, m, beta);
+    acc = soft_term(ar, acc, q3, p3, m, beta);
+    acc = soft_term(ar, acc, q4, p4, m, beta);
+    acc = soft_term(ar, acc, q5, p5, m, beta);
+    acc = soft_term(ar, acc, q6, p6, m, beta);
+    acc = soft_term(ar, acc, q7, p7, m, beta);
+    acc = soft_term(ar, acc, q8, p8, m, beta);
     soft_value(ar, m, acc)
 }
 
@@ -158,49 +164,67 @@ impl<S: Scalar> Interior<'_, S> {
         )
     }
 
-    /// The nine Q values in action order of the cell whose neighbourhood is windows `u`,
-    /// `m`, `d` (above, at, below), with the group rewards `(l0, ls, ld)` of the cell.
+    /// The nine Q values' parts `(l_g R, W)` in action order of the cell whose neighbourhood
+    /// is windows `u`, `m`, `d` (above, at, below), with the group rewards `(l0, ls, ld)` of
+    /// the cell.
     #[inline(always)]
-    fn q9(
-        ar: &mut impl SweepArith<S>,
+    fn parts9(
         (l0, ls, ld): (S, S, S),
         [u0, u1, u2]: [S; 3],
         [m0, m1, m2]: [S; 3],
         [d0, d1, d2]: [S; 3],
-    ) -> [S; 9] {
+    ) -> [(S, S); 9] {
         [
-            ar.add(l0, m1),
-            ar.add(ls, u1),
-            ar.add(ld, u2),
-            ar.add(ls, m2),
-            ar.add(ld, d2),
-            ar.add(ls, d1),
-            ar.add(ld, d0),
-            ar.add(ls, m0),
-            ar.add(ld, u0),
+            (l0, m1),
+            (ls, u1),
+            (ld, u2),
+            (ls, m2),
+            (ld, d2),
+            (ls, d1),
+            (ld, d0),
+            (ls, m0),
+            (ld, u0),
         ]
     }
 
-    /// The nine Q values in action order of window `c`'s cell with group rewards `g`, for
-    /// the rare f32 zero of a factored max, whose sign only the action order decides.
+    /// The nine Q values of [`Interior::parts9`]'s parts.
     #[inline(always)]
-    fn q9_at(&self, ar: &mut impl SweepArith<S>, c: usize, g: (S, S, S)) -> [S; 9] {
+    fn q9(ar: &mut impl SweepArith<S>, parts: &[(S, S); 9]) -> [S; 9] {
+        let [p0, p1, p2, p3, p4, p5, p6, p7, p8] = *parts;
+        let mut q = |(lr, w): (S, S)| ar.add(lr, w);
+        [
+            q(p0),
+            q(p1),
+            q(p2),
+            q(p3),
+            q(p4),
+            q(p5),
+            q(p6),
+            q(p7),
+            q(p8),
+        ]
+    }
+
+    /// The nine Q values' parts in action order of window `c`'s cell with group rewards
+    /// `g`, for the rare f32 zero of a factored max, whose sign only the action order decides.
+    #[inline(always)]
+    fn parts9_at(&self, c: usize, g: (S, S, S)) -> [(S, S); 9] {
         let win = |row: &[S]| match row.get(c..c + 3) {
             Some(&[a, b, d]) => [a, b, d],
             _ => [S::ZERO; 3],
         };
-        Self::q9(ar, g, win(self.up), win(self.mid), win(self.dn))
+        Self::parts9(g, win(self.up), win(self.mid), win(self.dn))
     }
 
-    /// The reference's hard backup of window `c`'s cell (see [`Interior::q9_at`]). Cold and
+    /// The reference's hard backup of window `c`'s cell (see [`Interior::parts9_at`]). Cold and
     /// out of line so the hot loop keeps its registers.
     #[cold]
     #[inline(never)]
     fn first_max_at(&self, ar: &mut impl SweepArith<S>, c: usize, g: (S, S, S)) -> S {
-        first_max(&self.q9_at(ar, c, g))
+        first_max(&Self::q9(ar, &self.parts9_at(c, g)))
     }
 
-    /// The reference's soft backup of window `c`'s cell (see [`Interior::q9_at`]). Cold and
+    /// The reference's soft backup of window `c`'s cell (see [`Interior::parts9_at`]). Cold and
     /// out of line: inlined, it made the soft loop spill (M4F 257 -> 299 per cell-iteration).
     #[cold]
     #[inline(never)]
@@ -211,8 +235,9 @@ impl<S: Scalar> Interior<'_, S> {
         g: impl GroupRewards<S>,
         beta: Option<S>,
     ) -> S {
-        let q = self.q9_at(ar, c, g.all());
-        soft9(ar, q, beta)
+        let parts = self.parts9_at(c, g.all());
+        let q = Self::q9(ar, &parts);
+        soft9(ar, q, parts, beta)
     }
 
     /// Every window's cell, all nine actions valid: `backup` of each cell's Q values (in
@@ -223,7 +248,7 @@ impl<S: Scalar> Interior<'_, S> {
         ar: &mut A,
         rew: &[S],
         out: &mut [S],
-        backup: impl Fn(&mut A, [S; 9]) -> S,
+        backup: impl Fn(&mut A, [S; 9], [(S, S); 9]) -> S,
     ) -> S {
         let mut fin = S::ZERO;
         let (up, mid, dn, first) = (self.up, self.mid, self.dn, self.first);
@@ -234,8 +259,9 @@ impl<S: Scalar> Interior<'_, S> {
                 continue;
             };
             let g = self.group_rewards(ar, r);
-            let q = Self::q9(ar, g, [u0, u1, u2], [m0, m1, m2], [d0, d1, d2]);
-            *o = backup(ar, q);
+            let parts = Self::parts9(g, [u0, u1, u2], [m0, m1, m2], [d0, d1, d2]);
+            let q = Self::q9(ar, &parts);
+            *o = backup(ar, q, parts);
             fin = S::finite_acc(fin, *o);
         }
         fin
@@ -287,11 +313,13 @@ impl<S: Scalar> Interior<'_, S> {
             };
         }
         match (self.cx.p.rule, self.cx.beta) {
-            (UpdateRule::Soft, None) => self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, None)),
-            (UpdateRule::Soft, Some(b)) => {
-                self.each_cell(ar, rew, out, |ar, q| soft9(ar, q, Some(b)))
+            (UpdateRule::Soft, None) => {
+                self.each_cell(ar, rew, out, |ar, q, p| soft9(ar, q, p, None))
             }
-            (UpdateRule::Hard, _) => self.each_cell(ar, rew, out, |_, q| first_max(&q)),
+            (UpdateRule::Soft, Some(b)) => {
+                self.each_cell(ar, rew, out, |ar, q, p| soft9(ar, q, p, Some(b)))
+            }
+            (UpdateRule::Hard, _) => self.each_cell(ar, rew, out, |_, q, _| first_max(&q)),
         }
     }
 

@@ -24,7 +24,8 @@ pub trait ViOps: Copy + PartialOrd {
     /// The backend's exp for `self <= 0`.
     fn exp_nonpos(self) -> Self;
     /// What one action of a soft backup needs besides W: derived once per cell and group
-    /// from the group's `l_g R(s)` and the max `m` (f32: `l_g R(s)`; Q16.16: `m - l_g R(s)`).
+    /// from the group's `l_g R(s)` and the max `m`: `m - l_g R(s)` on both backends (f32:
+    /// the contract's `d = w - (m - lr)` is then one subtraction per action).
     type SoftGroup: Copy;
     /// The running sums of a soft backup.
     type SoftSums: Copy;
@@ -32,9 +33,10 @@ pub trait ViOps: Copy + PartialOrd {
     fn soft_group(lr: Self, m: Self) -> Self::SoftGroup;
     /// Empty sums.
     const SOFT_START: Self::SoftSums;
-    /// Adds the term of the action with `Q = l_g R(s) + w`: `e = exp(beta * (Q - m))` to the
-    /// sum of e and `e * (Q - m)` to the other, bit for bit as the reference's unsaturated
-    /// sequence (beta `None` means 1).
+    /// Adds the term of the action with `Q = l_g R(s) + w`: `e = exp(beta * d)` to the sum
+    /// of e and `e * d` to the other, `d` as the contract forms it (f32 `w - (m - l_g R)`,
+    /// Q16.16 `Q - m`), bit for bit as the reference's unsaturated sequence (beta `None`
+    /// means 1).
     fn soft_add(
         sums: Self::SoftSums,
         g: Self::SoftGroup,
@@ -89,18 +91,18 @@ impl ViOps for f32 {
     }
     #[inline(always)]
     fn exp_nonpos(self) -> Self {
-        crate::arith::exp_f32_nonpos(self)
+        crate::arith::exp_f32_soft(self)
     }
     type SoftGroup = f32;
     type SoftSums = (f32, f32);
     #[inline(always)]
-    fn soft_group(lr: Self, _m: Self) -> f32 {
-        lr
+    fn soft_group(lr: Self, m: Self) -> f32 {
+        m - lr
     }
     const SOFT_START: (f32, f32) = (0.0, 0.0);
     #[inline(always)]
-    fn soft_add((se, sq): (f32, f32), lr: f32, w: f32, m: f32, beta: Option<f32>) -> (f32, f32) {
-        let d = (lr + w) - m;
+    fn soft_add((se, sq): (f32, f32), g: f32, w: f32, _m: f32, beta: Option<f32>) -> (f32, f32) {
+        let d = w - g;
         let e = beta.map_or(d, |b| b * d).exp_nonpos();
         (se + e, sq + e * d)
     }
@@ -132,7 +134,7 @@ impl ViOps for f32 {
     /// -2^120, when |l_a R(s)| <= 2^96, |B| <= 2^96 and beta >= 2^-110. Then for every
     /// plan (k < 2^16): a soft backup is a softmax-weighted mean of its Q values, so with
     /// rounding |V_{n+1}| <= A (1 + 40 u) for A = max |Q| (u = 2^-24), and |V_n| <= 2 n
-    /// (2^96 + 2^96) < 2^114; every real |Q| < 2^115. The sentinel's Q and d = Q - m are
+    /// (2^96 + 2^96) < 2^114; every real |Q| < 2^115. The sentinel's Q and d = w - (m - l_a R) are
     /// within 2^-4 of -2^120 (finite, below every real Q), beta * d < -88 (or -inf), whose
     /// exp underflows to +0; e * d = -0 then leaves both sums' bits as they were.
     fn off_grid(lr_max: u64, w_max: u64, beta: Self) -> Option<Self> {

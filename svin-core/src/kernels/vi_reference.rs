@@ -41,20 +41,39 @@ pub(crate) struct ViOutcome {
     pub early: bool,
 }
 
+/// One action's Q value and its two parts: `q = lr + w` with `lr = l_a * R(s)` and
+/// `w = gamma * V(s + d_a)` (the soft backup's `d` reads the parts in f32,
+/// [`Scalar::SOFT_D_FROM_W`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Term<S> {
+    pub lr: S,
+    pub w: S,
+    pub q: S,
+}
+
+impl<S: Scalar> Term<S> {
+    /// All zero (an invalid action's slot).
+    pub(crate) const ZERO: Self = Self {
+        lr: S::ZERO,
+        w: S::ZERO,
+        q: S::ZERO,
+    };
+}
+
 /// Per-cell work of one value-iteration update: returns V_{n+1}(s).
 #[inline]
 pub(crate) fn backup<S: Scalar>(
-    q: &[S; 9],
+    t: &[Term<S>; 9],
     valid: &[bool; 9],
     rule: UpdateRule,
     beta: S,
     sat: &mut u32,
 ) -> S {
     // m = max over valid actions, a increasing (stay is always valid).
-    let mut m = q[0];
-    for (&qa, &ok) in q.iter().zip(valid.iter()).skip(1) {
-        if ok && qa > m {
-            m = qa;
+    let mut m = t[0].q;
+    for (ta, &ok) in t.iter().zip(valid.iter()).skip(1) {
+        if ok && ta.q > m {
+            m = ta.q;
         }
     }
     match rule {
@@ -62,9 +81,13 @@ pub(crate) fn backup<S: Scalar>(
         UpdateRule::Soft => {
             let mut se = S::ZERO;
             let mut sq = S::ZERO;
-            for (&qa, &ok) in q.iter().zip(valid.iter()) {
+            for (ta, &ok) in t.iter().zip(valid.iter()) {
                 if ok {
-                    let d = qa.sub(m, sat);
+                    let d = if S::SOFT_D_FROM_W {
+                        ta.w.sub(m.sub(ta.lr, sat), sat)
+                    } else {
+                        ta.q.sub(m, sat)
+                    };
                     let e = beta.mul(d, sat).exp(sat);
                     se = se.add(e, sat);
                     sq = sq.add(e.mul(d, sat), sat);
@@ -86,15 +109,33 @@ pub(crate) fn q_with<S: Scalar>(
     step: &[S; 9],
     sat: &mut u32,
 ) -> ([S; 9], [bool; 9]) {
-    let mut q = [S::ZERO; 9];
+    let (t, valid) = terms_with(neighbour, r_s, gamma, step, sat);
+    (t.map(|t| t.q), valid)
+}
+
+/// [`q_with`] with each Q's parts.
+#[inline]
+pub(crate) fn terms_with<S: Scalar>(
+    neighbour: impl Fn(isize, isize) -> Option<S>,
+    r_s: S,
+    gamma: S,
+    step: &[S; 9],
+    sat: &mut u32,
+) -> ([Term<S>; 9], [bool; 9]) {
+    let mut t = [Term::ZERO; 9];
     let mut valid = [false; 9];
-    for ((&(dr, dc), &la), (qa, ok)) in ACTIONS.iter().zip(step).zip(q.iter_mut().zip(&mut valid)) {
+    for ((&(dr, dc), &la), (ta, ok)) in ACTIONS.iter().zip(step).zip(t.iter_mut().zip(&mut valid)) {
         if let Some(vn) = neighbour(isize::from(dr), isize::from(dc)) {
-            *qa = la.mul(r_s, sat).add(gamma.mul(vn, sat), sat);
+            let (lr, w) = (la.mul(r_s, sat), gamma.mul(vn, sat));
+            *ta = Term {
+                lr,
+                w,
+                q: lr.add(w, sat),
+            };
             *ok = true;
         }
     }
-    (q, valid)
+    (t, valid)
 }
 
 /// Q_n(s, .) of cell (`row`, `col`) from value map `v` over the `h x w` grid, actions
@@ -112,6 +153,24 @@ pub(crate) fn q_of<S: Scalar, const W: usize>(
     halo: Option<&HaloView<'_, S>>,
     sat: &mut u32,
 ) -> ([S; 9], [bool; 9]) {
+    let (t, valid) = terms_of(v, h, w, (row, col), r_s, gamma, step, halo, sat);
+    (t.map(|t| t.q), valid)
+}
+
+/// [`q_of`] with each Q's parts.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn terms_of<S: Scalar, const W: usize>(
+    v: &[[S; W]],
+    h: usize,
+    w: usize,
+    (row, col): (usize, usize),
+    r_s: S,
+    gamma: S,
+    step: &[S; 9],
+    halo: Option<&HaloView<'_, S>>,
+    sat: &mut u32,
+) -> ([Term<S>; 9], [bool; 9]) {
     let neighbour = |dr: isize, dc: isize| {
         let (nr, nc) = (row as isize + dr, col as isize + dc);
         if (0..h as isize).contains(&nr) && (0..w as isize).contains(&nc) {
@@ -120,7 +179,7 @@ pub(crate) fn q_of<S: Scalar, const W: usize>(
             halo.and_then(|b| b.at(nr, nc))
         }
     };
-    q_with(neighbour, r_s, gamma, step, sat)
+    terms_with(neighbour, r_s, gamma, step, sat)
 }
 
 /// One Jacobi update V_{n+1} = backup(Q_n) over the grid; returns `max |V_{n+1} - V_n|`
@@ -137,8 +196,8 @@ pub(crate) fn sweep<S: Scalar, const W: usize>(
     let mut max_diff = S::ZERO;
     for (row, (dst_row, r_row)) in dst.iter_mut().zip(reward.iter()).take(h).enumerate() {
         for (col, (d, &r_s)) in dst_row.iter_mut().zip(r_row.iter()).take(w).enumerate() {
-            let (q, valid) = q_of(src, h, w, (row, col), r_s, p.gamma, &p.step, halo, sat);
-            let v = backup(&q, &valid, p.rule, p.beta, sat);
+            let (t, valid) = terms_of(src, h, w, (row, col), r_s, p.gamma, &p.step, halo, sat);
+            let v = backup(&t, &valid, p.rule, p.beta, sat);
             if !v.is_finite() {
                 return Err(PlanError::NonFinite {
                     stage: Stage::ValueIteration,

@@ -40,17 +40,24 @@ pub(super) fn first_max<S: Scalar>(q: &[S]) -> S {
     m
 }
 
-/// One term of the soft sums: `(se + e, sq + e * d)` with `d = q - m`, `e = exp(beta * d)`.
-/// `d <= 0` even when saturated, so `exp_nonpos` (never saturating) is the reference's exp.
+/// One term of the soft sums: `(se + e, sq + e * d)` with `d` of the contract (f32
+/// `w - (m - lr)`, Q16.16 `q - m`), `e = exp(beta * d)`. Q16.16 `d <= 0` even when
+/// saturated, so `exp_nonpos` (never saturating) is the reference's exp.
 #[inline(always)]
 pub(super) fn soft_term<S: Scalar>(
     ar: &mut impl SweepArith<S>,
     (se, sq): (S, S),
     q: S,
+    (lr, w): (S, S),
     m: S,
     beta: Option<S>,
 ) -> (S, S) {
-    let d = ar.sub(q, m);
+    let d = if S::SOFT_D_FROM_W {
+        let g = ar.sub(m, lr);
+        ar.sub(w, g)
+    } else {
+        ar.sub(q, m)
+    };
     let x = match beta {
         None => d,
         Some(b) => ar.mul(b, d),
@@ -66,24 +73,32 @@ pub(super) fn soft_value<S: Scalar>(ar: &mut impl SweepArith<S>, m: S, (se, sq):
     ar.add(m, sq.div_nonpos(se))
 }
 
-/// The reference backup over the valid Q values `q` (in action order).
+/// The reference backup over the valid Q values `q` (in action order) and their parts
+/// `(l_a R, W)` (read by f32's soft `d` only, [`Scalar::SOFT_D_FROM_W`]).
 #[inline(always)]
-fn backup<S: Scalar>(ar: &mut impl SweepArith<S>, q: &[S], rule: UpdateRule, beta: Option<S>) -> S {
+fn backup<S: Scalar>(
+    ar: &mut impl SweepArith<S>,
+    q: &[S],
+    parts: &[(S, S)],
+    rule: UpdateRule,
+    beta: Option<S>,
+) -> S {
     let m = first_max(q);
     match rule {
         UpdateRule::Hard => m,
         UpdateRule::Soft => {
             let mut acc = (S::ZERO, S::ZERO);
-            for &qa in q {
-                acc = soft_term(ar, acc, qa, m, beta);
+            for (&qa, &pa) in q.iter().zip(parts) {
+                acc = soft_term(ar, acc, qa, pa, m, beta);
             }
             soft_value(ar, m, acc)
         }
     }
 }
 
-/// Q values of cell (row of `rows[1]`, `c`) in action order and which actions are valid
-/// (stay on the grid or reach a border value; invalid ones are zero).
+/// Q values of cell (row of `rows[1]`, `c`) in action order, which actions are valid (stay
+/// on the grid or reach a border value; invalid ones are zero), and each Q's parts
+/// `(l_a R, W)`.
 #[inline(always)]
 pub(crate) fn q_valid<S: Scalar>(
     ar: &mut impl SweepArith<S>,
@@ -93,10 +108,12 @@ pub(crate) fn q_valid<S: Scalar>(
     w: usize,
     r: S,
     l: &[S; 9],
-) -> ([S; 9], [bool; 9]) {
+) -> ([S; 9], [bool; 9], [(S, S); 9]) {
     let mut q = [S::ZERO; 9];
     let mut valid = [false; 9];
-    for (((&(dr, dc), &la), qa), ok) in ACTIONS.iter().zip(l).zip(&mut q).zip(&mut valid) {
+    let mut parts = [(S::ZERO, S::ZERO); 9];
+    let slots = q.iter_mut().zip(&mut valid).zip(&mut parts);
+    for ((&(dr, dc), &la), ((qa, ok), pa)) in ACTIONS.iter().zip(l).zip(slots) {
         let nc = c.wrapping_add_signed(isize::from(dc));
         let i = (dr + 1) as usize;
         let row = rows.get(i).copied().flatten();
@@ -108,10 +125,11 @@ pub(crate) fn q_valid<S: Scalar>(
         if let Some(wn) = wn {
             let lr = ar.mul_uses(la, r, || 1);
             *qa = ar.add(lr, wn);
+            *pa = (lr, wn);
             *ok = true;
         }
     }
-    (q, valid)
+    (q, valid, parts)
 }
 
 /// The generic path for one cell: any position, any step weights.
@@ -123,16 +141,21 @@ fn cell_generic<S: Scalar>(
     c: usize,
     r: S,
 ) -> S {
-    let (q, valid) = q_valid(ar, rows, sides, c, cx.p.width, r, &cx.p.step);
+    let (q, valid, parts) = q_valid(ar, rows, sides, c, cx.p.width, r, &cx.p.step);
     let mut packed = [S::ZERO; 9];
+    let mut packed_parts = [(S::ZERO, S::ZERO); 9];
     let mut n = 0;
-    for (&x, _) in q.iter().zip(valid).filter(|(_, ok)| *ok) {
-        if let Some(slot) = packed.get_mut(n) {
+    for ((&x, _), &pa) in q.iter().zip(valid).zip(&parts).filter(|((_, ok), _)| *ok) {
+        if let (Some(slot), Some(pslot)) = (packed.get_mut(n), packed_parts.get_mut(n)) {
             *slot = x;
+            if S::SOFT_D_FROM_W {
+                *pslot = pa;
+            }
             n += 1;
         }
     }
-    backup(ar, packed.get(..n).unwrap_or(&packed), cx.p.rule, cx.beta)
+    let q = packed.get(..n).unwrap_or(&packed);
+    backup(ar, q, &packed_parts, cx.p.rule, cx.beta)
 }
 
 /// One output row: V_{n+1} into `out`; returns (max |V_{n+1} - V_n| over the row if `track`,

@@ -42,8 +42,11 @@ pub trait Arith {
     fn mul(&mut self, a: Self::N, b: Self::N) -> Self::N;
     /// a / b (b > 0).
     fn div(&mut self, a: Self::N, b: Self::N) -> Self::N;
-    /// e^x.
+    /// The soft backup's e^x (f32: `svin_core::arith::exp_f32_soft`, contract v3).
     fn exp(&mut self, x: Self::N) -> Self::N;
+    /// The soft backup's `d` for `Q = lr + w` under the max `m`: `w - (m - lr)` when true
+    /// (f32), `Q - m` when false (Q16.16).
+    const SOFT_D_FROM_W: bool;
     /// False for f32 inf/NaN.
     fn is_finite(x: Self::N) -> bool;
     /// Raw 32 bits.
@@ -58,6 +61,7 @@ pub struct F32Arith;
 
 impl Arith for F32Arith {
     type N = f32;
+    const SOFT_D_FROM_W: bool = true;
     type Acc = f32;
     type Scale = f32;
     const BACKEND: Backend = Backend::F32;
@@ -99,7 +103,7 @@ impl Arith for F32Arith {
         a / b
     }
     fn exp(&mut self, x: f32) -> f32 {
-        arith::exp_f32(x)
+        arith::exp_f32_soft(x)
     }
     fn is_finite(x: f32) -> bool {
         x.is_finite()
@@ -130,6 +134,7 @@ impl Q16Arith {
 
 impl Arith for Q16Arith {
     type N = i32;
+    const SOFT_D_FROM_W: bool = false;
     type Acc = i64;
     type Scale = i64;
     const BACKEND: Backend = Backend::Q16;

@@ -60,11 +60,11 @@ pub(super) fn value_iteration<A: Arith>(
         let mut next = vec![A::zero(); h * w];
         for r in 0..h {
             for c in 0..w {
-                let q = q_values(p, reward, &v, h, w, r, c, ar);
+                let t = q_values(p, reward, &v, h, w, r, c, ar);
                 next[r * w + c] = if model.hard {
-                    max_q(&q)
+                    max_q(&t.map(|t| t.map(|(_, _, q)| q)))
                 } else {
-                    soft_value(&q, p.beta, ar)
+                    soft_value(&t, p.beta, ar)
                 };
             }
         }
@@ -89,7 +89,7 @@ pub(super) fn greedy<A: Arith>(
     let mut policy = vec![0u8; h * w];
     for r in 0..h {
         for c in 0..w {
-            let q = q_values(p, reward, v, h, w, r, c, ar);
+            let q = q_values(p, reward, v, h, w, r, c, ar).map(|t| t.map(|(_, _, q)| q));
             let mut best = 0usize;
             let mut best_q = q[0].expect("stay is always valid");
             for (a, qa) in q.iter().enumerate() {
@@ -110,8 +110,8 @@ pub(super) fn greedy<A: Arith>(
     Ok((q_all, policy))
 }
 
-/// `Q(s, a) = (l_a * R(s)) + (gamma * V(s + d_a))` for valid actions (inside the grid, or
-/// onto a border value), `None` for invalid.
+/// `(lr, w, Q)` with `lr = l_a * R(s)`, `w = gamma * V(s + d_a)` and `Q(s, a) = lr + w` for
+/// valid actions (inside the grid, or onto a border value), `None` for invalid.
 #[allow(clippy::too_many_arguments)]
 fn q_values<A: Arith>(
     p: &Params<A::N>,
@@ -122,7 +122,7 @@ fn q_values<A: Arith>(
     r: usize,
     c: usize,
     ar: &mut A,
-) -> [Option<A::N>; 9] {
+) -> [Option<Term<A::N>>; 9] {
     let mut q = [None; 9];
     for (a, slot) in q.iter_mut().enumerate() {
         let next = match target(h, w, r, c, a) {
@@ -132,7 +132,7 @@ fn q_values<A: Arith>(
         if let Some(vn) = next {
             let lr = ar.mul(p.l[a], reward[r * w + c]);
             let gv = ar.mul(p.gamma, vn);
-            *slot = Some(ar.add(lr, gv));
+            *slot = Some((lr, gv, ar.add(lr, gv)));
         }
     }
     q
@@ -149,13 +149,23 @@ fn max_q<N: Copy + PartialOrd>(q: &[Option<N>; 9]) -> N {
     m
 }
 
-/// The soft update `m + sum e_a d_a / sum e_a` with `d_a = Q_a - m`, `e_a = exp(beta d_a)`.
-fn soft_value<A: Arith>(q: &[Option<A::N>; 9], beta: A::N, ar: &mut A) -> A::N {
-    let m = max_q(q);
+/// One valid action's `(l_a R(s), gamma V(s + d_a), Q(s, a))`.
+type Term<N> = (N, N, N);
+
+/// The soft update `m + sum e_a d_a / sum e_a` with `e_a = exp(beta d_a)` and, for the
+/// action `Q_a = lr_a + w_a` (`t` holds `(lr_a, w_a, Q_a)`), `d_a = w_a - (m - lr_a)` in
+/// f32 and `d_a = Q_a - m` in Q16.16 (contract v3, [`Arith::SOFT_D_FROM_W`]).
+fn soft_value<A: Arith>(t: &[Option<Term<A::N>>; 9], beta: A::N, ar: &mut A) -> A::N {
+    let m = max_q(&t.map(|t| t.map(|(_, _, q)| q)));
     let mut se = A::zero();
     let mut sq = A::zero();
-    for qa in q.iter().flatten() {
-        let d = ar.sub(*qa, m);
+    for &(lr, w, q) in t.iter().flatten() {
+        let d = if A::SOFT_D_FROM_W {
+            let g = ar.sub(m, lr);
+            ar.sub(w, g)
+        } else {
+            ar.sub(q, m)
+        };
         let bd = ar.mul(beta, d);
         let e = ar.exp(bd);
         se = ar.add(se, e);
