@@ -160,9 +160,11 @@
 //!   error against f64 `exp`: at most 3.3e-7 + |x| * 7.5e-8 (1.04e-6 worst on [-12, 12];
 //!   test `exp_f32_error_bound`).
 //! - f32 soft backup (since v3): [`arith::exp_f32_soft`], the same formula without the
-//!   range tests: exactly [`arith::exp_f32`] while `x * 12102203 < 2^30` (x below about
-//!   88.7; the soft backup's `beta * d` exceeds 0 only by rounding), +0 on underflow, and a
-//!   stated wrapping result above (inf/NaN bits for one exponent step, then +0); NaN gives 1.
+//!   range tests, negative bit patterns cleared to +0: exactly [`arith::exp_f32`] for x from
+//!   about -87.34 to 88.7 (the soft backup's `beta * d` exceeds 0 only by rounding), +0
+//!   below about -88.03, a subnormal below 2^-126 in the one exponent band between, and a
+//!   stated wrapping result above 88.7 (inf/NaN bits for one exponent step, then +0); NaN
+//!   gives 1.
 //! - Q16.16: [`arith::exp_q16`]: for x <= 0, with `u = -x`, 0 when `u > 12 * 2^16`, else
 //!   `(((HI[u >> 10] * LO[u & 1023]) >> 32) + 2^13) >> 14` with
 //!   `HI[a] = round(e^(-a/64) * 2^31)`, `LO[b] = round(e^(-b/65536) * 2^31)`. At most
@@ -224,8 +226,9 @@ pub use fixed::types::I16F16;
 /// model cards name the version that made them; a change of any deployed bit bumps it.
 /// 1: the first contract (polynomial exps). 2 (2026-12-15): table-driven exps. 3
 /// (2026-12-22): the soft f32 backup's `d = W - (m - l_a R)` instead of `Q - m`, with
-/// [`arith::exp_f32_soft`] (one f32 addition fewer per action: M4F soft f32 232.9 -> 226.9
-/// instructions per cell-iteration); Q16.16 and the hard backup are unchanged.
+/// [`arith::exp_f32_soft`], whose underflow is one BIC (one f32 addition and two integer
+/// instructions fewer per action: M4F soft f32 232.9 -> 205.9 instructions per
+/// cell-iteration); Q16.16 and the hard backup are unchanged.
 pub const CONTRACT_VERSION: u32 = 3;
 
 /// Most value-iteration updates a model may ask for.

@@ -164,25 +164,28 @@ fn exp2_of_t(t: i32) -> i32 {
 /// The soft backup's exp in f32 (contract v3): [`exp_f32`]'s steps 2-4 on
 /// `t = trunc(x * 12102203)` (saturating; NaN gives t = 0), without its range tests, as
 /// wrapping i32 arithmetic (`bits = ((n + 127) << 23) + mant` mod 2^32), then **+0 where
-/// `bits - 2^23` is negative** as i32. So:
-/// - `x * 12102203 < 2^30` (x below about 88.72, NaN excluded): exactly [`exp_f32`];
+/// `bits` is negative** as i32 (`bits & !(bits >> 31)`). So:
+/// - `-126 * 2^23 <= t < 2^30` (x from about -87.34 to 88.72): exactly [`exp_f32`];
+/// - `t < -127 * 2^23` (x below about -88.03): +0, as [`exp_f32`];
+/// - `-127 * 2^23 <= t < -126 * 2^23`, where [`exp_f32`] is +0: the subnormal with bits
+///   `mant` (below 2^-126, so it cannot change a sum that holds the arg-max's e, about 1);
 /// - `2^30 <= t < 2^30 + 2^23`: the bits of +inf or a NaN; larger t: +0;
 /// - NaN: 1.0 (a NaN argument comes from a NaN `d`, so `e * d` and the value are NaN
 ///   either way and the plan fails with the same error).
 ///
 /// The soft backup's argument `beta * d` is at most a few roundings above 0 (`d` is exactly
 /// 0 or below only for `Q - m`; `w - (m - lr)` can exceed it by rounding), far below 88.
-/// The underflow needs no branch: `t < -126 * 2^23` exactly when the folded bits are below
-/// 2^23 (exponent field <= 0; they stay above -2^31 + 2^23 for every t), and those are masked
-/// to +0 by the sign of `bits - 2^23` (LLVM emits SUBS, IT, MOVMI: one instruction fewer
-/// than the compare, branch and default move, but the table work is always done, so where
-/// most terms underflow, as next to grid-world walls, it costs more: measured soft f32
-/// terrain 248 -> 237 per cell-iteration with the folded knots, grid world 234 -> 245).
+/// The underflow needs no branch: the folded bits are negative for every `t < -127 * 2^23`
+/// (they stay above -2^31 + 2^23 for every t), and one BIC with the sign-shifted bits
+/// clears them (M4F: one instruction where exp_f32's exact cut at -126 * 2^23 took SUBS,
+/// IT, MOVMI: soft f32 226.9 -> 205.9 instructions per cell-iteration). The table work is
+/// always done, so where most terms underflow, as next to grid-world walls, a branch
+/// would skip more (measured with the three-instruction mask: soft f32 terrain 248 -> 237
+/// per cell-iteration, grid world 234 -> 245).
 #[inline(always)]
 pub fn exp_f32_soft(x: f32) -> f32 {
     let bits = exp2_of_t((x * EXP_F32_SCALE) as i32);
-    let normal = !(bits.wrapping_sub(1 << 23) >> 31);
-    f32::from_bits((bits & normal) as u32)
+    f32::from_bits((bits & !(bits >> 31)) as u32)
 }
 /// e^x in Q16.16 bits (contract v2), `(e, saturated)`.
 ///
@@ -268,7 +271,8 @@ mod tests {
         assert_eq!(EXP2_MANT[512], 1 << 23);
     }
 
-    /// The soft backup's exp equals [`exp_f32`] below `x * 12102203 = 2^30`: a sweep of bit
+    /// The soft backup's exp equals [`exp_f32`] below `x * 12102203 = 2^30` but on the
+    /// one exponent band below exp_f32's underflow, where it is subnormal: a sweep of bit
     /// patterns from -0.0 to -inf and from +0 up to the edge, every pattern near the
     /// underflow edge, and specials; NaN gives 1.0; above the edge, inf or NaN bits for one
     /// exponent step, then +0.
@@ -292,12 +296,32 @@ mod tests {
         let positive = (0..top.to_bits()).step_by(4099).map(f32::from_bits);
         let below_top = (1..50_000u32).map(|i| f32::from_bits(top.to_bits() - i));
         let all = specials.into_iter().chain(sweep).chain(near);
+        let band = -127 * (1 << 23)..-126 * (1 << 23);
         for x in all.chain(positive).chain(below_top) {
-            if x.is_nan() || (x * EXP_F32_SCALE) as i32 >= 1 << 30 {
+            let t = (x * EXP_F32_SCALE) as i32;
+            if x.is_nan() || t >= 1 << 30 {
+                continue;
+            }
+            if band.contains(&t) {
+                // exp_f32 is +0 there; the soft exp is the subnormal `mant`.
+                assert_eq!(exp_f32(x).to_bits(), 0, "x = {x:e}");
+                assert_eq!(exp_f32_soft(x).to_bits(), exp2_of_t(t) as u32, "x = {x:e}");
+                assert!(exp_f32_soft(x).to_bits() < 1 << 23, "x = {x:e}");
                 continue;
             }
             assert_eq!(exp_f32_soft(x).to_bits(), exp_f32(x).to_bits(), "x = {x:e}");
         }
+        // The band's edges: +0 just below it, the subnormal mant inside, exp_f32 above.
+        let at = |t: i32| exp2_of_t(t);
+        let soft_t = |t: i32| f32::from_bits((at(t) & !(at(t) >> 31)) as u32);
+        assert_eq!(soft_t(band.start - 1).to_bits(), 0);
+        assert_eq!(soft_t(band.start).to_bits(), 0, "mant of 2^0 is 0");
+        assert!(soft_t(band.end - 1).to_bits() < 1 << 23);
+        assert_eq!(
+            soft_t(band.end).to_bits(),
+            1 << 23,
+            "2^-126, the smallest normal"
+        );
         assert_eq!(exp_f32_soft(f32::NAN), 1.0);
         // One exponent step past the edge: exponent field 255 (inf at the edge itself).
         assert!(!exp_f32_soft(top * 1.000_001).is_finite());

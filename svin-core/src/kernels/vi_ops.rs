@@ -106,6 +106,7 @@ impl ViOps for f32 {
         let e = beta.map_or(d, |b| b * d).exp_nonpos();
         (se + e, sq + e * d)
     }
+
     #[inline(always)]
     fn soft_value((se, sq): (f32, f32), m: f32) -> f32 {
         m + sq / se
@@ -135,7 +136,7 @@ impl ViOps for f32 {
     /// plan (k < 2^16): a soft backup is a softmax-weighted mean of its Q values, so with
     /// rounding |V_{n+1}| <= A (1 + 40 u) for A = max |Q| (u = 2^-24), and |V_n| <= 2 n
     /// (2^96 + 2^96) < 2^114; every real |Q| < 2^115. The sentinel's Q and d = w - (m - l_a R) are
-    /// within 2^-4 of -2^120 (finite, below every real Q), beta * d < -88 (or -inf), whose
+    /// within 2^-4 of -2^120 (finite, below every real Q), beta * d < -89 (or -inf), whose
     /// exp underflows to +0; e * d = -0 then leaves both sums' bits as they were.
     fn off_grid(lr_max: u64, w_max: u64, beta: Self) -> Option<Self> {
         const LIMIT: u64 = (127 + 96) << 23; // bits of 2^96
