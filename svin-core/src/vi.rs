@@ -4,7 +4,7 @@
 //! the per-cell Q values of the queries, and what the property tests compare against).
 
 #[cfg(all(test, feature = "fixed"))]
-pub(crate) use crate::kernels::vi_reference::q_of;
+pub(crate) use crate::kernels::vi_reference::terms_of;
 pub(crate) use crate::kernels::vi_reference::{q_with, ViOutcome, ViParams};
 use crate::model::ModelConfig;
 use crate::scalar::Scalar;

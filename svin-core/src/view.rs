@@ -189,11 +189,11 @@ impl<'a, S: Scalar> PlanView<'a, S> {
 
 #[cfg(all(test, feature = "fixed"))]
 mod tests {
-    //! `PlanView::q_values` (3x3 neighbourhood) against `q_of` on the whole value map, bit
+    //! `PlanView::q_values` (3x3 neighbourhood) against `terms_of` on the whole value map, bit
     //! for bit and saturation for saturation, on every cell of grids from 1x1 up, in a
     //! workspace whose row stride is larger than the grid.
     use crate::types::Cell;
-    use crate::vi::q_of;
+    use crate::vi::terms_of;
     use crate::{Scalar, Workspace, I16F16};
     use proptest::prelude::*;
     use proptest::std_facade::Vec;
@@ -218,7 +218,7 @@ mod tests {
             for c in 0..w {
                 let got = ws.q_values(Cell::new(r as u16, c as u16)).unwrap();
                 let mut want_sat = 0;
-                let (q, valid) = q_of(
+                let (t, valid) = terms_of(
                     &ws.value[1][..],
                     h,
                     w,
@@ -229,6 +229,7 @@ mod tests {
                     None,
                     &mut want_sat,
                 );
+                let q = t.map(|t| t.q);
                 assert_eq!((got.q, got.valid, got.saturations), (q, valid, want_sat));
             }
         }
@@ -236,7 +237,7 @@ mod tests {
 
     proptest! {
         #[test]
-        fn q_values_match_q_of(
+        fn q_values_match_terms_of(
             h in 1usize..=5,
             w in 1usize..=7,
             vals in proptest::collection::vec(-40000.0f32..40000.0, 70),

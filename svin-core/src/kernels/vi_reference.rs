@@ -138,26 +138,9 @@ pub(crate) fn terms_with<S: Scalar>(
     (t, valid)
 }
 
-/// Q_n(s, .) of cell (`row`, `col`) from value map `v` over the `h x w` grid, actions
-/// leaving the grid reading the border values `halo` (invalid without them).
-#[inline]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn q_of<S: Scalar, const W: usize>(
-    v: &[[S; W]],
-    h: usize,
-    w: usize,
-    (row, col): (usize, usize),
-    r_s: S,
-    gamma: S,
-    step: &[S; 9],
-    halo: Option<&HaloView<'_, S>>,
-    sat: &mut u32,
-) -> ([S; 9], [bool; 9]) {
-    let (t, valid) = terms_of(v, h, w, (row, col), r_s, gamma, step, halo, sat);
-    (t.map(|t| t.q), valid)
-}
-
-/// [`q_of`] with each Q's parts.
+/// Q_n(s, .) with each Q's parts (see [`terms_with`]) of cell (`row`, `col`) from value map
+/// `v` over the `h x w` grid, actions leaving the grid reading the border values `halo`
+/// (invalid without them).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn terms_of<S: Scalar, const W: usize>(
@@ -319,8 +302,8 @@ pub(crate) fn policy_map<S: Scalar, const H: usize, const W: usize>(
     let (h, w) = (p.height, p.width);
     for (row, (p_row, r_row)) in policy.iter_mut().zip(reward.iter()).take(h).enumerate() {
         for (col, (a, &r_s)) in p_row.iter_mut().zip(r_row.iter()).take(w).enumerate() {
-            let (q, valid) = q_of(&vk[..], h, w, (row, col), r_s, p.gamma, &p.step, halo, sat);
-            *a = greedy_of(q, valid)?;
+            let (t, valid) = terms_of(&vk[..], h, w, (row, col), r_s, p.gamma, &p.step, halo, sat);
+            *a = greedy_of(t.map(|t| t.q), valid)?;
         }
     }
     Ok(())
