@@ -9,7 +9,7 @@ use crate::border::BorderValues;
 use crate::error::PlanError;
 use crate::scalar::Scalar;
 use crate::types::{Cell, QValues};
-use crate::vi::q_with;
+use crate::vi::terms_with;
 use crate::workspace::State;
 
 /// The backend-free part of a workspace's last plan: its grid, its goal and the greedy
@@ -178,9 +178,9 @@ impl<'a, S: Scalar> PlanView<'a, S> {
         };
         let mut sat = 0;
         let st = self.state;
-        let (q, valid) = q_with(neighbour, r_s, st.gamma, &st.step, &mut sat);
+        let (t, valid) = terms_with(neighbour, r_s, st.gamma, &st.step, &mut sat);
         Ok(QValues {
-            q,
+            q: t.map(|t| t.q),
             valid,
             saturations: sat,
         })

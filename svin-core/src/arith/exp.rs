@@ -184,7 +184,14 @@ fn exp2_of_t(t: i32) -> i32 {
 /// per cell-iteration, grid world 234 -> 245).
 #[inline(always)]
 pub fn exp_f32_soft(x: f32) -> f32 {
-    let bits = exp2_of_t((x * EXP_F32_SCALE) as i32);
+    exp2_soft_of_t((x * EXP_F32_SCALE) as i32)
+}
+
+/// [`exp_f32_soft`] after its `t = trunc(x * 12102203)`: the folded bits, negative ones
+/// cleared to +0.
+#[inline(always)]
+fn exp2_soft_of_t(t: i32) -> f32 {
+    let bits = exp2_of_t(t);
     f32::from_bits((bits & !(bits >> 31)) as u32)
 }
 /// e^x in Q16.16 bits (contract v2), `(e, saturated)`.
@@ -312,8 +319,7 @@ mod tests {
             assert_eq!(exp_f32_soft(x).to_bits(), exp_f32(x).to_bits(), "x = {x:e}");
         }
         // The band's edges: +0 just below it, the subnormal mant inside, exp_f32 above.
-        let at = |t: i32| exp2_of_t(t);
-        let soft_t = |t: i32| f32::from_bits((at(t) & !(at(t) >> 31)) as u32);
+        let soft_t = exp2_soft_of_t;
         assert_eq!(soft_t(band.start - 1).to_bits(), 0);
         assert_eq!(soft_t(band.start).to_bits(), 0, "mant of 2^0 is 0");
         assert!(soft_t(band.end - 1).to_bits() < 1 << 23);

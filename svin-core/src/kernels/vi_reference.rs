@@ -98,22 +98,9 @@ pub(crate) fn backup<S: Scalar>(
     }
 }
 
-/// Q_n(s, .) from reward `r_s = R(s)` and `neighbour(d_row, d_col)`, the value V_n of the
-/// cell at that offset (or its border value), `None` where the action is invalid:
-/// `q_a = (l_a * R(s)) + (gamma * V(s + d_a))`.
-#[inline]
-pub(crate) fn q_with<S: Scalar>(
-    neighbour: impl Fn(isize, isize) -> Option<S>,
-    r_s: S,
-    gamma: S,
-    step: &[S; 9],
-    sat: &mut u32,
-) -> ([S; 9], [bool; 9]) {
-    let (t, valid) = terms_with(neighbour, r_s, gamma, step, sat);
-    (t.map(|t| t.q), valid)
-}
-
-/// [`q_with`] with each Q's parts.
+/// Q_n(s, .) with each Q's parts ([`Term`]) from reward `r_s = R(s)` and
+/// `neighbour(d_row, d_col)`, the value V_n of the cell at that offset (or its border
+/// value), `None` where the action is invalid: `q_a = (l_a * R(s)) + (gamma * V(s + d_a))`.
 #[inline]
 pub(crate) fn terms_with<S: Scalar>(
     neighbour: impl Fn(isize, isize) -> Option<S>,

@@ -98,7 +98,9 @@ fn backup<S: Scalar>(
 
 /// Q values of cell (row of `rows[1]`, `c`) in action order, which actions are valid (stay
 /// on the grid or reach a border value; invalid ones are zero), and each Q's parts
-/// `(l_a R, W)`.
+/// `(l_a R, W)`. The parts are an array of their own, not the reference's `Term` beside
+/// each Q, so that the paths that never read them (hard, Q16.16) drop them: with `Term`
+/// arrays the saturating grid-world VIN Q16.16 case cost 16% more on the M4F.
 #[inline(always)]
 pub(crate) fn q_valid<S: Scalar>(
     ar: &mut impl SweepArith<S>,

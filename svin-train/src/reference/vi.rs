@@ -62,7 +62,7 @@ pub(super) fn value_iteration<A: Arith>(
             for c in 0..w {
                 let t = q_values(p, reward, &v, h, w, r, c, ar);
                 next[r * w + c] = if model.hard {
-                    max_q(&t.map(|t| t.map(|(_, _, q)| q)))
+                    max_q(&q_only(&t))
                 } else {
                     soft_value(&t, p.beta, ar)
                 };
@@ -89,7 +89,7 @@ pub(super) fn greedy<A: Arith>(
     let mut policy = vec![0u8; h * w];
     for r in 0..h {
         for c in 0..w {
-            let q = q_values(p, reward, v, h, w, r, c, ar).map(|t| t.map(|(_, _, q)| q));
+            let q = q_only(&q_values(p, reward, v, h, w, r, c, ar));
             let mut best = 0usize;
             let mut best_q = q[0].expect("stay is always valid");
             for (a, qa) in q.iter().enumerate() {
@@ -152,11 +152,16 @@ fn max_q<N: Copy + PartialOrd>(q: &[Option<N>; 9]) -> N {
 /// One valid action's `(l_a R(s), gamma V(s + d_a), Q(s, a))`.
 type Term<N> = (N, N, N);
 
+/// The Q values of [`q_values`]' terms.
+fn q_only<N: Copy>(t: &[Option<Term<N>>; 9]) -> [Option<N>; 9] {
+    t.map(|t| t.map(|(_, _, q)| q))
+}
+
 /// The soft update `m + sum e_a d_a / sum e_a` with `e_a = exp(beta d_a)` and, for the
 /// action `Q_a = lr_a + w_a` (`t` holds `(lr_a, w_a, Q_a)`), `d_a = w_a - (m - lr_a)` in
 /// f32 and `d_a = Q_a - m` in Q16.16 (contract v3, [`Arith::SOFT_D_FROM_W`]).
 fn soft_value<A: Arith>(t: &[Option<Term<A::N>>; 9], beta: A::N, ar: &mut A) -> A::N {
-    let m = max_q(&t.map(|t| t.map(|(_, _, q)| q)));
+    let m = max_q(&q_only(t));
     let mut se = A::zero();
     let mut sq = A::zero();
     for &(lr, w, q) in t.iter().flatten() {

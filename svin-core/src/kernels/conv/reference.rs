@@ -159,18 +159,13 @@ mod tests {
 
     /// The ring of `c` (slot `(y % kernel) * cin + ci` holds row y, channel ci, for the rows
     /// under the kernel of `out_row`), its values converted by `conv`; with
-    /// [`Case::one_hot`], the last channel is `zero` everywhere but `one` at the goal cell.
-    fn rings<T: Copy + Default>(
-        c: &Case,
-        conv: impl Fn(u32) -> T,
-        zero: T,
-        one: T,
-    ) -> Vec<[T; CAP]> {
-        let mut pool: Vec<[T; CAP]> = c
+    /// [`Case::one_hot`], the last channel is 0 everywhere but 1 at the goal cell.
+    fn rings<S: Scalar>(c: &Case, conv: impl Fn(u32) -> S) -> Vec<[S; CAP]> {
+        let mut pool: Vec<[S; CAP]> = c
             .pool
             .chunks_exact(CAP)
             .map(|r| {
-                let mut row = [T::default(); CAP];
+                let mut row = [S::ZERO; CAP];
                 for (d, &x) in row.iter_mut().zip(r) {
                     *d = conv(x);
                 }
@@ -183,7 +178,11 @@ mod tests {
             for y in under.filter(|&y| y < c.height) {
                 let slot = (y % c.kernel) * c.cin + c.cin - 1;
                 for (x, v) in pool[slot].iter_mut().enumerate() {
-                    *v = if goal == Some((y, x)) { one } else { zero };
+                    *v = if goal == Some((y, x)) {
+                        S::ONE
+                    } else {
+                        S::ZERO
+                    };
                 }
             }
         }
@@ -196,7 +195,7 @@ mod tests {
         /// f32: inputs of every magnitude a layer sees (activations up to ~1e3, signed).
         #[test]
         fn fast_conv_matches_reference_f32(c in case()) {
-            let pool = rings(&c, |x| (x as i32 as f32) * 1e-6, 0.0, 1.0);
+            let pool = rings(&c, |x| (x as i32 as f32) * 1e-6);
             let ((fast, _), (reference, _)) = both::<f32>(&c, &pool);
             let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             prop_assert_eq!(bits(&fast), bits(&reference));
@@ -206,7 +205,7 @@ mod tests {
         /// counts equal.
         #[test]
         fn fast_conv_matches_reference_q16(c in case()) {
-            let pool = rings(&c, |x| I16F16::from_bits(x as i32), I16F16::ZERO, I16F16::ONE);
+            let pool = rings(&c, |x| I16F16::from_bits(x as i32));
             let (fast, reference) = both::<I16F16>(&c, &pool);
             prop_assert_eq!(fast, reference);
         }
@@ -215,7 +214,7 @@ mod tests {
         /// i32 and the i64 accumulator run, on both sides of the bound.
         #[test]
         fn fast_conv_matches_reference_q16_scaled(c in case(), shift in 0u32..=28) {
-            let pool = rings(&c, |x| I16F16::from_bits((x as i32) >> shift), I16F16::ZERO, I16F16::ONE);
+            let pool = rings(&c, |x| I16F16::from_bits((x as i32) >> shift));
             let (fast, reference) = both::<I16F16>(&c, &pool);
             prop_assert_eq!(fast, reference);
         }
@@ -244,12 +243,7 @@ mod tests {
                     pool: vec![(sign * x) as u32; kernel * cin * CAP],
                     one_hot: None,
                 };
-                let pool = rings(
-                    &c,
-                    |x| I16F16::from_bits(x as i32),
-                    I16F16::ZERO,
-                    I16F16::ONE,
-                );
+                let pool = rings(&c, |x| I16F16::from_bits(x as i32));
                 let (fast, reference) = both::<I16F16>(&c, &pool);
                 assert_eq!(fast, reference, "w {wb:#x} x {}", sign * x);
             }
