@@ -68,6 +68,24 @@ impl<S: Scalar, const H: usize, const W: usize> Halo<S, H, W> {
         true
     }
 
+    /// Multiplies every value by `c` (the f32 soft backup's scaled domain, contract v4; the
+    /// plan reloads the values afterwards, as the policy and the queries read them unscaled).
+    pub(crate) fn scale(&mut self, c: S) {
+        let mut sat = 0;
+        let parts = [
+            &mut self.top[..],
+            &mut self.bottom[..],
+            &mut self.left[..],
+            &mut self.right[..],
+            &mut self.corners[..],
+        ];
+        for part in parts {
+            for x in part {
+                *x = c.mul(*x, &mut sat);
+            }
+        }
+    }
+
     /// The capacity-free view for an `h x w` plan (that had border values).
     pub(crate) fn view(&self, h: usize, w: usize) -> Option<HaloView<'_, S>> {
         Some(HaloView {

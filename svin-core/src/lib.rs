@@ -57,7 +57,7 @@
 //! assert_eq!(path.as_slice(), &[Cell::new(0, 0), Cell::new(1, 1), Cell::new(2, 2), goal]);
 //! ```
 //!
-//! # Arithmetic contract, version 3 ([`CONTRACT_VERSION`]; `docs/DESIGN.md` section 7)
+//! # Arithmetic contract, version 4 ([`CONTRACT_VERSION`]; `docs/DESIGN.md` section 7)
 //!
 //! This section is the specification a bit-exact reimplementation follows. "f32 op" means
 //! one IEEE-754 binary32 operation, round to nearest-even, no fused multiply-add, no
@@ -111,10 +111,23 @@
 //!   `m - l_a R` is formed per group of equal l_a). Q16.16: `d = sub_q16`,
 //!   `beta * d = mul_q16(beta, d)`, `exp = exp_q16`, `se = add_q16`, `e * d = mul_q16(e, d)`,
 //!   `sq = add_q16`, `sq / se = div_q16` (round to nearest, ties toward +inf), final
-//!   `add_q16`. f32: single f32 ops with [`arith::exp_f32_soft`]. In Q16.16 `se >= 1`
+//!   `add_q16`. f32: single f32 ops in the scaled domain below. In Q16.16 `se >= 1`
 //!   because the arg-max action contributes `exp(0) = 1` exactly; in f32 the arg-max's `d` is
 //!   0 up to rounding (a few units in the last place of `m`, either sign), so `se` is 1 up
 //!   to rounding.
+//! - **f32 soft: the scaled domain (since contract v4).** With `C = beta * 12102203` (one
+//!   f32 product; 12102203 = log2(e) * 2^23 rounded, [`arith::EXP_F32_SCALE`]), the f32 soft
+//!   value iteration runs every formula above on scaled inputs and writes scaled values:
+//!   step weights `C * l_a` (one product each), border values `C * B` (one product each, so
+//!   `V_0 = min (C * B)`), tolerance `C * tol`, beta 1, and `exp = `[`arith::exp_f32_scaled`]
+//!   (`2^(trunc(x) / 2^23)` from the table, whose argument is already scaled). So
+//!   `Q~(s, a) = ((C * l_a) * R(s)) + (gamma * V~_n(s + d_a))`, and `d~`, `m~`, `se`, `sq~`
+//!   and `V~_{n+1}` follow as written. After the last update each `V_k(s) = V~_k(s) / C`
+//!   (one f32 division). R, the reward output, is not scaled; Q_k, the policy and the
+//!   queries read `V_k`, `l_a` and `B` unscaled (see "Outputs"). In real arithmetic
+//!   `V~ = C * V`; the scaling only moves where f32 rounds. Why: the exp's `t` is then one
+//!   truncation of `d~`, not a product per action. A value whose scaled form overflows
+//!   (|V| above about 2.8e31 at beta 1) is refused as non-finite.
 //! - Exactly k updates (model `iterations`) unless [`PlanOptions::early_stop_tol`] is set:
 //!   then after update n, if `max_s |V_n(s) - V_{n-1}(s)| <= tol` (backend arithmetic;
 //!   Q16.16 `|.|` saturates) the loop stops; [`PlanReport::iterations`] says how many ran.
@@ -159,12 +172,12 @@
 //!   Returns 0 below about -87.3, +inf from about 88.7; exactly 1 at 0; monotone. Relative
 //!   error against f64 `exp`: at most 3.3e-7 + |x| * 7.5e-8 (1.04e-6 worst on [-12, 12];
 //!   test `exp_f32_error_bound`).
-//! - f32 soft backup (since v3): [`arith::exp_f32_soft`], the same formula without the
-//!   range tests, negative bit patterns cleared to +0: exactly [`arith::exp_f32`] for x from
-//!   about -87.34 to 88.7 (the soft backup's `beta * d` exceeds 0 only by rounding), +0
-//!   below about -88.03, a subnormal below 2^-126 in the one exponent band between, and a
-//!   stated wrapping result above 88.7 (inf/NaN bits for one exponent step, then +0); NaN
-//!   gives 1.
+//! - f32 soft backup (since v3; on the scaled argument since v4): [`arith::exp_f32_scaled`]
+//!   of `y = x * 12102203`, the same formula on `t = trunc(y)` without the range tests,
+//!   negative bit patterns cleared to +0: exactly [`arith::exp_f32`] of x for x from about
+//!   -87.34 to 88.7 (the soft backup's `d~` exceeds 0 only by rounding), +0 below about
+//!   -88.03, a subnormal below 2^-126 in the one exponent band between, and a stated
+//!   wrapping result above 88.7 (inf/NaN bits for one exponent step, then +0); NaN gives 1.
 //! - Q16.16: [`arith::exp_q16`]: for x <= 0, with `u = -x`, 0 when `u > 12 * 2^16`, else
 //!   `(((HI[u >> 10] * LO[u & 1023]) >> 32) + 2^13) >> 14` with
 //!   `HI[a] = round(e^(-a/64) * 2^31)`, `LO[b] = round(e^(-b/65536) * 2^31)`. At most
@@ -226,10 +239,13 @@ pub use fixed::types::I16F16;
 /// model cards name the version that made them; a change of any deployed bit bumps it.
 /// 1: the first contract (polynomial exps). 2 (2026-12-15): table-driven exps. 3
 /// (2026-12-22): the soft f32 backup's `d = W - (m - l_a R)` instead of `Q - m`, with
-/// [`arith::exp_f32_soft`], whose underflow is one BIC (one f32 addition and two integer
+/// `exp_f32_soft` (since v4 [`arith::exp_f32_scaled`]), whose underflow is one BIC (one f32 addition and two integer
 /// instructions fewer per action: M4F soft f32 232.9 -> 205.9 instructions per
-/// cell-iteration); Q16.16 and the hard backup are unchanged.
-pub const CONTRACT_VERSION: u32 = 3;
+/// cell-iteration); Q16.16 and the hard backup are unchanged. 4 (2026-12-22): the f32 soft
+/// value iteration runs scaled by `C = beta * 12102203` ([`arith::exp_f32_scaled`] truncates
+/// its argument directly: one VMUL fewer per action; M4F soft f32 205.9 -> 189.6 with the
+/// loop changes of the same day); Q16.16 and the hard backup are unchanged.
+pub const CONTRACT_VERSION: u32 = 4;
 
 /// Most value-iteration updates a model may ask for.
 pub const MAX_ITERATIONS: u16 = 1024;

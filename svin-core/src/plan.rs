@@ -54,15 +54,28 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         self.infer(model.layers(), map, goal, &mut sat)?;
         self.check_reward(h, w)?;
         clock.mark(PlanStage::RewardNet);
+        // The f32 soft backup runs on values scaled by C (contract v4): l_a, tolerance
+        // and border values scaled here, V_k unscaled after the sweeps.
+        let scaled = params.soft_domain();
+        let sweep_params = scaled.map_or(params, |(_, p)| p);
+        if let (Some((c, _)), true) = (scaled, bordered) {
+            self.halo.scale(c);
+        }
         let halo = self.halo.view(h, w).filter(|_| bordered);
         let sweeps = vi_fast::value_iteration(
-            &params,
+            &sweep_params,
             &self.reward,
             halo,
             &mut self.value,
             &mut self.lines,
             &mut sat,
         )?;
+        if let Some((c, _)) = scaled {
+            self.unscale(sweeps.cur, c, (h, w));
+            // Reloaded unscaled for the policy and the queries (f32: nothing to count).
+            self.halo.load(map.border, h, w, &mut 0);
+        }
+        let halo = self.halo.view(h, w).filter(|_| bordered);
         clock.mark(PlanStage::ValueIteration);
         let vk = self.value.get(sweeps.cur).ok_or(PlanError::Internal)?;
         vi_fast::policy_map(
@@ -81,6 +94,16 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             early_stopped: sweeps.early,
             saturations: sat,
         })
+    }
+
+    /// V_k = (scaled V_k) / c in value buffer `cur` (contract v4).
+    fn unscale(&mut self, cur: usize, c: S, (h, w): (usize, usize)) {
+        let mut sat = 0;
+        for row in self.value.get_mut(cur).into_iter().flatten().take(h) {
+            for v in row.iter_mut().take(w) {
+                *v = v.div(c, &mut sat);
+            }
+        }
     }
 
     /// The f32 backend refuses a reward map with inf or NaN (Q16.16 values are always finite).

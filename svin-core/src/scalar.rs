@@ -59,9 +59,14 @@ pub trait Scalar:
     /// `w - (m - lr)`, which the fast kernel gets with one subtraction per action after one
     /// per group; `false` (Q16.16) `Q - m`, the same integer when nothing saturates.
     const SOFT_D_FROM_W: bool;
-    /// The soft backup's exp (f32: [`crate::arith::exp_f32_soft`]; Q16.16:
-    /// [`crate::arith::exp_q16`]).
+    /// The soft backup's exp (f32: [`crate::arith::exp_f32_scaled`], of an argument already
+    /// in the scaled domain of [`Scalar::soft_scale`]; Q16.16: [`crate::arith::exp_q16`]).
     fn exp(self, sat: &mut u32) -> Self;
+    /// The factor `C` by which the soft backup's values are scaled for the whole value
+    /// iteration (crate docs, contract v4): f32 `beta * 12102203` (one f32 product), so that
+    /// the exp's `beta * d * log2(e) * 2^23` is the scaled `d` itself; `None` for Q16.16,
+    /// which runs in reward units.
+    fn soft_scale(beta: Self) -> Option<Self>;
     /// `|self - rhs|` (for the early-stop test).
     fn abs_diff(self, rhs: Self, sat: &mut u32) -> Self;
     /// ReLU: `self` if `self > 0`, else zero.
@@ -120,7 +125,11 @@ impl Scalar for f32 {
     }
     #[inline]
     fn exp(self, _sat: &mut u32) -> Self {
-        crate::arith::exp_f32_soft(self)
+        crate::arith::exp_f32_scaled(self)
+    }
+    #[inline]
+    fn soft_scale(beta: Self) -> Option<Self> {
+        Some(beta * crate::arith::EXP_F32_SCALE)
     }
     #[inline]
     fn abs_diff(self, rhs: Self, _sat: &mut u32) -> Self {
@@ -208,6 +217,10 @@ mod q16 {
         #[inline]
         fn exp(self, sat: &mut u32) -> Self {
             wrap(arith::exp_q16(self.to_bits()), sat)
+        }
+        #[inline]
+        fn soft_scale(_beta: Self) -> Option<Self> {
+            None
         }
         #[inline]
         fn abs_diff(self, rhs: Self, sat: &mut u32) -> Self {

@@ -6,7 +6,7 @@
 #[cfg(all(test, feature = "fixed"))]
 pub(crate) use crate::kernels::vi_reference::terms_of;
 pub(crate) use crate::kernels::vi_reference::{terms_with, ViOutcome, ViParams};
-use crate::model::ModelConfig;
+use crate::model::{ModelConfig, UpdateRule};
 use crate::scalar::Scalar;
 use crate::types::PlanOptions;
 
@@ -37,5 +37,21 @@ impl<S: Scalar> ViParams<S> {
             iterations: cfg.iterations,
             tol,
         }
+    }
+
+    /// The parameters the soft backup's sweeps run on in a scaled domain (crate docs,
+    /// contract v4), with the scale `C` ([`Scalar::soft_scale`]): every `l_a` and the
+    /// tolerance times `C` (one product each), beta 1. `None` for the hard backup and for
+    /// backends that run in reward units (Q16.16).
+    pub(crate) fn soft_domain(&self) -> Option<(S, Self)> {
+        let c = S::soft_scale(self.beta).filter(|_| self.rule == UpdateRule::Soft)?;
+        let mut sat = 0;
+        let scaled = Self {
+            beta: S::ONE,
+            step: self.step.map(|l| c.mul(l, &mut sat)),
+            tol: self.tol.map(|t| c.mul(t, &mut sat)),
+            ..*self
+        };
+        Some((c, scaled))
     }
 }

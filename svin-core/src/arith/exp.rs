@@ -161,11 +161,15 @@ fn exp2_of_t(t: i32) -> i32 {
     t.wrapping_add(base).wrapping_add(high)
 }
 
-/// The soft backup's exp in f32 (contract v3): [`exp_f32`]'s steps 2-4 on
-/// `t = trunc(x * 12102203)` (saturating; NaN gives t = 0), without its range tests, as
-/// wrapping i32 arithmetic (`bits = ((n + 127) << 23) + mant` mod 2^32), then **+0 where
-/// `bits` is negative** as i32 (`bits & !(bits >> 31)`). So:
-/// - `-126 * 2^23 <= t < 2^30` (x from about -87.34 to 88.72): exactly [`exp_f32`];
+/// The soft backup's exp in f32 (contract v4), on an argument `y` that is already scaled:
+/// `y = x * 12102203` in real terms (the plan runs the f32 soft backup on values scaled by
+/// `beta * 12102203`, crate docs "Value iteration", so `y` is its `d` itself). It is
+/// [`exp_f32`]'s steps 2-4 on `t = trunc(y)` (saturating; NaN gives t = 0), without its
+/// range tests, as wrapping i32 arithmetic (`bits = ((n + 127) << 23) + mant` mod 2^32),
+/// then **+0 where `bits` is negative** as i32 (`bits & !(bits >> 31)`). So, with
+/// `x = y / 12102203`:
+/// - `-126 * 2^23 <= t < 2^30` (x from about -87.34 to 88.72): exactly `exp_f32(x)` wherever
+///   `y` is `x * 12102203` in f32 (test `exp_f32_scaled_is_exp_f32`);
 /// - `t < -127 * 2^23` (x below about -88.03): +0, as [`exp_f32`];
 /// - `-127 * 2^23 <= t < -126 * 2^23`, where [`exp_f32`] is +0: the subnormal with bits
 ///   `mant` (below 2^-126, so it cannot change a sum that holds the arg-max's e, about 1);
@@ -173,21 +177,22 @@ fn exp2_of_t(t: i32) -> i32 {
 /// - NaN: 1.0 (a NaN argument comes from a NaN `d`, so `e * d` and the value are NaN
 ///   either way and the plan fails with the same error).
 ///
-/// The soft backup's argument `beta * d` is at most a few roundings above 0 (`d` is exactly
-/// 0 or below only for `Q - m`; `w - (m - lr)` can exceed it by rounding), far below 88.
+/// Why scaled: the soft backup's `t` is then one truncation of its `d`, not a product
+/// per action (M4F: soft f32 205.9 -> 197 instructions per cell-iteration, contract v4).
+/// Its `d` is at most a few roundings above 0, far below 88 * 12102203.
 /// The underflow needs no branch: the folded bits are negative for every `t < -127 * 2^23`
 /// (they stay above -2^31 + 2^23 for every t), and one BIC with the sign-shifted bits
 /// clears them (M4F: one instruction where exp_f32's exact cut at -126 * 2^23 took SUBS,
-/// IT, MOVMI: soft f32 226.9 -> 205.9 instructions per cell-iteration). The table work is
-/// always done, so where most terms underflow, as next to grid-world walls, a branch
-/// would skip more (measured with the three-instruction mask: soft f32 terrain 248 -> 237
-/// per cell-iteration, grid world 234 -> 245).
+/// IT, MOVMI: soft f32 226.9 -> 205.9 instructions per cell-iteration, contract v3). The
+/// table work is always done, so where most terms underflow, as next to grid-world walls, a
+/// branch would skip more (measured with the three-instruction mask: soft f32 terrain 248 ->
+/// 237 per cell-iteration, grid world 234 -> 245).
 #[inline(always)]
-pub fn exp_f32_soft(x: f32) -> f32 {
-    exp2_soft_of_t((x * EXP_F32_SCALE) as i32)
+pub fn exp_f32_scaled(y: f32) -> f32 {
+    exp2_soft_of_t(y as i32)
 }
 
-/// [`exp_f32_soft`] after its `t = trunc(x * 12102203)`: the folded bits, negative ones
+/// [`exp_f32_scaled`] after its `t = trunc(y)`: the folded bits, negative ones
 /// cleared to +0.
 #[inline(always)]
 fn exp2_soft_of_t(t: i32) -> f32 {
@@ -278,13 +283,15 @@ mod tests {
         assert_eq!(EXP2_MANT[512], 1 << 23);
     }
 
-    /// The soft backup's exp equals [`exp_f32`] below `x * 12102203 = 2^30` but on the
+    /// The soft backup's exp of the scaled argument `x * 12102203` equals [`exp_f32`] of
+    /// `x` below `x * 12102203 = 2^30` but on the
     /// one exponent band below exp_f32's underflow, where it is subnormal: a sweep of bit
     /// patterns from -0.0 to -inf and from +0 up to the edge, every pattern near the
     /// underflow edge, and specials; NaN gives 1.0; above the edge, inf or NaN bits for one
     /// exponent step, then +0.
     #[test]
-    fn exp_f32_soft_is_exp_f32() {
+    fn exp_f32_scaled_is_exp_f32() {
+        let soft_of_x = |x: f32| exp_f32_scaled(x * EXP_F32_SCALE);
         let edge = -126.0 * 8_388_608.0 / EXP_F32_SCALE;
         let specials = [
             0.0,
@@ -312,11 +319,11 @@ mod tests {
             if band.contains(&t) {
                 // exp_f32 is +0 there; the soft exp is the subnormal `mant`.
                 assert_eq!(exp_f32(x).to_bits(), 0, "x = {x:e}");
-                assert_eq!(exp_f32_soft(x).to_bits(), exp2_of_t(t) as u32, "x = {x:e}");
-                assert!(exp_f32_soft(x).to_bits() < 1 << 23, "x = {x:e}");
+                assert_eq!(soft_of_x(x).to_bits(), exp2_of_t(t) as u32, "x = {x:e}");
+                assert!(soft_of_x(x).to_bits() < 1 << 23, "x = {x:e}");
                 continue;
             }
-            assert_eq!(exp_f32_soft(x).to_bits(), exp_f32(x).to_bits(), "x = {x:e}");
+            assert_eq!(soft_of_x(x).to_bits(), exp_f32(x).to_bits(), "x = {x:e}");
         }
         // The band's edges: +0 just below it, the subnormal mant inside, exp_f32 above.
         let soft_t = exp2_soft_of_t;
@@ -328,11 +335,11 @@ mod tests {
             1 << 23,
             "2^-126, the smallest normal"
         );
-        assert_eq!(exp_f32_soft(f32::NAN), 1.0);
+        assert_eq!(soft_of_x(f32::NAN), 1.0);
         // One exponent step past the edge: exponent field 255 (inf at the edge itself).
-        assert!(!exp_f32_soft(top * 1.000_001).is_finite());
+        assert!(!soft_of_x(top * 1.000_001).is_finite());
         for x in [100.0, 1e10, f32::MAX, f32::INFINITY] {
-            assert_eq!(exp_f32_soft(x).to_bits(), 0, "x = {x:e}");
+            assert_eq!(soft_of_x(x).to_bits(), 0, "x = {x:e}");
         }
     }
 

@@ -16,7 +16,7 @@ pub const Q16_ONE: i32 = 1 << 16;
 mod exp;
 #[cfg(feature = "fixed")]
 pub(crate) use exp::exp_q16_of_neg;
-pub use exp::{exp_f32, exp_f32_soft, exp_q16, exp_q16_nonpos, EXP_F32_SCALE, EXP_Q16_MIN_ARG};
+pub use exp::{exp_f32, exp_f32_scaled, exp_q16, exp_q16_nonpos, EXP_F32_SCALE, EXP_Q16_MIN_ARG};
 
 /// ReLU as both backends apply it: `x` if `x > 0`, else zero (so `-0.0` and NaN give `+0.0`).
 pub fn relu_f32(x: f32) -> f32 {

@@ -63,6 +63,36 @@ impl<S: Scalar> GroupRewards<S> for UnitStraight<S> {
     }
 }
 
+/// `R(s)` with equal stay and straight weights `ls` (the f32 soft backup's scaled weights,
+/// contract v4: `C * 1` twice): the two groups share one product and one max.
+#[derive(Clone, Copy)]
+struct SharedStraight<S> {
+    r: S,
+    ls: S,
+    ld: S,
+}
+
+impl<S: Scalar> GroupRewards<S> for SharedStraight<S> {
+    const MERGED: bool = true;
+    #[inline(always)]
+    fn stay(self) -> S {
+        S::step_times(self.ls, self.r)
+    }
+    #[inline(always)]
+    fn straight(self) -> S {
+        S::step_times(self.ls, self.r)
+    }
+    #[inline(always)]
+    fn diagonal(self) -> S {
+        S::step_times(self.ld, self.r)
+    }
+    #[inline(always)]
+    fn all(self) -> (S, S, S) {
+        let s = self.straight();
+        (s, s, self.diagonal())
+    }
+}
+
 /// `R(s)` and the group weights `(l_0, l_s, l_d)`.
 #[derive(Clone, Copy)]
 struct Weighted<S> {
@@ -205,37 +235,44 @@ impl<S: Scalar> Interior<'_, S> {
         ]
     }
 
-    /// The nine Q values' parts in action order of window `c`'s cell with group rewards
-    /// `g`, for the rare f32 zero of a factored max, whose sign only the action order decides.
+    /// The nine Q values' parts in action order of the cell whose W windows (3 values each,
+    /// the rows above, at and below it) are `win`, with group rewards `g`, for the rare f32
+    /// zero of a factored max, whose sign only the action order decides.
     #[inline(always)]
-    fn parts9_at(&self, c: usize, g: (S, S, S)) -> [(S, S); 9] {
-        let win = |row: &[S]| match row.get(c..c + 3) {
-            Some(&[a, b, d]) => [a, b, d],
+    fn parts9_of(win: [&[S]; 3], g: (S, S, S)) -> [(S, S); 9] {
+        let three = |row: &[S]| match *row {
+            [a, b, d, ..] => [a, b, d],
             _ => [S::ZERO; 3],
         };
-        Self::parts9(g, win(self.up), win(self.mid), win(self.dn))
+        let [up, mid, dn] = win;
+        Self::parts9(g, three(up), three(mid), three(dn))
     }
 
-    /// The reference's hard backup of window `c`'s cell (see [`Interior::parts9_at`]). Cold and
-    /// out of line so the hot loop keeps its registers.
+    /// The reference's hard backup of window `c`'s cell (see [`Interior::parts9_of`]). Cold
+    /// and out of line so the hot loop keeps its registers.
     #[cold]
     #[inline(never)]
     fn first_max_at(&self, ar: &mut impl SweepArith<S>, c: usize, g: (S, S, S)) -> S {
-        first_max(&Self::q9(ar, &self.parts9_at(c, g)))
+        let win = [self.up, self.mid, self.dn].map(|row| row.get(c..).unwrap_or(&[]));
+        first_max(&Self::q9(ar, &Self::parts9_of(win, g)))
     }
 
-    /// The reference's soft backup of window `c`'s cell (see [`Interior::parts9_at`]). Cold and
-    /// out of line: inlined, it made the soft loop spill (M4F 257 -> 299 per cell-iteration).
+    /// The reference's soft backup of the cell with W windows `win` and group rewards
+    /// `(l0r, lsr, ldr)` (see [`Interior::parts9_of`]). Cold and out of line: inlined, it made
+    /// the soft loop spill (M4F 257 -> 299 per cell-iteration). It takes the windows, not a
+    /// column index, so the hot loop keeps no counter, and the rewards as scalars, which
+    /// travel in registers, not as one aggregate, which the hot loop stored to the stack for
+    /// every cell (M4F 200.7 -> 197.7 per cell-iteration).
     #[cold]
     #[inline(never)]
     fn soft_at(
-        &self,
         ar: &mut impl SweepArith<S>,
-        c: usize,
-        g: impl GroupRewards<S>,
+        win: [&[S]; 3],
+        (l0r, lsr): (S, S),
+        ldr: S,
         beta: Option<S>,
     ) -> S {
-        let parts = self.parts9_at(c, g.all());
+        let parts = Self::parts9_of(win, (l0r, lsr, ldr));
         let q = Self::q9(ar, &parts);
         soft9(ar, q, parts, beta)
     }
@@ -303,6 +340,13 @@ impl<S: Scalar> Interior<'_, S> {
                     let g = skip(rew, first)
                         .iter()
                         .map(move |&r| UnitStraight { r, ld });
+                    self.factored(ar, g, out)
+                }
+                None if self.l0.same_bits(self.ls) => {
+                    let (ls, ld) = (self.ls, self.ld);
+                    let g = skip(rew, first)
+                        .iter()
+                        .map(move |&r| SharedStraight { r, ls, ld });
                     self.factored(ar, g, out)
                 }
                 None => {
@@ -377,7 +421,7 @@ impl<S: Scalar> Interior<'_, S> {
         };
         let cells = up.windows(3).zip(mid.windows(3)).zip(dn.windows(3));
         let cols = out.iter_mut().zip(groups);
-        for (c, (((u, m), d), (o, g))) in cells.zip(cols).enumerate() {
+        for (((u, m), d), (o, g)) in cells.zip(cols) {
             let (&[u0, u1, u2], &[m0, m1, m2], &[d0, d1, d2]) = (u, m, d) else {
                 continue;
             };
@@ -392,7 +436,7 @@ impl<S: Scalar> Interior<'_, S> {
             vprev = vcur;
             vcur = vnext;
             if S::SIGNED_ZERO && mx.is_zero() {
-                *o = self.soft_at(ar, c, g, beta);
+                *o = Self::soft_at(ar, [u, m, d], (l0, ls), ld, beta);
                 if CHECK {
                     fin = S::finite_acc(fin, *o);
                 }

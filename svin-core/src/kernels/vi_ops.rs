@@ -21,7 +21,8 @@ pub trait ViOps: Copy + PartialOrd {
     fn mul_u(self, rhs: Self) -> Self;
     /// `l * r` for a step weight `l`, the cheapest exact way (Q16.16: `r` itself when `l` is 1).
     fn step_times(l: Self, r: Self) -> Self;
-    /// The backend's exp for `self <= 0`.
+    /// The backend's soft-backup exp for `self <= 0` ([`crate::Scalar::exp`]; f32: of the
+    /// scaled argument).
     fn exp_nonpos(self) -> Self;
     /// What one action of a soft backup needs besides W: derived once per cell and group
     /// from the group's `l_g R(s)` and the max `m`: `m - l_g R(s)` on both backends (f32:
@@ -91,7 +92,7 @@ impl ViOps for f32 {
     }
     #[inline(always)]
     fn exp_nonpos(self) -> Self {
-        crate::arith::exp_f32_soft(self)
+        crate::arith::exp_f32_scaled(self)
     }
     type SoftGroup = f32;
     type SoftSums = (f32, f32);
@@ -132,17 +133,17 @@ impl ViOps for f32 {
     fn magnitude(self) -> u64 {
         u64::from(self.to_bits() & 0x7fff_ffff)
     }
-    /// -2^120, when |l_a R(s)| <= 2^96, |B| <= 2^96 and beta >= 2^-110. Then for every
-    /// plan (k < 2^16): a soft backup is a softmax-weighted mean of its Q values, so with
-    /// rounding |V_{n+1}| <= A (1 + 40 u) for A = max |Q| (u = 2^-24), and |V_n| <= 2 n
-    /// (2^96 + 2^96) < 2^114; every real |Q| < 2^115. The sentinel's Q and d = w - (m - l_a R) are
-    /// within 2^-4 of -2^120 (finite, below every real Q), beta * d < -89 (or -inf), whose
-    /// exp underflows to +0; e * d = -0 then leaves both sums' bits as they were.
-    fn off_grid(lr_max: u64, w_max: u64, beta: Self) -> Option<Self> {
+    /// -2^120, when |l_a R(s)| <= 2^96 and |B| <= 2^96 (in the soft backup's scaled domain,
+    /// contract v4: the scaled l_a, R and B the sweeps read). Then for every plan
+    /// (k < 2^16): a soft backup is a softmax-weighted mean of its Q values, so with rounding
+    /// |V_{n+1}| <= A (1 + 40 u) for A = max |Q| (u = 2^-24), and |V_n| <= 2 n (2^96 + 2^96)
+    /// < 2^114; every real |Q| < 2^115. The sentinel's Q and d = w - (m - l_a R) are within
+    /// 2^-4 of -2^120 (finite, below every real Q); the exp's t = trunc(d) saturates to
+    /// -2^31 (beta is folded into the scale), so e = +0, and e * d = -0 leaves both sums'
+    /// bits as they were. The hard backup only needs the sentinel's Q below every real Q.
+    fn off_grid(lr_max: u64, w_max: u64, _beta: Self) -> Option<Self> {
         const LIMIT: u64 = (127 + 96) << 23; // bits of 2^96
-        const BETA_MIN: u32 = (127 - 110) << 23; // bits of 2^-110
-        let ok =
-            lr_max <= LIMIT && w_max <= LIMIT && beta.to_bits() >= BETA_MIN && beta.is_finite();
+        let ok = lr_max <= LIMIT && w_max <= LIMIT;
         ok.then_some(f32::from_bits(0xfb80_0000)) // -2^120
     }
     #[inline(always)]
@@ -301,34 +302,27 @@ mod tests {
     use crate::arith::{exp_q16, mul_q16};
     use fixed::types::I16F16;
 
-    /// f32 sentinel at the limits `off_grid` admits (|l_a R|, |B| = 2^96, beta from 2^-110
-    /// up, every real Q and max within 2^115): its Q is below every real Q and its soft term
-    /// leaves both sums' bits as they were; one step past a limit, no sentinel.
+    /// f32 sentinel at the limits `off_grid` admits (|l_a R|, |B| = 2^96 in the scaled
+    /// domain, every real Q and max within 2^115): its Q is below every real Q and its soft
+    /// term leaves both sums' bits as they were; one step past a limit, no sentinel.
     #[test]
     fn f32_sentinel_vanishes_at_its_limits() {
-        let (lim, beta_min) = (2f32.powi(96), 2f32.powi(-110));
+        let lim = 2f32.powi(96);
         let bits = |x: f32| u64::from(x.to_bits());
-        let off = f32::off_grid(bits(lim), bits(lim), beta_min).expect("at the limits");
+        let off = f32::off_grid(bits(lim), bits(lim), 1.0).expect("at the limits");
         let above = f32::from_bits(lim.to_bits() + 1);
-        assert!(f32::off_grid(bits(above), bits(lim), beta_min).is_none());
-        assert!(f32::off_grid(bits(lim), bits(above), beta_min).is_none());
-        assert!(
-            f32::off_grid(bits(lim), bits(lim), f32::from_bits(beta_min.to_bits() - 1)).is_none()
-        );
-        assert!(f32::off_grid(bits(lim), bits(lim), f32::INFINITY).is_none());
+        assert!(f32::off_grid(bits(above), bits(lim), 1.0).is_none());
+        assert!(f32::off_grid(bits(lim), bits(above), 1.0).is_none());
         let real = 2f32.powi(115);
         for lr in [-lim, -1.0, 0.0, lim] {
             for m in [-real, -1.0, -0.0, 0.0, 1.0, real] {
-                for beta in [beta_min, 1e-3, 1.0, 1e30, f32::MAX] {
-                    assert!(lr + off < -real);
-                    for sums in [(1.0f32, 0.0f32), (1.0, -0.0), (9.0, -real)] {
-                        let (se, sq) =
-                            f32::soft_add(sums, f32::soft_group(lr, m), off, m, Some(beta));
-                        assert_eq!(
-                            (se.to_bits(), sq.to_bits()),
-                            (sums.0.to_bits(), sums.1.to_bits())
-                        );
-                    }
+                assert!(lr + off < -real);
+                for sums in [(1.0f32, 0.0f32), (1.0, -0.0), (9.0, -real)] {
+                    let (se, sq) = f32::soft_add(sums, f32::soft_group(lr, m), off, m, None);
+                    assert_eq!(
+                        (se.to_bits(), sq.to_bits()),
+                        (sums.0.to_bits(), sums.1.to_bits())
+                    );
                 }
             }
         }

@@ -97,6 +97,10 @@ fn step_weights() -> impl Strategy<Value = [f32; 9]> {
         Just([1.0; 9]),
         Just([-0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
         (0.0f32..3.0, 0.0f32..3.0, 0.0f32..3.0).prop_map(|(a, b, c)| [a, b, c, b, c, b, c, b, c]),
+        // Equal stay and straight weights other than 1, as the f32 soft backup's scaled
+        // domain has them (contract v4: C * l_a).
+        (0.0f32..3.0, 0.0f32..3.0).prop_map(|(b, c)| [b, b, c, b, c, b, c, b, c]),
+        Just([1.0, 1.0, s2, 1.0, s2, 1.0, s2, 1.0, s2].map(|l| l * crate::arith::EXP_F32_SCALE)),
         prop::array::uniform9(0.0f32..3.0),
     ]
 }

@@ -42,8 +42,12 @@ pub trait Arith {
     fn mul(&mut self, a: Self::N, b: Self::N) -> Self::N;
     /// a / b (b > 0).
     fn div(&mut self, a: Self::N, b: Self::N) -> Self::N;
-    /// The soft backup's e^x (f32: `svin_core::arith::exp_f32_soft`, contract v3).
+    /// The soft backup's e^x (f32: `svin_core::arith::exp_f32_scaled` of the scaled
+    /// argument, contract v4).
     fn exp(&mut self, x: Self::N) -> Self::N;
+    /// The scale of the soft backup's domain (contract v4): f32 `beta * log2(e) * 2^23`
+    /// (the f32 `12102203`, one product), `None` for Q16.16 (reward units).
+    fn soft_scale(&mut self, beta: Self::N) -> Option<Self::N>;
     /// The soft backup's `d` for `Q = lr + w` under the max `m`: `w - (m - lr)` when true
     /// (f32), `Q - m` when false (Q16.16).
     const SOFT_D_FROM_W: bool;
@@ -103,7 +107,10 @@ impl Arith for F32Arith {
         a / b
     }
     fn exp(&mut self, x: f32) -> f32 {
-        arith::exp_f32_soft(x)
+        arith::exp_f32_scaled(x)
+    }
+    fn soft_scale(&mut self, beta: f32) -> Option<f32> {
+        Some(beta * 12_102_203.0)
     }
     fn is_finite(x: f32) -> bool {
         x.is_finite()
@@ -181,6 +188,9 @@ impl Arith for Q16Arith {
     }
     fn exp(&mut self, x: i32) -> i32 {
         self.count(arith::exp_q16(x))
+    }
+    fn soft_scale(&mut self, _beta: i32) -> Option<i32> {
+        None
     }
     fn is_finite(_x: i32) -> bool {
         true

@@ -283,7 +283,20 @@ pub fn run<A: Arith>(model: &RefModel, input: &RefInput, ar: &mut A) -> Result<R
         border,
     };
     let reward = reward_net(model, input, ar)?;
-    let v = value_iteration(model, &params, &reward, h, w, ar)?;
+    let v = match ar.soft_scale(params.beta).filter(|_| !model.hard) {
+        // Contract v4: the f32 soft backup runs on l_a, B scaled by C (beta 1), V_k / C after.
+        Some(c) => {
+            let scaled = Params {
+                gamma: params.gamma,
+                beta: A::one(),
+                l: params.l.iter().map(|&l| ar.mul(c, l)).collect(),
+                border: params.border.as_ref().map(|b| b.scaled(c, ar)),
+            };
+            let v = value_iteration(model, &scaled, &reward, h, w, ar)?;
+            v.iter().map(|&x| ar.div(x, c)).collect()
+        }
+        None => value_iteration(model, &params, &reward, h, w, ar)?,
+    };
     let (q_all, policy) = greedy(&params, &reward, &v, h, w, ar)?;
     let (path, outcome) = rollout(&policy, h, w, input.goal, input.start, input.max_rollout);
     Ok(RefOutputs {

@@ -37,6 +37,16 @@ impl<N: Copy + PartialOrd> Border<N> {
         self.padded[pr * (self.w + 2) + pc].expect("a move off the grid lands on the ring")
     }
 
+    /// Every value times `c` (the f32 soft backup's scaled domain, contract v4).
+    pub fn scaled<A: Arith<N = N>>(&self, c: N, ar: &mut A) -> Self {
+        let padded = self
+            .padded
+            .iter()
+            .map(|x| x.map(|x| ar.mul(c, x)))
+            .collect();
+        Border { padded, w: self.w }
+    }
+
     /// The smallest border value.
     pub fn min(&self) -> N {
         let mut vals = self.padded.iter().flatten();
