@@ -22,6 +22,10 @@ pub enum NetPreset {
     /// 3 inputs): conv5x5(c->16)+ReLU, conv3x3(16->16)+ReLU,
     /// conv3x3(16->8)+ReLU, conv1x1(8->1).
     Terrain,
+    /// A smaller terrain net for the net-size comparison (1.2k weights for 3
+    /// inputs, about a quarter of `terrain`'s MACs): conv5x5(c->8)+ReLU,
+    /// conv3x3(8->8)+ReLU, conv1x1(8->1).
+    TerrainSmall,
     /// The benchmark net of DESIGN.md section 8: conv5x5(c->32)+ReLU,
     /// conv3x3(32->32)+ReLU, conv3x3(32->16)+ReLU, conv1x1(16->1).
     Bench,
@@ -41,6 +45,9 @@ impl NetPreset {
                 (16, 8, 3, Relu),
                 (8, 1, 1, Identity),
             ],
+            NetPreset::TerrainSmall => {
+                vec![(cin, 8, 5, Relu), (8, 8, 3, Relu), (8, 1, 1, Identity)]
+            }
             NetPreset::Bench => vec![
                 (cin, 32, 5, Relu),
                 (32, 32, 3, Relu),
