@@ -27,6 +27,8 @@ TERRAIN_EPOCHS=${TERRAIN_EPOCHS:-10}
 TERRAIN_EVAL_EVERY=${TERRAIN_EVAL_EVERY:-1000}
 TERRAIN_LR=${TERRAIN_LR:-0.001}
 TERRAIN_MAX_TEST=${TERRAIN_MAX_TEST:-300}
+# Terrain biases corrected for int8 rounding on this many training demos (0 = off).
+TERRAIN_BIAS_CORRECTION=${TERRAIN_BIAS_CORRECTION:-100}
 GRID_MAX_TEST=${GRID_MAX_TEST:-1000}
 THREADS=${THREADS:-2}
 
@@ -84,7 +86,8 @@ if want terrain; then
     step "export terrain"
     for m in svin vin; do
         $BIN export --model "$RUNS/terrain-$m/best-model.json" --dataset "$DATA/terrain.svds" \
-            --out "$OUT/terrain-$m.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST"
+            --out "$OUT/terrain-$m.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST" \
+            --bias-correction "$TERRAIN_BIAS_CORRECTION"
     done
     # The replanning simulator's svin_float method runs the float terrain model.
     cp "$RUNS/terrain-svin/best-model.json" "$OUT/terrain-svin.float.json"

@@ -16,6 +16,7 @@ pub mod model;
 pub mod nn;
 pub mod planner;
 pub mod quant;
+pub mod quant_bias;
 pub mod reference;
 pub mod regress;
 pub mod schedule;

@@ -280,6 +280,13 @@ pub struct NetWorkspace {
     gwt: Vec<f32>,
 }
 
+impl NetWorkspace {
+    /// Output of layer `i` (after its activation) in the last [`Net::forward`].
+    pub fn layer_output(&self, i: usize) -> &[f32] {
+        self.acts.get(i + 1).map_or(&[], |a| &a[..])
+    }
+}
+
 /// Network input: the map layers followed by the one-hot goal layer (all zero
 /// for `None`: the global mosaic, whose goal is the value map's terminal).
 pub fn make_input(

@@ -139,6 +139,12 @@ pub struct Card {
     pub architecture: Vec<String>,
     /// int8 weights in the file.
     pub weights: usize,
+    /// How the int8 scales were chosen (`export --scales`).
+    #[serde(default)]
+    pub scales: String,
+    /// Training demos the biases were corrected on for int8 rounding (0: not corrected).
+    #[serde(default)]
+    pub bias_correction_demos: usize,
     /// svin-core's arithmetic contract version (`svin_core::CONTRACT_VERSION`) that made
     /// the golden vectors and the deployed-backend metrics.
     pub contract_version: u32,
@@ -210,6 +216,14 @@ pub fn card_markdown(c: &Card) -> String {
             );
         }
     }
+    s += &format!(
+        "- Quantization: int8 weights per output channel, scales `{}`; {}\n",
+        c.scales,
+        match c.bias_correction_demos {
+            0 => "biases as trained".to_string(),
+            n => format!("biases corrected for the mean shift of int8 rounding on {n} training demos (`export --bias-correction {n}`)"),
+        }
+    );
     s += &format!(
         "- Arithmetic contract: v{} (svin-core crate docs): the golden vectors and deployed metrics are its bits\n",
         c.contract_version

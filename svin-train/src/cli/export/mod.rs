@@ -60,6 +60,11 @@ pub struct Args {
     /// error).
     #[arg(long, value_enum, default_value_t = quant::ScaleRule::MaxAbs)]
     pub scales: quant::ScaleRule,
+    /// Correct each output channel's bias for the mean shift that int8 rounding causes,
+    /// measured on this many training demonstrations (evenly spaced; their maps and
+    /// goals); 0 = off.
+    #[arg(long, default_value_t = 0)]
+    pub bias_correction: usize,
     /// Also draw paper-style plan figures (Fig. 1/6/7) of two held-out demos, from the
     /// deployed Q16.16 backend, into this folder (`NAME-demo-N.png`).
     #[arg(long)]
@@ -183,6 +188,11 @@ fn card_of(name: &str, args: &Args, m: &FloatModel, data: &Dataset, bytes: &[u8]
         inputs: m.map_channels.iter().map(|c| format!("{c:?}")).collect(),
         architecture: arch(m),
         weights: m.layers.iter().map(|l| l.weights.len()).sum(),
+        scales: clap::ValueEnum::to_possible_value(&args.scales).map_or_else(
+            || format!("{:?}", args.scales),
+            |v| v.get_name().to_string(),
+        ),
+        bias_correction_demos: args.bias_correction,
         contract_version: svin_core::CONTRACT_VERSION,
         metrics: None,
         golden: Vec::new(),
@@ -246,6 +256,31 @@ fn print_summary(out: &Path, card: &Card) {
     }
 }
 
+/// The model file of `m`: int8 weights by `--scales`, biases corrected on
+/// `--bias-correction` training demos.
+fn quantize(args: &Args, m: &FloatModel, data: &Dataset) -> Result<Vec<u8>> {
+    let mut layers = quant::quantize_layers(m, args.scales)?;
+    if args.bias_correction > 0 {
+        let (h, w) = (m.grid_height, m.grid_width);
+        let demos = held_out_sample(&data.train, Some(args.bias_correction));
+        let inputs: Vec<Vec<f32>> = demos
+            .iter()
+            .map(|d| {
+                let mut x = Vec::new();
+                let goal = (usize::from(d.goal.0), usize::from(d.goal.1));
+                crate::nn::make_input(&data.maps[d.map].layers, h, w, Some(goal), &mut x);
+                x
+            })
+            .collect();
+        let shifts = crate::quant_bias::correct_biases(m, &mut layers, &inputs, (h, w))?;
+        println!(
+            "bias correction on {} training demos: largest shift per layer {shifts:?}",
+            inputs.len()
+        );
+    }
+    quant::encode_model(quant::model_config(m)?, &layers)
+}
+
 /// Runs `svin-train export`.
 pub fn run(args: Args) -> Result<()> {
     let m = load_float_model(&args.inputs.model)?;
@@ -263,7 +298,7 @@ pub fn run(args: Args) -> Result<()> {
         .and_then(|s| s.to_str())
         .with_context(|| format!("{}: not a file name", args.out.display()))?
         .to_string();
-    let bytes = quant::quantize(&m, args.scales)
+    let bytes = quantize(&args, &m, &data)
         .with_context(|| format!("quantizing {}", args.inputs.model.display()))?;
     let (golden_bytes, golden_cases) = golden_vectors(&name, &bytes, &data)?;
     let metrics = if args.no_metrics {
