@@ -44,6 +44,8 @@ pub struct RegressConfig {
     pub cap: f32,
     /// Seed of initialization and batch order.
     pub seed: u64,
+    /// The reward-net architecture regressed (the terrain presets).
+    pub net: NetPreset,
 }
 
 impl RegressConfig {
@@ -114,7 +116,7 @@ impl CostRegressor {
             "a training demo refers to a missing map"
         );
         let c = data.channels();
-        let net = Net::new(&NetPreset::Terrain.specs(c + 1))?;
+        let net = Net::new(&config.net.specs(c + 1))?;
         let mut params = init_params(&net, config.seed);
         zero_goal_weights(&net, c, &mut params);
         let adam = Adam::new(net.n_params, config.lr);
@@ -273,6 +275,7 @@ mod tests {
             lr: 3e-3,
             cap: 100.0,
             seed: 9,
+            net: NetPreset::Terrain,
         }
     }
 

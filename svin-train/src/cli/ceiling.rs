@@ -126,6 +126,11 @@ fn run_inner(args: Args) -> Result<()> {
         return Ok(());
     }
     println!("{name}: {} demos ({:?} split)", demos.len(), args.split);
+    if reg.is_some() {
+        let net = clap::ValueEnum::to_possible_value(&args.regress.regress_net)
+            .map_or_else(String::new, |v| v.get_name().to_string());
+        println!("(b) regresses the `{net}` net");
+    }
     println!(
         "planner                                  accuracy  tie-aware  rollout  cost ratio  failed: blocked/loop/impassable"
     );

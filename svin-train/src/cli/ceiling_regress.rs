@@ -3,6 +3,7 @@
 //! MSE curve, and predicts the cost of the maps the scored demos use.
 
 use crate::data::{Dataset, Demo};
+use crate::nn::presets::NetPreset;
 use crate::regress::{CostRegressor, RegressConfig};
 use anyhow::{ensure, Result};
 use rayon::prelude::*;
@@ -12,8 +13,8 @@ use std::time::Instant;
 /// The regression options of `svin-train ceiling`.
 #[derive(clap::Args, Debug)]
 pub struct RegressArgs {
-    /// Ceiling (b): Adam steps of the supervised regression of the terrain net (the
-    /// `terrain` preset) from the visible layers to ln(true cost) on every training map,
+    /// Ceiling (b): Adam steps of the supervised regression of the terrain net
+    /// (`--regress-net`) from the visible layers to ln(true cost) on every training map,
     /// before the split is scored with the regressed cost (0 = skip (b)). The default
     /// takes about 2.5 minutes of one idle core on 64x64 tiles (48 ms per step of 8 maps).
     #[arg(long, default_value_t = 3000)]
@@ -21,6 +22,9 @@ pub struct RegressArgs {
     /// Training maps per regression step.
     #[arg(long, default_value_t = 8)]
     pub regress_batch: usize,
+    /// The reward-net architecture regressed: ceiling (b) for a net of that size.
+    #[arg(long, value_enum, default_value_t = NetPreset::Terrain)]
+    pub regress_net: NetPreset,
     /// Base Adam learning rate of the regression (cosine decay to 1% of it over the steps).
     #[arg(long, default_value_t = 3e-3)]
     pub regress_lr: f32,
@@ -66,6 +70,7 @@ impl RegressArgs {
             lr: self.regress_lr,
             cap: self.regress_cap,
             seed: self.seed,
+            net: self.regress_net,
         }
     }
 }
