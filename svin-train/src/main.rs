@@ -31,6 +31,9 @@ enum Command {
     Ceiling(cli::ceiling::Args),
     /// Rebuild a model's golden vectors from its golden file's inputs (no dataset needed).
     Golden(cli::golden::Args),
+    /// How a float model's reward net uses its ReLUs on a dataset's maps: the share of
+    /// cells each channel is active on, and the reward's spread.
+    Inspect(cli::inspect::Args),
 }
 
 fn main() {
@@ -45,6 +48,7 @@ fn main() {
         Command::Export(a) => cli::export::run(a),
         Command::Golden(a) => cli::golden::run(a),
         Command::Ceiling(a) => cli::ceiling::run(a),
+        Command::Inspect(a) => cli::inspect::run(a),
     };
     if let Err(e) = result {
         // One line: the context chain joined, e.g. "reading data/x.bin: unexpected end of file".

@@ -12,6 +12,7 @@ pub mod export;
 pub mod failures;
 pub mod gen;
 pub mod golden;
+pub mod inspect;
 pub mod plan;
 pub mod plan_global;
 pub mod render;

@@ -7,6 +7,7 @@
 //! K x K layers use im2col and the `gemm` crate (single-threaded; the caller
 //! parallelizes across the batch); 1 x 1 layers use direct loops.
 
+pub mod activity;
 mod conv;
 pub mod presets;
 
