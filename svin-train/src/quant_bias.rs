@@ -105,26 +105,17 @@ fn dequantized_params(layers: &[QuantLayer]) -> Vec<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nn::presets::{new_model, NetPreset, PlanSettings};
+    use crate::nn::presets::small_terrain_test_model;
     use crate::quant::{quantize_layers, ScaleRule};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
-    use svin_core::model::{MapChannel, UpdateRule};
 
     /// After the correction the quantized net's channel means match the float net's: a
     /// second correction on the same inputs finds almost nothing left to move in any
     /// layer, while the first moved every layer's biases.
     #[test]
     fn corrected_means_follow_the_float_net() {
-        let plan = PlanSettings {
-            gamma: 1.0,
-            k: 4,
-            beta: 1.0,
-            step_weights: [1.0; 9],
-            update: UpdateRule::Soft,
-        };
-        let ch = [MapChannel::OrbitalImage, MapChannel::Elevation];
-        let m = new_model(NetPreset::TerrainSmall, 8, 8, &ch, &plan, 3).unwrap();
+        let m = small_terrain_test_model(8, 8);
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let x: Vec<Vec<f32>> = (0..6)
             .map(|_| {

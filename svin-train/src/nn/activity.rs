@@ -115,8 +115,8 @@ pub fn net_activity(m: &FloatModel, data: &Dataset, demos: &[Demo]) -> Result<Ne
 mod tests {
     use super::*;
     use crate::data::{DatasetKind, DatasetMeta, Map, DEFAULT_STEP_WEIGHTS};
-    use crate::nn::presets::{new_model, NetPreset, PlanSettings};
-    use svin_core::model::{MapChannel, UpdateRule};
+    use crate::nn::presets::small_terrain_test_model;
+    use svin_core::model::MapChannel;
 
     const CHANNELS: [MapChannel; 2] = [MapChannel::OrbitalImage, MapChannel::Elevation];
 
@@ -147,24 +147,13 @@ mod tests {
         (data, vec![demo])
     }
 
-    fn model(h: usize, w: usize) -> FloatModel {
-        let plan = PlanSettings {
-            gamma: 1.0,
-            k: 4,
-            beta: 1.0,
-            step_weights: [1.0; 9],
-            update: UpdateRule::Soft,
-        };
-        new_model(NetPreset::TerrainSmall, h, w, &CHANNELS, &plan, 3).unwrap()
-    }
-
     /// A bias far above every pre-activation makes its channel active everywhere, one far
     /// below makes it dead; the reward of an all-zero last layer is its bias exactly.
     #[test]
     fn counts_active_and_dead_channels() {
         let (h, w) = (6, 5);
         let (data, demos) = one_map_dataset(h, w);
-        let mut m = model(h, w);
+        let mut m = small_terrain_test_model(h, w);
         m.layers[0].biases[0] = 1e6;
         m.layers[0].biases[1] = -1e6;
         let last = m.layers.len() - 1;

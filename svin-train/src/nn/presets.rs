@@ -110,3 +110,18 @@ pub fn new_model(
         layers: net.float_layers(&params),
     })
 }
+
+/// A `terrain-small` model (image and elevation, soft, k 4, unit step weights, seed 3) on an
+/// `h x w` grid: the small real net the reward-net tests run.
+#[cfg(test)]
+pub(crate) fn small_terrain_test_model(h: usize, w: usize) -> FloatModel {
+    let plan = PlanSettings {
+        gamma: 1.0,
+        k: 4,
+        beta: 1.0,
+        step_weights: [1.0; 9],
+        update: UpdateRule::Soft,
+    };
+    let ch = [MapChannel::OrbitalImage, MapChannel::Elevation];
+    new_model(NetPreset::TerrainSmall, h, w, &ch, &plan, 3).expect("a valid preset")
+}
