@@ -7,6 +7,7 @@ pub(crate) mod vi_arith;
 pub(crate) mod vi_div;
 pub(crate) mod vi_fast;
 mod vi_group_maps;
+mod vi_group_rewards;
 mod vi_interior;
 pub(crate) mod vi_ops;
 pub(crate) mod vi_reference;
