@@ -32,6 +32,7 @@ use anyhow::{bail, ensure, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
+use svin_core::model::Activation;
 use svin_core::model::UpdateRule;
 
 /// One training sample: map layers, goal and labelled states.
@@ -302,6 +303,38 @@ impl Trainer {
             dataset: DatasetId::of(data),
             order,
         })
+    }
+
+    /// Starts from the reward-net weights of `init` (a warm start, for example an SVIN
+    /// fine-tuned from a trained VIN), keeping this run's own VI settings and a fresh
+    /// optimizer. The two nets must have the same layers and inputs.
+    pub fn init_weights_from(&mut self, init: &FloatModel) -> Result<()> {
+        ensure!(
+            self.step == 0,
+            "weights can only be initialized before step 1"
+        );
+        ensure!(
+            init.map_channels == self.model.map_channels,
+            "model inputs {:?} do not match the dataset's {:?}",
+            init.map_channels,
+            self.model.map_channels
+        );
+        let shape = |m: &FloatModel| -> Vec<(usize, usize, usize, Activation)> {
+            m.layers
+                .iter()
+                .map(|l| (l.in_channels, l.out_channels, l.kernel, l.activation))
+                .collect()
+        };
+        ensure!(
+            shape(init) == shape(&self.model),
+            "its layers (in, out, kernel, activation) {:?} are not those of this run's net {:?}",
+            shape(init),
+            shape(&self.model)
+        );
+        Net::from_model(init)?;
+        self.model.layers = init.layers.clone();
+        self.params = self.setup.net.params_of(&self.model);
+        Ok(())
     }
 
     /// Epochs done (fractional).

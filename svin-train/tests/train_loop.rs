@@ -148,3 +148,36 @@ fn validation_maps_are_held_out_of_training() {
     assert!(maps(&val).is_disjoint(&maps(&train)));
     assert_eq!(t.validation_demos(&data, 3).len(), 3);
 }
+
+#[test]
+fn warm_start_takes_the_weights_and_keeps_its_own_vi_settings() {
+    let data = tiny_gridworld(6, 8, 9, 9, 5);
+    let mut hard = config(2);
+    hard.hard = true;
+    let mut vin = Trainer::new(hard, &data).unwrap();
+    for _ in 0..4 {
+        vin.train_step(&data);
+    }
+    let trained = vin.model();
+    let mut svin = Trainer::new(config(3), &data).unwrap();
+    assert_ne!(svin.params(), vin.params());
+    svin.init_weights_from(&trained).unwrap();
+    assert_eq!(svin.params(), vin.params());
+    let m = svin.model();
+    assert_eq!(m.layers, trained.layers);
+    assert_eq!(m.update, svin_core::model::UpdateRule::Soft);
+    // It trains on from there, under soft VI.
+    let l = svin.train_step(&data);
+    assert!(l.is_finite());
+
+    // Another net's weights are refused, and the run is left as it was.
+    let mut c = config(3);
+    c.net = NetPreset::Terrain;
+    let mut other = Trainer::new(c, &data).unwrap();
+    let before = other.params().to_vec();
+    let e = other.init_weights_from(&trained).unwrap_err();
+    assert!(format!("{e:#}").contains("layers"), "{e:#}");
+    assert_eq!(other.params(), &before[..]);
+    // Only before the first step.
+    assert!(svin.init_weights_from(&trained).is_err());
+}

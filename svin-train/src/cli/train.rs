@@ -12,8 +12,8 @@
 
 use super::train_log::RunLog;
 use crate::data::{Dataset, DatasetKind};
-use crate::io::load_dataset;
 use crate::io::Checkpoint;
+use crate::io::{load_dataset, load_float_model};
 use crate::nn::presets::NetPreset;
 use crate::schedule::{LrSchedule, ScheduleKind};
 use crate::selection::ValidationSplit;
@@ -85,6 +85,12 @@ pub struct Args {
     /// --eval-limit to keep its metrics log uniform.
     #[arg(long)]
     pub resume: Option<PathBuf>,
+    /// Start from the reward-net weights of this float model (`model.json` or
+    /// `best-model.json` of an earlier run, of the same net) instead of a random
+    /// initialization: a warm start, for example an SVIN fine-tuned from a trained VIN.
+    /// The VI settings come from this run's flags, the optimizer starts fresh.
+    #[arg(long, conflicts_with = "resume")]
+    pub init: Option<PathBuf>,
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -243,8 +249,13 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64)> {
                 schedule: LrSchedule::new(args.lr_schedule, steps),
                 validation,
             };
-            let t = Trainer::new(config, data)
+            let mut t = Trainer::new(config, data)
                 .with_context(|| format!("dataset {}", args.dataset.display()))?;
+            if let Some(p) = &args.init {
+                let init = load_float_model(p)?;
+                t.init_weights_from(&init)
+                    .with_context(|| format!("--init {}", p.display()))?;
+            }
             (t, 0.0)
         }
     })
