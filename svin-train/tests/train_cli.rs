@@ -96,6 +96,51 @@ fn train_eval_plan_and_errors() {
         .count();
     assert_eq!(n, 12);
 
+    // A warm start from that run: a VIN of the same net, whose folder records where its
+    // weights came from, and whose exported card says so.
+    let warm = dir.path().join("warm");
+    let mut c = bin();
+    c.args(["train", "--dataset"])
+        .arg(&ds)
+        .arg("--out")
+        .arg(&warm);
+    c.args([
+        "--k", "10", "--batch", "5", "--hard", "--steps", "2", "--quiet",
+    ]);
+    run_ok(c.arg("--init").arg(out.join("best-model.json")));
+    let init: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(warm.join("init.json")).unwrap()).unwrap();
+    assert_eq!(init["model"], "best-model.json");
+    assert_eq!(init["update"], "Soft");
+    let best = std::fs::read(out.join("best-model.json")).unwrap();
+    let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&best);
+    assert_eq!(init["crc32"].as_u64(), Some(u64::from(crc)));
+    let shipped = dir.path().join("weights").join("warm.svin");
+    run_ok(
+        bin()
+            .args(["export", "--no-metrics", "--model"])
+            .arg(warm.join("model.json"))
+            .arg("--dataset")
+            .arg(&ds)
+            .arg("--out")
+            .arg(&shipped),
+    );
+    let card = std::fs::read_to_string(shipped.with_extension("md")).unwrap();
+    assert!(
+        card.contains(
+            "- Warm start: the run began from the reward-net weights of `best-model.json`"
+        ),
+        "{card}"
+    );
+    // Another net's weights are refused, naming the file.
+    let mut c = bin();
+    c.args(["train", "--dataset"])
+        .arg(&ds)
+        .arg("--out")
+        .arg(dir.path().join("bad"));
+    c.args(["--net", "terrain", "--steps", "1", "--quiet", "--init"]);
+    run_err(c.arg(out.join("best-model.json")), "best-model.json");
+
     let model = out.join("model.json");
     let js = run_ok(
         bin()

@@ -10,10 +10,11 @@
 //! atomically at every evaluation (every `--eval-every` steps, at step 0 of
 //! a fresh run and at the end).
 
-use super::train_log::RunLog;
+use super::train_log::{RunLog, WarmStart};
 use crate::data::{Dataset, DatasetKind};
+use crate::io::float_model::parse_float_model;
 use crate::io::Checkpoint;
-use crate::io::{load_dataset, load_float_model};
+use crate::io::{load_dataset, read_file};
 use crate::nn::presets::NetPreset;
 use crate::schedule::{LrSchedule, ScheduleKind};
 use crate::selection::ValidationSplit;
@@ -252,9 +253,11 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64)> {
             let mut t = Trainer::new(config, data)
                 .with_context(|| format!("dataset {}", args.dataset.display()))?;
             if let Some(p) = &args.init {
-                let init = load_float_model(p)?;
+                let bytes = read_file(p)?;
+                let init = parse_float_model(&bytes, p)?;
                 t.init_weights_from(&init)
                     .with_context(|| format!("--init {}", p.display()))?;
+                WarmStart::of(p, &bytes, &init).save(&args.out)?;
             }
             (t, 0.0)
         }

@@ -10,16 +10,56 @@
 use crate::data::{Dataset, Demo};
 use crate::io::save_float_model;
 use crate::metrics::{evaluate_float, EvalResult};
+use crate::model::FloatModel;
 use crate::selection::best_step;
 use crate::train::Trainer;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use svin_core::model::UpdateRule;
 
 /// The best model by validation accuracy, beside `model.json` in a run folder.
 pub const BEST_MODEL_FILE: &str = "best-model.json";
 /// The validation metrics line `BEST_MODEL_FILE` was saved at.
 pub const BEST_LINE_FILE: &str = "best.json";
+/// Where a warm-started run's first weights came from ([`WarmStart`]).
+pub const INIT_FILE: &str = "init.json";
+
+/// The float model a run's first weights came from (`train --init`), written into the run
+/// folder so that the exported model's card can say the run did not start from random
+/// weights.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct WarmStart {
+    /// File name of that float model.
+    pub model: String,
+    /// CRC-32 (ISO-HDLC) of its bytes: which version of the file it was.
+    pub crc32: u32,
+    /// Its update rule (the run's own can differ: an SVIN from a VIN).
+    pub update: UpdateRule,
+    /// Its value-iteration updates.
+    pub iterations: usize,
+}
+
+impl WarmStart {
+    /// The record of float model `m`, read from `path` as `bytes`.
+    pub fn of(path: &Path, bytes: &[u8], m: &FloatModel) -> Self {
+        WarmStart {
+            model: path.file_name().map_or_else(
+                || path.display().to_string(),
+                |n| n.to_string_lossy().into(),
+            ),
+            crc32: crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(bytes),
+            update: m.update,
+            iterations: m.iterations,
+        }
+    }
+
+    /// Writes it as `INIT_FILE` into run folder `out` (atomically).
+    pub fn save(&self, out: &Path) -> Result<()> {
+        let json = serde_json::to_string_pretty(self).context("encoding init.json")?;
+        crate::io::atomic_write_bytes(&out.join(INIT_FILE), json.as_bytes())
+    }
+}
 
 /// One line of `metrics.jsonl`.
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]

@@ -1,5 +1,6 @@
 //! The model card (`weights/NAME.json` and `NAME.md`): what it holds and its Markdown.
 
+use crate::cli::train_log::WarmStart;
 use crate::metrics::EvalResult;
 use crate::model::FloatModel;
 use serde::{Deserialize, Serialize};
@@ -24,6 +25,9 @@ pub struct TrainingFacts {
     /// validation accuracy (`best-model.json`) rather than its last step.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub selected: Option<SelectedStep>,
+    /// The float model the run's first weights came from (`train --init`), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_start: Option<WarmStart>,
 }
 
 /// The training step an exported `best-model.json` was saved at, with its validation
@@ -208,6 +212,12 @@ pub fn card_markdown(c: &Card) -> String {
             "- Training: {} steps ({:.2} epochs), batch {}, Adam lr {}, seed {}, {:.0} s wall\n",
             t.steps, t.epochs, t.batch, t.lr, t.seed, t.wall_s
         );
+        if let Some(w) = &t.warm_start {
+            s += &format!(
+                "- Warm start: the run began from the reward-net weights of `{}` (CRC-32 0x{:08x}; {:?} update, k = {}), not from random ones; the steps and wall time above do not include that model's training\n",
+                w.model, w.crc32, w.update, w.iterations
+            );
+        }
         if let Some(b) = &t.selected {
             s += &format!(
                 "- Shipped: the best validation accuracy of the run ({:.2}%), saved at step {}\n",

@@ -20,7 +20,7 @@ pub use card::{card_markdown, golden_table, Card, CardCase, CardMetrics, Trainin
 pub use card_metrics::{deployed_metrics, held_out_sample};
 pub use golden_check::check_golden_with_core;
 
-use super::train_log::{BEST_LINE_FILE, BEST_MODEL_FILE};
+use super::train_log::{BEST_LINE_FILE, BEST_MODEL_FILE, INIT_FILE};
 use super::ModelOnDataset;
 use crate::data::Dataset;
 use crate::golden_gen;
@@ -123,6 +123,10 @@ fn training_facts(args: &Args, data: &Dataset) -> Result<Option<TrainingFacts>> 
         batch: ck.config.batch,
         wall_s: ck.wall_s,
         selected: selected_step(&args.inputs.model)?,
+        warm_start: read_json_if_present(
+            &args.inputs.model.with_file_name(INIT_FILE),
+            "init.json of svin-train train --init",
+        )?,
     }))
 }
 
