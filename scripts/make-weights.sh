@@ -22,10 +22,14 @@ OUT=${OUT:-weights}
 GRID_SVIN_STEPS=${GRID_SVIN_STEPS:-${GRID_STEPS:-20000}}
 GRID_VIN_STEPS=${GRID_VIN_STEPS:-${GRID_STEPS:-20000}}
 GRID_EVAL_EVERY=${GRID_EVAL_EVERY:-1000}
-# Terrain: 10 epochs (21,870 steps) by default; TERRAIN_STEPS=N overrides.
+# Terrain: a hard-max base run of 10 epochs (21,870 steps) at lr 3e-3, then 3 epochs
+# at lr 1e-3 from its best model for each shipped model, SVIN (soft) and VIN (hard,
+# the control with the same extra training). TERRAIN_STEPS=N / TERRAIN_FT_STEPS=N override.
 TERRAIN_EPOCHS=${TERRAIN_EPOCHS:-10}
+TERRAIN_FT_EPOCHS=${TERRAIN_FT_EPOCHS:-3}
 TERRAIN_EVAL_EVERY=${TERRAIN_EVAL_EVERY:-1000}
-TERRAIN_LR=${TERRAIN_LR:-0.001}
+TERRAIN_LR=${TERRAIN_LR:-0.003}
+TERRAIN_FT_LR=${TERRAIN_FT_LR:-0.001}
 TERRAIN_MAX_TEST=${TERRAIN_MAX_TEST:-300}
 # Terrain biases corrected for int8 rounding on this many training demos (0 = off).
 TERRAIN_BIAS_CORRECTION=${TERRAIN_BIAS_CORRECTION:-100}
@@ -67,21 +71,30 @@ if want grid; then
 fi
 
 if want terrain; then
-    # Terrain on the settings of issue 13: discount 1 (the trainer's default), lr
-    # 1e-3 on a cosine schedule over 10 epochs, 10% of the training maps validate
-    # (200 demos per evaluation); the shipped model is the best by validation
-    # accuracy (best-model.json).
+    # Terrain on the settings of issue 13: discount 1 (the trainer's default), 10% of
+    # the training maps validate (200 demos per evaluation), every model is its run's
+    # best by validation accuracy (best-model.json). A hard-max (VIN) base run at lr
+    # 3e-3 on a cosine schedule; the shipped SVIN and VIN both start from its best
+    # model (--init) and train 3 more epochs at lr 1e-3 cosine, soft and hard: the
+    # SVIN from scratch at 3e-3 ends 3.4 points behind the VIN, warm-started 0.5
+    # (weights/RESULTS.md, "Warm start").
     step "terrain dataset"
     [ -f "$DATA/terrain.svds" ] || $BIN gen terrain --seed 2 --out "$DATA/terrain.svds"
     length=(--epochs "$TERRAIN_EPOCHS")
     [ -z "${TERRAIN_STEPS:-}" ] || length=(--steps "$TERRAIN_STEPS")
+    ft_length=(--epochs "$TERRAIN_FT_EPOCHS")
+    [ -z "${TERRAIN_FT_STEPS:-}" ] || ft_length=(--steps "$TERRAIN_FT_STEPS")
+    common=(--seed 1 --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 200 --threads "$THREADS" --quiet)
+    step "train terrain VIN base (${length[*]}, lr $TERRAIN_LR cosine)"
+    $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin-base" --hard "${length[@]}" \
+        --lr "$TERRAIN_LR" --lr-schedule cosine "${common[@]}"
     for m in svin vin; do
         hard=()
         [ "$m" = vin ] && hard=(--hard)
-        step "train terrain $m (${length[*]}, lr $TERRAIN_LR cosine)"
-        $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-$m" "${hard[@]}" "${length[@]}" \
-            --lr "$TERRAIN_LR" --lr-schedule cosine --seed 1 --eval-every "$TERRAIN_EVAL_EVERY" \
-            --eval-limit 200 --threads "$THREADS" --quiet
+        step "train terrain $m from the base (${ft_length[*]}, lr $TERRAIN_FT_LR cosine)"
+        $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-$m" "${hard[@]}" "${ft_length[@]}" \
+            --init "$RUNS/terrain-vin-base/best-model.json" --lr "$TERRAIN_FT_LR" --lr-schedule cosine \
+            "${common[@]}"
     done
     step "export terrain"
     for m in svin vin; do
@@ -94,7 +107,7 @@ if want terrain; then
     for metric in accuracy rollout_success cost_ratio; do
         $BIN render curves --log "$RUNS/terrain-svin/metrics.jsonl" --label "terrain SVIN" \
             --log "$RUNS/terrain-vin/metrics.jsonl" --label "terrain VIN" --metric "$metric" \
-            --title "terrain 64x64: $metric" --out "$OUT/figures/terrain-$metric.png"
+            --title "terrain 64x64 from the VIN base: $metric" --out "$OUT/figures/terrain-$metric.png"
     done
 fi
 
