@@ -32,7 +32,6 @@ use anyhow::{bail, ensure, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
-use svin_core::model::Activation;
 use svin_core::model::UpdateRule;
 
 /// One training sample: map layers, goal and labelled states.
@@ -319,17 +318,10 @@ impl Trainer {
             init.map_channels,
             self.model.map_channels
         );
-        let shape = |m: &FloatModel| -> Vec<(usize, usize, usize, Activation)> {
-            m.layers
-                .iter()
-                .map(|l| (l.in_channels, l.out_channels, l.kernel, l.activation))
-                .collect()
-        };
+        let (theirs, ours) = (Net::specs_of(init), Net::specs_of(&self.model));
         ensure!(
-            shape(init) == shape(&self.model),
-            "its layers (in, out, kernel, activation) {:?} are not those of this run's net {:?}",
-            shape(init),
-            shape(&self.model)
+            theirs == ours,
+            "its layers (in, out, kernel, activation) {theirs:?} are not those of this run's net {ours:?}"
         );
         Net::from_model(init)?;
         self.model.layers = init.layers.clone();

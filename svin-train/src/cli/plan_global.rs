@@ -8,26 +8,14 @@ use crate::figures::{render_global_figure, GlobalFigure};
 use crate::global::{
     block_count, cost_floor, global_value, reward_mosaic, GlobalMap, WorldLayers, DEFAULT_BLOCK,
 };
-use crate::io::float_model::parse_float_model;
+use crate::io::float_model::load_float_model_with_crc;
 use crate::io::npy::{read_layers, write_map_f32};
 use crate::model::FloatModel;
 use anyhow::{ensure, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 use std::time::Instant;
-use svin_core::model::{MapChannel, MODEL_CRC, MODEL_MAGIC};
-
-/// The float model and the CRC-32 of its file bytes (the map's `model_crc`).
-fn load_model(path: &Path) -> Result<(FloatModel, u32)> {
-    let bytes = crate::io::read_file(path)?;
-    ensure!(
-        !bytes.starts_with(&MODEL_MAGIC),
-        "{}: is a quantized .svin model; --global needs the float model (*.float.json)",
-        path.display()
-    );
-    let m = parse_float_model(&bytes, path)?;
-    Ok((m, MODEL_CRC.checksum(&bytes)))
-}
+use svin_core::model::MapChannel;
 
 /// The world file, checked against the model and the goal (errors name it).
 fn load_world(path: &Path, m: &FloatModel, goal: (usize, usize)) -> Result<WorldLayers> {
@@ -116,7 +104,7 @@ pub fn run(args: &Args) -> Result<()> {
         (Some(m), Some(w)) => (m, w),
         _ => anyhow::bail!("--global needs --model and --map"),
     };
-    let (m, model_crc) = load_model(mpath)?;
+    let (m, model_crc) = load_float_model_with_crc(mpath)?;
     let world = load_world(wpath, &m, args.goal)?;
     let (h, w) = (world.height, world.width);
     let block = args.block.unwrap_or(DEFAULT_BLOCK);

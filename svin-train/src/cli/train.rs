@@ -12,9 +12,8 @@
 
 use super::train_log::{RunLog, WarmStart};
 use crate::data::{Dataset, DatasetKind};
-use crate::io::float_model::parse_float_model;
-use crate::io::Checkpoint;
-use crate::io::{load_dataset, read_file};
+use crate::io::float_model::load_float_model_with_crc;
+use crate::io::{load_dataset, Checkpoint};
 use crate::nn::presets::NetPreset;
 use crate::schedule::{LrSchedule, ScheduleKind};
 use crate::selection::ValidationSplit;
@@ -253,11 +252,10 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64)> {
             let mut t = Trainer::new(config, data)
                 .with_context(|| format!("dataset {}", args.dataset.display()))?;
             if let Some(p) = &args.init {
-                let bytes = read_file(p)?;
-                let init = parse_float_model(&bytes, p)?;
+                let (init, crc) = load_float_model_with_crc(p)?;
                 t.init_weights_from(&init)
                     .with_context(|| format!("--init {}", p.display()))?;
-                WarmStart::of(p, &bytes, &init).save(&args.out)?;
+                WarmStart::of(p, crc, &init).save(&args.out)?;
             }
             (t, 0.0)
         }

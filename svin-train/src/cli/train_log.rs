@@ -41,14 +41,14 @@ pub struct WarmStart {
 }
 
 impl WarmStart {
-    /// The record of float model `m`, read from `path` as `bytes`.
-    pub fn of(path: &Path, bytes: &[u8], m: &FloatModel) -> Self {
+    /// The record of float model `m`, read from `path`, whose bytes have CRC-32 `crc32`.
+    pub fn of(path: &Path, crc32: u32, m: &FloatModel) -> Self {
         WarmStart {
             model: path.file_name().map_or_else(
                 || path.display().to_string(),
                 |n| n.to_string_lossy().into(),
             ),
-            crc32: crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(bytes),
+            crc32,
             update: m.update,
             iterations: m.iterations,
         }

@@ -4,13 +4,28 @@
 use crate::float_plan::vi_params;
 use crate::model::FloatModel;
 use crate::nn::Net;
-use anyhow::{Context, Result};
+use anyhow::{ensure, Context, Result};
 use std::path::Path;
+use svin_core::model::{MODEL_CRC, MODEL_MAGIC};
 
 /// Reads a float model file (JSON of [`FloatModel`]).
 pub fn load_float_model(path: &Path) -> Result<FloatModel> {
     let b = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
     parse_float_model(&b, path)
+}
+
+/// Reads a float model file and the CRC-32 ([`MODEL_CRC`], ISO-HDLC) of its bytes, which
+/// names the exact file a global value map or a warm start came from. A quantized `.svin`
+/// is refused with a pointer to the float model.
+pub fn load_float_model_with_crc(path: &Path) -> Result<(FloatModel, u32)> {
+    let bytes = crate::io::read_file(path)?;
+    ensure!(
+        !bytes.starts_with(&MODEL_MAGIC),
+        "{}: is a quantized .svin model; this needs the float model (*.float.json)",
+        path.display()
+    );
+    let m = parse_float_model(&bytes, path)?;
+    Ok((m, MODEL_CRC.checksum(&bytes)))
 }
 
 /// Parses and checks float model file bytes already read from `path` (named

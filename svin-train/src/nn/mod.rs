@@ -90,14 +90,17 @@ impl Net {
         })
     }
 
-    /// Architecture of a float model, checking its weights' sizes and values.
-    pub fn from_model(m: &FloatModel) -> Result<Self> {
-        let specs: Vec<_> = m
-            .layers
+    /// A float model's layers as `(in, out, kernel, activation)`, the specs of [`Net::new`].
+    pub fn specs_of(m: &FloatModel) -> Vec<(usize, usize, usize, Activation)> {
+        m.layers
             .iter()
             .map(|l| (l.in_channels, l.out_channels, l.kernel, l.activation))
-            .collect();
-        let net = Net::new(&specs)?;
+            .collect()
+    }
+
+    /// Architecture of a float model, checking its weights' sizes and values.
+    pub fn from_model(m: &FloatModel) -> Result<Self> {
+        let net = Net::new(&Net::specs_of(m))?;
         ensure!(
             net.layers[0].cin == m.map_channels.len() + 1,
             "first layer takes {} channels but the model has {} map layers + goal",
