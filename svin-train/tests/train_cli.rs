@@ -132,6 +132,14 @@ fn train_eval_plan_and_errors() {
         ),
         "{card}"
     );
+    // A fresh run from random weights into the same folder leaves no warm-start record.
+    let mut c = bin();
+    c.args(["train", "--dataset"])
+        .arg(&ds)
+        .arg("--out")
+        .arg(&warm);
+    run_ok(c.args(["--k", "10", "--batch", "5", "--steps", "1", "--quiet"]));
+    assert!(!warm.join("init.json").exists());
     // Another net's weights are refused, naming the file.
     let mut c = bin();
     c.args(["train", "--dataset"])

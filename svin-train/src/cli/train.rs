@@ -256,6 +256,8 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64)> {
                 t.init_weights_from(&init)
                     .with_context(|| format!("--init {}", p.display()))?;
                 WarmStart::of(p, crc, &init).save(&args.out)?;
+            } else {
+                WarmStart::clear(&args.out)?;
             }
             (t, 0.0)
         }

@@ -59,6 +59,19 @@ impl WarmStart {
         let json = serde_json::to_string_pretty(self).context("encoding init.json")?;
         crate::io::atomic_write_bytes(&out.join(INIT_FILE), json.as_bytes())
     }
+
+    /// Removes an earlier run's `INIT_FILE` from run folder `out`, for a fresh run from
+    /// random weights: every other file of the folder is rewritten by the new run, and a
+    /// stale record would make its card claim a warm start.
+    pub fn clear(out: &Path) -> Result<()> {
+        let p = out.join(INIT_FILE);
+        match std::fs::remove_file(&p) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                Err(e).with_context(|| format!("removing {}", p.display()))
+            }
+            _ => Ok(()),
+        }
+    }
 }
 
 /// One line of `metrics.jsonl`.
