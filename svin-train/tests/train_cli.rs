@@ -140,7 +140,7 @@ fn train_eval_plan_and_errors() {
         .arg(&warm);
     run_ok(c.args(["--k", "10", "--batch", "5", "--steps", "1", "--quiet"]));
     assert!(!warm.join("init.json").exists());
-    // Another net's weights are refused, naming the file.
+    // Another net's weights are refused, naming the file, and no run folder is left.
     let mut c = bin();
     c.args(["train", "--dataset"])
         .arg(&ds)
@@ -148,6 +148,7 @@ fn train_eval_plan_and_errors() {
         .arg(dir.path().join("bad"));
     c.args(["--net", "terrain", "--steps", "1", "--quiet", "--init"]);
     run_err(c.arg(out.join("best-model.json")), "best-model.json");
+    assert!(!dir.path().join("bad").exists());
 
     let model = out.join("model.json");
     let js = run_ok(

@@ -146,9 +146,16 @@ pub fn run(args: Args) -> Result<()> {
 
 fn run_inner(args: Args) -> Result<()> {
     let data = load_dataset(&args.dataset)?;
+    // The folder is made only once the run has started, so that a refused --init or
+    // --resume leaves nothing behind.
+    let (mut trainer, wall0, warm) = start_trainer(&args, &data)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating output folder {}", args.out.display()))?;
-    let (mut trainer, wall0) = start_trainer(&args, &data)?;
+    match warm {
+        Some(w) => w.save(&args.out)?,
+        None if args.resume.is_none() => WarmStart::clear(&args.out)?,
+        None => {}
+    }
     let per_epoch = trainer.train_len().div_ceil(trainer.config.batch) as u64;
     let total = total_steps(&args, trainer.train_len(), trainer.config.batch)?;
     let eval_every = args.eval_every.unwrap_or(per_epoch).max(1);
@@ -219,15 +226,16 @@ fn progress_line(log: &RunLog) -> String {
 }
 
 /// A new run from the command line, or the run of `--resume`, with the wall-clock
-/// seconds already spent.
-fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64)> {
+/// seconds already spent and, for a new run with `--init`, its warm start (for
+/// `init.json`).
+fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64, Option<WarmStart>)> {
     Ok(match &args.resume {
         Some(p) => {
             let ck = Checkpoint::load(p)?;
             let w = ck.wall_s;
             let t =
                 Trainer::resume(ck, data).with_context(|| format!("resuming {}", p.display()))?;
-            (t, w)
+            (t, w, None)
         }
         None => {
             let d = defaults(data.meta.kind);
@@ -251,15 +259,16 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64)> {
             };
             let mut t = Trainer::new(config, data)
                 .with_context(|| format!("dataset {}", args.dataset.display()))?;
-            if let Some(p) = &args.init {
-                let (init, crc) = load_float_model_with_crc(p)?;
-                t.init_weights_from(&init)
-                    .with_context(|| format!("--init {}", p.display()))?;
-                WarmStart::of(p, crc, &init).save(&args.out)?;
-            } else {
-                WarmStart::clear(&args.out)?;
-            }
-            (t, 0.0)
+            let warm = match &args.init {
+                Some(p) => {
+                    let (init, crc) = load_float_model_with_crc(p)?;
+                    t.init_weights_from(&init)
+                        .with_context(|| format!("--init {}", p.display()))?;
+                    Some(WarmStart::of(p, crc, &init))
+                }
+                None => None,
+            };
+            (t, 0.0, warm)
         }
     })
 }
