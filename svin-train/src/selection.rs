@@ -30,6 +30,12 @@ impl ValidationSplit {
         seed: 0,
     };
 
+    /// `svin-train train`'s default: a tenth of the training maps, seed 0.
+    pub const DEFAULT: ValidationSplit = ValidationSplit {
+        fraction: 0.1,
+        seed: 0,
+    };
+
     /// Indices into `demos` of the (training, validation) demos, each in the
     /// original order. With two or more maps and a fraction > 0, at least one
     /// map goes to each side.

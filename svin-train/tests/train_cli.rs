@@ -85,6 +85,25 @@ fn train_eval_plan_and_errors() {
     assert_eq!(best["step"], first_top["step"]);
     assert_eq!(best["split"], "val");
     assert!(out.join("best-model.json").exists());
+    // `eval --split val` runs on the demos the trainer selected on: the best model
+    // scores there what the run logged for it.
+    let js = run_ok(
+        bin()
+            .args(["eval", "--json", "--split", "val", "--model"])
+            .arg(out.join("best-model.json"))
+            .arg("--dataset")
+            .arg(&ds),
+    );
+    let v: serde_json::Value = serde_json::from_str(js.trim()).unwrap();
+    assert_eq!(v["split"], "val");
+    assert_eq!(v["accuracy"], first_top["accuracy"]);
+    assert_eq!(v["loss"], first_top["loss"]);
+    let mut c = bin();
+    c.args(["eval", "--split", "val", "--val-fraction", "1", "--model"])
+        .arg(out.join("best-model.json"))
+        .arg("--dataset")
+        .arg(&ds);
+    run_err(&mut c, "--val-fraction");
     // Resume to 12 steps appends after step 8.
     let mut c = bin();
     common(&mut c);

@@ -7,7 +7,7 @@
 //! with only what the input layers show ([`visible_cost`]). The metrics are `eval`'s.
 
 use super::ceiling_regress::{self, RegressArgs, RegressReport};
-use super::eval::{split_demos, Split};
+use super::eval::DemoArgs;
 use crate::data::terrain::{visible_cost, TerrainParams};
 use crate::data::{Dataset, DatasetKind};
 use crate::io::load_dataset;
@@ -24,12 +24,9 @@ pub struct Args {
     /// Terrain dataset file.
     #[arg(long)]
     pub dataset: PathBuf,
-    /// Split to evaluate.
-    #[arg(long, value_enum, default_value_t = Split::Test)]
-    pub split: Split,
-    /// Evaluate only the first N demos (0 = all).
-    #[arg(long, default_value_t = 0)]
-    pub limit: usize,
+    /// The demonstrations to evaluate.
+    #[command(flatten)]
+    pub demos: DemoArgs,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -107,7 +104,8 @@ fn run_inner(args: Args) -> Result<()> {
             && data.meta.map_channels == [MapChannel::OrbitalImage, MapChannel::Elevation],
         "{name}: not a terrain dataset with the orbital image and elevation layers"
     );
-    let demos = split_demos(&data, args.split, args.limit);
+    let demos = args.demos.demos(&data)?;
+    let demos = &demos[..];
     let (h, w) = (data.meta.height, data.meta.width);
     let p = TerrainParams::default();
     let truth = score(&data, demos, |r| r.map.cost.clone())?;
@@ -125,7 +123,11 @@ fn run_inner(args: Args) -> Result<()> {
         println!("{}", serde_json::to_string(&c)?);
         return Ok(());
     }
-    println!("{name}: {} demos ({:?} split)", demos.len(), args.split);
+    println!(
+        "{name}: {} demos ({:?} split)",
+        demos.len(),
+        args.demos.split
+    );
     if reg.is_some() {
         let net = clap::ValueEnum::to_possible_value(&args.regress.regress_net)
             .map_or_else(String::new, |v| v.get_name().to_string());

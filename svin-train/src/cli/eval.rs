@@ -10,8 +10,10 @@ use crate::data::{Dataset, Demo};
 use crate::deployed::Arithmetic;
 use crate::io::load_dataset;
 use crate::metrics::{EvalResult, TieBreakdown};
-use anyhow::{Context, Result};
+use crate::selection::ValidationSplit;
+use anyhow::{ensure, Context, Result};
 use serde::Serialize;
+use std::borrow::Cow;
 
 /// Which demonstrations to evaluate.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -19,8 +21,61 @@ use serde::Serialize;
 pub enum Split {
     /// Held-out demonstrations.
     Test,
-    /// Training demonstrations.
+    /// Training demonstrations (the validation maps' included).
     Train,
+    /// The validation demonstrations `train` carves from the training maps
+    /// (`--val-fraction`, `--val-seed`), on which it selects best-model.json: choose
+    /// export settings here, so that the test split stays unseen.
+    Val,
+}
+
+/// The demonstrations a command runs on: a split, its validation carve, a limit.
+#[derive(clap::Args, Clone, Debug)]
+pub struct DemoArgs {
+    /// Split to run on.
+    #[arg(long, value_enum, default_value_t = Split::Test)]
+    pub split: Split,
+    /// Only the first N demos of the split (0 = all).
+    #[arg(long, default_value_t = 0)]
+    pub limit: usize,
+    /// `--split val`: the share of training maps held out, as given to `train`.
+    #[arg(long, default_value_t = ValidationSplit::DEFAULT.fraction)]
+    pub val_fraction: f64,
+    /// `--split val`: the seed of the choice of validation maps, as given to `train`.
+    #[arg(long, default_value_t = ValidationSplit::DEFAULT.seed)]
+    pub val_seed: u64,
+}
+
+impl DemoArgs {
+    /// The first `limit` demos (0 = all) of the split; `val` keeps the training demos'
+    /// order, as the trainer's evaluations do.
+    pub fn demos<'a>(&self, data: &'a Dataset) -> Result<Cow<'a, [Demo]>> {
+        let demos: Cow<'a, [Demo]> = match self.split {
+            Split::Test => Cow::Borrowed(&data.test),
+            Split::Train => Cow::Borrowed(&data.train),
+            Split::Val => {
+                ensure!(
+                    self.val_fraction > 0.0 && self.val_fraction < 1.0,
+                    "--val-fraction must be in (0, 1) for --split val (got {})",
+                    self.val_fraction
+                );
+                let carve = ValidationSplit {
+                    fraction: self.val_fraction,
+                    seed: self.val_seed,
+                };
+                let (_, val) = carve.carve(&data.train);
+                Cow::Owned(val.iter().map(|&i| data.train[i].clone()).collect())
+            }
+        };
+        Ok(match (self.limit, demos) {
+            (0, d) => d,
+            (n, Cow::Borrowed(d)) => Cow::Borrowed(&d[..n.min(d.len())]),
+            (n, Cow::Owned(mut d)) => {
+                d.truncate(n);
+                Cow::Owned(d)
+            }
+        })
+    }
 }
 
 /// Options of `svin-train eval`.
@@ -32,12 +87,9 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Split to evaluate.
-    #[arg(long, value_enum, default_value_t = Split::Test)]
-    pub split: Split,
-    /// Evaluate only the first N demos (0 = all).
-    #[arg(long, default_value_t = 0)]
-    pub limit: usize,
+    /// The demonstrations to evaluate.
+    #[command(flatten)]
+    pub demos: DemoArgs,
     /// Backend for `.svin` models.
     #[arg(long, value_enum, default_value_t = Arithmetic::F32)]
     pub backend: Arithmetic,
@@ -59,19 +111,8 @@ impl Split {
         match self {
             Split::Test => "test",
             Split::Train => "train",
+            Split::Val => "val",
         }
-    }
-}
-
-/// The first `limit` demos of `split` (0 = all).
-pub fn split_demos(data: &Dataset, split: Split, limit: usize) -> &[Demo] {
-    let demos = match split {
-        Split::Test => &data.test,
-        Split::Train => &data.train,
-    };
-    match limit {
-        0 => demos,
-        n => &demos[..n.min(demos.len())],
     }
 }
 
@@ -79,16 +120,16 @@ pub fn split_demos(data: &Dataset, split: Split, limit: usize) -> &[Demo] {
 pub fn run(args: Args) -> Result<()> {
     let model = EvalModel::load(&args.inputs.model, args.backend)?;
     let data = load_dataset(&args.inputs.dataset)?;
-    let demos = split_demos(&data, args.split, args.limit);
+    let demos = args.demos.demos(&data)?;
     let backend = model.backend();
     let result = model
-        .evaluate(&data, demos)
+        .evaluate(&data, &demos)
         .with_context(|| format!("evaluating on {}", args.inputs.dataset.display()))?;
     if args.json {
         let rep = Report {
             model: args.inputs.model.display().to_string(),
             dataset: args.inputs.dataset.display().to_string(),
-            split: args.split,
+            split: args.demos.split,
             backend,
             result: &result,
         };
@@ -98,7 +139,7 @@ pub fn run(args: Args) -> Result<()> {
         println!(
             "dataset             {} ({:?} split, {} demos, {} states)",
             args.inputs.dataset.display(),
-            args.split,
+            args.demos.split,
             result.n,
             result.states
         );

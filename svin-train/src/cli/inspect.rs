@@ -3,11 +3,12 @@
 //! spread of the reward. A net active everywhere is a linear filter (a training plateau);
 //! a channel active nowhere is dead.
 
-use super::eval::Split;
+use super::eval::{DemoArgs, Split};
 use super::export::held_out_sample;
 use super::ModelOnDataset;
 use crate::io::{load_dataset, load_float_model};
 use crate::nn::activity::net_activity;
+use crate::selection::ValidationSplit;
 use anyhow::{ensure, Result};
 
 /// Options of `svin-train inspect`.
@@ -16,7 +17,7 @@ pub struct Args {
     /// `--model` (a float model JSON) and `--dataset`.
     #[command(flatten)]
     pub inputs: ModelOnDataset,
-    /// Split whose maps and goals are fed to the net.
+    /// Split whose maps and goals are fed to the net (`val`: `train`'s default carve).
     #[arg(long, value_enum, default_value_t = Split::Test)]
     pub split: Split,
     /// Demonstrations inspected, evenly spaced over the split (0 = all).
@@ -39,11 +40,14 @@ pub fn run(args: Args) -> Result<()> {
         path.display(),
         args.inputs.dataset.display()
     );
-    let split = match args.split {
-        Split::Test => &data.test,
-        Split::Train => &data.train,
-    };
-    let demos = held_out_sample(split, (args.demos > 0).then_some(args.demos));
+    let split = DemoArgs {
+        split: args.split,
+        limit: 0,
+        val_fraction: ValidationSplit::DEFAULT.fraction,
+        val_seed: ValidationSplit::DEFAULT.seed,
+    }
+    .demos(&data)?;
+    let demos = held_out_sample(&split, (args.demos > 0).then_some(args.demos));
     let a = net_activity(&m, &data, &demos)?;
     if args.json {
         println!("{}", serde_json::to_string(&a)?);

@@ -53,10 +53,10 @@ pub struct Args {
     pub lr_schedule: ScheduleKind,
     /// Share of the training maps held out as the validation split that picks
     /// best-model.json (0 = none; every training demo is trained on).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = ValidationSplit::DEFAULT.fraction)]
     pub val_fraction: f64,
     /// Seed of the choice of validation maps.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = ValidationSplit::DEFAULT.seed)]
     pub val_seed: u64,
     /// Demonstrations per step.
     #[arg(long, default_value_t = 20)]

@@ -6,7 +6,7 @@
 pub mod figure;
 pub mod select;
 
-use super::eval::{split_demos, Split};
+use super::eval::DemoArgs;
 use super::eval_model::EvalModel;
 use crate::deployed::Arithmetic;
 use crate::io::load_dataset;
@@ -50,18 +50,15 @@ pub struct Args {
     /// (`blocked:2`); repeat for several kinds, drawn in the order given.
     #[arg(long = "kind", value_name = "KIND[:N]", value_parser = parse_kind, default_value = "any")]
     pub kinds: Vec<KindRequest>,
-    /// Split whose demos are rolled out.
-    #[arg(long, value_enum, default_value_t = Split::Test)]
-    pub split: Split,
+    /// The demonstrations rolled out.
+    #[command(flatten)]
+    pub demos: DemoArgs,
     /// Draw a seeded sample of each kind's failures instead of the first ones.
     #[arg(long, conflicts_with = "first")]
     pub seed: Option<u64>,
     /// The first failures of each kind in demo order (the default).
     #[arg(long)]
     pub first: bool,
-    /// Roll out only the first N demos of the split (0 = all).
-    #[arg(long, default_value_t = 0)]
-    pub limit: usize,
     /// Backend for `.svin` models.
     #[arg(long, value_enum, default_value_t = Arithmetic::F32)]
     pub backend: Arithmetic,
@@ -82,7 +79,8 @@ pub fn run(args: Args) -> Result<()> {
 fn run_inner(args: &Args) -> Result<()> {
     let model = EvalModel::load(&args.model, args.backend)?;
     let data = load_dataset(&args.dataset)?;
-    let demos = split_demos(&data, args.split, args.limit);
+    let demos = args.demos.demos(&data)?;
+    let demos = &demos[..];
     let rollouts = model
         .rollouts(&data, demos)
         .with_context(|| format!("rolling out on {}", args.dataset.display()))?;
@@ -94,7 +92,7 @@ fn run_inner(args: &Args) -> Result<()> {
     let order = args.seed.map_or(Order::First, Order::Seeded);
     let picked = select_failures(&rollouts, &wanted, order);
     let counts = count_failures(&rollouts);
-    let split = args.split.name();
+    let split = args.demos.split.name();
     for (&(kind, n), got) in wanted.iter().zip(&picked) {
         if got.len() < n {
             eprintln!(
@@ -150,7 +148,7 @@ fn figure_title(
         file_name(&args.model),
         model.backend(),
         file_name(&args.dataset),
-        args.split.name(),
+        args.demos.split.name(),
         c.blocked + c.looped + c.impassable,
         c.blocked,
         c.looped,
