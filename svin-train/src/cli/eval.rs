@@ -21,7 +21,7 @@ use std::borrow::Cow;
 pub enum Split {
     /// Held-out demonstrations.
     Test,
-    /// Training demonstrations (the validation maps' included).
+    /// Training demonstrations, those of the validation maps included.
     Train,
     /// The validation demonstrations `train` carves from the training maps
     /// (`--val-fraction`, `--val-seed`), on which it selects best-model.json: choose
