@@ -50,9 +50,16 @@ impl DemoArgs {
     /// The first `limit` demos (0 = all) of the split; `val` keeps the training demos'
     /// order, as the trainer's evaluations do.
     pub fn demos<'a>(&self, data: &'a Dataset) -> Result<Cow<'a, [Demo]>> {
-        let demos: Cow<'a, [Demo]> = match self.split {
-            Split::Test => Cow::Borrowed(&data.test),
-            Split::Train => Cow::Borrowed(&data.train),
+        let len = |n: usize| {
+            if self.limit == 0 {
+                n
+            } else {
+                n.min(self.limit)
+            }
+        };
+        Ok(match self.split {
+            Split::Test => Cow::Borrowed(&data.test[..len(data.test.len())]),
+            Split::Train => Cow::Borrowed(&data.train[..len(data.train.len())]),
             Split::Val => {
                 ensure!(
                     self.val_fraction > 0.0 && self.val_fraction < 1.0,
@@ -64,15 +71,8 @@ impl DemoArgs {
                     seed: self.val_seed,
                 };
                 let (_, val) = carve.carve(&data.train);
+                let val = &val[..len(val.len())];
                 Cow::Owned(val.iter().map(|&i| data.train[i].clone()).collect())
-            }
-        };
-        Ok(match (self.limit, demos) {
-            (0, d) => d,
-            (n, Cow::Borrowed(d)) => Cow::Borrowed(&d[..n.min(d.len())]),
-            (n, Cow::Owned(mut d)) => {
-                d.truncate(n);
-                Cow::Owned(d)
             }
         })
     }

@@ -3,12 +3,11 @@
 //! spread of the reward. A net active everywhere is a linear filter (a training plateau);
 //! a channel active nowhere is dead.
 
-use super::eval::{DemoArgs, Split};
+use super::eval::DemoArgs;
 use super::export::held_out_sample;
 use super::ModelOnDataset;
 use crate::io::{load_dataset, load_float_model};
 use crate::nn::activity::net_activity;
-use crate::selection::ValidationSplit;
 use anyhow::{ensure, Result};
 
 /// Options of `svin-train inspect`.
@@ -17,10 +16,10 @@ pub struct Args {
     /// `--model` (a float model JSON) and `--dataset`.
     #[command(flatten)]
     pub inputs: ModelOnDataset,
-    /// Split whose maps and goals are fed to the net (`val`: `train`'s default carve).
-    #[arg(long, value_enum, default_value_t = Split::Test)]
-    pub split: Split,
-    /// Demonstrations inspected, evenly spaced over the split (0 = all).
+    /// The split (and for `val` its carve) whose maps and goals are fed to the net.
+    #[command(flatten)]
+    pub split: DemoArgs,
+    /// Demonstrations inspected, evenly spaced over the split (after `--limit`; 0 = all).
     #[arg(long, default_value_t = 100)]
     pub demos: usize,
     /// Print one JSON object instead of a table.
@@ -40,13 +39,7 @@ pub fn run(args: Args) -> Result<()> {
         path.display(),
         args.inputs.dataset.display()
     );
-    let split = DemoArgs {
-        split: args.split,
-        limit: 0,
-        val_fraction: ValidationSplit::DEFAULT.fraction,
-        val_seed: ValidationSplit::DEFAULT.seed,
-    }
-    .demos(&data)?;
+    let split = args.split.demos(&data)?;
     let demos = held_out_sample(&split, (args.demos > 0).then_some(args.demos));
     let a = net_activity(&m, &data, &demos)?;
     if args.json {
@@ -57,7 +50,7 @@ pub fn run(args: Args) -> Result<()> {
         "{}: {} {} maps and goals x {} cells",
         path.display(),
         a.inputs,
-        args.split.name(),
+        args.split.split.name(),
         a.cells
     );
     for l in &a.relu_layers {
