@@ -25,12 +25,14 @@ use crate::io::checkpoint::{Checkpoint, DatasetId};
 use crate::model::FloatModel;
 use crate::nn::presets::{new_model, NetPreset, PlanSettings};
 use crate::nn::Net;
+use crate::quant::{self, ScaleRule};
 use crate::schedule::LrSchedule;
 use crate::selection::ValidationSplit;
 use crate::vi::ViTape;
-use anyhow::{bail, ensure, Result};
+use anyhow::{bail, ensure, Context, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::cell::RefCell;
 use svin_core::model::UpdateRule;
 
@@ -195,6 +197,12 @@ pub struct TrainConfig {
     pub schedule: LrSchedule,
     /// Training maps held out for model selection.
     pub validation: ValidationSplit,
+    /// Quantization-aware training: every step runs forward and backward on the weights
+    /// as `export --scales max-abs` deploys them (per-channel int8 rounding,
+    /// [`quant::dequantized`]) and applies the gradient to the float weights
+    /// (straight-through: rounding passes the gradient unchanged; max-abs clips nothing).
+    /// The run's evaluations and saved models are then the deployed weights.
+    pub qat: bool,
 }
 
 /// The training state of a run.
@@ -354,8 +362,19 @@ impl Trainer {
         self.order.batch(self.step, self.config.batch)
     }
 
-    /// One optimizer step; returns the batch's mean loss before the update.
-    pub fn train_step(&mut self, data: &Dataset) -> f64 {
+    /// The flat parameters the forward pass uses: the float weights, or under
+    /// [`TrainConfig::qat`] their int8 rounding.
+    fn forward_params(&self) -> Result<Cow<'_, [f32]>> {
+        Ok(if self.config.qat {
+            Cow::Owned(self.setup.net.params_of(&self.model()?))
+        } else {
+            Cow::Borrowed(&self.params)
+        })
+    }
+
+    /// One optimizer step; returns the batch's mean loss before the update (an error only
+    /// under QAT, when the weights can no longer be rounded to int8: non-finite ones).
+    pub fn train_step(&mut self, data: &Dataset) -> Result<f64> {
         let idx = self.next_batch();
         let samples: Vec<Sample> = idx
             .iter()
@@ -368,15 +387,28 @@ impl Trainer {
                 }
             })
             .collect();
-        let (loss, grad) = batch_loss_grad(&self.setup, &self.params, &samples);
+        let (loss, grad) = batch_loss_grad(&self.setup, &self.forward_params()?, &samples);
         self.adam.lr = self.config.schedule.lr_at(self.config.lr, self.step);
         self.adam.update(&mut self.params, &grad);
         self.step += 1;
-        loss
+        Ok(loss)
     }
 
-    /// The model with the current weights.
-    pub fn model(&self) -> FloatModel {
+    /// The model the run evaluates and saves: its current weights, or under
+    /// [`TrainConfig::qat`] their int8 rounding (what export deploys; an error when the
+    /// weights cannot be rounded: non-finite ones).
+    pub fn model(&self) -> Result<FloatModel> {
+        let m = self.float_model();
+        if self.config.qat {
+            quant::dequantized(&m, ScaleRule::MaxAbs)
+                .with_context(|| format!("rounding the weights to int8 at step {}", self.step))
+        } else {
+            Ok(m)
+        }
+    }
+
+    /// The model with the current float weights (under QAT, the ones the optimizer moves).
+    pub fn float_model(&self) -> FloatModel {
         let mut m = self.model.clone();
         self.setup.net.store(&self.params, &mut m);
         m
@@ -392,7 +424,7 @@ impl Trainer {
         Checkpoint {
             config: self.config.clone(),
             dataset: self.dataset.clone(),
-            model: self.model(),
+            model: self.float_model(),
             adam: self.adam.clone(),
             step: self.step,
             wall_s,

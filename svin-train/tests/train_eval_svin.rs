@@ -76,12 +76,13 @@ fn svin_backends_track_the_float_model() {
         seed: 2,
         schedule: svin_train::schedule::LrSchedule::Constant,
         validation: svin_train::selection::ValidationSplit::NONE,
+        qat: false,
     };
     let mut t = Trainer::new(config, &data).unwrap();
     for _ in 0..150 {
-        t.train_step(&data);
+        t.train_step(&data).unwrap();
     }
-    let m = t.model();
+    let m = t.model().unwrap();
     let float = evaluate_float(&m, &data, &data.test).unwrap();
     let bytes = export(&m);
     let f32r = evaluate_svin(&bytes, Arithmetic::F32, &data, &data.test).unwrap();

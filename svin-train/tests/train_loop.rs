@@ -22,6 +22,7 @@ fn config(seed: u64) -> TrainConfig {
         seed,
         schedule: svin_train::schedule::LrSchedule::Constant,
         validation: svin_train::selection::ValidationSplit::NONE,
+        qat: false,
     }
 }
 
@@ -29,11 +30,11 @@ fn config(seed: u64) -> TrainConfig {
 fn training_reduces_loss_and_beats_chance() {
     let data = tiny_gridworld(40, 10, 10, 10, 1);
     let mut t = Trainer::new(config(5), &data).unwrap();
-    let before = evaluate_float(&t.model(), &data, &data.test).unwrap();
+    let before = evaluate_float(&t.model().unwrap(), &data, &data.test).unwrap();
     let mut first = 0.0;
     let mut last = 0.0;
     for s in 0..300 {
-        let l = t.train_step(&data);
+        let l = t.train_step(&data).unwrap();
         if s < 20 {
             first += l / 20.0;
         }
@@ -41,7 +42,7 @@ fn training_reduces_loss_and_beats_chance() {
             last += l / 20.0;
         }
     }
-    let after = evaluate_float(&t.model(), &data, &data.test).unwrap();
+    let after = evaluate_float(&t.model().unwrap(), &data, &data.test).unwrap();
     println!("before {before:?}\nafter {after:?}\ntrain loss {first:.3} -> {last:.3}");
     assert!(last < 0.7 * first, "training loss {first} -> {last}");
     assert!(after.loss < before.loss);
@@ -68,7 +69,7 @@ fn same_seed_same_bits_any_thread_count() {
             c.net = NetPreset::Terrain;
             let mut t = Trainer::new(c, &data).unwrap();
             for _ in 0..5 {
-                t.train_step(&data);
+                t.train_step(&data).unwrap();
             }
             t.params().to_vec()
         })
@@ -86,11 +87,11 @@ fn resumed_run_equals_uninterrupted_run() {
     let mut full = Trainer::new(c.clone(), &data).unwrap();
     // batch 10 over ~40 demos: 12 steps cross epoch boundaries.
     for _ in 0..12 {
-        full.train_step(&data);
+        full.train_step(&data).unwrap();
     }
     let mut first = Trainer::new(c, &data).unwrap();
     for _ in 0..7 {
-        first.train_step(&data);
+        first.train_step(&data).unwrap();
     }
     let bytes = first.checkpoint(1.5).to_bytes().unwrap();
     drop(first);
@@ -98,7 +99,7 @@ fn resumed_run_equals_uninterrupted_run() {
     assert_eq!(ck.step, 7);
     let mut resumed = Trainer::resume(ck, &data).unwrap();
     for _ in 0..5 {
-        resumed.train_step(&data);
+        resumed.train_step(&data).unwrap();
     }
     assert_eq!(resumed.step, full.step);
     assert!(resumed
@@ -120,11 +121,11 @@ fn model_json_round_trips_exactly() {
     c.net = NetPreset::Terrain;
     let mut t = Trainer::new(c, &data).unwrap();
     for _ in 0..3 {
-        t.train_step(&data);
+        t.train_step(&data).unwrap();
     }
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("model.json");
-    let m = t.model();
+    let m = t.model().unwrap();
     svin_train::io::save_float_model(&p, &m).unwrap();
     assert_eq!(svin_train::io::load_float_model(&p).unwrap(), m);
 }
@@ -156,18 +157,18 @@ fn warm_start_takes_the_weights_and_keeps_its_own_vi_settings() {
     hard.hard = true;
     let mut vin = Trainer::new(hard, &data).unwrap();
     for _ in 0..4 {
-        vin.train_step(&data);
+        vin.train_step(&data).unwrap();
     }
-    let trained = vin.model();
+    let trained = vin.model().unwrap();
     let mut svin = Trainer::new(config(3), &data).unwrap();
     assert_ne!(svin.params(), vin.params());
     svin.init_weights_from(&trained).unwrap();
     assert_eq!(svin.params(), vin.params());
-    let m = svin.model();
+    let m = svin.model().unwrap();
     assert_eq!(m.layers, trained.layers);
     assert_eq!(m.update, svin_core::model::UpdateRule::Soft);
     // It trains on from there, under soft VI.
-    let l = svin.train_step(&data);
+    let l = svin.train_step(&data).unwrap();
     assert!(l.is_finite());
 
     // Another net's weights are refused, and the run is left as it was.
@@ -180,4 +181,70 @@ fn warm_start_takes_the_weights_and_keeps_its_own_vi_settings() {
     assert_eq!(other.params(), &before[..]);
     // Only before the first step.
     assert!(svin.init_weights_from(&trained).is_err());
+}
+
+#[test]
+fn version_2_checkpoints_resume_without_qat() {
+    let data = tiny_gridworld(6, 8, 9, 9, 3);
+    let mut t = Trainer::new(config(4), &data).unwrap();
+    t.train_step(&data).unwrap();
+    let ck = t.checkpoint(2.0);
+    let v3 = ck.to_bytes().unwrap();
+    // Version 2 is version 3 without the config's last field, the one-byte QAT flag.
+    let flag = 8 + postcard::to_allocvec(&ck.config).unwrap().len() - 1;
+    assert_eq!(v3[flag], 0);
+    let mut v2 = b"SVINCKP2".to_vec();
+    v2.extend_from_slice(&v3[8..flag]);
+    v2.extend_from_slice(&v3[flag + 1..v3.len() - 4]);
+    let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&v2);
+    v2.extend_from_slice(&crc.to_le_bytes());
+    assert_eq!(Checkpoint::from_bytes(&v2).unwrap(), ck);
+}
+
+#[test]
+fn qat_trains_the_float_weights_and_saves_their_int8_rounding() {
+    use svin_train::quant::{dequantized, quantize_layers, ScaleRule};
+    let data = tiny_gridworld(6, 8, 9, 9, 4);
+    let mut c = config(6);
+    c.net = NetPreset::Terrain;
+    c.qat = true;
+    let mut t = Trainer::new(c.clone(), &data).unwrap();
+    let mut plain = Trainer::new(
+        TrainConfig {
+            qat: false,
+            ..c.clone()
+        },
+        &data,
+    )
+    .unwrap();
+    for _ in 0..4 {
+        t.train_step(&data).unwrap();
+        plain.train_step(&data).unwrap();
+    }
+    // The forward pass saw the rounded weights, so the run went elsewhere.
+    assert_ne!(t.params(), plain.params());
+    let float = t.float_model();
+    let saved = t.model().unwrap();
+    assert_ne!(saved.layers, float.layers);
+    assert_eq!(saved, dequantized(&float, ScaleRule::MaxAbs).unwrap());
+    // Exporting the saved model gives the int8 weights the run trained through.
+    let (a, b) = (
+        quantize_layers(&saved, ScaleRule::MaxAbs).unwrap(),
+        quantize_layers(&float, ScaleRule::MaxAbs).unwrap(),
+    );
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.weights, y.weights);
+        for (s, r) in x.scales.iter().zip(&y.scales) {
+            assert!((s - r).abs() <= r * 2.0 * f32::EPSILON, "{s} vs {r}");
+        }
+    }
+    // The checkpoint holds the float weights, and a resumed run goes on bit for bit.
+    let ck =
+        svin_train::io::Checkpoint::from_bytes(&t.checkpoint(1.0).to_bytes().unwrap()).unwrap();
+    assert!(ck.config.qat);
+    assert_eq!(ck.model, float);
+    let mut resumed = Trainer::resume(ck, &data).unwrap();
+    t.train_step(&data).unwrap();
+    resumed.train_step(&data).unwrap();
+    assert_eq!(resumed.params(), t.params());
 }

@@ -91,6 +91,14 @@ pub struct Args {
     /// The VI settings come from this run's flags, the optimizer starts fresh.
     #[arg(long, conflicts_with = "resume")]
     pub init: Option<PathBuf>,
+    /// Quantization-aware training: every step computes the loss and its gradient on the
+    /// weights as export deploys them (per-output-channel int8, `export --scales
+    /// max-abs`) and moves the float weights (straight-through). The saved models and the
+    /// logged metrics are then those rounded weights, so export loses nothing to rounding
+    /// (use `export --bias-correction 0`). Best as a short fine-tune: `--init` a trained
+    /// model, a low `--lr`.
+    #[arg(long)]
+    pub qat: bool,
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -174,7 +182,7 @@ fn run_inner(args: Args) -> Result<()> {
     let bar = progress_bar(args.quiet, total.saturating_sub(trainer.step));
     let mut ema = f64::NAN;
     while trainer.step < total {
-        let l = trainer.train_step(&data);
+        let l = trainer.train_step(&data)?;
         ensure!(
             l.is_finite(),
             "training diverged at step {} (loss {l})",
@@ -256,6 +264,7 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64, Option<Wa
                 seed: args.seed,
                 schedule: LrSchedule::new(args.lr_schedule, steps),
                 validation,
+                qat: args.qat,
             };
             let mut t = Trainer::new(config, data)
                 .with_context(|| format!("dataset {}", args.dataset.display()))?;

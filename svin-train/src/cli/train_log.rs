@@ -177,7 +177,7 @@ impl<'a> RunLog<'a> {
     /// Evaluates every split, appends and writes the log, saves the model and
     /// checkpoint, and the best model when the validation accuracy improved.
     pub fn evaluate(&mut self, t: &Trainer, wall_s: f64) -> Result<()> {
-        let model = t.model();
+        let model = t.model()?;
         let before = self.best();
         for (split, demos) in &self.splits {
             if demos.is_empty() {

@@ -39,9 +39,13 @@ impl DatasetId {
     }
 }
 
-/// Magic at the start of a checkpoint file (version 2: the run's learning-rate
-/// schedule and validation split are part of its configuration).
-pub const CHECKPOINT_MAGIC: [u8; 8] = *b"SVINCKP2";
+/// Magic at the start of a checkpoint file (version 3: whether the run is
+/// quantization-aware is part of its configuration).
+pub const CHECKPOINT_MAGIC: [u8; 8] = *b"SVINCKP3";
+
+/// Magic of version 2 (learning-rate schedule and validation split, no QAT flag),
+/// still read: such a run resumes without QAT.
+const CHECKPOINT_MAGIC_V2: [u8; 8] = *b"SVINCKP2";
 
 /// A resumable training state. File: [`CHECKPOINT_MAGIC`], then the postcard
 /// encoding of this struct, then a little-endian CRC-32 (ISO-HDLC) of all
@@ -75,10 +79,11 @@ impl Checkpoint {
         Ok(out)
     }
 
-    /// Decodes checkpoint file bytes, checking magic and CRC.
+    /// Decodes checkpoint file bytes (version 3, or version 2 without the QAT flag),
+    /// checking magic and CRC.
     pub fn from_bytes(b: &[u8]) -> Result<Self> {
         ensure!(
-            b.len() >= 12 && b[..8] == CHECKPOINT_MAGIC,
+            b.len() >= 12 && (b[..8] == CHECKPOINT_MAGIC || b[..8] == CHECKPOINT_MAGIC_V2),
             "not a svin-train checkpoint (bad magic)"
         );
         let (body, tail) = b.split_at(b.len() - 4);
@@ -87,6 +92,11 @@ impl Checkpoint {
             CKPT_CRC.checksum(body) == crc,
             "checkpoint is corrupted (CRC mismatch)"
         );
+        if body[..8] == CHECKPOINT_MAGIC_V2 {
+            let v2: v2::Checkpoint =
+                postcard::from_bytes(&body[8..]).context("checkpoint body does not decode")?;
+            return Ok(v2.into());
+        }
         postcard::from_bytes(&body[8..]).context("checkpoint body does not decode")
     }
 
@@ -99,5 +109,77 @@ impl Checkpoint {
     pub fn load(path: &Path) -> Result<Self> {
         let b = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
         Self::from_bytes(&b).with_context(|| format!("reading {}", path.display()))
+    }
+}
+
+/// Version 2 of the file: [`TrainConfig`] without its last field, `qat`.
+mod v2 {
+    use super::DatasetId;
+    use crate::model::FloatModel;
+    use crate::nn::presets::NetPreset;
+    use crate::schedule::LrSchedule;
+    use crate::selection::ValidationSplit;
+    use crate::train::{Adam, TrainConfig};
+    use serde::Deserialize;
+
+    #[derive(Deserialize)]
+    pub(super) struct Config {
+        net: NetPreset,
+        lr: f32,
+        batch: usize,
+        k: usize,
+        gamma: f32,
+        beta: f32,
+        hard: bool,
+        seed: u64,
+        schedule: LrSchedule,
+        validation: ValidationSplit,
+    }
+
+    #[derive(Deserialize)]
+    pub(super) struct Checkpoint {
+        config: Config,
+        dataset: DatasetId,
+        model: FloatModel,
+        adam: Adam,
+        step: u64,
+        wall_s: f64,
+    }
+
+    impl From<Checkpoint> for super::Checkpoint {
+        fn from(c: Checkpoint) -> Self {
+            let Config {
+                net,
+                lr,
+                batch,
+                k,
+                gamma,
+                beta,
+                hard,
+                seed,
+                schedule,
+                validation,
+            } = c.config;
+            super::Checkpoint {
+                config: TrainConfig {
+                    net,
+                    lr,
+                    batch,
+                    k,
+                    gamma,
+                    beta,
+                    hard,
+                    seed,
+                    schedule,
+                    validation,
+                    qat: false,
+                },
+                dataset: c.dataset,
+                model: c.model,
+                adam: c.adam,
+                step: c.step,
+                wall_s: c.wall_s,
+            }
+        }
     }
 }

@@ -28,6 +28,10 @@ pub struct TrainingFacts {
     /// The float model the run's first weights came from (`train --init`), if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub warm_start: Option<WarmStart>,
+    /// The run was quantization-aware (`train --qat`): it trained through the int8
+    /// rounding export deploys.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub qat: bool,
 }
 
 /// The training step an exported `best-model.json` was saved at, with its validation
@@ -217,6 +221,9 @@ pub fn card_markdown(c: &Card) -> String {
                 "- Warm start: the run began from the reward-net weights of `{}` (CRC-32 0x{:08x}; {:?} update, k = {}), not from random ones; the steps and wall time above do not include that model's training\n",
                 w.model, w.crc32, w.update, w.iterations
             );
+        }
+        if t.qat {
+            s += "- Quantization-aware: every step trained through the int8 rounding of the weights that export deploys (`train --qat`; the float model's weights are that rounding)\n";
         }
         if let Some(b) = &t.selected {
             s += &format!(

@@ -127,6 +127,7 @@ fn training_facts(args: &Args, data: &Dataset) -> Result<Option<TrainingFacts>> 
             &args.inputs.model.with_file_name(INIT_FILE),
             "init.json of svin-train train --init",
         )?,
+        qat: ck.config.qat,
     }))
 }
 
