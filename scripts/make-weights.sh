@@ -22,17 +22,19 @@ OUT=${OUT:-weights}
 GRID_SVIN_STEPS=${GRID_SVIN_STEPS:-${GRID_STEPS:-20000}}
 GRID_VIN_STEPS=${GRID_VIN_STEPS:-${GRID_STEPS:-20000}}
 GRID_EVAL_EVERY=${GRID_EVAL_EVERY:-1000}
-# Terrain: a hard-max base run of 10 epochs (21,870 steps) at lr 3e-3, then 3 epochs
+# Terrain: a hard-max base run of 10 epochs (21,870 steps) at lr 3e-3, then 6 epochs
 # at lr 1e-3 from its best model for each shipped model, SVIN (soft) and VIN (hard,
-# the control with the same extra training). TERRAIN_STEPS=N / TERRAIN_FT_STEPS=N override.
+# the control with the same extra training), then 2000 quantization-aware steps
+# (train --qat) at lr 1e-4 from that run's best. TERRAIN_STEPS=N / TERRAIN_FT_STEPS=N /
+# TERRAIN_QAT_STEPS=N override.
 TERRAIN_EPOCHS=${TERRAIN_EPOCHS:-10}
-TERRAIN_FT_EPOCHS=${TERRAIN_FT_EPOCHS:-3}
+TERRAIN_FT_EPOCHS=${TERRAIN_FT_EPOCHS:-6}
+TERRAIN_QAT_STEPS=${TERRAIN_QAT_STEPS:-2000}
+TERRAIN_QAT_LR=${TERRAIN_QAT_LR:-0.0001}
 TERRAIN_EVAL_EVERY=${TERRAIN_EVAL_EVERY:-1000}
 TERRAIN_LR=${TERRAIN_LR:-0.003}
 TERRAIN_FT_LR=${TERRAIN_FT_LR:-0.001}
 TERRAIN_MAX_TEST=${TERRAIN_MAX_TEST:-300}
-# Terrain biases corrected for int8 rounding on this many training demos (0 = off).
-TERRAIN_BIAS_CORRECTION=${TERRAIN_BIAS_CORRECTION:-100}
 GRID_MAX_TEST=${GRID_MAX_TEST:-1000}
 THREADS=${THREADS:-2}
 
@@ -75,9 +77,12 @@ if want terrain; then
     # the training maps validate (200 demos per evaluation), every model is its run's
     # best by validation accuracy (best-model.json). A hard-max (VIN) base run at lr
     # 3e-3 on a cosine schedule; the shipped SVIN and VIN both start from its best
-    # model (--init) and train 3 more epochs at lr 1e-3 cosine, soft and hard: the
+    # model (--init) and train 6 more epochs at lr 1e-3 cosine, soft and hard: the
     # SVIN from scratch at 3e-3 ends 3.4 points behind the VIN, warm-started 0.5
-    # (weights/RESULTS.md, "Warm start").
+    # (weights/RESULTS.md, "Warm start"). Then each trains 2000 steps through the
+    # int8 rounding that export deploys (--qat, validation on 1000 demos every 250
+    # steps), so that the exported model is the best deployed one and loses nothing
+    # to rounding (weights/RESULTS.md, "Quantization-aware fine-tune").
     step "terrain dataset"
     [ -f "$DATA/terrain.svds" ] || $BIN gen terrain --seed 2 --out "$DATA/terrain.svds"
     length=(--epochs "$TERRAIN_EPOCHS")
@@ -95,15 +100,19 @@ if want terrain; then
         $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-$m" "${hard[@]}" "${ft_length[@]}" \
             --init "$RUNS/terrain-vin-base/best-model.json" --lr "$TERRAIN_FT_LR" --lr-schedule cosine \
             "${common[@]}"
+        step "quantization-aware terrain $m (${TERRAIN_QAT_STEPS} steps, lr $TERRAIN_QAT_LR cosine)"
+        $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-$m-qat" "${hard[@]}" --qat \
+            --steps "$TERRAIN_QAT_STEPS" --init "$RUNS/terrain-$m/best-model.json" \
+            --lr "$TERRAIN_QAT_LR" --lr-schedule cosine --seed 1 --eval-every 250 --eval-limit 1000 \
+            --threads "$THREADS" --quiet
     done
     step "export terrain"
     for m in svin vin; do
-        $BIN export --model "$RUNS/terrain-$m/best-model.json" --dataset "$DATA/terrain.svds" \
-            --out "$OUT/terrain-$m.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST" \
-            --bias-correction "$TERRAIN_BIAS_CORRECTION"
+        $BIN export --model "$RUNS/terrain-$m-qat/best-model.json" --dataset "$DATA/terrain.svds" \
+            --out "$OUT/terrain-$m.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST"
     done
     # The replanning simulator's svin_float method runs the float terrain model.
-    cp "$RUNS/terrain-svin/best-model.json" "$OUT/terrain-svin.float.json"
+    cp "$RUNS/terrain-svin-qat/best-model.json" "$OUT/terrain-svin.float.json"
     for metric in accuracy rollout_success cost_ratio; do
         $BIN render curves --log "$RUNS/terrain-svin/metrics.jsonl" --label "terrain SVIN" \
             --log "$RUNS/terrain-vin/metrics.jsonl" --label "terrain VIN" --metric "$metric" \
