@@ -1,6 +1,7 @@
 //! svin-train: datasets, expert planners, differentiable SVIN/VIN training,
 //! metrics, figures and quantized export for Rover SVIN.
 
+pub mod augment;
 pub mod batch_order;
 pub mod bench;
 pub mod cli;

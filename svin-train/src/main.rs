@@ -15,6 +15,9 @@ enum Command {
     Gen(cli::gen::Args),
     /// Train an SVIN or VIN reward network on a dataset.
     Train(cli::train::Args),
+    /// Add on-policy demonstrations (one DAgger round): the expert's paths from the
+    /// states where a trained model's greedy rollouts on the training demos went wrong.
+    Augment(cli::augment::Args),
     /// Evaluate a model (float checkpoint or exported .svin) on a dataset.
     Eval(cli::eval::Args),
     /// Draw figures: maps, rewards, values, paths, policies, training curves.
@@ -41,6 +44,7 @@ fn main() {
     let result = match cli.command {
         Command::Gen(a) => cli::gen::run(a),
         Command::Train(a) => cli::train::run(a),
+        Command::Augment(a) => cli::augment::run(a),
         Command::Eval(a) => cli::eval::run(a),
         Command::Render(a) => cli::render::run(a),
         Command::Plan(a) => cli::plan::run(a),

@@ -294,3 +294,69 @@ fn train_eval_plan_and_errors() {
         "file-not-dir",
     );
 }
+
+#[test]
+fn augment_adds_expert_demos_off_the_validation_maps() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("tiny.svds");
+    let data = tiny_gridworld(10, 6, 8, 8, 4);
+    svin_train::io::save_dataset(&data, &ds).unwrap();
+    let run = dir.path().join("run");
+    run_ok(
+        bin()
+            .args(["train", "--dataset"])
+            .arg(&ds)
+            .arg("--out")
+            .arg(&run)
+            .args(["--k", "10", "--batch", "5", "--steps", "2", "--quiet"]),
+    );
+    let model = run.join("model.json");
+    let out = dir.path().join("dagger.svds");
+    let augment = |out: &Path| {
+        let mut c = bin();
+        c.args(["augment", "--dataset"])
+            .arg(&ds)
+            .arg("--model")
+            .arg(&model)
+            .arg("--out")
+            .arg(out)
+            .arg("--quiet");
+        c
+    };
+    run_ok(&mut augment(&out));
+    let new = svin_train::io::load_dataset(&out).unwrap();
+    // A barely trained model deviates: expert demos were added after the old ones.
+    assert!(new.train.len() > data.train.len());
+    assert_eq!(new.train[..data.train.len()], data.train[..]);
+    assert_eq!(new.test, data.test);
+    assert_eq!(new.maps, data.maps);
+    // None on the maps train's validation split holds out, which stays the same.
+    let split = svin_train::selection::ValidationSplit::DEFAULT;
+    let (_, val_old) = split.carve(&data.train);
+    let (_, val_new) = split.carve(&new.train);
+    assert_eq!(val_old, val_new);
+    // Every added demo is an expert path: it passes the dataset's validation on load
+    // and ends at its goal.
+    for d in &new.train[data.train.len()..] {
+        assert_eq!(*d.path.last().unwrap(), d.goal);
+    }
+    // Same inputs, same bytes.
+    let again = dir.path().join("again.svds");
+    run_ok(&mut augment(&again));
+    assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&again).unwrap());
+    // A bad model file: one line naming it, nothing written.
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, "{").unwrap();
+    let lost = dir.path().join("lost.svds");
+    run_err(
+        bin()
+            .args(["augment", "--dataset"])
+            .arg(&ds)
+            .arg("--model")
+            .arg(&bad)
+            .arg("--out")
+            .arg(&lost),
+        "bad.json",
+    );
+    assert!(!lost.exists());
+}

@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+pub mod augment;
 pub mod bench;
 pub mod ceiling;
 pub mod ceiling_regress;
