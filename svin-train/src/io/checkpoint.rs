@@ -148,30 +148,19 @@ mod v2 {
 
     impl From<Checkpoint> for super::Checkpoint {
         fn from(c: Checkpoint) -> Self {
-            let Config {
-                net,
-                lr,
-                batch,
-                k,
-                gamma,
-                beta,
-                hard,
-                seed,
-                schedule,
-                validation,
-            } = c.config;
+            let v2 = c.config;
             super::Checkpoint {
                 config: TrainConfig {
-                    net,
-                    lr,
-                    batch,
-                    k,
-                    gamma,
-                    beta,
-                    hard,
-                    seed,
-                    schedule,
-                    validation,
+                    net: v2.net,
+                    lr: v2.lr,
+                    batch: v2.batch,
+                    k: v2.k,
+                    gamma: v2.gamma,
+                    beta: v2.beta,
+                    hard: v2.hard,
+                    seed: v2.seed,
+                    schedule: v2.schedule,
+                    validation: v2.validation,
                     qat: false,
                 },
                 dataset: c.dataset,
