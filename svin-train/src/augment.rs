@@ -14,6 +14,7 @@
 
 use crate::data::{action_between, Dataset, Demo};
 use crate::metrics::{DemoRollout, RolloutFailure};
+use crate::planner::CostGrid;
 
 /// How many on-policy demos one rollout may give at most, and which.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,12 +26,15 @@ pub struct Picks {
     pub last: usize,
 }
 
-/// The cells of a rollout where it deviated from the expert, in rollout order: states
-/// whose move is not an optimal action toward `goal` under the true cost.
-fn deviations(data: &Dataset, demo: &Demo, r: &DemoRollout) -> Vec<(usize, usize)> {
-    let grid = data.cost_grid(demo.map);
-    let goal = (demo.goal.0 as usize, demo.goal.1 as usize);
-    let ctg = grid.cost_to_go(goal);
+/// The cells of a rollout toward `goal` where it deviated from the expert, in rollout
+/// order: states whose move is not an optimal action under the true cost (`grid`, with
+/// its cost-to-go `ctg` toward `goal`).
+fn deviations(
+    grid: &CostGrid,
+    ctg: &[f64],
+    goal: (usize, usize),
+    r: &DemoRollout,
+) -> Vec<(usize, usize)> {
     let path = &r.trace.path;
     let u16s = |(r, c): (usize, usize)| (r as u16, c as u16);
     let mut out = Vec::new();
@@ -45,7 +49,7 @@ fn deviations(data: &Dataset, demo: &Demo, r: &DemoRollout) -> Vec<(usize, usize
             (None, None) => None,
         };
         let Some(a) = moved else { continue };
-        if grid.optimal_actions(&ctg, s) & (1 << a) == 0 {
+        if grid.optimal_actions(ctg, s) & (1 << a) == 0 {
             out.push(s);
         }
     }
@@ -63,22 +67,18 @@ pub fn on_policy_demos(
 ) -> Vec<Demo> {
     let mut out = Vec::new();
     for (demo, r) in demos.iter().zip(rollouts) {
-        let dev = deviations(data, demo, r);
-        let n = dev.len();
         let grid = data.cost_grid(demo.map);
         let goal = (demo.goal.0 as usize, demo.goal.1 as usize);
         let ctg = grid.cost_to_go(goal);
+        let dev = deviations(&grid, &ctg, goal, r);
+        let n = dev.len();
         for (i, &s) in dev.iter().enumerate() {
             if i >= picks.first && i + picks.last < n {
                 continue;
             }
             if let Some(path) = grid.expert_path(&ctg, s) {
                 if path.len() >= 2 {
-                    out.push(Demo {
-                        map: demo.map,
-                        goal: demo.goal,
-                        path: path.iter().map(|&(r, c)| (r as u16, c as u16)).collect(),
-                    });
+                    out.push(Demo::from_cells(demo.map, goal, &path));
                 }
             }
         }
@@ -121,20 +121,10 @@ mod tests {
     #[test]
     fn the_expert_corrects_a_rollout_that_walks_into_the_wall() {
         let data = data();
-        let goal = (2u16, 0u16);
         let grid = data.cost_grid(0);
         let ctg = grid.cost_to_go((2, 0));
-        let expert: Vec<(u16, u16)> = grid
-            .expert_path(&ctg, (0, 0))
-            .unwrap()
-            .iter()
-            .map(|&(r, c)| (r as u16, c as u16))
-            .collect();
-        let demo = Demo {
-            map: 0,
-            goal,
-            path: expert.clone(),
-        };
+        let demo = Demo::from_cells(0, (2, 0), &grid.expert_path(&ctg, (0, 0)).unwrap());
+        let expert = demo.path.clone();
         // The expert goes east along row 0 and round the wall's end. A policy that
         // moves south everywhere (action 5: row + 1) walks into the wall at once.
         let south = crate::planner::step(3, 5, 0, 0, 5).unwrap();

@@ -36,6 +36,16 @@ impl ValidationSplit {
         seed: 0,
     };
 
+    /// An error unless the fraction is in [0, 1) (a split that leaves maps to train on).
+    pub fn check(&self) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            (0.0..1.0).contains(&self.fraction),
+            "validation fraction must be in [0, 1), got {}",
+            self.fraction
+        );
+        Ok(())
+    }
+
     /// Indices into `demos` of the (training, validation) demos, each in the
     /// original order. With two or more maps and a fraction > 0, at least one
     /// map goes to each side.

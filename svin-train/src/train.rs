@@ -288,11 +288,7 @@ impl Trainer {
         if adam.m.len() != params.len() || adam.v.len() != params.len() {
             bail!("optimizer state does not match the model");
         }
-        ensure!(
-            (0.0..1.0).contains(&config.validation.fraction),
-            "validation fraction must be in [0, 1), got {}",
-            config.validation.fraction
-        );
+        config.validation.check()?;
         let (train_idx, val_idx) = config.validation.carve(&data.train);
         let train: Vec<Demo> = train_idx.iter().map(|&i| data.train[i].clone()).collect();
         let labels = data.labels_of(&train)?;

@@ -7,7 +7,7 @@ use crate::augment::{on_policy_demos, Picks};
 use crate::deployed::Arithmetic;
 use crate::io::{load_dataset, save_dataset};
 use crate::selection::ValidationSplit;
-use anyhow::{ensure, Result};
+use anyhow::{Context, Result};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -55,17 +55,13 @@ pub struct Args {
 
 /// Runs `svin-train augment`.
 pub fn run(args: Args) -> Result<()> {
-    ensure!(
-        (0.0..1.0).contains(&args.val_fraction),
-        "--val-fraction must be in [0, 1), got {}",
-        args.val_fraction
-    );
-    let mut data = load_dataset(&args.dataset)?;
-    let model = EvalModel::load(&args.model, args.backend)?;
     let split = ValidationSplit {
         fraction: args.val_fraction,
         seed: args.val_seed,
     };
+    split.check().context("--val-fraction")?;
+    let mut data = load_dataset(&args.dataset)?;
+    let model = EvalModel::load(&args.model, args.backend)?;
     let (train_idx, _) = split.carve(&data.train);
     let demos: Vec<_> = train_idx.iter().map(|&i| data.train[i].clone()).collect();
     let picks = Picks {

@@ -178,11 +178,7 @@ pub fn generate_item(p: &GridParams, seed: u64, index: u64) -> GridItem {
                 let path = expert
                     .path((s / n, s % n), &mut tie_rng)
                     .expect("start and goal are in one connected region");
-                demos.push(Demo {
-                    map: 0,
-                    goal: (goal.0 as u16, goal.1 as u16),
-                    path: path.iter().map(|&(r, c)| (r as u16, c as u16)).collect(),
-                });
+                demos.push(Demo::from_cells(0, goal, &path));
             }
         }
         let layers = obs.iter().map(|&o| if o { 1.0 } else { 0.0 }).collect();

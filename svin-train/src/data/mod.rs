@@ -108,6 +108,17 @@ pub fn action_between(from: (u16, u16), to: (u16, u16)) -> Option<usize> {
 pub type Label = (u32, u8);
 
 impl Demo {
+    /// The demo on map `map` toward `goal` along `path` (the planner's `usize` cells,
+    /// start to goal).
+    pub fn from_cells(map: usize, goal: (usize, usize), path: &[(usize, usize)]) -> Self {
+        let cell = |(r, c): (usize, usize)| (r as u16, c as u16);
+        Demo {
+            map,
+            goal: cell(goal),
+            path: path.iter().copied().map(cell).collect(),
+        }
+    }
+
     /// The demonstrated (state, action) pairs of a validated demo on a grid `width`
     /// wide: the action to the next path state, and "stay" (0) at the goal. A path of
     /// n states gives n labels.

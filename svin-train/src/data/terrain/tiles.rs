@@ -114,11 +114,7 @@ pub fn sample_demos(
         let Some(path) = grid.expert_path(&ctg, (sr, sc)) else {
             continue;
         };
-        demos.push(Demo {
-            map: 0,
-            goal: (gr as u16, gc as u16),
-            path: path.iter().map(|&(r, c)| (r as u16, c as u16)).collect(),
-        });
+        demos.push(Demo::from_cells(0, (gr, gc), &path));
     }
     demos
 }
