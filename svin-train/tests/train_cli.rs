@@ -312,18 +312,18 @@ fn augment_adds_expert_demos_off_the_validation_maps() {
     );
     let model = run.join("model.json");
     let out = dir.path().join("dagger.svds");
-    let augment = |out: &Path| {
+    let augment = |model: &Path, out: &Path| {
         let mut c = bin();
         c.args(["augment", "--dataset"])
             .arg(&ds)
             .arg("--model")
-            .arg(&model)
+            .arg(model)
             .arg("--out")
             .arg(out)
             .arg("--quiet");
         c
     };
-    run_ok(&mut augment(&out));
+    run_ok(&mut augment(&model, &out));
     let new = svin_train::io::load_dataset(&out).unwrap();
     // A barely trained model deviates: expert demos were added after the old ones.
     assert!(new.train.len() > data.train.len());
@@ -342,21 +342,12 @@ fn augment_adds_expert_demos_off_the_validation_maps() {
     }
     // Same inputs, same bytes.
     let again = dir.path().join("again.svds");
-    run_ok(&mut augment(&again));
+    run_ok(&mut augment(&model, &again));
     assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&again).unwrap());
     // A bad model file: one line naming it, nothing written.
     let bad = dir.path().join("bad.json");
     std::fs::write(&bad, "{").unwrap();
     let lost = dir.path().join("lost.svds");
-    run_err(
-        bin()
-            .args(["augment", "--dataset"])
-            .arg(&ds)
-            .arg("--model")
-            .arg(&bad)
-            .arg("--out")
-            .arg(&lost),
-        "bad.json",
-    );
+    run_err(&mut augment(&bad, &lost), "bad.json");
     assert!(!lost.exists());
 }
