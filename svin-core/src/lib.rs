@@ -127,7 +127,10 @@
 //!   queries read `V_k`, `l_a` and `B` unscaled (see "Outputs"). In real arithmetic
 //!   `V~ = C * V`; the scaling only moves where f32 rounds. Why: the exp's `t` is then one
 //!   truncation of `d~`, not a product per action. A value whose scaled form overflows
-//!   (|V| above about 2.8e31 at beta 1) is refused as non-finite.
+//!   (|V| above about 2.8e31 at beta 1) is refused as non-finite, and so, well before that,
+//!   is a backup whose scaled values reach about 2^53 (|V| about 7e8 / beta): there the
+//!   arg-max's `d~`, a few units in the last place of `m~`, can exceed 2^30 and its exp
+//!   overflow to inf (measured: beta 32 on a map times 1e5, weights/RESULTS.md).
 //! - Exactly k updates (model `iterations`) unless [`PlanOptions::early_stop_tol`] is set:
 //!   then after update n, if `max_s |V_n(s) - V_{n-1}(s)| <= tol` (backend arithmetic;
 //!   Q16.16 `|.|` saturates) the loop stops; [`PlanReport::iterations`] says how many ran.

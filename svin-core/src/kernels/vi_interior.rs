@@ -5,9 +5,15 @@
 
 use super::vi_arith::SweepArith;
 use super::vi_group_rewards::{GroupRewards, SharedStraight, UnitStraight, Weighted};
+use super::vi_ops::BetaMul;
 use super::vi_rows::{first_max, soft_term, soft_value, RowCtx};
 use crate::model::UpdateRule;
 use crate::scalar::Scalar;
+
+/// [`BetaMul`] variants as the const parameter of [`Interior::soft_factored`].
+const BETA_ONE: u8 = 0;
+const BETA_SHIFT: u8 = 1;
+const BETA_BY: u8 = 2;
 
 /// max(straight, stay) as the reference's scan finds it: the stay action comes first and
 /// wins ties, so the straight group must be strictly greater.
@@ -272,21 +278,34 @@ impl<S: Scalar> Interior<'_, S> {
     ) -> S {
         let padded = self.first == 0;
         let out = out.get_mut(self.first..).unwrap_or(&mut []);
-        let beta = self.cx.beta;
-        // beta is a const parameter of the loop, so that the cell loop does not test it.
-        match (self.cx.p.rule, beta) {
-            (UpdateRule::Soft, None) if padded => {
-                self.soft_factored::<_, false, false>(ar, groups, out, S::ONE)
+        // beta's form is a const parameter of the loop, so that the cell loop does not test it.
+        let beta = BetaMul::of(self.cx.beta);
+        let (b, k) = match beta {
+            BetaMul::One => (S::ONE, 0),
+            BetaMul::Shift(k) => (S::ONE, k),
+            BetaMul::By(b) => (b, 0),
+        };
+        match (self.cx.p.rule, beta, padded) {
+            (UpdateRule::Soft, BetaMul::One, true) => {
+                self.soft_factored::<_, false, BETA_ONE>(ar, groups, out, b, k)
             }
-            (UpdateRule::Soft, None) => {
-                self.soft_factored::<_, true, false>(ar, groups, out, S::ONE)
+            (UpdateRule::Soft, BetaMul::One, false) => {
+                self.soft_factored::<_, true, BETA_ONE>(ar, groups, out, b, k)
             }
-            (UpdateRule::Soft, Some(b)) if padded => {
-                self.soft_factored::<_, false, true>(ar, groups, out, b)
+            (UpdateRule::Soft, BetaMul::Shift(_), true) => {
+                self.soft_factored::<_, false, BETA_SHIFT>(ar, groups, out, b, k)
             }
-            (UpdateRule::Soft, Some(b)) => self.soft_factored::<_, true, true>(ar, groups, out, b),
-            (UpdateRule::Hard, _) if padded => self.hard_factored::<false>(ar, groups, out),
-            (UpdateRule::Hard, _) => self.hard_factored::<true>(ar, groups, out),
+            (UpdateRule::Soft, BetaMul::Shift(_), false) => {
+                self.soft_factored::<_, true, BETA_SHIFT>(ar, groups, out, b, k)
+            }
+            (UpdateRule::Soft, BetaMul::By(_), true) => {
+                self.soft_factored::<_, false, BETA_BY>(ar, groups, out, b, k)
+            }
+            (UpdateRule::Soft, BetaMul::By(_), false) => {
+                self.soft_factored::<_, true, BETA_BY>(ar, groups, out, b, k)
+            }
+            (UpdateRule::Hard, _, true) => self.hard_factored::<false>(ar, groups, out),
+            (UpdateRule::Hard, _, false) => self.hard_factored::<true>(ar, groups, out),
         }
     }
 
@@ -298,14 +317,21 @@ impl<S: Scalar> Interior<'_, S> {
     // Not inlined: inside the sweep the register allocator spilled its hot loop (measured
     // 305 -> 279 instructions per cell-iteration on the M4F with it out of line).
     #[inline(never)]
-    fn soft_factored<G: GroupRewards<S>, const CHECK: bool, const SCALED: bool>(
+    fn soft_factored<G: GroupRewards<S>, const CHECK: bool, const BETA: u8>(
         &self,
         ar: &mut impl SweepArith<S>,
         groups: impl Iterator<Item = G>,
         out: &mut [S],
         beta: S,
+        shift: u32,
     ) -> S {
-        let beta = SCALED.then_some(beta);
+        let beta_mul = match BETA {
+            BETA_SHIFT => BetaMul::Shift(shift),
+            BETA_BY => BetaMul::By(beta),
+            _ => BetaMul::One,
+        };
+        // The cold per-cell path takes beta as the reference does (`None` for 1).
+        let beta = (BETA != BETA_ONE).then_some(self.cx.beta).flatten();
         let mut fin = S::ZERO;
         let (up, mid, dn) = (self.up, self.mid, self.dn);
         let vmax = |a: S, b: S| if b > a { b } else { a };
@@ -353,7 +379,7 @@ impl<S: Scalar> Interior<'_, S> {
                 (gs, m0),
                 (gd, u0),
             ] {
-                sums = S::soft_add(sums, g, w, mx, beta);
+                sums = S::soft_add(sums, g, w, mx, beta_mul);
             }
             *o = S::soft_value(sums, mx);
             if CHECK {

@@ -3,6 +3,29 @@
 //! ones are exact only while nothing saturates, which [`ViOps::proven_bound`] guarantees
 //! before a sweep uses them (else the sweep counts, [`super::vi_arith::Counting`]).
 
+/// beta as the factored soft loop applies it (the loop takes the variant as a const
+/// parameter, so that no cell tests it).
+#[derive(Clone, Copy)]
+pub enum BetaMul<S> {
+    /// beta is 1: `beta * d` is `d`.
+    One,
+    /// beta is `2^k`, `1 <= k <= 14` ([`ViOps::beta_shift`]): the product is a shift.
+    Shift(u32),
+    /// Any other beta: the contract's product.
+    By(S),
+}
+
+impl<S: ViOps> BetaMul<S> {
+    /// `None` (beta 1) or beta, as the cheapest exact form of the product.
+    #[inline]
+    pub fn of(beta: Option<S>) -> Self {
+        match beta {
+            None => Self::One,
+            Some(b) => S::beta_shift(b).map_or(Self::By(b), Self::Shift),
+        }
+    }
+}
+
 /// Fast-kernel primitives (sealed through [`Scalar`]; implemented for f32 and Q16.16).
 pub trait ViOps: Copy + PartialOrd {
     /// True for f32: `+0` and `-0` compare equal but differ in bits, so a reordered max
@@ -43,8 +66,14 @@ pub trait ViOps: Copy + PartialOrd {
         g: Self::SoftGroup,
         w: Self,
         m: Self,
-        beta: Option<Self>,
+        beta: BetaMul<Self>,
     ) -> Self::SoftSums;
+    /// `Some(k)` when `beta * x` is exactly `x` shifted left by `k` for every argument the
+    /// soft backup multiplies (Q16.16: beta = 2^k, 1 <= k <= 14); f32 has none (its soft
+    /// sweeps run with beta folded into the scale, contract v4).
+    fn beta_shift(_beta: Self) -> Option<u32> {
+        None
+    }
     /// `m + sq / se`.
     fn soft_value(sums: Self::SoftSums, m: Self) -> Self;
     /// `self / se` for `self <= 0` and `se >= 1` (the soft backup's division).
@@ -102,9 +131,15 @@ impl ViOps for f32 {
     }
     const SOFT_START: (f32, f32) = (0.0, 0.0);
     #[inline(always)]
-    fn soft_add((se, sq): (f32, f32), g: f32, w: f32, _m: f32, beta: Option<f32>) -> (f32, f32) {
+    fn soft_add((se, sq): (f32, f32), g: f32, w: f32, _m: f32, beta: BetaMul<f32>) -> (f32, f32) {
         let d = w - g;
-        let e = beta.map_or(d, |b| b * d).exp_nonpos();
+        let bd = match beta {
+            BetaMul::One => d,
+            BetaMul::By(b) => b * d,
+            // Not produced for f32 (`beta_shift` is None); 2^k * d is the same product.
+            BetaMul::Shift(k) => f32::from_bits((127 + k.min(127)) << 23) * d,
+        };
+        let e = bd.exp_nonpos();
         (se + e, sq + e * d)
     }
 
@@ -154,7 +189,7 @@ impl ViOps for f32 {
 
 #[cfg(feature = "fixed")]
 mod q16 {
-    use super::ViOps;
+    use super::{BetaMul, ViOps};
     use crate::arith::{exp_q16_nonpos, exp_q16_of_neg};
     use crate::kernels::vi_div::div_q16_nonpos;
     use fixed::types::I16F16;
@@ -199,25 +234,39 @@ mod q16 {
         }
         const SOFT_START: (i32, u32) = (0, 0);
         /// With `u = -d >= 0` (no wrap under a proven bound): `-mul_q16(beta, d)` is
-        /// `(beta * u + 2^15 - 1) >> 16` and `-mul_q16(e, d)` is `(e * u + 2^15 - 1) >> 16`
-        /// (negating a floor of `(p + 2^15) / 2^16`), the latter split at bit 16 so that both
-        /// products fit 32 bits (e <= 2^16, u < 2^31).
+        /// `(beta * u + 2^15 - 1) >> 16` (for beta = 2^k, `u << k`: [`ViOps::beta_shift`]) and
+        /// `-mul_q16(e, d)` is `(e * u + 2^15 - 1) >> 16` (negating a floor of
+        /// `(p + 2^15) / 2^16`), the latter split at bit 16 so that both products fit 32 bits
+        /// (e <= 2^16, u < 2^31).
         #[inline(always)]
         fn soft_add(
             (se, su): (i32, u32),
             g: i32,
             w: Self,
             _m: Self,
-            beta: Option<Self>,
+            beta: BetaMul<Self>,
         ) -> (i32, u32) {
             let u = g.wrapping_sub(w.to_bits()) as u32;
             let x = match beta {
-                None => u,
-                Some(b) => ((u64::from(b.to_bits() as u32) * u64::from(u) + 0x7fff) >> 16) as u32,
+                BetaMul::One => u,
+                BetaMul::Shift(k) => u.wrapping_shl(k),
+                BetaMul::By(b) => {
+                    ((u64::from(b.to_bits() as u32) * u64::from(u) + 0x7fff) >> 16) as u32
+                }
             };
             let e = exp_q16_of_neg(x) as u32;
             let t = e * (u >> 16) + ((e * (u & 0xffff) + 0x7fff) >> 16);
             (se.wrapping_add(e as i32), su.wrapping_add(t))
+        }
+        /// beta bits `2^(16 + k)`: `(2^(16+k) * u + 2^15 - 1) >> 16` is `u * 2^k` (the low 16
+        /// bits of the product are 0 and the constant is below 2^16), and its truncation to
+        /// 32 bits is `u << k` in u32; M4F: one LSL instead of UMULL and four more
+        /// instructions per action.
+        fn beta_shift(beta: Self) -> Option<u32> {
+            let bits = beta.to_bits();
+            (1..=14)
+                .find(|&k| bits == 1 << (16 + k))
+                .map(|k: i32| k as u32)
         }
         #[inline(always)]
         fn soft_value((se, su): (i32, u32), m: Self) -> Self {
@@ -298,7 +347,7 @@ mod q16 {
 
 #[cfg(all(test, feature = "fixed"))]
 mod tests {
-    use super::ViOps;
+    use super::{BetaMul, ViOps};
     use crate::arith::{exp_q16, mul_q16};
     use fixed::types::I16F16;
 
@@ -318,7 +367,8 @@ mod tests {
             for m in [-real, -1.0, -0.0, 0.0, 1.0, real] {
                 assert!(lr + off < -real);
                 for sums in [(1.0f32, 0.0f32), (1.0, -0.0), (9.0, -real)] {
-                    let (se, sq) = f32::soft_add(sums, f32::soft_group(lr, m), off, m, None);
+                    let (se, sq) =
+                        f32::soft_add(sums, f32::soft_group(lr, m), off, m, BetaMul::One);
                     assert_eq!(
                         (se.to_bits(), sq.to_bits()),
                         (sums.0.to_bits(), sums.1.to_bits())
@@ -346,10 +396,44 @@ mod tests {
                     assert!(lr + off.to_bits() < -a);
                     for sums in [(1 << 16, 0u32), (9 << 16, 12345)] {
                         let g = I16F16::soft_group(q(lr), q(m));
-                        assert_eq!(I16F16::soft_add(sums, g, off, q(m), Some(q(beta))), sums);
+                        assert_eq!(
+                            I16F16::soft_add(sums, g, off, q(m), BetaMul::of(Some(q(beta)))),
+                            sums
+                        );
                     }
                 }
             }
+        }
+    }
+
+    /// The shift form of beta = 2^k gives the product's bits for every `u` (a sweep of u32
+    /// and its edges), and only powers 2^1 to 2^14 take it.
+    #[test]
+    fn q16_beta_shift_is_the_product() {
+        let q = I16F16::from_bits;
+        for k in 1..=14u32 {
+            let beta = q(1 << (16 + k));
+            assert_eq!(I16F16::beta_shift(beta), Some(k));
+            let us = (0..=u32::MAX)
+                .step_by(65_521)
+                .chain([1, 0x7fff, 0x8000, u32::MAX]);
+            for u in us {
+                let g = u as i32;
+                let sums = (1 << 16, 7u32);
+                let by = I16F16::soft_add(sums, g, q(0), q(0), BetaMul::By(beta));
+                let shift = I16F16::soft_add(sums, g, q(0), q(0), BetaMul::Shift(k));
+                assert_eq!(by, shift, "beta 2^{k}, u {u}");
+            }
+        }
+        for bits in [
+            1 << 16,
+            1 << 15,
+            3 << 16,
+            1 << 31,
+            -(1 << 17),
+            (1 << 17) + 1,
+        ] {
+            assert_eq!(I16F16::beta_shift(q(bits)), None, "beta bits {bits}");
         }
     }
 

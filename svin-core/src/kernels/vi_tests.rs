@@ -119,7 +119,16 @@ fn case() -> impl Strategy<Value = Case> {
     (side(), side(), scale).prop_flat_map(|(h, w, scale)| {
         let rest = (
             prop_oneof![Just(1.0f32), Just(0.98), 0.01f32..=1.0],
-            prop_oneof![Just(1.0f32), Just(0.5), Just(4.0), 0.05f32..20.0],
+            // Powers of two from 2 take the Q16.16 shift path (`ViOps::beta_shift`; its limits
+            // are unit-tested in vi_ops).
+            prop_oneof![
+                Just(1.0f32),
+                Just(0.5),
+                Just(2.0),
+                Just(4.0),
+                Just(8.0),
+                0.05f32..20.0
+            ],
             step_weights(),
             any::<bool>(),
             1u16..=10,
