@@ -22,15 +22,16 @@ OUT=${OUT:-weights}
 GRID_SVIN_STEPS=${GRID_SVIN_STEPS:-${GRID_STEPS:-20000}}
 GRID_VIN_STEPS=${GRID_VIN_STEPS:-${GRID_STEPS:-20000}}
 GRID_EVAL_EVERY=${GRID_EVAL_EVERY:-1000}
-# Terrain: a hard-max base run of 10 epochs (21,870 steps) at lr 3e-3, then 6 epochs
-# at lr 1e-3 from its best model for each shipped model, SVIN (soft) and VIN (hard,
-# the control with the same extra training), then 2000 quantization-aware steps
-# (train --qat) at lr 1e-4 from that run's best. TERRAIN_STEPS=N / TERRAIN_FT_STEPS=N /
-# TERRAIN_QAT_STEPS=N override.
+# Terrain: a hard-max base run of 10 epochs (21,870 steps) at lr 3e-3, then 6 hard
+# epochs at lr 1e-3 from its best model, then from that run's best 2000
+# quantization-aware steps (train --qat) at lr 1e-4 for each shipped model: the VIN
+# hard, the SVIN soft at beta $TERRAIN_SVIN_BETA (the same start and budget, only the
+# backup differs). TERRAIN_STEPS=N / TERRAIN_FT_STEPS=N / TERRAIN_QAT_STEPS=N override.
 TERRAIN_EPOCHS=${TERRAIN_EPOCHS:-10}
 TERRAIN_FT_EPOCHS=${TERRAIN_FT_EPOCHS:-6}
 TERRAIN_QAT_STEPS=${TERRAIN_QAT_STEPS:-2000}
 TERRAIN_QAT_LR=${TERRAIN_QAT_LR:-0.0001}
+TERRAIN_SVIN_BETA=${TERRAIN_SVIN_BETA:-8}
 TERRAIN_EVAL_EVERY=${TERRAIN_EVAL_EVERY:-1000}
 TERRAIN_LR=${TERRAIN_LR:-0.003}
 TERRAIN_FT_LR=${TERRAIN_FT_LR:-0.001}
@@ -76,13 +77,15 @@ if want terrain; then
     # Terrain on the settings of issue 13: discount 1 (the trainer's default), 10% of
     # the training maps validate (200 demos per evaluation), every model is its run's
     # best by validation accuracy (best-model.json). A hard-max (VIN) base run at lr
-    # 3e-3 on a cosine schedule; the shipped SVIN and VIN both start from its best
-    # model (--init) and train 6 more epochs at lr 1e-3 cosine, soft and hard: the
-    # SVIN from scratch at 3e-3 ends 3.4 points behind the VIN, warm-started 0.5
-    # (weights/RESULTS.md, "Warm start"). Then each trains 2000 steps through the
-    # int8 rounding that export deploys (--qat, validation on 1000 demos every 250
-    # steps), so that the exported model is the best deployed one and loses nothing
-    # to rounding (weights/RESULTS.md, "Quantization-aware fine-tune").
+    # 3e-3 on a cosine schedule, then 6 more hard epochs at lr 1e-3 cosine from its
+    # best model. From that run's best both shipped models train 2000 steps through
+    # the int8 rounding that export deploys (--qat, validation on 1000 demos every 250
+    # steps), so that the exported model is the best deployed one and loses nothing to
+    # rounding: the VIN hard, the SVIN soft at beta 8. Soft from the start, the SVIN
+    # ends behind (from scratch 3.4 points, from the base at beta 1 0.5); the soft
+    # backup at beta 8 from the VIN's model is the best SVIN that exports (beta 16
+    # and 32 overflow f32 on the q16-saturation golden case). weights/RESULTS.md,
+    # "Warm start", "Quantization-aware fine-tune" and "A sharper soft backup".
     step "terrain dataset"
     [ -f "$DATA/terrain.svds" ] || $BIN gen terrain --seed 2 --out "$DATA/terrain.svds"
     length=(--epochs "$TERRAIN_EPOCHS")
@@ -93,16 +96,16 @@ if want terrain; then
     step "train terrain VIN base (${length[*]}, lr $TERRAIN_LR cosine)"
     $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin-base" --hard "${length[@]}" \
         --lr "$TERRAIN_LR" --lr-schedule cosine "${common[@]}"
+    step "train terrain VIN from the base (${ft_length[*]}, lr $TERRAIN_FT_LR cosine)"
+    $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin" --hard "${ft_length[@]}" \
+        --init "$RUNS/terrain-vin-base/best-model.json" --lr "$TERRAIN_FT_LR" --lr-schedule cosine \
+        "${common[@]}"
     for m in svin vin; do
-        hard=()
-        [ "$m" = vin ] && hard=(--hard)
-        step "train terrain $m from the base (${ft_length[*]}, lr $TERRAIN_FT_LR cosine)"
-        $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-$m" "${hard[@]}" "${ft_length[@]}" \
-            --init "$RUNS/terrain-vin-base/best-model.json" --lr "$TERRAIN_FT_LR" --lr-schedule cosine \
-            "${common[@]}"
-        step "quantization-aware terrain $m (${TERRAIN_QAT_STEPS} steps, lr $TERRAIN_QAT_LR cosine)"
-        $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-$m-qat" "${hard[@]}" --qat \
-            --steps "$TERRAIN_QAT_STEPS" --init "$RUNS/terrain-$m/best-model.json" \
+        backup=(--beta "$TERRAIN_SVIN_BETA")
+        [ "$m" = vin ] && backup=(--hard)
+        step "quantization-aware terrain $m (${backup[*]}, ${TERRAIN_QAT_STEPS} steps, lr $TERRAIN_QAT_LR cosine)"
+        $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-$m-qat" "${backup[@]}" --qat \
+            --steps "$TERRAIN_QAT_STEPS" --init "$RUNS/terrain-vin/best-model.json" \
             --lr "$TERRAIN_QAT_LR" --lr-schedule cosine --seed 1 --eval-every 250 --eval-limit 1000 \
             --threads "$THREADS" --quiet
     done
@@ -114,9 +117,10 @@ if want terrain; then
     # The replanning simulator's svin_float method runs the float terrain model.
     cp "$RUNS/terrain-svin-qat/best-model.json" "$OUT/terrain-svin.float.json"
     for metric in accuracy rollout_success cost_ratio; do
-        $BIN render curves --log "$RUNS/terrain-svin/metrics.jsonl" --label "terrain SVIN" \
-            --log "$RUNS/terrain-vin/metrics.jsonl" --label "terrain VIN" --metric "$metric" \
-            --title "terrain 64x64 from the VIN base: $metric" --out "$OUT/figures/terrain-$metric.png"
+        $BIN render curves --log "$RUNS/terrain-svin-qat/metrics.jsonl" --label "SVIN, beta $TERRAIN_SVIN_BETA" \
+            --log "$RUNS/terrain-vin-qat/metrics.jsonl" --label "VIN" --metric "$metric" \
+            --title "terrain 64x64, quantization-aware from the 6-epoch VIN: $metric" \
+            --out "$OUT/figures/terrain-$metric.png"
     done
 fi
 
