@@ -211,9 +211,11 @@ impl<S: Scalar> Interior<'_, S> {
     /// f32 zero result is recomputed in action order. Its group rewards `l_g R` are read
     /// from `lr` (the plan's rows of them, same columns as `rew`) when given, else computed
     /// per cell. Else each action's Q is computed (and counted) as the reference does.
-    /// Padded rows skip the finiteness accumulator: their sweep's proof
+    /// Padded rows of the hard backup skip the finiteness accumulator: their sweep's proof
     /// ([`super::vi_ops::ViOps::off_grid`]) bounds every value far below f32's overflow, so it
-    /// could never fire.
+    /// could never fire. The soft backup keeps it on every row: its exp overflows to inf well
+    /// inside that bound, where rounding makes the arg-max's scaled `d` exceed 2^30 (scaled
+    /// values near 2^53; Q16.16's accumulator costs nothing).
     pub(super) fn update<A: SweepArith<S>>(
         &self,
         ar: &mut A,
@@ -286,23 +288,14 @@ impl<S: Scalar> Interior<'_, S> {
             BetaMul::By(b) => (b, 0),
         };
         match (self.cx.p.rule, beta, padded) {
-            (UpdateRule::Soft, BetaMul::One, true) => {
-                self.soft_factored::<_, false, BETA_ONE>(ar, groups, out, b, k)
+            (UpdateRule::Soft, BetaMul::One, _) => {
+                self.soft_factored::<_, BETA_ONE>(ar, groups, out, b, k)
             }
-            (UpdateRule::Soft, BetaMul::One, false) => {
-                self.soft_factored::<_, true, BETA_ONE>(ar, groups, out, b, k)
+            (UpdateRule::Soft, BetaMul::Shift(_), _) => {
+                self.soft_factored::<_, BETA_SHIFT>(ar, groups, out, b, k)
             }
-            (UpdateRule::Soft, BetaMul::Shift(_), true) => {
-                self.soft_factored::<_, false, BETA_SHIFT>(ar, groups, out, b, k)
-            }
-            (UpdateRule::Soft, BetaMul::Shift(_), false) => {
-                self.soft_factored::<_, true, BETA_SHIFT>(ar, groups, out, b, k)
-            }
-            (UpdateRule::Soft, BetaMul::By(_), true) => {
-                self.soft_factored::<_, false, BETA_BY>(ar, groups, out, b, k)
-            }
-            (UpdateRule::Soft, BetaMul::By(_), false) => {
-                self.soft_factored::<_, true, BETA_BY>(ar, groups, out, b, k)
+            (UpdateRule::Soft, BetaMul::By(_), _) => {
+                self.soft_factored::<_, BETA_BY>(ar, groups, out, b, k)
             }
             (UpdateRule::Hard, _, true) => self.hard_factored::<false>(ar, groups, out),
             (UpdateRule::Hard, _, false) => self.hard_factored::<true>(ar, groups, out),
@@ -317,7 +310,7 @@ impl<S: Scalar> Interior<'_, S> {
     // Not inlined: inside the sweep the register allocator spilled its hot loop (measured
     // 305 -> 279 instructions per cell-iteration on the M4F with it out of line).
     #[inline(never)]
-    fn soft_factored<G: GroupRewards<S>, const CHECK: bool, const BETA: u8>(
+    fn soft_factored<G: GroupRewards<S>, const BETA: u8>(
         &self,
         ar: &mut impl SweepArith<S>,
         groups: impl Iterator<Item = G>,
@@ -357,9 +350,7 @@ impl<S: Scalar> Interior<'_, S> {
             vcur = vnext;
             if S::SIGNED_ZERO && mx.is_zero() {
                 *o = Self::soft_at(ar, [u, m, d], (l0, ls), ld, beta);
-                if CHECK {
-                    fin = S::finite_acc(fin, *o);
-                }
+                fin = S::finite_acc(fin, *o);
                 continue;
             }
             let (g0, gs, gd) = (
@@ -382,9 +373,7 @@ impl<S: Scalar> Interior<'_, S> {
                 sums = S::soft_add(sums, g, w, mx, beta_mul);
             }
             *o = S::soft_value(sums, mx);
-            if CHECK {
-                fin = S::finite_acc(fin, *o);
-            }
+            fin = S::finite_acc(fin, *o);
         }
         fin
     }

@@ -180,7 +180,9 @@ fn case() -> impl Strategy<Value = Case> {
     })
 }
 
-fn check<S: Bits>(c: &Case) -> Result<(), TestCaseError> {
+/// Runs `c` through both paths and asserts they agree; returns the reference's run (`None`
+/// when the plan would refuse the reward map before value iteration).
+fn check<S: Bits>(c: &Case) -> Result<Option<Run>, TestCaseError> {
     let mut sat = 0u32;
     let mut reward: Box<Grid<S>> = Box::new([[S::ZERO; N]; N]);
     for (i, &x) in c.reward.iter().enumerate() {
@@ -188,7 +190,7 @@ fn check<S: Bits>(c: &Case) -> Result<(), TestCaseError> {
     }
     reward[c.goal.0][c.goal.1] = S::from_f32(c.goal_reward, &mut sat);
     if !reward.iter().flatten().all(|x| x.is_finite()) {
-        return Ok(()); // the plan refuses such a reward map before value iteration
+        return Ok(None); // the plan refuses such a reward map before value iteration
     }
     let mut step = [S::ZERO; 9];
     for (s, &l) in step.iter_mut().zip(&c.step) {
@@ -213,8 +215,8 @@ fn check<S: Bits>(c: &Case) -> Result<(), TestCaseError> {
     let view = halo.view(c.h, c.w).filter(|_| bordered);
     let want = run(&p, &reward, view, (c.lines, false, sat));
     let got = run(&p, &reward, view, (c.lines, true, sat));
-    prop_assert_eq!(got, want, "{} {:?}", S::NAME, c);
-    Ok(())
+    prop_assert_eq!(&got, &want, "{} {:?}", S::NAME, c);
+    Ok(Some(want))
 }
 
 proptest! {
@@ -255,5 +257,44 @@ fn saturated_fixpoint_matches_reference() {
             border: border.then(|| vec![-20000.0; 2 * (h + w) + 4]),
         };
         check::<I16F16>(&c).expect("fast path equals the reference");
+    }
+}
+
+/// f32 soft backup, beta 1, the scaled domain's weights (contract v4), rewards near 1e9:
+/// the scaled values pass 2^53, where the arg-max's `d` rounds above 2^30 and its exp
+/// overflows. Both paths refuse the plan in value iteration (the fast padded rows once
+/// skipped the finiteness check there, and the error surfaced only at the policy).
+#[test]
+fn f32_soft_exp_overflow_is_refused_in_value_iteration() {
+    let c = crate::arith::EXP_F32_SCALE;
+    let s2 = core::f32::consts::SQRT_2;
+    for (h, w, scale, k) in [
+        (8, 9, 1.0e9f32, 20),
+        (16, 16, 3.0e9, 40),
+        (5, 7, 2.0e10, 10),
+    ] {
+        let case = Case {
+            h,
+            w,
+            reward: (0..h * w)
+                .map(|i| -scale * (1.0 + (i % 5) as f32 * 0.37))
+                .collect(),
+            goal: (0, 0),
+            goal_reward: 1.0,
+            gamma: 1.0,
+            beta: 1.0,
+            step: [1.0, 1.0, s2, 1.0, s2, 1.0, s2, 1.0, s2].map(|l| l * c),
+            soft: true,
+            k,
+            tol: None,
+            lines: 3,
+            border: None,
+        };
+        let want = check::<f32>(&case).expect("fast path equals the reference");
+        let stage = crate::Stage::ValueIteration;
+        assert!(
+            matches!(want, Some(Err(PlanError::NonFinite { stage: s })) if s == stage),
+            "{h}x{w} at {scale}: {want:?}"
+        );
     }
 }
