@@ -21,6 +21,7 @@
 
 use super::vi_arith::{Counting, Proven, SweepArith};
 use super::vi_group_maps::{group_maps, group_row, GroupMaps};
+use super::vi_ops::BetaMul;
 use super::vi_reference::{self as reference, Repeats, ViOutcome, ViParams};
 use super::vi_rows::{padded_row_update, q_valid, row_update, RowCtx, Rows, Sides};
 use crate::border::HaloView;
@@ -66,6 +67,7 @@ impl<S: Scalar> Prepared<S> {
             p,
             groups: self.groups,
             beta: self.beta,
+            beta_mul: BetaMul::of(self.beta),
         }
     }
 }

@@ -281,7 +281,7 @@ impl<S: Scalar> Interior<'_, S> {
         let padded = self.first == 0;
         let out = out.get_mut(self.first..).unwrap_or(&mut []);
         // beta's form is a const parameter of the loop, so that the cell loop does not test it.
-        let beta = BetaMul::of(self.cx.beta);
+        let beta = self.cx.beta_mul;
         let (b, k) = match beta {
             BetaMul::One => (S::ONE, 0),
             BetaMul::Shift(k) => (S::ONE, k),
@@ -324,7 +324,7 @@ impl<S: Scalar> Interior<'_, S> {
             _ => BetaMul::One,
         };
         // The cold per-cell path takes beta as the reference does (`None` for 1).
-        let beta = (BETA != BETA_ONE).then_some(self.cx.beta).flatten();
+        let beta = self.cx.beta;
         let mut fin = S::ZERO;
         let (up, mid, dn) = (self.up, self.mid, self.dn);
         let vmax = |a: S, b: S| if b > a { b } else { a };

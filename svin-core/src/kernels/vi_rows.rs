@@ -4,6 +4,7 @@
 
 use super::vi_arith::{Proven, SweepArith};
 use super::vi_interior::Interior;
+use super::vi_ops::BetaMul;
 use crate::model::UpdateRule;
 use crate::scalar::Scalar;
 use crate::ACTIONS;
@@ -26,6 +27,9 @@ pub(crate) struct RowCtx<'a, S> {
     pub groups: Option<[S; 3]>,
     /// `None` when beta is 1 (then beta * d = d exactly).
     pub beta: Option<S>,
+    /// The same beta as the factored soft loop multiplies by it (`BetaMul::of(beta)`, once
+    /// per plan).
+    pub beta_mul: BetaMul<S>,
 }
 
 /// First maximum in slice order, replacing only on strictly greater (the reference's scan).
