@@ -17,6 +17,13 @@ fn run_ok(c: &mut Command) -> String {
     String::from_utf8(o.stdout).unwrap()
 }
 
+/// `svin-train train --dataset ds --out out`, for the caller's flags.
+fn train_cmd(ds: &Path, out: &Path) -> Command {
+    let mut c = bin();
+    c.args(["train", "--dataset"]).arg(ds).arg("--out").arg(out);
+    c
+}
+
 fn write_npy_f64(path: &Path, h: usize, w: usize, v: &[f64]) {
     use ndarray_npy::WriteNpyExt;
     let a = ndarray::Array2::from_shape_vec((h, w), v.to_vec()).unwrap();
@@ -29,16 +36,12 @@ fn train_eval_plan_and_errors() {
     let ds = dir.path().join("tiny.svds");
     svin_train::io::save_dataset(&tiny_gridworld(10, 6, 8, 8, 4), &ds).unwrap();
     let out = dir.path().join("run");
-    let common = |c: &mut Command| {
-        c.args(["train", "--dataset"])
-            .arg(&ds)
-            .arg("--out")
-            .arg(&out);
+    let common = || {
+        let mut c = train_cmd(&ds, &out);
         c.args(["--k", "10", "--batch", "5", "--eval-every", "4", "--quiet"]);
+        c
     };
-    let mut c = bin();
-    common(&mut c);
-    run_ok(c.args(["--steps", "8"]));
+    run_ok(common().args(["--steps", "8"]));
     let metrics = std::fs::read_to_string(out.join("metrics.jsonl")).unwrap();
     // Evaluations at steps 0, 4, 8; validation (one of the 8 training maps),
     // test and trained-on splits each.
@@ -105,8 +108,7 @@ fn train_eval_plan_and_errors() {
         .arg(&ds);
     run_err(&mut c, "--val-fraction");
     // Resume to 12 steps appends after step 8.
-    let mut c = bin();
-    common(&mut c);
+    let mut c = common();
     c.arg("--resume").arg(out.join("checkpoint"));
     run_ok(c.args(["--steps", "12"]));
     let n = std::fs::read_to_string(out.join("metrics.jsonl"))
@@ -118,11 +120,7 @@ fn train_eval_plan_and_errors() {
     // A warm start from that run: a VIN of the same net, whose folder records where its
     // weights came from, and whose exported card says so.
     let warm = dir.path().join("warm");
-    let mut c = bin();
-    c.args(["train", "--dataset"])
-        .arg(&ds)
-        .arg("--out")
-        .arg(&warm);
+    let mut c = train_cmd(&ds, &warm);
     c.args([
         "--k", "10", "--batch", "5", "--hard", "--steps", "2", "--quiet",
     ]);
@@ -152,19 +150,10 @@ fn train_eval_plan_and_errors() {
         "{card}"
     );
     // A fresh run from random weights into the same folder leaves no warm-start record.
-    let mut c = bin();
-    c.args(["train", "--dataset"])
-        .arg(&ds)
-        .arg("--out")
-        .arg(&warm);
-    run_ok(c.args(["--k", "10", "--batch", "5", "--steps", "1", "--quiet"]));
+    run_ok(train_cmd(&ds, &warm).args(["--k", "10", "--batch", "5", "--steps", "1", "--quiet"]));
     assert!(!warm.join("init.json").exists());
     // Another net's weights are refused, naming the file, and no run folder is left.
-    let mut c = bin();
-    c.args(["train", "--dataset"])
-        .arg(&ds)
-        .arg("--out")
-        .arg(dir.path().join("bad"));
+    let mut c = train_cmd(&ds, &dir.path().join("bad"));
     c.args(["--net", "terrain", "--steps", "1", "--quiet", "--init"]);
     run_err(c.arg(out.join("best-model.json")), "best-model.json");
     assert!(!dir.path().join("bad").exists());
@@ -254,9 +243,7 @@ fn train_eval_plan_and_errors() {
     let mid = b.len() / 2;
     b[mid] ^= 0x40;
     std::fs::write(&bad_ck, b).unwrap();
-    let mut c = bin();
-    common(&mut c);
-    run_err(c.arg("--resume").arg(&bad_ck), "bad.ckpt");
+    run_err(common().arg("--resume").arg(&bad_ck), "bad.ckpt");
     run_err(
         bin()
             .args(["eval", "--model"])
@@ -302,14 +289,7 @@ fn augment_adds_expert_demos_off_the_validation_maps() {
     let data = tiny_gridworld(10, 6, 8, 8, 4);
     svin_train::io::save_dataset(&data, &ds).unwrap();
     let run = dir.path().join("run");
-    run_ok(
-        bin()
-            .args(["train", "--dataset"])
-            .arg(&ds)
-            .arg("--out")
-            .arg(&run)
-            .args(["--k", "10", "--batch", "5", "--steps", "2", "--quiet"]),
-    );
+    run_ok(train_cmd(&ds, &run).args(["--k", "10", "--batch", "5", "--steps", "2", "--quiet"]));
     let model = run.join("model.json");
     let out = dir.path().join("dagger.svds");
     let augment = |model: &Path, out: &Path| {
