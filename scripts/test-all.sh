@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test of Rover SVIN on a fresh machine with only the Rust toolchain:
 # installs the targets and Debian packages it needs when missing, then runs
-# formatting, lints, unit/integration/doc tests, the no_std embedded builds,
+# formatting, lints, API docs, unit/integration/doc tests, the no_std embedded builds,
 # and the emulated-target parity runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -39,6 +39,9 @@ done
 
 step "clippy"
 cargo clippy --workspace --all-targets -- -D warnings
+
+step "API docs build without warnings (broken links, stray HTML)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
 
 step "tests (workspace)"
 cargo test --workspace --release

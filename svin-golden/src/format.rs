@@ -15,9 +15,9 @@ pub const GOLDEN_MAGIC: [u8; 4] = *b"SVGV";
 pub const GOLDEN_FORMAT_VERSION: u8 = 2;
 /// Most cases one golden file may hold.
 pub const MAX_GOLDEN_CASES: usize = 32;
-/// Largest `max_rollout` a golden case may ask for (the [`Runner`] path capacity).
+/// Largest `max_rollout` a golden case may ask for (the [`Runner`](crate::Runner) path capacity).
 pub const MAX_GOLDEN_PATH: usize = 512;
-/// Most border values a golden case may hold (a 64x64 grid's ring, the [`Runner`] buffer).
+/// Most border values a golden case may hold (a 64x64 grid's ring, the [`Runner`](crate::Runner) buffer).
 pub const MAX_GOLDEN_BORDER: usize = svin_core::border_len(64, 64);
 
 /// Arithmetic backend a case was computed with.

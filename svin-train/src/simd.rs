@@ -1,7 +1,7 @@
 //! Runtime dispatch of hot loops to the widest x86-64 vector unit present.
 //!
 //! The trainer is built for baseline x86-64 (SSE2) so that one binary runs
-//! everywhere; [`simd_fn!`] defines a function that runs its body from a copy
+//! everywhere; `simd_fn!` defines a function that runs its body from a copy
 //! compiled with AVX-512 or AVX2 + FMA enabled, where the body (and what it
 //! inlines) gets vectorized for that unit. Code run this way must give the same bits
 //! in every version: no reductions whose order depends on the vector width
@@ -20,7 +20,7 @@ pub enum Level {
     Baseline,
 }
 
-/// The level [`simd_fn!`] functions use.
+/// The level `simd_fn!` functions use.
 pub fn level() -> Level {
     static LEVEL: std::sync::OnceLock<Level> = std::sync::OnceLock::new();
     *LEVEL.get_or_init(detect)

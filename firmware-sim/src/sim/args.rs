@@ -30,14 +30,15 @@ pub struct Args {
     /// Folder of the shipped models [default: ./weights, else the repository's weights/].
     #[arg(long)]
     pub weights: Option<PathBuf>,
-    /// Terrain SVIN model file [default: <weights>/terrain-svin.svin].
+    /// Terrain SVIN model file (default: terrain-svin.svin in the --weights folder).
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// Float model JSON for `svin_float` [default: <weights>/terrain-svin.float.json, skipped if absent].
+    /// Float model JSON for `svin_float` (default: terrain-svin.float.json in the --weights folder,
+    /// skipped if absent).
     #[arg(long)]
     pub float_model: Option<PathBuf>,
-    /// Terrain VIN model file for `vin_q16` [default: <weights>/terrain-vin.svin; if absent,
-    /// `hard_vi_q16` (the SVIN reward net with the hard update) stands in].
+    /// Terrain VIN model file for `vin_q16` (default: terrain-vin.svin in the --weights
+    /// folder; if absent, `hard_vi_q16`, the SVIN reward net with the hard update, stands in).
     #[arg(long)]
     pub vin_model: Option<PathBuf>,
     /// Methods to run, comma separated [default: all available].

@@ -7,7 +7,7 @@
 //! [`traverse`] (the loop), [`calibrate`] (the value scale), [`render`] (PNG per traverse).
 //! The batch and the command: [`args`] (options, model files, method selection),
 //! [`methods`] (the compared methods), [`batch`] ([`simulate`]), [`summary`] (results),
-//! [`table`] (the printed report); [`run`] is the command line.
+//! [`table`](mod@table) (the printed report); [`run`] is the command line.
 
 pub mod args;
 pub mod backend;

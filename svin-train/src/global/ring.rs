@@ -19,7 +19,7 @@ pub(crate) fn ring_cells(row0: usize, col0: usize, h: usize, w: usize) -> Vec<(i
 
 /// The ring values of the `h` x `w` tile at (`row0`, `col0`) of a
 /// `world_h` x `world_w` value map (`row * world_w + col`), in the order of
-/// [`ring_cells`] (length `svin_core::border_len(h, w)`), shifted so that their maximum is 0.
+/// `ring_cells` (length `svin_core::border_len(h, w)`), shifted so that their maximum is 0.
 ///
 /// A ring cell outside the world gets the ring's own minimum over the cells
 /// inside: an exit out of the world is never better than the worst real exit,
