@@ -36,6 +36,10 @@ TERRAIN_EVAL_EVERY=${TERRAIN_EVAL_EVERY:-1000}
 TERRAIN_LR=${TERRAIN_LR:-0.003}
 TERRAIN_FT_LR=${TERRAIN_FT_LR:-0.001}
 TERRAIN_MAX_TEST=${TERRAIN_MAX_TEST:-300}
+# Training seed of every terrain run (the dataset keeps its own, 2). Seed 2 is the
+# best of seeds 1-3 on validation for both models (weights/RESULTS.md, "The whole
+# terrain recipe under another seed"); the pair shipped before 2026-12-24 is seed 1.
+TERRAIN_SEED=${TERRAIN_SEED:-2}
 GRID_MAX_TEST=${GRID_MAX_TEST:-1000}
 THREADS=${THREADS:-2}
 
@@ -92,7 +96,7 @@ if want terrain; then
     [ -z "${TERRAIN_STEPS:-}" ] || length=(--steps "$TERRAIN_STEPS")
     ft_length=(--epochs "$TERRAIN_FT_EPOCHS")
     [ -z "${TERRAIN_FT_STEPS:-}" ] || ft_length=(--steps "$TERRAIN_FT_STEPS")
-    common=(--seed 1 --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 200 --threads "$THREADS" --quiet)
+    common=(--seed "$TERRAIN_SEED" --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 200 --threads "$THREADS" --quiet)
     step "train terrain VIN base (${length[*]}, lr $TERRAIN_LR cosine)"
     $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin-base" --hard "${length[@]}" \
         --lr "$TERRAIN_LR" --lr-schedule cosine "${common[@]}"
@@ -106,7 +110,7 @@ if want terrain; then
         step "quantization-aware terrain $m (${backup[*]}, ${TERRAIN_QAT_STEPS} steps, lr $TERRAIN_QAT_LR cosine)"
         $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-$m-qat" "${backup[@]}" --qat \
             --steps "$TERRAIN_QAT_STEPS" --init "$RUNS/terrain-vin/best-model.json" \
-            --lr "$TERRAIN_QAT_LR" --lr-schedule cosine --seed 1 --eval-every 250 --eval-limit 1000 \
+            --lr "$TERRAIN_QAT_LR" --lr-schedule cosine --seed "$TERRAIN_SEED" --eval-every 250 --eval-limit 1000 \
             --threads "$THREADS" --quiet
     done
     step "export terrain"
