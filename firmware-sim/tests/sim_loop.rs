@@ -1,4 +1,4 @@
-//! Replanning simulator: safety, tile goal projection, local-planner optimality,
+//! Replanning simulator: safety, tile goal rule, local-planner optimality,
 //! determinism and load errors. Uses a tiny hand-set model (16x16 tiles) so that it runs
 //! fast in debug builds and does not depend on shipped weights.
 
@@ -178,7 +178,7 @@ fn tile_around_is_clamped_and_contains_rover() {
 }
 
 #[test]
-fn tile_goal_projection() {
+fn tile_goal_on_the_line_to_the_goal() {
     let (h, w) = (200, 200);
     let flat = vec![0.0f32; h * w];
     let t = Tile {
@@ -187,57 +187,89 @@ fn tile_goal_projection() {
         h: 64,
         w: 64,
     };
+    // The rover at the tile's centre, local (32, 32).
+    let centre = (82, 92);
     // Inside: the goal itself.
-    assert_eq!(tile_goal(&t, (70, 90), &flat, w, 15.0), (20, 30));
-    // Outside: coordinates clamped onto the tile (nearest tile cell to the goal).
-    assert_eq!(tile_goal(&t, (70, 190), &flat, w, 15.0), (20, 63));
-    assert_eq!(tile_goal(&t, (0, 0), &flat, w, 15.0), (0, 0));
-    assert_eq!(tile_goal(&t, (199, 80), &flat, w, 15.0), (63, 20));
-    assert_eq!(tile_goal(&t, (10, 199), &flat, w, 15.0), (0, 63));
-    // Every projection of an outside goal lies on the border ring.
+    assert_eq!(tile_goal(&t, centre, (70, 90), &flat, w, 15.0), (20, 30));
+    // Outside: where the line from the rover to the goal leaves the tile. East, 12 rows up
+    // over 98 columns: the right column (31 columns on), 31 * 12 / 98 = 3.8 rows up.
+    assert_eq!(tile_goal(&t, centre, (70, 190), &flat, w, 15.0), (28, 63));
+    // The nearest tile cell to these goals would be a corner ((0, 0), (63, 20)...): the
+    // line keeps the direction instead.
+    assert_eq!(tile_goal(&t, centre, (0, 0), &flat, w, 15.0), (3, 0));
+    assert_eq!(tile_goal(&t, centre, (199, 80), &flat, w, 15.0), (63, 29));
+    assert_eq!(tile_goal(&t, centre, (10, 199), &flat, w, 15.0), (11, 63));
+    // Straight along an axis, and exactly through a corner.
+    assert_eq!(tile_goal(&t, centre, (82, 0), &flat, w, 15.0), (32, 0));
+    assert_eq!(tile_goal(&t, centre, (199, 92), &flat, w, 15.0), (63, 32));
+    assert_eq!(tile_goal(&t, centre, (18, 154), &flat, w, 15.0), (0, 63));
+    // Every exit of an outside goal lies on the border ring and on the line from the rover
+    // (off by at most half a cell on the axis it does not leave by), from any rover cell.
     let mut rng = ChaCha8Rng::seed_from_u64(3);
-    for _ in 0..200 {
+    for _ in 0..2000 {
         let g = (rng.random_range(0..h), rng.random_range(0..w));
-        let l = tile_goal(&t, g, &flat, w, 15.0);
+        let rover = (rng.random_range(50..114), rng.random_range(60..124));
+        let l = tile_goal(&t, rover, g, &flat, w, 15.0);
         if t.contains(g) {
             assert_eq!(t.world(l), g);
-        } else {
-            assert!(
-                l.0 == 0 || l.1 == 0 || l.0 == 63 || l.1 == 63,
-                "{g:?} -> {l:?}"
-            );
+            continue;
         }
+        assert!(
+            l.0 == 0 || l.1 == 0 || l.0 == 63 || l.1 == 63,
+            "{rover:?} -> {g:?}: {l:?}"
+        );
+        let (rl, gl) = (t.local(rover), (g.0 as i64 - 50, g.1 as i64 - 60));
+        let (dr, dc) = (gl.0 - rl.0 as i64, gl.1 - rl.1 as i64);
+        let (er, ec) = (l.0 as i64 - rl.0 as i64, l.1 as i64 - rl.1 as i64);
+        // Same side of the rover as the goal on both axes, and near the line.
+        assert!(er * dr >= 0 && ec * dc >= 0, "{rover:?} -> {g:?}: {l:?}");
+        let cross = (er * dc - ec * dr).abs();
+        assert!(
+            2 * cross <= dr.abs().max(dc.abs()),
+            "{rover:?} -> {g:?}: {l:?} is {cross} off the line"
+        );
     }
-    // A steep clamped cell moves along the ring to the nearest gentle one.
+    // A steep exit cell moves along the ring to the nearest gentle one.
     let mut slope = flat.clone();
-    for r in 50..50 + 64 {
-        for dc in [0, 1, 2] {
-            // Right border column (col 123) steep from local row 10 to 25.
-            if (60..=75).contains(&r) && dc == 0 {
-                slope[r * w + 123] = 30.0;
-            }
-        }
+    for r in 60..=75 {
+        // Right border column (col 123) steep from local row 10 to 25.
+        slope[r * w + 123] = 30.0;
     }
-    // Goal east at local row 20: clamp (20, 63) steep; rows 10..=25 steep; nearest gentle
-    // ring cells are (9, 63) (11 up) and (26, 63) (6 down) -> (26, 63).
-    assert_eq!(tile_goal(&t, (70, 190), &slope, w, 15.0), (26, 63));
-    // Steep local rows 15..=25 of the right column. Goal at local row 20: (14, 63) and
+    // Rover and goal on local row 20: exit (20, 63) steep; rows 10..=25 steep; nearest
+    // gentle ring cells are (9, 63) (11 up) and (26, 63) (6 down) -> (26, 63).
+    assert_eq!(
+        tile_goal(&t, (70, 92), (70, 190), &slope, w, 15.0),
+        (26, 63)
+    );
+    // Steep local rows 15..=25 of the right column. Exit at local row 20: (14, 63) and
     // (26, 63) are both 6 ring steps away and equally far from the goal: clockwise wins.
     let mut slope2 = flat.clone();
     for r in 65..=75 {
         slope2[r * w + 123] = 30.0;
     }
-    assert_eq!(tile_goal(&t, (70, 190), &slope2, w, 15.0), (26, 63));
-    // Goal at local row 16: (14, 63) is 2 steps up, (26, 63) 10 down.
-    assert_eq!(tile_goal(&t, (66, 190), &slope2, w, 15.0), (14, 63));
-    assert_eq!(tile_goal(&t, (74, 190), &slope2, w, 15.0), (26, 63));
-    // Goal north-east of the corner (more east than north): at equal ring distance from the
-    // steep corner, the cell down the right column is nearer the goal than the one along
-    // the top row.
+    assert_eq!(
+        tile_goal(&t, (70, 92), (70, 190), &slope2, w, 15.0),
+        (26, 63)
+    );
+    // Exit at local row 16: (14, 63) is 2 steps up, (26, 63) 10 down; at 24 the other way.
+    assert_eq!(
+        tile_goal(&t, (66, 92), (66, 190), &slope2, w, 15.0),
+        (14, 63)
+    );
+    assert_eq!(
+        tile_goal(&t, (74, 92), (74, 190), &slope2, w, 15.0),
+        (26, 63)
+    );
+    // Exit through the steep top-right corner: at equal ring distance, the cell down the
+    // right column is nearer a goal more east than north of the corner, the one along the
+    // top row nearer a goal more north than east.
     let mut slope4 = flat.clone();
     slope4[50 * w + 123] = 30.0;
-    assert_eq!(tile_goal(&t, (0, 199), &slope4, w, 15.0), (1, 63));
-    assert_eq!(tile_goal(&t, (0, 130), &slope4, w, 15.0), (0, 62));
+    assert_eq!(
+        tile_goal(&t, (80, 92), (20, 154), &slope4, w, 15.0),
+        (1, 63)
+    );
+    assert_eq!(tile_goal(&t, centre, (18, 154), &slope4, w, 15.0), (0, 62));
     // Ring walk wraps around the corner.
     let mut slope3 = flat.clone();
     for r in 50..50 + 64 {
@@ -246,9 +278,9 @@ fn tile_goal_projection() {
     for c in 118..124 {
         slope3[50 * w + c] = 30.0; // top row near the right corner steep
     }
-    // Goal far north-east: clamp is the top-right corner (0, 63); top row cols 58..=63
-    // steep, right column steep: nearest gentle ring cell is (0, 57).
-    assert_eq!(tile_goal(&t, (0, 199), &slope3, w, 15.0), (0, 57));
+    // Exit at the top-right corner (0, 63); top row cols 58..=63 steep, right column
+    // steep: nearest gentle ring cell is (0, 57).
+    assert_eq!(tile_goal(&t, centre, (18, 154), &slope3, w, 15.0), (0, 57));
     // Ring enumeration covers each border cell exactly once.
     let mut seen = std::collections::HashSet::new();
     for i in 0..t.ring_len() {

@@ -84,7 +84,7 @@ impl Fit {
 }
 
 /// Fits the value scale of `source` (see the module docs). Tile goals: one interior cell and
-/// border-ring cells (as the tile goal projection produces), all passable.
+/// border-ring cells (where the tile goal rule puts goals beyond the tile), all passable.
 pub fn calibrate(source: &Source, cfg: &LoopConfig, backend: &mut Planner) -> Result<Calibration> {
     let info = source.info();
     let (gh, gw) = info.grid;

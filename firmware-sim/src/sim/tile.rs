@@ -5,9 +5,9 @@
 //!
 //! Tile goal (documented rule):
 //! 1. the world goal itself when it lies inside the tile;
-//! 2. otherwise its Euclidean projection onto the tile, i.e. the goal's row and column each
-//!    clamped to the tile's range. That cell lies on the tile's border ring and is the tile
-//!    cell nearest to the goal;
+//! 2. otherwise the border-ring cell where the straight line from the rover to the goal
+//!    leaves the tile ([`ray_exit`]: exact on the axis it leaves by, the other coordinate
+//!    rounded half away from zero);
 //! 3. if that cell does not *look* passable from orbit, the nearest cell along the border ring
 //!    (walking both ways) that does, ties broken by the smaller Euclidean distance to the
 //!    world goal, then by the clockwise direction. "Looks passable" uses only orbital
@@ -15,9 +15,13 @@
 //!    (default 15 degrees, the generator's stricter, sand threshold, since the terrain class
 //!    is not known from orbit). If no ring cell looks passable, rule 2's cell is kept.
 //!
-//! Why: the value map pulls the rover towards the tile goal; a goal on a cliff would pull it
-//! into ground it must then detour around, while a nearby gentle cell on the same side keeps
-//! the pull towards the world goal.
+//! Why: the value map pulls the rover towards the tile goal. Rule 2 keeps that pull pointing
+//! at the world goal. The tile cell nearest the goal (row and column clamped, the rule until
+//! 2026-12-24) is a corner for every goal outside the tile's row and column bands, which is
+//! most directions once the goal is far: the pull then points up to 45 degrees away from the
+//! goal, and the rover zig-zags or stalls (firmware-sim/SIM.md, "Tile goal along the line to
+//! the goal"). Rule 3: a goal on a cliff would pull the rover into ground it must then detour
+//! around, while a nearby gentle cell on the same side keeps the pull towards the world goal.
 
 /// Where a tile sits in the world.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -106,10 +110,44 @@ impl Tile {
     }
 }
 
-/// The tile goal (tile-local) for world goal `goal`, by the rule of the module docs.
-/// `orbital_slope_deg` is the world's DEM slope map (`row * world_w + col`).
+/// `n / d` rounded half away from zero (`d > 0`).
+fn div_round(n: i64, d: i64) -> i64 {
+    if n >= 0 {
+        (2 * n + d) / (2 * d)
+    } else {
+        -((-2 * n + d) / (2 * d))
+    }
+}
+
+/// The tile-local border cell where the straight line from `rover` (a world cell inside the
+/// tile) towards `goal` (a world cell outside it) leaves the tile: on the axis the line leaves
+/// by, the border row or column itself; on the other, the line's coordinate there, rounded half
+/// away from zero. Through a corner (both axes at once) it is the corner. Integer arithmetic,
+/// so every target picks the same cell.
+pub fn ray_exit(tile: &Tile, rover: (usize, usize), goal: (usize, usize)) -> (usize, usize) {
+    let (rr, rc) = tile.local(rover);
+    let (rr, rc) = (rr as i64, rc as i64);
+    let dr = goal.0 as i64 - (tile.row0 as i64 + rr);
+    let dc = goal.1 as i64 - (tile.col0 as i64 + rc);
+    // Cells the line can go along each axis before the border.
+    let room = |d: i64, pos: i64, len: usize| if d > 0 { len as i64 - 1 - pos } else { pos };
+    let (ar, ac) = (room(dr, rr, tile.h), room(dc, rc, tile.w));
+    // It leaves by a row border first iff ar / |dr| <= ac / |dc| (dc = 0: always).
+    let (r, c) = if dr != 0 && (dc == 0 || ar * dc.abs() <= ac * dr.abs()) {
+        (rr + dr.signum() * ar, rc + div_round(dc * ar, dr.abs()))
+    } else {
+        (rr + div_round(dr * ac, dc.abs()), rc + dc.signum() * ac)
+    };
+    let clampi = |x: i64, len: usize| x.clamp(0, len as i64 - 1) as usize;
+    (clampi(r, tile.h), clampi(c, tile.w))
+}
+
+/// The tile goal (tile-local) for world goal `goal` seen from the world cell `rover` (inside
+/// the tile), by the rule of the module docs. `orbital_slope_deg` is the world's DEM slope map
+/// (`row * world_w + col`).
 pub fn tile_goal(
     tile: &Tile,
+    rover: (usize, usize),
     goal: (usize, usize),
     orbital_slope_deg: &[f32],
     world_w: usize,
@@ -118,19 +156,16 @@ pub fn tile_goal(
     if tile.contains(goal) {
         return tile.local(goal);
     }
-    let clamp = (
-        goal.0.clamp(tile.row0, tile.row0 + tile.h - 1) - tile.row0,
-        goal.1.clamp(tile.col0, tile.col0 + tile.w - 1) - tile.col0,
-    );
+    let exit = ray_exit(tile, rover, goal);
     let looks_ok = |l: (usize, usize)| {
         let (r, c) = tile.world(l);
         orbital_slope_deg[r * world_w + c] <= safe_slope_deg
     };
-    if looks_ok(clamp) {
-        return clamp;
+    if looks_ok(exit) {
+        return exit;
     }
     let n = tile.ring_len();
-    let start = tile.ring_index(clamp);
+    let start = tile.ring_index(exit);
     let dist2 = |l: (usize, usize)| {
         let (r, c) = tile.world(l);
         (r as f64 - goal.0 as f64).powi(2) + (c as f64 - goal.1 as f64).powi(2)
@@ -145,5 +180,5 @@ pub fn tile_goal(
             (false, false) => {}
         }
     }
-    clamp
+    exit
 }

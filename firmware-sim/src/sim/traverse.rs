@@ -295,6 +295,7 @@ impl ValueCycle<'_> {
         let tile = Tile::around(rover.cell, gh, gw, world.height, world.width);
         let tg = tile_goal(
             &tile,
+            rover.cell,
             scn.goal,
             &world.slope_deg,
             world.width,
