@@ -127,19 +127,20 @@ fn div_round(n: i64, d: i64) -> i64 {
 pub fn ray_exit(tile: &Tile, rover: (usize, usize), goal: (usize, usize)) -> (usize, usize) {
     let (rr, rc) = tile.local(rover);
     let (rr, rc) = (rr as i64, rc as i64);
-    let dr = goal.0 as i64 - (tile.row0 as i64 + rr);
-    let dc = goal.1 as i64 - (tile.col0 as i64 + rc);
+    let dr = goal.0 as i64 - rover.0 as i64;
+    let dc = goal.1 as i64 - rover.1 as i64;
     // Cells the line can go along each axis before the border.
     let room = |d: i64, pos: i64, len: usize| if d > 0 { len as i64 - 1 - pos } else { pos };
     let (ar, ac) = (room(dr, rr, tile.h), room(dc, rc, tile.w));
-    // It leaves by a row border first iff ar / |dr| <= ac / |dc| (dc = 0: always).
+    // It leaves by a row border first iff ar / |dr| <= ac / |dc| (dc = 0: always). Then the
+    // column moves by |dc| ar / |dr| <= ac, rounded, so it stays inside the tile (and the same
+    // for a column border): no clamping is needed.
     let (r, c) = if dr != 0 && (dc == 0 || ar * dc.abs() <= ac * dr.abs()) {
         (rr + dr.signum() * ar, rc + div_round(dc * ar, dr.abs()))
     } else {
         (rr + div_round(dr * ac, dc.abs()), rc + dc.signum() * ac)
     };
-    let clampi = |x: i64, len: usize| x.clamp(0, len as i64 - 1) as usize;
-    (clampi(r, tile.h), clampi(c, tile.w))
+    (r as usize, c as usize)
 }
 
 /// The tile goal (tile-local) for world goal `goal` seen from the world cell `rover` (inside
