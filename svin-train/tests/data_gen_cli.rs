@@ -68,6 +68,22 @@ fn same_seed_same_bytes_any_thread_count() {
                 "2",
             ],
         ),
+        (
+            "terrain-noisy-expert",
+            vec![
+                "terrain",
+                "--seed",
+                "9",
+                "--tiles",
+                "5",
+                "--size",
+                "32",
+                "--demos-per-map",
+                "2",
+                "--expert-noise",
+                "0.5",
+            ],
+        ),
     ] {
         let a = dir.path().join(format!("{name}1.svds"));
         let b = dir.path().join(format!("{name}2.svds"));
@@ -86,6 +102,14 @@ fn same_seed_same_bytes_any_thread_count() {
         assert_ne!(ba, bc, "{name}: seed has no effect");
         svin_train::io::load_dataset(&a).unwrap();
     }
+    let exact = svin_train::io::load_dataset(&dir.path().join("terrain1.svds")).unwrap();
+    let noisy =
+        svin_train::io::load_dataset(&dir.path().join("terrain-noisy-expert1.svds")).unwrap();
+    assert_eq!(
+        exact.maps, noisy.maps,
+        "the expert's noise must not change the tiles"
+    );
+    assert_ne!(exact.train, noisy.train, "--expert-noise has no effect");
 }
 
 #[test]
@@ -104,6 +128,33 @@ fn cli_errors_are_one_line_and_nonzero() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("bad.svds"), "{err}");
+
+    for bad in [
+        &["terrain", "--expert-noise=5"][..],
+        &[
+            "terrain",
+            "--expert-noise",
+            "0.5",
+            "--expert-noise-scale",
+            "0",
+        ],
+        &["gridworld", "--expert-noise", "0.5"],
+    ] {
+        let out = bin()
+            .arg("gen")
+            .args(bad)
+            .arg("--out")
+            .arg(dir.path().join("never.svds"))
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{bad:?} accepted");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("expert-noise") && err.trim_end().lines().count() == 1,
+            "{bad:?}: {err}"
+        );
+        assert!(!dir.path().join("never.svds").exists());
+    }
 
     // An output folder that cannot be made (a file is in the way, even for root).
     let blocker = dir.path().join("a-file");

@@ -114,3 +114,60 @@ fn cost_thresholds() {
             > traversal_cost(TerrainClass::RockyGround, 0.1, 0.0, &p)
     );
 }
+
+/// A noisy expert's demonstrations: same tiles as the exact expert's (the
+/// noise is drawn after the world), deterministic, connected paths that never
+/// cross impassable ground, and mostly dearer than the true optimum.
+#[test]
+fn noisy_expert_demos_are_near_optimal_paths() {
+    let exact = params();
+    let noisy = TerrainDatasetParams {
+        expert_noise: ExpertNoise {
+            sigma: 0.5,
+            scale: 8.0,
+        },
+        ..params()
+    };
+    let (mut not_optimal, mut demos_seen) = (0usize, 0usize);
+    for i in 0..8u64 {
+        let (m0, d0, _) = generate_tile(&exact, 5, i);
+        let (m1, d1, _) = generate_tile(&noisy, 5, i);
+        assert_eq!(m0, m1, "the noise must not change the tile");
+        assert_eq!(d1, generate_tile(&noisy, 5, i).1, "deterministic");
+        let grid = CostGrid::new(&m1.cost, noisy.size, noisy.size, &noisy.step_weights);
+        for d in &d1 {
+            demos_seen += 1;
+            let path = d.path_usize();
+            assert!(
+                path.windows(2)
+                    .all(|p| { p[0].0.abs_diff(p[1].0) <= 1 && p[0].1.abs_diff(p[1].1) <= 1 }),
+                "path not connected"
+            );
+            assert_eq!(
+                *path.last().unwrap(),
+                (d.goal.0 as usize, d.goal.1 as usize)
+            );
+            let got = grid.path_cost(&path);
+            assert!(got.is_finite(), "noisy expert crossed impassable ground");
+            let ctg = grid.cost_to_go((d.goal.0 as usize, d.goal.1 as usize));
+            let best = ctg[path[0].0 * noisy.size + path[0].1];
+            assert!(got >= best * (1.0 - 1e-9));
+            not_optimal += (got > best * (1.0 + 1e-6)) as usize;
+        }
+        // Same start and goal draws only while the first demo's noise is unused.
+        assert_eq!(d0[0].goal, d1[0].goal);
+    }
+    assert!(
+        not_optimal * 2 > demos_seen,
+        "sigma 0.5 should make most demonstrations costlier than the optimum: {not_optimal} of {demos_seen}"
+    );
+    // The perceived cost keeps walls and stays within exp(+-sigma) of the
+    // true one (the noise field is about -1..1).
+    let seen = noisy
+        .expert_noise
+        .perceived(&[1.0, f32::INFINITY, 2.0], 3, 9);
+    assert!(seen[1].is_infinite() && seen[0] > 0.0 && seen[2] > 0.0);
+    let flat = noisy.expert_noise.perceived(&[1.0; 256], 16, 9);
+    assert!(flat.iter().all(|&c| (0.55..1.82).contains(&c)), "{flat:?}");
+    assert!(flat.iter().any(|&c| c < 0.9) && flat.iter().any(|&c| c > 1.1));
+}

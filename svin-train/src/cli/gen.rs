@@ -65,6 +65,15 @@ pub struct Args {
     /// Terrain: omit the elevation layer (the learner then sees only the image).
     #[arg(long)]
     pub no_elevation: bool,
+    /// Terrain: an imperfect expert. Each demonstration is planned on the cost
+    /// times exp(SIGMA * n), n a smooth noise field of its own (about -1..1), so
+    /// demonstrations are near-optimal, not exact minima; metrics still score
+    /// rollouts on the true cost [default: 0, the exact expert].
+    #[arg(long, value_name = "SIGMA")]
+    pub expert_noise: Option<f32>,
+    /// Terrain: wavelength in cells of the expert's misjudgement (--expert-noise).
+    #[arg(long, value_name = "CELLS", default_value_t = 8.0)]
+    pub expert_noise_scale: f32,
     /// Use the paper's plain kernel l_a = 1 for every action instead of sqrt(2) diagonals.
     #[arg(long)]
     pub unit_steps: bool,
@@ -155,9 +164,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<crate::data::Dataset> {
     Ok(match kind {
         Kind::Gridworld => {
-            if args.tiles.is_some() || args.no_elevation {
+            if args.tiles.is_some() || args.no_elevation || args.expert_noise.is_some() {
                 bail!(
-                    "--tiles and --no-elevation are terrain options; use --maps for the grid world"
+                    "--tiles, --no-elevation and --expert-noise are terrain options; use --maps for the grid world"
                 );
             }
             let p = gridworld::GridParams {
@@ -191,8 +200,21 @@ fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<crate::d
                 test_fraction: args.test_fraction,
                 elevation_layer: !args.no_elevation,
                 step_weights: steps,
+                expert_noise: terrain::ExpertNoise {
+                    sigma: args.expert_noise.unwrap_or(0.0),
+                    scale: args.expert_noise_scale,
+                },
                 ..Default::default()
             };
+            if !(0.0..=4.0).contains(&p.expert_noise.sigma)
+                || !(p.expert_noise.scale.is_finite() && p.expert_noise.scale >= 1.0)
+            {
+                bail!(
+                    "need --expert-noise in [0, 4] and --expert-noise-scale >= 1 (got {} and {})",
+                    p.expert_noise.sigma,
+                    p.expert_noise.scale
+                );
+            }
             if p.size < 16 || p.tiles == 0 || p.demos_per_tile == 0 {
                 bail!("need --size >= 16, --tiles >= 1 and --demos-per-map >= 1");
             }

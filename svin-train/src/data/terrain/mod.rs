@@ -27,7 +27,7 @@ mod visible;
 mod world;
 
 pub use noise::Noise;
-pub use tiles::{relative_elevation, sample_demos, tile_layers, tile_map};
+pub use tiles::{relative_elevation, sample_demos, tile_layers, tile_map, ExpertNoise};
 pub use visible::visible_cost;
 pub use world::{generate_world, traversal_cost};
 
@@ -150,6 +150,8 @@ pub struct TerrainDatasetParams {
     pub elevation_layer: bool,
     /// Expert step weights.
     pub step_weights: [f32; 9],
+    /// How the expert misjudges the cost (default: not at all).
+    pub expert_noise: ExpertNoise,
     /// World generator settings.
     pub world: TerrainParams,
 }
@@ -164,6 +166,7 @@ impl Default for TerrainDatasetParams {
             test_fraction: 0.1,
             elevation_layer: true,
             step_weights: DEFAULT_STEP_WEIGHTS,
+            expert_noise: ExpertNoise::default(),
             world: TerrainParams::default(),
         }
     }
@@ -198,6 +201,7 @@ pub fn generate_tile(
             p.demos_per_tile,
             min_dist,
             &p.step_weights,
+            p.expert_noise,
             &mut rng,
         );
         if demos.len() == p.demos_per_tile {
@@ -217,13 +221,18 @@ pub fn meta(p: &TerrainDatasetParams, seed: u64) -> DatasetMeta {
         step_weights: p.step_weights,
         seed,
         generator: format!(
-            "terrain v1: tiles {} ({} train), size {}, demos/tile {}, min start-goal distance {:.2} x side, {:?}",
+            "terrain v1: tiles {} ({} train), size {}, demos/tile {}, min start-goal distance {:.2} x side, {:?}{}",
             p.tiles,
             train_map_count(p.tiles, p.test_fraction),
             p.size,
             p.demos_per_tile,
             p.min_dist_fraction,
-            p.world
+            p.world,
+            if p.expert_noise.sigma == 0.0 {
+                String::new()
+            } else {
+                format!(", {:?}", p.expert_noise)
+            }
         ),
     }
 }

@@ -1,7 +1,7 @@
 //! Cutting tiles out of a world (the learner's input layers and the hidden cost)
 //! and drawing expert demonstrations on them.
 
-use super::TerrainWorld;
+use super::{Noise, TerrainWorld};
 use crate::data::gridworld::free_components;
 use crate::data::{Demo, Map};
 use crate::io::dataset_file::quantize_milli;
@@ -81,10 +81,52 @@ pub fn tile_map(
     Map { layers, cost }
 }
 
+/// How an imperfect expert misjudges the cost: each demonstration is planned
+/// on `cost * exp(sigma * n)`, where `n` is its own smooth noise field
+/// (two octaves of gradient noise, about -1..1, first wavelength `scale`
+/// cells). It models a driver who reads whole patches of ground as better or
+/// worse than they are, so the demonstrations are optimal for a slightly
+/// different cost than the one the rollouts are scored on. Impassable cells
+/// stay impassable. `sigma = 0` is the exact expert and draws nothing from
+/// the stream, so such datasets are byte-identical to those made before the
+/// option existed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExpertNoise {
+    /// Log-cost amplitude (0: exact expert).
+    pub sigma: f32,
+    /// First-octave wavelength, cells.
+    pub scale: f32,
+}
+
+impl Default for ExpertNoise {
+    fn default() -> Self {
+        ExpertNoise {
+            sigma: 0.0,
+            scale: 8.0,
+        }
+    }
+}
+
+impl ExpertNoise {
+    /// The cost as one noisy expert sees it (noise field seeded by `seed`).
+    pub fn perceived(&self, cost: &[f32], w: usize, seed: u64) -> Vec<f32> {
+        let field = Noise::new(seed);
+        cost.iter()
+            .enumerate()
+            .map(|(s, &c)| {
+                let n = field.fbm((s % w) as f32, (s / w) as f32, self.scale, 2);
+                c * (self.sigma * n).exp()
+            })
+            .collect()
+    }
+}
+
 /// Draws `n` expert demonstrations on a cost map: goal and start in the
 /// largest connected passable region, at least `min_dist` cells apart
 /// (Chebyshev), each with its own goal; the path is the minimum-time expert
-/// path. Returns fewer when the region is too small to find such pairs.
+/// path, on the cost as `noise` perceives it. Returns fewer when the region
+/// is too small to find such pairs.
+#[allow(clippy::too_many_arguments)]
 pub fn sample_demos(
     cost: &[f32],
     h: usize,
@@ -92,6 +134,7 @@ pub fn sample_demos(
     n: usize,
     min_dist: usize,
     step_weights: &[f32; 9],
+    noise: ExpertNoise,
     rng: &mut impl Rng,
 ) -> Vec<Demo> {
     let (label, big, big_size) = free_components(cost, h, w);
@@ -110,8 +153,15 @@ pub fn sample_demos(
         if gr.abs_diff(sr).max(gc.abs_diff(sc)) < min_dist {
             continue;
         }
-        let ctg = grid.cost_to_go((gr, gc));
-        let Some(path) = grid.expert_path(&ctg, (sr, sc)) else {
+        let path = if noise.sigma == 0.0 {
+            let ctg = grid.cost_to_go((gr, gc));
+            grid.expert_path(&ctg, (sr, sc))
+        } else {
+            let seen = noise.perceived(cost, w, rng.random());
+            let grid = CostGrid::new(&seen, h, w, step_weights);
+            grid.expert_path(&grid.cost_to_go((gr, gc)), (sr, sc))
+        };
+        let Some(path) = path else {
             continue;
         };
         demos.push(Demo::from_cells(0, (gr, gc), &path));
