@@ -206,13 +206,14 @@ fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<crate::d
                 },
                 ..Default::default()
             };
-            if !(0.0..=4.0).contains(&p.expert_noise.sigma)
-                || !(p.expert_noise.scale.is_finite() && p.expert_noise.scale >= 1.0)
-            {
+            let noise = p.expert_noise;
+            let noise_ok =
+                (0.0..=4.0).contains(&noise.sigma) && noise.scale.is_finite() && noise.scale >= 1.0;
+            if !noise_ok {
                 bail!(
                     "need --expert-noise in [0, 4] and --expert-noise-scale >= 1 (got {} and {})",
-                    p.expert_noise.sigma,
-                    p.expert_noise.scale
+                    noise.sigma,
+                    noise.scale
                 );
             }
             if p.size < 16 || p.tiles == 0 || p.demos_per_tile == 0 {
