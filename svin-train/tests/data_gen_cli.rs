@@ -27,6 +27,18 @@ fn gen(args: &[&str], out: &Path, threads: &str) {
 #[test]
 fn same_seed_same_bytes_any_thread_count() {
     let dir = tempfile::tempdir().unwrap();
+    let terrain = vec![
+        "terrain",
+        "--seed",
+        "9",
+        "--tiles",
+        "5",
+        "--size",
+        "32",
+        "--demos-per-map",
+        "2",
+    ];
+    let noisy_expert = [&terrain[..], &["--expert-noise", "0.5"]].concat();
     for (name, args) in [
         (
             "grid",
@@ -54,36 +66,8 @@ fn same_seed_same_bytes_any_thread_count() {
                 "random",
             ],
         ),
-        (
-            "terrain",
-            vec![
-                "terrain",
-                "--seed",
-                "9",
-                "--tiles",
-                "5",
-                "--size",
-                "32",
-                "--demos-per-map",
-                "2",
-            ],
-        ),
-        (
-            "terrain-noisy-expert",
-            vec![
-                "terrain",
-                "--seed",
-                "9",
-                "--tiles",
-                "5",
-                "--size",
-                "32",
-                "--demos-per-map",
-                "2",
-                "--expert-noise",
-                "0.5",
-            ],
-        ),
+        ("terrain", terrain),
+        ("terrain-noisy-expert", noisy_expert),
     ] {
         let a = dir.path().join(format!("{name}1.svds"));
         let b = dir.path().join(format!("{name}2.svds"));
