@@ -154,7 +154,8 @@ fn noisy_expert_demos_are_near_optimal_paths() {
             assert!(got >= best * (1.0 - 1e-9));
             not_optimal += (got > best * (1.0 + 1e-6)) as usize;
         }
-        // Same start and goal draws only while the first demo's noise is unused.
+        // The first demo's goal is drawn before any noise seed, so it is the exact
+        // expert's.
         assert_eq!(d0[0].goal, d1[0].goal);
     }
     assert!(

@@ -153,15 +153,16 @@ pub fn sample_demos(
         if gr.abs_diff(sr).max(gc.abs_diff(sc)) < min_dist {
             continue;
         }
-        let path = if noise.sigma == 0.0 {
-            let ctg = grid.cost_to_go((gr, gc));
-            grid.expert_path(&ctg, (sr, sc))
+        // The exact expert plans on the true cost; a noisy one on its own view of it.
+        let seen;
+        let expert = if noise.sigma == 0.0 {
+            grid
         } else {
-            let seen = noise.perceived(cost, w, rng.random());
-            let grid = CostGrid::new(&seen, h, w, step_weights);
-            grid.expert_path(&grid.cost_to_go((gr, gc)), (sr, sc))
+            seen = noise.perceived(cost, w, rng.random());
+            CostGrid::new(&seen, h, w, step_weights)
         };
-        let Some(path) = path else {
+        let ctg = expert.cost_to_go((gr, gc));
+        let Some(path) = expert.expert_path(&ctg, (sr, sc)) else {
             continue;
         };
         demos.push(Demo::from_cells(0, (gr, gc), &path));
