@@ -108,9 +108,10 @@ impl BenchCase {
                 layers: &self.layers[i],
                 goal: self.goals[i],
                 labels: &self.labels[i],
+                cost: None,
             })
             .collect();
-        let (loss, grad) = batch_loss_grad(&self.setup, &self.params, &samples);
+        let (loss, grad) = batch_loss_grad(&self.setup, &self.params, &samples, 0.0);
         self.adam.update(&mut self.params, &grad);
         loss
     }

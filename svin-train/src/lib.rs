@@ -25,3 +25,4 @@ pub mod selection;
 pub mod simd;
 pub mod train;
 pub mod vi;
+pub mod wall_loss;

@@ -29,6 +29,7 @@ use crate::quant::{self, ScaleRule};
 use crate::schedule::LrSchedule;
 use crate::selection::ValidationSplit;
 use crate::vi::ViTape;
+use crate::wall_loss;
 use anyhow::{bail, ensure, Context, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -45,6 +46,8 @@ pub struct Sample<'a> {
     pub goal: (usize, usize),
     /// Labelled states.
     pub labels: &'a [Label],
+    /// The map's true cost (`+inf` impassable), for the wall term; `None` leaves it out.
+    pub cost: Option<&'a [f32]>,
 }
 
 /// Softmax cross-entropy of `q` (-inf = invalid) against `label`: (loss, dloss/dq).
@@ -80,8 +83,16 @@ thread_local! {
 }
 
 /// Loss sum over the sample's labels and the gradient of `scale * loss sum`
-/// with respect to the flat parameters.
-pub fn sample_loss_grad(setup: &Setup, params: &[f32], s: &Sample, scale: f32) -> (f64, Vec<f32>) {
+/// with respect to the flat parameters; plus, with `wall_scale > 0` and the
+/// sample's cost, `wall_scale` times the mean [`wall_loss`] over the map's cells
+/// next to impassable ground (in the loss and the gradient).
+pub fn sample_loss_grad(
+    setup: &Setup,
+    params: &[f32],
+    s: &Sample,
+    scale: f32,
+    wall_scale: f32,
+) -> (f64, Vec<f32>) {
     WS.with(|ws| {
         let ws = &mut *ws.borrow_mut();
         let p = &setup.vi;
@@ -97,6 +108,20 @@ pub fn sample_loss_grad(setup: &Setup, params: &[f32], s: &Sample, scale: f32) -
             g.iter_mut().for_each(|v| *v *= scale);
             ws.gq.push((cell as usize, g));
         }
+        if let (Some(cost), true) = (s.cost, wall_scale > 0.0) {
+            let walls = wall_loss::wall_moves(cost, p.h, p.w);
+            let per_cell = wall_scale / walls.len().max(1) as f32;
+            let mut wall = 0.0;
+            for (cell, mask) in walls {
+                let (row, col) = (cell as usize / p.w, cell as usize % p.w);
+                let (l, mut g) = wall_loss::avoid_loss(&ws.tape.q_at(p, &r, row, col), mask);
+                wall += l;
+                g.iter_mut().for_each(|v| *v *= per_cell);
+                ws.gq.push((cell as usize, g));
+            }
+            // Reported on the scale of the label loss sum, so that the batch mean adds it once.
+            loss += wall * (per_cell / scale) as f64;
+        }
         ws.gr.resize(p.h * p.w, 0.0);
         ws.tape.backward(p, &r, &ws.gq, &mut ws.gr);
         let mut grad = vec![0.0f32; setup.net.n_params];
@@ -107,14 +132,21 @@ pub fn sample_loss_grad(setup: &Setup, params: &[f32], s: &Sample, scale: f32) -
     })
 }
 
-/// Mean loss over all labelled states of the batch and its gradient,
-/// parallel across samples, reduced in sample order.
-pub fn batch_loss_grad(setup: &Setup, params: &[f32], samples: &[Sample]) -> (f64, Vec<f32>) {
+/// Mean loss over all labelled states of the batch, plus `wall_weight` times
+/// the wall term averaged over the samples (each sample's mean over its wall
+/// cells), and its gradient; parallel across samples, reduced in sample order.
+pub fn batch_loss_grad(
+    setup: &Setup,
+    params: &[f32],
+    samples: &[Sample],
+    wall_weight: f32,
+) -> (f64, Vec<f32>) {
     let n_states: usize = samples.iter().map(|s| s.labels.len()).sum();
     let scale = 1.0 / n_states.max(1) as f32;
+    let wall_scale = wall_weight / samples.len().max(1) as f32;
     let parts: Vec<(f64, Vec<f32>)> = samples
         .par_iter()
-        .map(|s| sample_loss_grad(setup, params, s, scale))
+        .map(|s| sample_loss_grad(setup, params, s, scale, wall_scale))
         .collect();
     let mut grad = vec![0.0f32; setup.net.n_params];
     let mut loss = 0.0;
@@ -203,6 +235,10 @@ pub struct TrainConfig {
     /// (straight-through: rounding passes the gradient unchanged; max-abs clips nothing).
     /// The run's evaluations and saved models are then the deployed weights.
     pub qat: bool,
+    /// Weight of the wall term ([`crate::wall_loss`]) against the demonstration loss;
+    /// 0 = the paper's loss alone (runs saved before the term existed).
+    #[serde(default)]
+    pub wall_weight: f32,
 }
 
 /// The training state of a run.
@@ -380,10 +416,16 @@ impl Trainer {
                     layers: &data.maps[d.map].layers,
                     goal: (d.goal.0 as usize, d.goal.1 as usize),
                     labels: &self.labels[i],
+                    cost: (self.config.wall_weight > 0.0).then(|| &data.maps[d.map].cost[..]),
                 }
             })
             .collect();
-        let (loss, grad) = batch_loss_grad(&self.setup, &self.forward_params()?, &samples);
+        let (loss, grad) = batch_loss_grad(
+            &self.setup,
+            &self.forward_params()?,
+            &samples,
+            self.config.wall_weight,
+        );
         self.adam.lr = self.config.schedule.lr_at(self.config.lr, self.step);
         self.adam.update(&mut self.params, &grad);
         self.step += 1;

@@ -117,12 +117,21 @@ fn train_eval_plan_and_errors() {
         .count();
     assert_eq!(n, 12);
 
-    // A warm start from that run: a VIN of the same net, whose folder records where its
-    // weights came from, and whose exported card says so.
+    // A warm start from that run: a VIN of the same net with the wall term, whose folder
+    // records where its weights came from, and whose exported card says both.
     let warm = dir.path().join("warm");
     let mut c = train_cmd(&ds, &warm);
     c.args([
-        "--k", "10", "--batch", "5", "--hard", "--steps", "2", "--quiet",
+        "--k",
+        "10",
+        "--batch",
+        "5",
+        "--hard",
+        "--steps",
+        "2",
+        "--quiet",
+        "--wall-weight",
+        "0.5",
     ]);
     run_ok(c.arg("--init").arg(out.join("best-model.json")));
     let init: serde_json::Value =
@@ -149,6 +158,17 @@ fn train_eval_plan_and_errors() {
         ),
         "{card}"
     );
+    assert!(
+        card.contains("- Wall term: weight 0.5 (`train --wall-weight`)"),
+        "{card}"
+    );
+    // A wall weight that is no weight is refused before anything is written.
+    let mut c = train_cmd(&ds, &dir.path().join("bad"));
+    run_err(
+        c.args(["--steps", "1", "--quiet", "--wall-weight", "-1"]),
+        "--wall-weight",
+    );
+    assert!(!dir.path().join("bad").exists());
     // A fresh run from random weights into the same folder leaves no warm-start record.
     run_ok(train_cmd(&ds, &warm).args(["--k", "10", "--batch", "5", "--steps", "1", "--quiet"]));
     assert!(!warm.join("init.json").exists());

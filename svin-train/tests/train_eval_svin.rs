@@ -77,6 +77,7 @@ fn svin_backends_track_the_float_model() {
         schedule: svin_train::schedule::LrSchedule::Constant,
         validation: svin_train::selection::ValidationSplit::NONE,
         qat: false,
+        wall_weight: 0.0,
     };
     let mut t = Trainer::new(config, &data).unwrap();
     for _ in 0..150 {

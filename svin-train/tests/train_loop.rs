@@ -23,6 +23,7 @@ fn config(seed: u64) -> TrainConfig {
         schedule: svin_train::schedule::LrSchedule::Constant,
         validation: svin_train::selection::ValidationSplit::NONE,
         qat: false,
+        wall_weight: 0.0,
     }
 }
 
@@ -183,22 +184,44 @@ fn warm_start_takes_the_weights_and_keeps_its_own_vi_settings() {
     assert!(svin.init_weights_from(&trained).is_err());
 }
 
+/// The file of an earlier checkpoint version: `magic`, then this version's body
+/// without the configuration's last `dropped` bytes (the fields added since), and a
+/// fresh CRC.
+fn older_checkpoint(ck: &Checkpoint, magic: &[u8; 8], dropped: usize) -> Vec<u8> {
+    let now = ck.to_bytes().unwrap();
+    let config_end = 8 + postcard::to_allocvec(&ck.config).unwrap().len();
+    let mut old = magic.to_vec();
+    old.extend_from_slice(&now[8..config_end - dropped]);
+    old.extend_from_slice(&now[config_end..now.len() - 4]);
+    let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&old);
+    old.extend_from_slice(&crc.to_le_bytes());
+    old
+}
+
 #[test]
-fn version_2_checkpoints_resume_without_qat() {
+fn older_checkpoints_resume_without_the_later_fields() {
     let data = tiny_gridworld(6, 8, 9, 9, 3);
     let mut t = Trainer::new(config(4), &data).unwrap();
     t.train_step(&data).unwrap();
     let ck = t.checkpoint(2.0);
-    let v3 = ck.to_bytes().unwrap();
-    // Version 2 is version 3 without the config's last field, the one-byte QAT flag.
-    let flag = 8 + postcard::to_allocvec(&ck.config).unwrap().len() - 1;
-    assert_eq!(v3[flag], 0);
-    let mut v2 = b"SVINCKP2".to_vec();
-    v2.extend_from_slice(&v3[8..flag]);
-    v2.extend_from_slice(&v3[flag + 1..v3.len() - 4]);
-    let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&v2);
-    v2.extend_from_slice(&crc.to_le_bytes());
-    assert_eq!(Checkpoint::from_bytes(&v2).unwrap(), ck);
+    // The config ends with the QAT flag (1 byte, version 3) and the wall weight (an
+    // f32, 4 bytes, version 4), both off here.
+    assert_eq!(&ck.to_bytes().unwrap()[..8], b"SVINCKP4");
+    assert_eq!(
+        Checkpoint::from_bytes(&older_checkpoint(&ck, b"SVINCKP3", 4)).unwrap(),
+        ck
+    );
+    assert_eq!(
+        Checkpoint::from_bytes(&older_checkpoint(&ck, b"SVINCKP2", 5)).unwrap(),
+        ck
+    );
+    // A QAT run of version 3 keeps its flag.
+    let mut qat = ck.clone();
+    qat.config.qat = true;
+    assert_eq!(
+        Checkpoint::from_bytes(&older_checkpoint(&qat, b"SVINCKP3", 4)).unwrap(),
+        qat
+    );
 }
 
 #[test]
@@ -247,4 +270,62 @@ fn qat_trains_the_float_weights_and_saves_their_int8_rounding() {
     t.train_step(&data).unwrap();
     resumed.train_step(&data).unwrap();
     assert_eq!(resumed.params(), t.params());
+}
+
+/// Mean wall loss (the policy's log-odds of stepping onto impassable ground, at
+/// every passable cell next to it) of a model over the test maps.
+fn mean_wall_loss(t: &Trainer, data: &svin_train::data::Dataset) -> f64 {
+    use svin_train::float_plan::{float_reward, FloatScratch, Setup};
+    use svin_train::wall_loss::{avoid_loss, wall_moves};
+    let model = t.model().unwrap();
+    let (h, w) = (data.meta.height, data.meta.width);
+    let setup = Setup::from_model(&model, h, w).unwrap();
+    let params = setup.net.params_of(&model);
+    let (mut sum, mut n) = (0.0, 0);
+    for d in &data.test {
+        let map = &data.maps[d.map];
+        let goal = (d.goal.0 as usize, d.goal.1 as usize);
+        let r = float_reward(
+            &setup,
+            &params,
+            &map.layers,
+            goal,
+            &mut FloatScratch::default(),
+        );
+        let mut tape = svin_train::vi::ViTape::default();
+        tape.forward(&setup.vi, &r);
+        for (cell, mask) in wall_moves(&map.cost, h, w) {
+            let q = tape.q_at(&setup.vi, &r, cell as usize / w, cell as usize % w);
+            sum += avoid_loss(&q, mask).0;
+            n += 1;
+        }
+    }
+    sum / n as f64
+}
+
+#[test]
+fn wall_term_keeps_the_policy_off_impassable_cells() {
+    let data = tiny_gridworld(30, 10, 10, 10, 3);
+    let mut plain = Trainer::new(config(8), &data).unwrap();
+    let mut walled = Trainer::new(
+        TrainConfig {
+            wall_weight: 2.0,
+            ..config(8)
+        },
+        &data,
+    )
+    .unwrap();
+    for _ in 0..150 {
+        plain.train_step(&data).unwrap();
+        walled.train_step(&data).unwrap();
+    }
+    let (a, b) = (
+        mean_wall_loss(&plain, &data),
+        mean_wall_loss(&walled, &data),
+    );
+    println!("held-out wall loss: paper's loss {a:.4}, with the wall term {b:.4}");
+    assert!(b < 0.7 * a, "wall loss {a} -> {b}");
+    // The demonstrations are still learned.
+    let after = evaluate_float(&walled.model().unwrap(), &data, &data.test).unwrap();
+    assert!(after.accuracy > 0.5, "test accuracy {}", after.accuracy);
 }

@@ -99,6 +99,13 @@ pub struct Args {
     /// model, a low `--lr`.
     #[arg(long)]
     pub qat: bool,
+    /// Weight of the wall term: besides reproducing the demonstrations, the policy is
+    /// trained to keep off impassable cells, at every cell next to one, using the
+    /// training maps' true cost (every generated set has it). 0 = the paper's loss
+    /// alone. Trades some accuracy on the demonstrations for rollouts that stay on
+    /// passable ground (weights/RESULTS.md, "A wall term in the loss").
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub wall_weight: f32,
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -253,6 +260,20 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64, Option<Wa
             };
             let (train_idx, _) = validation.carve(&data.train);
             let steps = total_steps(args, train_idx.len(), args.batch)?;
+            let ww = args.wall_weight;
+            ensure!(
+                ww.is_finite() && ww >= 0.0,
+                "--wall-weight must be a finite number >= 0, got {ww}"
+            );
+            ensure!(
+                ww == 0.0
+                    || data
+                        .maps
+                        .iter()
+                        .any(|m| m.cost.iter().any(|c| c.is_infinite())),
+                "--wall-weight: dataset {} has no impassable cell, so the wall term would be 0",
+                args.dataset.display()
+            );
             let config = TrainConfig {
                 net: args.net.unwrap_or(d.net),
                 lr: args.lr.unwrap_or(d.lr),
@@ -265,6 +286,7 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64, Option<Wa
                 schedule: LrSchedule::new(args.lr_schedule, steps),
                 validation,
                 qat: args.qat,
+                wall_weight: args.wall_weight,
             };
             let mut t = Trainer::new(config, data)
                 .with_context(|| format!("dataset {}", args.dataset.display()))?;

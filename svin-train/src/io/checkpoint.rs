@@ -39,9 +39,13 @@ impl DatasetId {
     }
 }
 
-/// Magic at the start of a checkpoint file (version 3: whether the run is
-/// quantization-aware is part of its configuration).
-pub const CHECKPOINT_MAGIC: [u8; 8] = *b"SVINCKP3";
+/// Magic at the start of a checkpoint file (version 4: the wall-term weight is
+/// part of the configuration).
+pub const CHECKPOINT_MAGIC: [u8; 8] = *b"SVINCKP4";
+
+/// Magic of version 3 (with the QAT flag, before the wall term), still read: such a
+/// run resumes without the wall term.
+const CHECKPOINT_MAGIC_V3: [u8; 8] = *b"SVINCKP3";
 
 /// Magic of version 2 (learning-rate schedule and validation split, no QAT flag),
 /// still read: such a run resumes without QAT.
@@ -79,11 +83,14 @@ impl Checkpoint {
         Ok(out)
     }
 
-    /// Decodes checkpoint file bytes (version 3, or version 2 without the QAT flag),
-    /// checking magic and CRC.
+    /// Decodes checkpoint file bytes (version 4, or an earlier version without the
+    /// later fields), checking magic and CRC.
     pub fn from_bytes(b: &[u8]) -> Result<Self> {
         ensure!(
-            b.len() >= 12 && (b[..8] == CHECKPOINT_MAGIC || b[..8] == CHECKPOINT_MAGIC_V2),
+            b.len() >= 12
+                && [CHECKPOINT_MAGIC, CHECKPOINT_MAGIC_V3, CHECKPOINT_MAGIC_V2]
+                    .iter()
+                    .any(|m| b[..8] == *m),
             "not a svin-train checkpoint (bad magic)"
         );
         let (body, tail) = b.split_at(b.len() - 4);
@@ -92,12 +99,19 @@ impl Checkpoint {
             CKPT_CRC.checksum(body) == crc,
             "checkpoint is corrupted (CRC mismatch)"
         );
-        if body[..8] == CHECKPOINT_MAGIC_V2 {
-            let v2: v2::Checkpoint =
-                postcard::from_bytes(&body[8..]).context("checkpoint body does not decode")?;
-            return Ok(v2.into());
-        }
-        postcard::from_bytes(&body[8..]).context("checkpoint body does not decode")
+        let bad = "checkpoint body does not decode";
+        let (magic, rest) = body.split_at(8);
+        Ok(if magic == CHECKPOINT_MAGIC_V2 {
+            postcard::from_bytes::<legacy::Checkpoint<legacy::ConfigV2>>(rest)
+                .context(bad)?
+                .into()
+        } else if magic == CHECKPOINT_MAGIC_V3 {
+            postcard::from_bytes::<legacy::Checkpoint<legacy::ConfigV3>>(rest)
+                .context(bad)?
+                .into()
+        } else {
+            postcard::from_bytes(rest).context(bad)?
+        })
     }
 
     /// Writes a checkpoint file atomically.
@@ -112,8 +126,10 @@ impl Checkpoint {
     }
 }
 
-/// Version 2 of the file: [`TrainConfig`] without its last field, `qat`.
-mod v2 {
+/// Earlier versions of the file: [`TrainConfig`] without its later fields. Postcard
+/// writes a struct as its fields in order, so a version's configuration is the
+/// previous one's followed by the field it added.
+mod legacy {
     use super::DatasetId;
     use crate::model::FloatModel;
     use crate::nn::presets::NetPreset;
@@ -122,8 +138,9 @@ mod v2 {
     use crate::train::{Adam, TrainConfig};
     use serde::Deserialize;
 
+    /// Version 2: no QAT flag, no wall term.
     #[derive(Deserialize)]
-    pub(super) struct Config {
+    pub(super) struct ConfigV2 {
         net: NetPreset,
         lr: f32,
         batch: usize,
@@ -136,9 +153,44 @@ mod v2 {
         validation: ValidationSplit,
     }
 
+    /// Version 3: version 2 and the QAT flag, no wall term.
     #[derive(Deserialize)]
-    pub(super) struct Checkpoint {
-        config: Config,
+    pub(super) struct ConfigV3 {
+        v2: ConfigV2,
+        qat: bool,
+    }
+
+    impl From<ConfigV2> for TrainConfig {
+        fn from(c: ConfigV2) -> Self {
+            TrainConfig {
+                net: c.net,
+                lr: c.lr,
+                batch: c.batch,
+                k: c.k,
+                gamma: c.gamma,
+                beta: c.beta,
+                hard: c.hard,
+                seed: c.seed,
+                schedule: c.schedule,
+                validation: c.validation,
+                qat: false,
+                wall_weight: 0.0,
+            }
+        }
+    }
+
+    impl From<ConfigV3> for TrainConfig {
+        fn from(c: ConfigV3) -> Self {
+            TrainConfig {
+                qat: c.qat,
+                ..c.v2.into()
+            }
+        }
+    }
+
+    #[derive(Deserialize)]
+    pub(super) struct Checkpoint<C> {
+        config: C,
         dataset: DatasetId,
         model: FloatModel,
         adam: Adam,
@@ -146,23 +198,10 @@ mod v2 {
         wall_s: f64,
     }
 
-    impl From<Checkpoint> for super::Checkpoint {
-        fn from(c: Checkpoint) -> Self {
-            let v2 = c.config;
+    impl<C: Into<TrainConfig>> From<Checkpoint<C>> for super::Checkpoint {
+        fn from(c: Checkpoint<C>) -> Self {
             super::Checkpoint {
-                config: TrainConfig {
-                    net: v2.net,
-                    lr: v2.lr,
-                    batch: v2.batch,
-                    k: v2.k,
-                    gamma: v2.gamma,
-                    beta: v2.beta,
-                    hard: v2.hard,
-                    seed: v2.seed,
-                    schedule: v2.schedule,
-                    validation: v2.validation,
-                    qat: false,
-                },
+                config: c.config.into(),
                 dataset: c.dataset,
                 model: c.model,
                 adam: c.adam,

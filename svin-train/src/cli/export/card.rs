@@ -32,6 +32,13 @@ pub struct TrainingFacts {
     /// rounding export deploys.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub qat: bool,
+    /// Weight of the wall term of the loss (`train --wall-weight`; 0 = none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub wall_weight: f32,
+}
+
+fn is_zero(v: &f32) -> bool {
+    *v == 0.0
 }
 
 /// The training step an exported `best-model.json` was saved at, with its validation
@@ -224,6 +231,12 @@ pub fn card_markdown(c: &Card) -> String {
         }
         if t.qat {
             s += "- Quantization-aware: every step trained through the int8 rounding of the weights that export deploys (`train --qat`; the float model's weights are that rounding)\n";
+        }
+        if t.wall_weight > 0.0 {
+            s += &format!(
+                "- Wall term: weight {} (`train --wall-weight`): besides reproducing the demonstrations, the policy was trained to keep off the training maps' impassable cells\n",
+                t.wall_weight
+            );
         }
         if let Some(b) = &t.selected {
             s += &format!(

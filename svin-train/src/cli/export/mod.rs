@@ -128,6 +128,7 @@ fn training_facts(args: &Args, data: &Dataset) -> Result<Option<TrainingFacts>> 
             "init.json of svin-train train --init",
         )?,
         qat: ck.config.qat,
+        wall_weight: ck.config.wall_weight,
     }))
 }
 
