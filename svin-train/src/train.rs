@@ -109,18 +109,9 @@ pub fn sample_loss_grad(
             ws.gq.push((cell as usize, g));
         }
         if let (Some(cost), true) = (s.cost, wall_scale > 0.0) {
-            let walls = wall_loss::wall_moves(cost, p.h, p.w);
-            let per_cell = wall_scale / walls.len().max(1) as f32;
-            let mut wall = 0.0;
-            for (cell, mask) in walls {
-                let (row, col) = (cell as usize / p.w, cell as usize % p.w);
-                let (l, mut g) = wall_loss::avoid_loss(&ws.tape.q_at(p, &r, row, col), mask);
-                wall += l;
-                g.iter_mut().for_each(|v| *v *= per_cell);
-                ws.gq.push((cell as usize, g));
-            }
-            // Reported on the scale of the label loss sum, so that the batch mean adds it once.
-            loss += wall * (per_cell / scale) as f64;
+            let wall = wall_loss::push_wall_grads(p, &r, &ws.tape, cost, wall_scale, &mut ws.gq);
+            // On the scale of the label loss sum, so that the batch mean adds it once.
+            loss += wall / scale as f64;
         }
         ws.gr.resize(p.h * p.w, 0.0);
         ws.tape.backward(p, &r, &ws.gq, &mut ws.gr);

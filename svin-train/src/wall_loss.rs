@@ -18,6 +18,31 @@
 //! loss, so the net learns walls as the planner sees them.
 
 use crate::planner::step;
+use crate::vi::{ViParams, ViTape};
+
+/// Appends to `gq` the gradients of `weight` times the mean wall loss over the
+/// map's [`wall_moves`] at the Q_k of `tape` (reward map `r`, true cost `cost`),
+/// and returns that weighted mean.
+pub fn push_wall_grads(
+    p: &ViParams,
+    r: &[f32],
+    tape: &ViTape,
+    cost: &[f32],
+    weight: f32,
+    gq: &mut Vec<(usize, [f32; 9])>,
+) -> f64 {
+    let walls = wall_moves(cost, p.h, p.w);
+    let per_cell = weight / walls.len().max(1) as f32;
+    let mut sum = 0.0;
+    for (cell, mask) in walls {
+        let (row, col) = (cell as usize / p.w, cell as usize % p.w);
+        let (l, mut g) = avoid_loss(&tape.q_at(p, r, row, col), mask);
+        sum += l;
+        g.iter_mut().for_each(|v| *v *= per_cell);
+        gq.push((cell as usize, g));
+    }
+    sum * per_cell as f64
+}
 
 /// Every passable cell with at least one move onto impassable ground
 /// (`cost` is `+inf` there), as `(row * w + col, bit mask of those actions)`.
