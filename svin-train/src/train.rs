@@ -6,7 +6,9 @@
 //! `-log softmax(Q_k(s, .))[a*]`, the softmax over the valid actions of s
 //! only and *without* beta (beta only shapes the soft VI update; with the
 //! paper's beta = 1 the two readings agree). The batch loss is the mean over
-//! all labelled states of the batch.
+//! all labelled states of the batch. With [`TrainConfig::wall_weight`] > 0 it
+//! adds that weight times the wall term of [`crate::wall_loss`], averaged over
+//! the batch's maps.
 //!
 //! Determinism: every sample of a batch is processed by one thread into its
 //! own gradient vector; the vectors are summed in sample order, so the
@@ -227,8 +229,7 @@ pub struct TrainConfig {
     /// The run's evaluations and saved models are then the deployed weights.
     pub qat: bool,
     /// Weight of the wall term ([`crate::wall_loss`]) against the demonstration loss;
-    /// 0 = the paper's loss alone (runs saved before the term existed).
-    #[serde(default)]
+    /// 0 = the paper's loss alone (and the checkpoints of version 2 and 3, before it).
     pub wall_weight: f32,
 }
 

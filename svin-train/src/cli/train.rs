@@ -102,8 +102,9 @@ pub struct Args {
     /// Weight of the wall term: besides reproducing the demonstrations, the policy is
     /// trained to keep off impassable cells, at every cell next to one, using the
     /// training maps' true cost (every generated set has it). 0 = the paper's loss
-    /// alone. Trades some accuracy on the demonstrations for rollouts that stay on
-    /// passable ground (weights/RESULTS.md, "A wall term in the loss").
+    /// alone. An experiment: on our terrain, whose walls the layers hardly show, it
+    /// cost accuracy and did not lift rollout success (weights/RESULTS.md, "A wall
+    /// term in the loss").
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub wall_weight: f32,
     /// Worker threads [default: all cores]; results do not depend on it.
