@@ -169,6 +169,22 @@ fn train_eval_plan_and_errors() {
         "--wall-weight",
     );
     assert!(!dir.path().join("bad").exists());
+    // So is a wall term on a set without impassable cells, naming the set.
+    let mut open_data = tiny_gridworld(10, 6, 8, 8, 4);
+    for m in &mut open_data.maps {
+        m.cost
+            .iter_mut()
+            .filter(|c| c.is_infinite())
+            .for_each(|c| *c = 5.0);
+    }
+    let open_ds = dir.path().join("open.svds");
+    svin_train::io::save_dataset(&open_data, &open_ds).unwrap();
+    let mut c = train_cmd(&open_ds, &dir.path().join("bad"));
+    run_err(
+        c.args(["--steps", "1", "--quiet", "--wall-weight", "1"]),
+        "open.svds",
+    );
+    assert!(!dir.path().join("bad").exists());
     // A fresh run from random weights into the same folder leaves no warm-start record.
     run_ok(train_cmd(&ds, &warm).args(["--k", "10", "--batch", "5", "--steps", "1", "--quiet"]));
     assert!(!warm.join("init.json").exists());
