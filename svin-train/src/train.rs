@@ -259,6 +259,7 @@ impl Trainer {
             config.lr.is_finite() && config.lr > 0.0,
             "learning rate must be positive"
         );
+        wall_loss::check_weight(config.wall_weight, data)?;
         let plan = PlanSettings {
             gamma: config.gamma,
             k: config.k,

@@ -17,8 +17,28 @@
 //! flows through the same value-iteration backward pass as the demonstration
 //! loss, so the net learns walls as the planner sees them.
 
+use crate::data::Dataset;
 use crate::planner::step;
 use crate::vi::{ViParams, ViTape};
+use anyhow::{ensure, Result};
+
+/// Checks a run's wall weight: finite, >= 0, and, when > 0, a set with at least
+/// one impassable cell (otherwise the term would be 0 and the flag a mistake).
+pub fn check_weight(weight: f32, data: &Dataset) -> Result<()> {
+    ensure!(
+        weight.is_finite() && weight >= 0.0,
+        "the wall weight (--wall-weight) must be a finite number >= 0, got {weight}"
+    );
+    ensure!(
+        weight == 0.0
+            || data
+                .maps
+                .iter()
+                .any(|m| m.cost.iter().any(|c| c.is_infinite())),
+        "no impassable cell in the set, so the wall term (--wall-weight) would be 0"
+    );
+    Ok(())
+}
 
 /// Appends to `gq` the gradients of `weight` times the mean wall loss over the
 /// map's [`wall_moves`] at the Q_k of `tape` (reward map `r`, true cost `cost`),

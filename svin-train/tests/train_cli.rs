@@ -182,7 +182,7 @@ fn train_eval_plan_and_errors() {
     let mut c = train_cmd(&open_ds, &dir.path().join("bad"));
     run_err(
         c.args(["--steps", "1", "--quiet", "--wall-weight", "1"]),
-        "open.svds",
+        "open.svds: no impassable cell in the set",
     );
     assert!(!dir.path().join("bad").exists());
     // A fresh run from random weights into the same folder leaves no warm-start record.

@@ -306,6 +306,14 @@ fn mean_wall_loss(t: &Trainer, data: &svin_train::data::Dataset) -> f64 {
 #[test]
 fn wall_term_keeps_the_policy_off_impassable_cells() {
     let data = tiny_gridworld(30, 10, 10, 10, 3);
+    // The trainer itself refuses a weight that is no weight, whoever calls it.
+    for bad in [f32::NAN, -1.0, f32::INFINITY] {
+        let c = TrainConfig {
+            wall_weight: bad,
+            ..config(8)
+        };
+        assert!(Trainer::new(c, &data).is_err(), "wall weight {bad}");
+    }
     let mut plain = Trainer::new(config(8), &data).unwrap();
     let mut walled = Trainer::new(
         TrainConfig {

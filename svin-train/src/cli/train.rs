@@ -261,20 +261,6 @@ fn start_trainer(args: &Args, data: &Dataset) -> Result<(Trainer, f64, Option<Wa
             };
             let (train_idx, _) = validation.carve(&data.train);
             let steps = total_steps(args, train_idx.len(), args.batch)?;
-            let ww = args.wall_weight;
-            ensure!(
-                ww.is_finite() && ww >= 0.0,
-                "--wall-weight must be a finite number >= 0, got {ww}"
-            );
-            ensure!(
-                ww == 0.0
-                    || data
-                        .maps
-                        .iter()
-                        .any(|m| m.cost.iter().any(|c| c.is_infinite())),
-                "--wall-weight: dataset {} has no impassable cell, so the wall term would be 0",
-                args.dataset.display()
-            );
             let config = TrainConfig {
                 net: args.net.unwrap_or(d.net),
                 lr: args.lr.unwrap_or(d.lr),
