@@ -48,7 +48,8 @@ pub struct Sample<'a> {
     pub goal: (usize, usize),
     /// Labelled states.
     pub labels: &'a [Label],
-    /// The map's true cost (`+inf` impassable), for the wall term; `None` leaves it out.
+    /// The map's true cost (`+inf` impassable), read by the wall term only; `None`
+    /// where it is unknown (the benchmark's synthetic batches).
     pub cost: Option<&'a [f32]>,
 }
 
@@ -409,7 +410,7 @@ impl Trainer {
                     layers: &data.maps[d.map].layers,
                     goal: (d.goal.0 as usize, d.goal.1 as usize),
                     labels: &self.labels[i],
-                    cost: (self.config.wall_weight > 0.0).then(|| &data.maps[d.map].cost[..]),
+                    cost: Some(&data.maps[d.map].cost),
                 }
             })
             .collect();
