@@ -30,7 +30,8 @@ enum Command {
     Export(cli::export::Args),
     /// Ceilings of a terrain dataset: the planner on the true cost, on the cost the terrain
     /// net regresses from the visible layers with the true cost as supervision, and on the
-    /// generator's cost formula fed with only the visible layers.
+    /// generator's cost formula fed with only the visible layers; with --mix-model, also a
+    /// trained model's reward plus lambda times the regressed cost.
     Ceiling(cli::ceiling::Args),
     /// Rebuild a model's golden vectors from its golden file's inputs (no dataset needed).
     Golden(cli::golden::Args),

@@ -1,11 +1,14 @@
 //! `svin-train ceiling` end to end on a tiny terrain set: the three ceilings in
-//! the JSON output, ceiling (b) the same whatever the thread count, and
-//! one-line errors on bad input.
+//! the JSON output, ceiling (b) the same whatever the thread count, ceiling (d)
+//! (`--mix-model`), and one-line errors on bad input.
 
 mod train_support;
 
 use std::process::Command;
+use svin_core::model::UpdateRule;
 use svin_train::data::terrain::{generate_dataset, TerrainDatasetParams};
+use svin_train::data::DEFAULT_STEP_WEIGHTS;
+use svin_train::nn::presets::{new_model, NetPreset, PlanSettings};
 use train_support::{bin, run_err, tiny_gridworld};
 
 fn run_json(c: &mut Command) -> serde_json::Value {
@@ -79,4 +82,99 @@ fn ceilings_with_regression_and_errors() {
     c.args(["ceiling", "--dataset"])
         .arg(dir.path().join("missing.svds"));
     run_err(&mut c, "missing.svds");
+}
+
+/// Ceiling (d): one row per lambda, in order; lambda 0 is the model's reward alone,
+/// whatever (b)'s regression; bad options and a missing model are one-line errors.
+#[test]
+fn mixed_ceiling_rows_and_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("t.svds");
+    let p = TerrainDatasetParams {
+        tiles: 5,
+        size: 16,
+        demos_per_tile: 2,
+        test_fraction: 0.4,
+        ..Default::default()
+    };
+    let data = generate_dataset(&p, 5, &|| {});
+    svin_train::io::save_dataset(&data, &ds).unwrap();
+    let plan = PlanSettings {
+        gamma: 1.0,
+        k: 20,
+        beta: 1.0,
+        step_weights: DEFAULT_STEP_WEIGHTS,
+        update: UpdateRule::Hard,
+    };
+    let m = new_model(
+        NetPreset::TerrainSmall,
+        16,
+        16,
+        &data.meta.map_channels,
+        &plan,
+        2,
+    )
+    .unwrap();
+    let mp = dir.path().join("m.json");
+    svin_train::io::save_float_model(&mp, &m).unwrap();
+    let mixed = |seed: &str| {
+        let mut c = bin();
+        c.args(["ceiling", "--json", "--quiet", "--regress-steps", "4"])
+            .args([
+                "--regress-batch",
+                "2",
+                "--seed",
+                seed,
+                "--mix-lambda",
+                "0,2.5",
+            ])
+            .arg("--mix-model")
+            .arg(&mp)
+            .arg("--dataset")
+            .arg(&ds);
+        run_json(&mut c)
+    };
+    let a = mixed("1");
+    let rows = a["mixed"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0]["lambda"], 0.0);
+    assert_eq!(rows[1]["lambda"], 2.5);
+    assert_eq!(rows[1]["result"]["n"], a["demos"]);
+    let b = mixed("7");
+    assert_ne!(a["regression"]["curve"], b["regression"]["curve"]);
+    assert_eq!(rows[0]["result"], b["mixed"][0]["result"]);
+
+    let mut c = bin();
+    c.args(["ceiling", "--json", "--dataset"]).arg(&ds);
+    assert!(run_json(&mut c)["mixed"].is_null());
+    for (args, needle) in [
+        (vec!["--regress-steps", "0"], "--regress-steps must be > 0"),
+        (
+            vec!["--mix-lambda", "1,-1"],
+            "--mix-lambda values must be finite and >= 0",
+        ),
+    ] {
+        let mut c = bin();
+        c.args(["ceiling", "--mix-model"])
+            .arg(&mp)
+            .args(args)
+            .arg("--dataset")
+            .arg(&ds);
+        run_err(&mut c, needle);
+    }
+    let one_layer = [svin_core::model::MapChannel::OrbitalImage];
+    let wrong = new_model(NetPreset::TerrainSmall, 16, 16, &one_layer, &plan, 2).unwrap();
+    let wp = dir.path().join("wrong.json");
+    svin_train::io::save_float_model(&wp, &wrong).unwrap();
+    for (model, needle) in [
+        ("none.json", "none.json"),
+        ("wrong.json", "wrong.json: model inputs"),
+    ] {
+        let mut c = bin();
+        c.args(["ceiling", "--quiet", "--regress-steps", "2", "--mix-model"])
+            .arg(dir.path().join(model))
+            .arg("--dataset")
+            .arg(&ds);
+        run_err(&mut c, needle);
+    }
 }

@@ -4,8 +4,11 @@
 //! terrain reward net regresses from the visible layers when trained on the true cost of
 //! every training map ([`crate::regress`], [`super::ceiling_regress`]): what IRL could reach
 //! with that net if it recovered the cost exactly, (c) the generator's own cost formula fed
-//! with only what the input layers show ([`visible_cost`]). The metrics are `eval`'s.
+//! with only what the input layers show ([`visible_cost`]), and, with `--mix-model`, (d) the
+//! exact planner on a trained model's reward plus lambda times (b)'s cost
+//! ([`super::ceiling_mix`]). The metrics are `eval`'s.
 
+use super::ceiling_mix::{self, MixArgs, MixRow};
 use super::ceiling_regress::{self, RegressArgs, RegressReport};
 use super::eval::DemoArgs;
 use crate::data::terrain::{visible_cost, TerrainParams};
@@ -33,6 +36,9 @@ pub struct Args {
     /// Ceiling (b)'s regression.
     #[command(flatten)]
     pub regress: RegressArgs,
+    /// Ceiling (d): a trained model's reward mixed with (b)'s cost.
+    #[command(flatten)]
+    pub mix: MixArgs,
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -47,6 +53,8 @@ struct Ceilings<'a> {
     regressed_cost: Option<&'a EvalResult>,
     regression: Option<&'a RegressReport>,
     visible_formula: &'a EvalResult,
+    /// `None` without `--mix-model`.
+    mixed: Option<&'a [MixRow]>,
 }
 
 /// Scores the exact planner on the cost map that `cost_of` gives for each request.
@@ -74,13 +82,16 @@ pub fn run(args: Args) -> Result<()> {
     pool.install(|| run_inner(args))
 }
 
+/// Ceiling (b)'s result and report, and its cost of every map a scored demo uses.
+type Regressed = (EvalResult, RegressReport, Vec<Option<Vec<f32>>>);
+
 /// Ceiling (b): regression on the training maps, then the planner on its cost over `demos`.
 fn regressed(
     args: &RegressArgs,
     name: &str,
     data: &Dataset,
     demos: &[crate::data::Demo],
-) -> Result<Option<(EvalResult, RegressReport)>> {
+) -> Result<Option<Regressed>> {
     if args.regress_steps == 0 {
         return Ok(None);
     }
@@ -92,11 +103,12 @@ fn regressed(
             .clone()
             .expect("predicted for every scored map")
     })?;
-    Ok(Some((result, report)))
+    Ok(Some((result, report, costs)))
 }
 
 fn run_inner(args: Args) -> Result<()> {
     args.regress.validate()?;
+    args.mix.validate(&args.regress)?;
     let data = load_dataset(&args.dataset)?;
     let name = args.dataset.display().to_string();
     ensure!(
@@ -110,7 +122,16 @@ fn run_inner(args: Args) -> Result<()> {
     let p = TerrainParams::default();
     let truth = score(&data, demos, |r| r.map.cost.clone())?;
     let visible = score(&data, demos, |r| visible_cost(&r.map.layers, h, w, &p))?;
+    let model_costs = ceiling_mix::model_costs(&args.mix, &data, demos)?;
     let reg = regressed(&args.regress, &name, &data, demos)?;
+    let mixed = match (&model_costs, &reg) {
+        (Some(m), Some((_, _, costs))) => {
+            Some(ceiling_mix::rows(&args.mix.mix_lambda, m, costs, |f| {
+                score(&data, demos, f)
+            })?)
+        }
+        _ => None,
+    };
     if args.json {
         let c = Ceilings {
             dataset: name,
@@ -119,6 +140,7 @@ fn run_inner(args: Args) -> Result<()> {
             regressed_cost: reg.as_ref().map(|r| &r.0),
             regression: reg.as_ref().map(|r| &r.1),
             visible_formula: &visible,
+            mixed: mixed.as_deref(),
         };
         println!("{}", serde_json::to_string(&c)?);
         return Ok(());
@@ -136,11 +158,14 @@ fn run_inner(args: Args) -> Result<()> {
     println!(
         "planner                                  accuracy  tie-aware  rollout  cost ratio  failed: blocked/loop/impassable"
     );
-    let mut rows = vec![("(a) expert on the true cost", &truth)];
-    if let Some((r, _)) = &reg {
-        rows.push(("(b) terrain net regressed on true cost", r));
+    let mut rows: Vec<(String, &EvalResult)> = vec![("(a) expert on the true cost".into(), &truth)];
+    if let Some((r, _, _)) = &reg {
+        rows.push(("(b) terrain net regressed on true cost".into(), r));
     }
-    rows.push(("(c) generator formula on visible layers", &visible));
+    rows.push(("(c) generator formula on visible layers".into(), &visible));
+    for m in mixed.iter().flatten() {
+        rows.push((format!("(d) -R + {} x (b)", m.lambda), &m.result));
+    }
     for (label, r) in rows {
         let f = &r.rollout_failures;
         println!(
@@ -154,8 +179,11 @@ fn run_inner(args: Args) -> Result<()> {
             f.impassable
         );
     }
-    if let Some((_, rep)) = &reg {
+    if let Some((_, rep, _)) = &reg {
         println!("{}", describe(rep));
+    }
+    if let Some(m) = &args.mix.mix_model {
+        println!("(d): R of {}", m.display());
     }
     Ok(())
 }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 pub mod augment;
 pub mod bench;
 pub mod ceiling;
+pub mod ceiling_mix;
 pub mod ceiling_regress;
 pub mod eval;
 pub mod eval_model;

@@ -1,0 +1,125 @@
+//! Ceiling (d) of `svin-train ceiling` (`--mix-model`): the exact planner on a
+//! trained model's reward turned into a cost, plus lambda times ceiling (b)'s
+//! regressed cost, for each lambda given.
+//!
+//! It asks whether what the supervised regression knows and the IRL reward
+//! misses (where the hidden walls are) can be added to the reward without losing
+//! what IRL knows and the regression does not (which of near-equal routes the
+//! expert takes). Its rows trace the frontier of the two together, from the
+//! model's own reward (lambda 0) towards (b) alone (lambda large). The cost of a
+//! cell is `max(-R, MIN_COST) + lambda * c_b`: rewards above `-MIN_COST` (a few
+//! cells next to the goal) are clamped so that the exact planner's costs stay
+//! positive.
+
+use super::ceiling_regress::RegressArgs;
+use super::eval_model::EvalModel;
+use crate::data::{Dataset, Demo};
+use crate::deployed::Arithmetic;
+use crate::metrics::{EvalResult, PlanRequest};
+use anyhow::{ensure, Result};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+/// The smallest cost the model's reward is turned into.
+pub const MIN_COST: f32 = 1e-3;
+
+/// The options of ceiling (d).
+#[derive(clap::Args, Debug)]
+pub struct MixArgs {
+    /// Ceiling (d): a trained model (float model JSON, or an exported .svin run on
+    /// svin-core's f32 backend). The exact planner runs on max(-R, 0.001) + lambda times
+    /// (b)'s regressed cost, for each --mix-lambda; needs (b) (--regress-steps > 0).
+    #[arg(long)]
+    pub mix_model: Option<PathBuf>,
+    /// Ceiling (d)'s weights lambda of the regressed cost, comma-separated (0 = the
+    /// model's own reward under the exact planner).
+    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.3, 1.0, 3.0, 10.0])]
+    pub mix_lambda: Vec<f32>,
+}
+
+impl MixArgs {
+    /// Checks the options against (b)'s; the message names the bad one.
+    pub fn validate(&self, regress: &RegressArgs) -> Result<()> {
+        if self.mix_model.is_none() {
+            return Ok(());
+        }
+        ensure!(
+            regress.regress_steps > 0,
+            "--mix-model needs ceiling (b): --regress-steps must be > 0"
+        );
+        ensure!(!self.mix_lambda.is_empty(), "--mix-lambda: no value given");
+        for &l in &self.mix_lambda {
+            ensure!(
+                l.is_finite() && l >= 0.0,
+                "--mix-lambda values must be finite and >= 0, got {l}"
+            );
+        }
+        Ok(())
+    }
+}
+
+/// One row of ceiling (d).
+#[derive(Serialize, Debug, Clone)]
+pub struct MixRow {
+    /// The weight of the regressed cost.
+    pub lambda: f32,
+    /// The exact planner's metrics on the mixed cost.
+    pub result: EvalResult,
+}
+
+/// The model's cost `max(-R, MIN_COST)` for every map and goal of the scored demos.
+pub struct ModelCosts(HashMap<(usize, (usize, usize)), Vec<f32>>);
+
+/// Reads `--mix-model` and plans its reward for every demo, before (b)'s regression
+/// runs, so that a bad model file is reported at once; `None` without the option.
+pub fn model_costs(args: &MixArgs, data: &Dataset, demos: &[Demo]) -> Result<Option<ModelCosts>> {
+    let Some(path) = &args.mix_model else {
+        return Ok(None);
+    };
+    let model = EvalModel::load(path, Arithmetic::F32)?;
+    let mut keys: Vec<(usize, (usize, usize))> = demos
+        .iter()
+        .map(|d| (d.map, (d.goal.0 as usize, d.goal.1 as usize)))
+        .collect();
+    keys.sort_unstable();
+    keys.dedup();
+    let costs = keys
+        .par_iter()
+        .map(|&(m, goal)| {
+            let req = PlanRequest {
+                map_index: m,
+                map: &data.maps[m],
+                goal,
+            };
+            let r = model.fields(data, req)?.reward;
+            Ok(((m, goal), r.iter().map(|&r| (-r).max(MIN_COST)).collect()))
+        })
+        .collect::<Result<_>>()?;
+    Ok(Some(ModelCosts(costs)))
+}
+
+/// Ceiling (d)'s rows, one per lambda in the order given. `regressed[m]` is (b)'s
+/// cost of map `m` (every map a demo uses); `score` is the exact planner's
+/// evaluation on the cost map a request is given.
+pub fn rows(
+    lambdas: &[f32],
+    model: &ModelCosts,
+    regressed: &[Option<Vec<f32>>],
+    score: impl Fn(&(dyn Fn(&PlanRequest) -> Vec<f32> + Sync)) -> Result<EvalResult>,
+) -> Result<Vec<MixRow>> {
+    lambdas
+        .iter()
+        .map(|&lambda| {
+            let result = score(&|req: &PlanRequest| {
+                let c = &model.0[&(req.map_index, req.goal)];
+                let b = regressed[req.map_index]
+                    .as_ref()
+                    .expect("(b) predicted every scored map");
+                c.iter().zip(b).map(|(&c, &b)| c + lambda * b).collect()
+            })?;
+            Ok(MixRow { lambda, result })
+        })
+        .collect()
+}
