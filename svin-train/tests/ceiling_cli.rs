@@ -144,9 +144,45 @@ fn mixed_ceiling_rows_and_errors() {
     assert_ne!(a["regression"]["curve"], b["regression"]["curve"]);
     assert_eq!(rows[0]["result"], b["mixed"][0]["result"]);
 
+    // The frontier figure of two outputs; an output without (d) rows is named.
+    let (fa, fb) = (dir.path().join("a.json"), dir.path().join("b.json"));
+    std::fs::write(&fa, a.to_string()).unwrap();
+    std::fs::write(&fb, b.to_string()).unwrap();
+    let png = dir.path().join("frontier.png");
+    let mut c = bin();
+    c.args(["render", "frontier", "--ceiling"])
+        .arg(&fa)
+        .arg("--ceiling")
+        .arg(&fb);
+    let o = c
+        .args(["--label", "A", "--label", "B", "--out"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(&png).unwrap();
+    assert_eq!((img.width(), img.height()), (900, 600));
+    let mut c = bin();
+    c.args([
+        "render",
+        "frontier",
+        "--label",
+        "A",
+        "--label",
+        "B",
+        "--ceiling",
+    ])
+    .arg(&fa);
+    run_err(c.arg("--out").arg(&png), "2 --label for 1 --ceiling");
+
     let mut c = bin();
     c.args(["ceiling", "--json", "--dataset"]).arg(&ds);
-    assert!(run_json(&mut c)["mixed"].is_null());
+    let plain = run_json(&mut c);
+    assert!(plain["mixed"].is_null());
+    std::fs::write(&fa, plain.to_string()).unwrap();
+    let mut c = bin();
+    c.args(["render", "frontier", "--ceiling"]).arg(&fa);
+    run_err(c.arg("--out").arg(&png), "a.json: no ceiling (d) rows");
     for (args, needle) in [
         (vec!["--regress-steps", "0"], "--regress-steps must be > 0"),
         (

@@ -40,6 +40,26 @@ enum What {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The accuracy-rollout frontier of `ceiling --json --mix-model` outputs: ceilings
+    /// (b) and (c) as points, each file's (d) rows as a line labelled with lambda (the
+    /// first file's), and the terrain goal region shaded.
+    ///
+    /// Example: render frontier --ceiling vin.json --label VIN --ceiling svin.json
+    /// --label SVIN --out frontier.png
+    Frontier {
+        /// `ceiling --json` output with (d) rows; repeat for several models.
+        #[arg(long = "ceiling", required = true)]
+        files: Vec<PathBuf>,
+        /// Legend label per --ceiling, in the same order (default: file stem).
+        #[arg(long = "label")]
+        labels: Vec<String>,
+        /// Figure title.
+        #[arg(long, default_value = "held-out accuracy against rollout success")]
+        title: String,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// One map of a dataset: its layers, hidden cost and demonstrations.
     Dataset {
         /// Dataset file (.svds, or a VIN .npz).
@@ -125,6 +145,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         } => {
             render_curves(&logs, &labels, &metric, &split, by_epoch, title, &out)?;
         }
+        What::Frontier {
+            files,
+            labels,
+            title,
+            out,
+        } => {
+            let files = labelled(&files, &labels, "--ceiling")?
+                .into_iter()
+                .map(|(path, label)| figures::read_ceiling_json(path, label))
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            figures::render_frontier(&out, &files, &title)?;
+            eprintln!("wrote {}", out.display());
+        }
         What::Dataset {
             dataset,
             index,
@@ -196,20 +229,8 @@ fn render_curves(
     title: Option<String>,
     out: &Path,
 ) -> anyhow::Result<()> {
-    if !labels.is_empty() && labels.len() != logs.len() {
-        bail!(
-            "{} --label for {} --log; give one per log or none",
-            labels.len(),
-            logs.len()
-        );
-    }
     let mut runs = Vec::new();
-    for (i, log) in logs.iter().enumerate() {
-        let label = labels.get(i).cloned().unwrap_or_else(|| {
-            log.file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        });
+    for (log, label) in labelled(logs, labels, "--log")? {
         runs.push((label, figures::read_metrics_log(log)?));
     }
     let title = title.unwrap_or_else(|| format!("{split} {metric}"));
@@ -236,4 +257,32 @@ fn render_expert(dataset: &Path, demo: usize, split: &str, out: &Path) -> anyhow
     figures::render_expert_figure(out, &ds, d, &format!("{split} demo {demo}"))?;
     eprintln!("wrote {}", out.display());
     Ok(())
+}
+
+/// Each input file with its `--label` (default: the file stem); the labels must be
+/// one per file (`flag` names the file option) or none.
+fn labelled<'a>(
+    files: &'a [PathBuf],
+    labels: &[String],
+    flag: &str,
+) -> anyhow::Result<Vec<(&'a Path, String)>> {
+    if !labels.is_empty() && labels.len() != files.len() {
+        bail!(
+            "{} --label for {} {flag}; give one per file or none",
+            labels.len(),
+            files.len()
+        );
+    }
+    Ok(files
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let label = labels.get(i).cloned().unwrap_or_else(|| {
+                f.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            });
+            (f.as_path(), label)
+        })
+        .collect())
 }

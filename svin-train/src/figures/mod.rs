@@ -1,6 +1,7 @@
 //! Figures as PNG: heat maps with colour bars, map panels, path overlays,
 //! policies as vector fields, the paper-style multi-panel plan figure
-//! (Fig. 1/6/7), training curves (Fig. 8) and failed rollouts.
+//! (Fig. 1/6/7), training curves (Fig. 8), failed rollouts and the
+//! accuracy-rollout frontier of `ceiling`.
 //!
 //! Drawing goes through plotters into an in-memory RGB buffer (text with the
 //! embedded DejaVu Sans font, so no system fonts are needed), then the PNG is
@@ -8,6 +9,7 @@
 
 pub mod curves;
 mod failures;
+mod frontier;
 mod global;
 mod maps;
 mod panel;
@@ -16,6 +18,7 @@ mod style;
 
 pub use curves::{read_metrics_log, render_curves, MetricRecord};
 pub use failures::{render_failure_figure, FailureCase, FailureFigure};
+pub use frontier::{read_ceiling_json, render_frontier, CeilingPoints};
 pub use global::{render_global_figure, GlobalFigure};
 pub use maps::{channel_title, render_dataset_map, render_expert_figure, render_world};
 pub use panel::{finite_range, render_heatmap, render_panels, write_png, FieldSpec, Panel};
