@@ -5,7 +5,7 @@
 //! Unknown keys are ignored; a metric that is missing or null in a record is
 //! skipped for that record.
 
-use super::{init_font, FONT};
+use super::xy::{drawing_error, render_xy, Frame};
 use anyhow::{bail, Context};
 use plotters::prelude::*;
 use std::path::Path;
@@ -135,42 +135,29 @@ pub fn render_curves(
     by_epoch: bool,
     title: &str,
 ) -> anyhow::Result<()> {
-    init_font();
     let series = curve_series(runs, metric, split, by_epoch)?;
     let (x0, x1, y0, y1) = axis_ranges(&series);
-    let (w, h) = (900u32, 560u32);
-    let mut buf = vec![255u8; (w * h * 3) as usize];
-    {
-        let e = |e: DrawingAreaErrorKind<_>| anyhow::anyhow!("drawing {}: {e:?}", out.display());
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(e)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, (FONT, 22))
-            .margin(16)
-            .x_label_area_size(44)
-            .y_label_area_size(64)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(e)?;
-        chart
-            .configure_mesh()
-            .x_desc(if by_epoch { "epoch" } else { "training step" })
-            .y_desc(format!("{split} {metric}"))
-            .x_label_formatter(&|x| {
-                if by_epoch {
-                    format!("{x:.1}")
-                } else {
-                    format!("{x:.0}")
-                }
-            })
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 15))
-            .draw()
-            .map_err(e)?;
+    let x_labels = |x: &f64| match by_epoch {
+        true => format!("{x:.1}"),
+        false => format!("{x:.0}"),
+    };
+    let frame = Frame {
+        title,
+        size: (900, 560),
+        x: x0..x1,
+        y: y0..y1,
+        x_desc: if by_epoch { "epoch" } else { "training step" }.into(),
+        y_desc: format!("{split} {metric}"),
+        x_labels: &x_labels,
+        legend: SeriesLabelPosition::LowerRight,
+    };
+    let e = drawing_error(out);
+    render_xy(out, &frame, |chart| {
         for (i, (label, pts)) in series.iter().enumerate() {
             let c = PALETTE[i % PALETTE.len()];
             chart
                 .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-                .map_err(e)?
+                .map_err(&e)?
                 .label(label.as_str())
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
@@ -178,18 +165,9 @@ pub fn render_curves(
             if pts.len() <= 60 {
                 chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
-                    .map_err(e)?;
+                    .map_err(&e)?;
             }
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerRight)
-            .draw()
-            .map_err(e)?;
-        root.present().map_err(e)?;
-    }
-    super::write_png(out, w, h, &buf)
+        Ok(())
+    })
 }

@@ -3,7 +3,8 @@
 //! plus lambda times (b)'s cost) as a line labelled with lambda, and issue 13's
 //! goal region (accuracy >= 75%, rollout success >= 95%) shaded.
 
-use super::{init_font, write_png, FONT};
+use super::xy::{drawing_error, render_xy, Frame};
+use super::FONT;
 use anyhow::{bail, Context};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -72,43 +73,32 @@ const COLOURS: [RGBColor; 4] = [
 
 /// Draws the frontier of `files` into a PNG at `out`.
 pub fn render_frontier(out: &Path, files: &[CeilingPoints], title: &str) -> anyhow::Result<()> {
-    init_font();
-    let mut all: Vec<Point> = Vec::new();
+    let mut all: Vec<Point> = vec![(75.0, 95.0)];
     for f in files {
         all.extend(f.regressed);
         all.push(f.visible);
         all.extend(f.mixed.iter().map(|m| m.1));
     }
-    all.push((75.0, 95.0));
     let lo = |i: fn(&Point) -> f64| all.iter().map(i).fold(f64::INFINITY, f64::min);
     let hi = |i: fn(&Point) -> f64| all.iter().map(i).fold(f64::NEG_INFINITY, f64::max);
     let (x0, x1) = (lo(|p| p.0) - 1.0, hi(|p| p.0) + 1.0);
     let (y0, y1) = (lo(|p| p.1) - 0.5, hi(|p| p.1) + 0.5);
-    let (w, h) = (900u32, 600u32);
-    let mut buf = vec![255u8; (w * h * 3) as usize];
-    {
-        let e = |e: DrawingAreaErrorKind<_>| anyhow::anyhow!("drawing {}: {e:?}", out.display());
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(e)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, (FONT, 22))
-            .margin(16)
-            .x_label_area_size(44)
-            .y_label_area_size(64)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(e)?;
-        chart
-            .configure_mesh()
-            .x_desc("accuracy (%)")
-            .y_desc("rollout success (%)")
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 15))
-            .draw()
-            .map_err(e)?;
+    let frame = Frame {
+        title,
+        size: (900, 600),
+        x: x0..x1,
+        y: y0..y1,
+        x_desc: "accuracy (%)".into(),
+        y_desc: "rollout success (%)".into(),
+        x_labels: &|x| format!("{x:.0}"),
+        legend: SeriesLabelPosition::MiddleLeft,
+    };
+    let e = drawing_error(out);
+    render_xy(out, &frame, |chart| {
         let goal = RGBColor(255, 200, 80).mix(0.35);
         chart
             .draw_series([Rectangle::new([(75.0, 95.0), (x1, y1)], goal.filled())])
-            .map_err(e)?
+            .map_err(&e)?
             .label("goal: accuracy >= 75%, rollout >= 95%")
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], goal.filled()));
         for (i, f) in files.iter().enumerate() {
@@ -116,35 +106,36 @@ pub fn render_frontier(out: &Path, files: &[CeilingPoints], title: &str) -> anyh
             let pts: Vec<Point> = f.mixed.iter().map(|m| m.1).collect();
             chart
                 .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-                .map_err(e)?
+                .map_err(&e)?
                 .label(format!("(d) {}: -R + lambda x (b)", f.label))
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
                 });
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
-                .map_err(e)?;
+                .map_err(&e)?;
             if i == 0 {
                 chart
                     .draw_series(f.mixed.iter().map(|&(l, p)| {
                         Text::new(format!("{l}"), (p.0 + 0.1, p.1 - 0.08), (FONT, 12))
                     }))
-                    .map_err(e)?;
+                    .map_err(&e)?;
             }
         }
-        let marks: Vec<(Point, &str)> = files
-            .first()
-            .map(|f| {
-                let mut m = vec![(f.visible, "(c) formula on visible layers")];
-                m.extend(f.regressed.map(|p| (p, "(b) net regressed on true cost")));
-                m
-            })
-            .unwrap_or_default();
+        let Some(first) = files.first() else {
+            return Ok(());
+        };
+        let mut marks = vec![(first.visible, "(c) formula on visible layers")];
+        marks.extend(
+            first
+                .regressed
+                .map(|p| (p, "(b) net regressed on true cost")),
+        );
         let mid = (x0 + x1) / 2.0;
         for (p, name) in marks {
             chart
                 .draw_series([Cross::new(p, 6, BLACK.stroke_width(2))])
-                .map_err(e)?;
+                .map_err(&e)?;
             // Right of a point in the left half, left of one in the right half.
             let (dx, h) = match p.0 < mid {
                 true => (0.2, HPos::Left),
@@ -153,17 +144,8 @@ pub fn render_frontier(out: &Path, files: &[CeilingPoints], title: &str) -> anyh
             let style = TextStyle::from((FONT, 13).into_font()).pos(Pos::new(h, VPos::Bottom));
             chart
                 .draw_series([Text::new(name, (p.0 + dx, p.1 + 0.1), style)])
-                .map_err(e)?;
+                .map_err(&e)?;
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::MiddleLeft)
-            .draw()
-            .map_err(e)?;
-        root.present().map_err(e)?;
-    }
-    write_png(out, w, h, &buf)
+        Ok(())
+    })
 }

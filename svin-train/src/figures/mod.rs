@@ -15,6 +15,7 @@ mod maps;
 mod panel;
 mod plan;
 mod style;
+mod xy;
 
 pub use curves::{read_metrics_log, render_curves, MetricRecord};
 pub use failures::{render_failure_figure, FailureCase, FailureFigure};
