@@ -85,7 +85,8 @@ fn ceilings_with_regression_and_errors() {
 }
 
 /// Ceiling (d): one row per lambda, in order; lambda 0 is the model's reward alone,
-/// whatever (b)'s regression; bad options and a missing model are one-line errors.
+/// whatever (b)'s regression or partner; bad options and a missing model are one-line
+/// errors.
 #[test]
 fn mixed_ceiling_rows_and_errors() {
     let dir = tempfile::tempdir().unwrap();
@@ -143,6 +144,30 @@ fn mixed_ceiling_rows_and_errors() {
     let b = mixed("7");
     assert_ne!(a["regression"]["curve"], b["regression"]["curve"]);
     assert_eq!(rows[0]["result"], b["mixed"][0]["result"]);
+
+    // Against a partner model instead of (b), which then need not run: the model
+    // mixed with itself at lambda 1 plans on exactly twice its cost, so as itself.
+    let mut c = bin();
+    c.args([
+        "ceiling",
+        "--json",
+        "--regress-steps",
+        "0",
+        "--mix-lambda",
+        "0,1",
+    ])
+    .arg("--mix-model")
+    .arg(&mp)
+    .arg("--mix-partner")
+    .arg(&mp)
+    .arg("--dataset")
+    .arg(&ds);
+    let own = run_json(&mut c);
+    assert!(own["regressed_cost"].is_null());
+    assert_eq!(own["mix_partner"], mp.display().to_string());
+    assert_eq!(own["mixed"][0]["result"], own["mixed"][1]["result"]);
+    assert_eq!(own["mixed"][0]["result"], rows[0]["result"]);
+    assert_eq!(a["mix_partner"], "(b)");
 
     // The frontier figure of two outputs; an output without (d) rows is named.
     let (fa, fb) = (dir.path().join("a.json"), dir.path().join("b.json"));

@@ -55,6 +55,8 @@ struct Ceilings<'a> {
     visible_formula: &'a EvalResult,
     /// `None` without `--mix-model`.
     mixed: Option<&'a [MixRow]>,
+    /// What (d)'s second cost is: `(b)`, or the `--mix-partner` file.
+    mix_partner: Option<String>,
 }
 
 /// Scores the exact planner on the cost map that `cost_of` gives for each request.
@@ -125,11 +127,22 @@ fn run_inner(args: Args) -> Result<()> {
     let model_costs = ceiling_mix::model_costs(&args.mix, &data, demos)?;
     let reg = regressed(&args.regress, &name, &data, demos)?;
     let mixed = match (&model_costs, &reg) {
-        (Some(m), Some((_, _, costs))) => {
-            Some(ceiling_mix::rows(&args.mix.mix_lambda, m, costs, |f| {
-                score(&data, demos, f)
-            })?)
-        }
+        (Some((m, Some(partner))), _) => Some(ceiling_mix::rows(
+            &args.mix.mix_lambda,
+            m,
+            &|req| partner.of(req),
+            |f| score(&data, demos, f),
+        )?),
+        (Some((m, None)), Some((_, _, costs))) => Some(ceiling_mix::rows(
+            &args.mix.mix_lambda,
+            m,
+            &|req| {
+                costs[req.map_index]
+                    .as_deref()
+                    .expect("(b) predicted every scored map")
+            },
+            |f| score(&data, demos, f),
+        )?),
         _ => None,
     };
     if args.json {
@@ -141,6 +154,7 @@ fn run_inner(args: Args) -> Result<()> {
             regression: reg.as_ref().map(|r| &r.1),
             visible_formula: &visible,
             mixed: mixed.as_deref(),
+            mix_partner: mixed.as_ref().map(|_| partner_name(&args.mix)),
         };
         println!("{}", serde_json::to_string(&c)?);
         return Ok(());
@@ -163,8 +177,12 @@ fn run_inner(args: Args) -> Result<()> {
         rows.push(("(b) terrain net regressed on true cost".into(), r));
     }
     rows.push(("(c) generator formula on visible layers".into(), &visible));
+    let second = match &args.mix.mix_partner {
+        Some(_) => "-R2",
+        None => "(b)",
+    };
     for m in mixed.iter().flatten() {
-        rows.push((format!("(d) -R + {} x (b)", m.lambda), &m.result));
+        rows.push((format!("(d) -R + {} x {second}", m.lambda), &m.result));
     }
     for (label, r) in rows {
         let f = &r.rollout_failures;
@@ -185,7 +203,17 @@ fn run_inner(args: Args) -> Result<()> {
     if let Some(m) = &args.mix.mix_model {
         println!("(d): R of {}", m.display());
     }
+    if let Some(p) = &args.mix.mix_partner {
+        println!("(d): R2 of {}", p.display());
+    }
     Ok(())
+}
+
+/// What ceiling (d)'s second cost is, for the JSON output.
+fn partner_name(a: &MixArgs) -> String {
+    a.mix_partner
+        .as_ref()
+        .map_or_else(|| "(b)".to_string(), |p| p.display().to_string())
 }
 
 /// One line on ceiling (b)'s regression run.

@@ -1,15 +1,18 @@
 //! Ceiling (d) of `svin-train ceiling` (`--mix-model`): the exact planner on a
-//! trained model's reward turned into a cost, plus lambda times ceiling (b)'s
-//! regressed cost, for each lambda given.
+//! trained model's reward turned into a cost, plus lambda times a second cost,
+//! for each lambda given. The second cost is ceiling (b)'s regressed cost, or,
+//! with `--mix-partner`, a second trained model's reward turned into a cost.
 //!
-//! It asks whether what the supervised regression knows and the IRL reward
-//! misses (where the hidden walls are) can be added to the reward without losing
-//! what IRL knows and the regression does not (which of near-equal routes the
-//! expert takes). Its rows trace the frontier of the two together, from the
-//! model's own reward (lambda 0) towards (b) alone (lambda large). The cost of a
-//! cell is `max(-R, MIN_COST) + lambda * c_b`: rewards above `-MIN_COST` (a few
-//! cells next to the goal) are clamped so that the exact planner's costs stay
-//! positive.
+//! Against (b), it asks whether what the supervised regression knows and the
+//! IRL reward misses (where the hidden walls are) can be added to the reward
+//! without losing what IRL knows and the regression does not (which of
+//! near-equal routes the expert takes). Its rows trace the frontier of the two
+//! together, from the model's own reward (lambda 0) towards (b) alone (lambda
+//! large). Against a partner model trained on the same demonstrations, it is
+//! the control: how much of a gain two nets give by averaging out each other's
+//! errors alone. A reward R becomes the cost `max(-R, MIN_COST)`: rewards above
+//! `-MIN_COST` (a few cells next to the goal) are clamped so that the exact
+//! planner's costs stay positive.
 
 use super::ceiling_regress::RegressArgs;
 use super::eval_model::EvalModel;
@@ -20,7 +23,7 @@ use anyhow::{ensure, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::HashMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The smallest cost the model's reward is turned into.
 pub const MIN_COST: f32 = 1e-3;
@@ -35,7 +38,11 @@ pub struct MixArgs {
     /// (16 KiB each on 64x64 tiles: 88 MB for terrain.svds's 5400 test demos).
     #[arg(long)]
     pub mix_model: Option<PathBuf>,
-    /// Ceiling (d)'s weights lambda of the regressed cost, comma-separated (0 = the
+    /// Ceiling (d) against a second trained model instead of (b): the second cost is
+    /// its max(-R, 0.001), and (b) need not run.
+    #[arg(long, requires = "mix_model")]
+    pub mix_partner: Option<PathBuf>,
+    /// Ceiling (d)'s weights lambda of the second cost, comma-separated (0 = the
     /// model's own reward under the exact planner).
     #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.3, 1.0, 3.0, 10.0])]
     pub mix_lambda: Vec<f32>,
@@ -48,8 +55,8 @@ impl MixArgs {
             return Ok(());
         }
         ensure!(
-            regress.regress_steps > 0,
-            "--mix-model needs ceiling (b): --regress-steps must be > 0"
+            regress.regress_steps > 0 || self.mix_partner.is_some(),
+            "--mix-model needs ceiling (b) (--regress-steps must be > 0) or --mix-partner"
         );
         ensure!(!self.mix_lambda.is_empty(), "--mix-lambda: no value given");
         for &l in &self.mix_lambda {
@@ -65,21 +72,42 @@ impl MixArgs {
 /// One row of ceiling (d).
 #[derive(Serialize, Debug, Clone)]
 pub struct MixRow {
-    /// The weight of the regressed cost.
+    /// The weight of the second cost.
     pub lambda: f32,
     /// The exact planner's metrics on the mixed cost.
     pub result: EvalResult,
 }
 
-/// The model's cost `max(-R, MIN_COST)` for every map and goal of the scored demos.
+/// A model's cost `max(-R, MIN_COST)` for every map and goal of the scored demos.
 pub struct ModelCosts(HashMap<(usize, (usize, usize)), Vec<f32>>);
 
-/// Reads `--mix-model` and plans its reward for every demo, before (b)'s regression
-/// runs, so that a bad model file is reported at once; `None` without the option.
-pub fn model_costs(args: &MixArgs, data: &Dataset, demos: &[Demo]) -> Result<Option<ModelCosts>> {
+impl ModelCosts {
+    /// The cost map of one request (one of the scored demos').
+    pub fn of(&self, req: &PlanRequest) -> &[f32] {
+        &self.0[&(req.map_index, req.goal)]
+    }
+}
+
+/// `--mix-model`'s and `--mix-partner`'s costs, planned for every demo before (b)'s
+/// regression runs, so that a bad model file is reported at once; `None` without
+/// `--mix-model`.
+pub fn model_costs(
+    args: &MixArgs,
+    data: &Dataset,
+    demos: &[Demo],
+) -> Result<Option<(ModelCosts, Option<ModelCosts>)>> {
     let Some(path) = &args.mix_model else {
         return Ok(None);
     };
+    let partner = match &args.mix_partner {
+        Some(p) => Some(costs_of(p, data, demos)?),
+        None => None,
+    };
+    Ok(Some((costs_of(path, data, demos)?, partner)))
+}
+
+/// The model at `path`, planned for every map and goal of `demos`.
+fn costs_of(path: &Path, data: &Dataset, demos: &[Demo]) -> Result<ModelCosts> {
     let model = EvalModel::load(path, Arithmetic::F32)?;
     let mut keys: Vec<(usize, (usize, usize))> = demos
         .iter()
@@ -99,26 +127,23 @@ pub fn model_costs(args: &MixArgs, data: &Dataset, demos: &[Demo]) -> Result<Opt
             Ok(((m, goal), r.iter().map(|&r| (-r).max(MIN_COST)).collect()))
         })
         .collect::<Result<_>>()?;
-    Ok(Some(ModelCosts(costs)))
+    Ok(ModelCosts(costs))
 }
 
-/// Ceiling (d)'s rows, one per lambda in the order given. `regressed[m]` is (b)'s
-/// cost of map `m` (every map a demo uses); `score` is the exact planner's
-/// evaluation on the cost map a request is given.
-pub fn rows(
+/// Ceiling (d)'s rows, one per lambda in the order given. `second` is the second
+/// cost map of a request; `score` is the exact planner's evaluation on the cost map
+/// a request is given.
+pub fn rows<'s>(
     lambdas: &[f32],
     model: &ModelCosts,
-    regressed: &[Option<Vec<f32>>],
+    second: &(dyn Fn(&PlanRequest) -> &'s [f32] + Sync),
     score: impl Fn(&(dyn Fn(&PlanRequest) -> Vec<f32> + Sync)) -> Result<EvalResult>,
 ) -> Result<Vec<MixRow>> {
     lambdas
         .iter()
         .map(|&lambda| {
             let result = score(&|req: &PlanRequest| {
-                let c = &model.0[&(req.map_index, req.goal)];
-                let b = regressed[req.map_index]
-                    .as_ref()
-                    .expect("(b) predicted every scored map");
+                let (c, b) = (model.of(req), second(req));
                 c.iter().zip(b).map(|(&c, &b)| c + lambda * b).collect()
             })?;
             Ok(MixRow { lambda, result })

@@ -24,6 +24,8 @@ pub struct CeilingPoints {
     pub visible: Point,
     /// Ceiling (d): (lambda, point) in the file's order.
     pub mixed: Vec<(f64, Point)>,
+    /// What (d)'s second cost is: `(b)`, or `-R2` of a partner model.
+    pub second: String,
 }
 
 fn point(v: &serde_json::Value, what: &str) -> anyhow::Result<Point> {
@@ -56,8 +58,16 @@ pub fn read_ceiling_json(path: &Path, label: String) -> anyhow::Result<CeilingPo
         serde_json::Value::Null => None,
         r => Some(point(r, &format!("{name}: regressed_cost"))?),
     };
+    let second = match v["mix_partner"].as_str() {
+        None | Some("(b)") => "(b)".to_string(),
+        Some(p) => {
+            let stem = Path::new(p).file_stem().map(|s| s.to_string_lossy());
+            format!("-R2 ({})", stem.unwrap_or_default())
+        }
+    };
     Ok(CeilingPoints {
         label,
+        second,
         regressed,
         visible: point(&v["visible_formula"], &format!("{name}: visible_formula"))?,
         mixed,
@@ -107,7 +117,7 @@ pub fn render_frontier(out: &Path, files: &[CeilingPoints], title: &str) -> anyh
             chart
                 .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
                 .map_err(&e)?
-                .label(format!("(d) {}: -R + lambda x (b)", f.label))
+                .label(format!("(d) {}: -R + lambda x {}", f.label, f.second))
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
                 });
