@@ -33,7 +33,8 @@ pub const MIN_COST: f32 = 1e-3;
 pub struct MixArgs {
     /// Ceiling (d): a trained model (float model JSON, or an exported .svin run on
     /// svin-core's f32 backend). The exact planner runs on max(-R, 0.001) + lambda times
-    /// (b)'s regressed cost, for each --mix-lambda; needs (b) (--regress-steps > 0). The
+    /// (b)'s regressed cost (or --mix-partner's), for each --mix-lambda; needs (b)
+    /// (--regress-steps > 0) unless a partner is given. The
     /// model plans once per scored map and goal, and its cost maps are held in memory
     /// (16 KiB each on 64x64 tiles: 88 MB for terrain.svds's 5400 test demos).
     #[arg(long)]
