@@ -126,24 +126,23 @@ fn run_inner(args: Args) -> Result<()> {
     let visible = score(&data, demos, |r| visible_cost(&r.map.layers, h, w, &p))?;
     let model_costs = ceiling_mix::model_costs(&args.mix, &data, demos)?;
     let reg = regressed(&args.regress, &name, &data, demos)?;
-    let mixed = match (&model_costs, &reg) {
-        (Some((m, Some(partner))), _) => Some(ceiling_mix::rows(
-            &args.mix.mix_lambda,
-            m,
-            &|req| partner.of(req),
-            |f| score(&data, demos, f),
-        )?),
-        (Some((m, None)), Some((_, _, costs))) => Some(ceiling_mix::rows(
-            &args.mix.mix_lambda,
-            m,
-            &|req| {
-                costs[req.map_index]
-                    .as_deref()
-                    .expect("(b) predicted every scored map")
-            },
-            |f| score(&data, demos, f),
-        )?),
-        _ => None,
+    let mixed = match &model_costs {
+        Some((m, partner)) => {
+            // Without a partner, MixArgs::validate made (b) run.
+            let b = reg.as_ref().map(|r| &r.2);
+            let second = |req: &PlanRequest| -> &[f32] {
+                match partner {
+                    Some(p) => p.of(req),
+                    None => b
+                        .and_then(|c| c[req.map_index].as_deref())
+                        .expect("(b) ran and predicted every scored map"),
+                }
+            };
+            Some(ceiling_mix::rows(&args.mix.mix_lambda, m, &second, |f| {
+                score(&data, demos, f)
+            })?)
+        }
+        None => None,
     };
     if args.json {
         let c = Ceilings {

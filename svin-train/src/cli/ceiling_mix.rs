@@ -18,7 +18,7 @@ use super::ceiling_regress::RegressArgs;
 use super::eval_model::EvalModel;
 use crate::data::{Dataset, Demo};
 use crate::deployed::Arithmetic;
-use crate::metrics::{EvalResult, PlanRequest};
+use crate::metrics::{request, EvalResult, PlanRequest};
 use anyhow::{ensure, Result};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -79,13 +79,20 @@ pub struct MixRow {
     pub result: EvalResult,
 }
 
+/// What a model's cost map depends on: the map and the goal.
+type Key = (usize, (usize, usize));
+
+fn key(req: &PlanRequest) -> Key {
+    (req.map_index, req.goal)
+}
+
 /// A model's cost `max(-R, MIN_COST)` for every map and goal of the scored demos.
-pub struct ModelCosts(HashMap<(usize, (usize, usize)), Vec<f32>>);
+pub struct ModelCosts(HashMap<Key, Vec<f32>>);
 
 impl ModelCosts {
     /// The cost map of one request (one of the scored demos').
     pub fn of(&self, req: &PlanRequest) -> &[f32] {
-        &self.0[&(req.map_index, req.goal)]
+        &self.0[&key(req)]
     }
 }
 
@@ -110,22 +117,14 @@ pub fn model_costs(
 /// The model at `path`, planned for every map and goal of `demos`.
 fn costs_of(path: &Path, data: &Dataset, demos: &[Demo]) -> Result<ModelCosts> {
     let model = EvalModel::load(path, Arithmetic::F32)?;
-    let mut keys: Vec<(usize, (usize, usize))> = demos
-        .iter()
-        .map(|d| (d.map, (d.goal.0 as usize, d.goal.1 as usize)))
-        .collect();
-    keys.sort_unstable();
-    keys.dedup();
-    let costs = keys
+    let mut reqs: Vec<PlanRequest> = demos.iter().map(|d| request(data, d)).collect();
+    reqs.sort_unstable_by_key(key);
+    reqs.dedup_by_key(|r| key(r));
+    let costs = reqs
         .par_iter()
-        .map(|&(m, goal)| {
-            let req = PlanRequest {
-                map_index: m,
-                map: &data.maps[m],
-                goal,
-            };
+        .map(|&req| {
             let r = model.fields(data, req)?.reward;
-            Ok(((m, goal), r.iter().map(|&r| (-r).max(MIN_COST)).collect()))
+            Ok((key(&req), r.iter().map(|&r| (-r).max(MIN_COST)).collect()))
         })
         .collect::<Result<_>>()?;
     Ok(ModelCosts(costs))

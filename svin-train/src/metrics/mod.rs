@@ -160,7 +160,7 @@ pub fn rollout(
 }
 
 /// The plan request of `demo`: its map and goal.
-fn request<'a>(data: &'a Dataset, demo: &Demo) -> PlanRequest<'a> {
+pub fn request<'a>(data: &'a Dataset, demo: &Demo) -> PlanRequest<'a> {
     PlanRequest {
         map_index: demo.map,
         map: &data.maps[demo.map],
