@@ -12,8 +12,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use svin_core::model::{Activation, MapChannel, UpdateRule};
 use svin_core::ACTIONS;
+use svin_nn::model::{FloatLayer, FloatModel};
 use svin_testkit::synthetic_model;
-use svin_train::model::{FloatLayer, FloatModel};
 
 /// The float twin of [`synthetic_model`]: `R = (6/127 * 10) * image + 10 * goal - 1.5`, the
 /// ground model of the long-range method in these tests.
@@ -382,7 +382,7 @@ fn local_planner_is_optimal_on_small_windows() {
                 );
                 // The returned path is valid, safe, in the window, and costs what it claims.
                 assert_eq!(p.path[0], center);
-                let grid = svin_train::planner::CostGrid::new(&cost, h, w, &STEP_WEIGHTS);
+                let grid = svin_worlds::planner::CostGrid::new(&cost, h, w, &STEP_WEIGHTS);
                 let pc = grid.path_cost(&p.path);
                 assert!((pc - p.path_cost).abs() < 1e-9);
                 for &(r, c) in &p.path {

@@ -54,6 +54,8 @@ mod digest;
 mod format;
 #[cfg(feature = "std")]
 pub mod host;
+#[cfg(feature = "std")]
+mod record;
 mod runner;
 
 pub use bits::RawBits;
@@ -63,4 +65,6 @@ pub use format::{
     file_crc, outcome_code, Backend, GoldenCase, GoldenError, GoldenFile, GOLDEN_FORMAT_VERSION,
     GOLDEN_MAGIC, MAX_GOLDEN_CASES, MAX_GOLDEN_PATH,
 };
+#[cfg(feature = "std")]
+pub use record::PlanRecord;
 pub use runner::{GoldenRunner, RunError, RunOutputs, Runner};

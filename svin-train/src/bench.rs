@@ -7,15 +7,15 @@
 //! states at random cells with random valid actions. A step is the full
 //! forward, backward and Adam update.
 
-use crate::data::Label;
-use crate::float_plan::Setup;
-use crate::nn::presets::{init_params, NetPreset};
-use crate::nn::Net;
 use crate::train::{batch_loss_grad, Adam, Sample};
-use crate::vi::{ViParams, DEFAULT_STEP_WEIGHTS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
+use svin_nn::float_plan::Setup;
+use svin_nn::net::presets::{init_params, NetPreset};
+use svin_nn::net::Net;
+use svin_nn::vi::{ViParams, DEFAULT_STEP_WEIGHTS};
+use svin_worlds::Label;
 
 /// One benchmark configuration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

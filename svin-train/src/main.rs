@@ -15,9 +15,6 @@ enum Command {
     Gen(cli::gen::Args),
     /// Train an SVIN or VIN reward network on a dataset.
     Train(cli::train::Args),
-    /// Add on-policy demonstrations (one DAgger round): the expert's paths from the
-    /// states where a trained model's greedy rollouts on the training demos went wrong.
-    Augment(cli::augment::Args),
     /// Evaluate a model (float checkpoint or exported .svin) on a dataset.
     Eval(cli::eval::Args),
     /// Draw figures: maps, rewards, values, paths, policies, training curves.
@@ -28,16 +25,8 @@ enum Command {
     Bench(cli::bench::Args),
     /// Quantize a trained model into a .svin file with its card and golden vectors.
     Export(cli::export::Args),
-    /// Ceilings of a terrain dataset: the planner on the true cost, on the cost the terrain
-    /// net regresses from the visible layers with the true cost as supervision, and on the
-    /// generator's cost formula fed with only the visible layers; with --mix-model, also a
-    /// trained model's reward plus lambda times the regressed cost.
-    Ceiling(cli::ceiling::Args),
     /// Rebuild a model's golden vectors from its golden file's inputs (no dataset needed).
     Golden(cli::golden::Args),
-    /// How a float model's reward net uses its ReLUs on a dataset's maps: the share of
-    /// cells each channel is active on, and the reward's spread.
-    Inspect(cli::inspect::Args),
 }
 
 fn main() {
@@ -45,15 +34,12 @@ fn main() {
     let result = match cli.command {
         Command::Gen(a) => cli::gen::run(a),
         Command::Train(a) => cli::train::run(a),
-        Command::Augment(a) => cli::augment::run(a),
         Command::Eval(a) => cli::eval::run(a),
         Command::Render(a) => cli::render::run(a),
         Command::Plan(a) => cli::plan::run(a),
         Command::Bench(a) => cli::bench::run(a),
         Command::Export(a) => cli::export::run(a),
         Command::Golden(a) => cli::golden::run(a),
-        Command::Ceiling(a) => cli::ceiling::run(a),
-        Command::Inspect(a) => cli::inspect::run(a),
     };
     if let Err(e) = result {
         // One line: the context chain joined, e.g. "reading data/x.bin: unexpected end of file".

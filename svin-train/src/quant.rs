@@ -12,12 +12,12 @@
 //! ([`svin_core::model::ModelFile`]) by `postcard::to_allocvec_crc32` with
 //! [`svin_core::model::MODEL_CRC`], so there is one schema.
 
-use crate::model::{FloatLayer, FloatModel};
 use anyhow::{ensure, Context, Result};
 use svin_core::model::{
     ActionModel, LayerSpec, ModelConfig, ModelFile, MAX_CHANNELS, MAX_LAYERS, MAX_MAP_CHANNELS,
     MODEL_CRC, MODEL_FORMAT_VERSION, MODEL_MAGIC,
 };
+use svin_nn::model::{FloatLayer, FloatModel};
 
 /// One quantized layer, owning its weights (the file borrows them).
 #[derive(Debug, Clone, PartialEq)]

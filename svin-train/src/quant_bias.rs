@@ -7,11 +7,11 @@
 //! the quantized net's channel means follow the float net's. Only biases move (stored as
 //! f32 in the model file); the int8 weights and scales are those of [`crate::quant`].
 
-use crate::model::FloatModel;
-use crate::nn::{Net, NetWorkspace};
 use crate::quant::QuantLayer;
 use anyhow::{ensure, Result};
 use svin_core::model::Activation;
+use svin_nn::model::FloatModel;
+use svin_nn::net::{Net, NetWorkspace};
 
 /// Adds the mean pre-activation error of each channel of each layer of `layers` (the
 /// quantized `m`) to its bias, measured on `inputs` (network inputs of `h x w` maps, goal
@@ -105,10 +105,10 @@ fn dequantized_params(layers: &[QuantLayer]) -> Vec<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nn::presets::small_terrain_test_model;
     use crate::quant::{quantize_layers, ScaleRule};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+    use svin_nn::net::presets::small_terrain_test_model;
 
     /// After the correction the quantized net's channel means match the float net's: a
     /// second correction on the same inputs finds almost nothing left to move in any

@@ -6,11 +6,11 @@
 //! as the train/test split). The trainer ([`crate::train::Trainer`]) carves it
 //! itself, so every dataset kind and every caller gets the same split.
 
-use crate::data::Demo;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use svin_worlds::Demo;
 
 /// How much of the training maps to hold out for validation, and the seed of
 /// the choice.

@@ -1,6 +1,6 @@
 //! Training: the Eq. 7 loss, per-sample forward/backward through the reward
 //! net and the fused VI, Adam, and the run state (checkpoint files are
-//! [`crate::io::checkpoint`]).
+//! [`crate::checkpoint`]).
 //!
 //! Loss (paper Eq. 7): at every demonstrated state s with label a*,
 //! `-log softmax(Q_k(s, .))[a*]`, the softmax over the valid actions of s
@@ -21,16 +21,10 @@
 //! follows the run's [`LrSchedule`].
 
 use crate::batch_order::EpochOrder;
-use crate::data::{Dataset, Demo, Label};
-use crate::float_plan::{float_reward, FloatScratch, Setup};
-use crate::io::checkpoint::{Checkpoint, DatasetId};
-use crate::model::FloatModel;
-use crate::nn::presets::{new_model, NetPreset, PlanSettings};
-use crate::nn::Net;
+use crate::checkpoint::{Checkpoint, DatasetId};
 use crate::quant::{self, ScaleRule};
 use crate::schedule::LrSchedule;
 use crate::selection::ValidationSplit;
-use crate::vi::ViTape;
 use crate::wall_loss;
 use anyhow::{bail, ensure, Context, Result};
 use rayon::prelude::*;
@@ -38,6 +32,12 @@ use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::cell::RefCell;
 use svin_core::model::UpdateRule;
+use svin_nn::float_plan::{float_reward, FloatScratch, Setup};
+use svin_nn::model::FloatModel;
+use svin_nn::net::presets::{new_model, NetPreset, PlanSettings};
+use svin_nn::net::Net;
+use svin_nn::vi::ViTape;
+use svin_worlds::{Dataset, Demo, Label};
 
 /// One training sample: map layers, goal and labelled states.
 #[derive(Debug, Clone, Copy)]

@@ -17,10 +17,10 @@
 //! flows through the same value-iteration backward pass as the demonstration
 //! loss, so the net learns walls as the planner sees them.
 
-use crate::data::Dataset;
-use crate::planner::step;
-use crate::vi::{ViParams, ViTape};
 use anyhow::{ensure, Result};
+use svin_nn::vi::{ViParams, ViTape};
+use svin_worlds::planner::step;
+use svin_worlds::Dataset;
 
 /// Checks a run's wall weight: finite, >= 0, and, when > 0, a set with at least
 /// one impassable cell (otherwise the term would be 0 and the flag a mistake).

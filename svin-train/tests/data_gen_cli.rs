@@ -84,11 +84,12 @@ fn same_seed_same_bytes_any_thread_count() {
         );
         assert_eq!(ba, bb, "{name}: bytes differ between 1 and 2 threads");
         assert_ne!(ba, bc, "{name}: seed has no effect");
-        svin_train::io::load_dataset(&a).unwrap();
+        svin_worlds::dataset_file::load_dataset(&a).unwrap();
     }
-    let exact = svin_train::io::load_dataset(&dir.path().join("terrain1.svds")).unwrap();
+    let exact = svin_worlds::dataset_file::load_dataset(&dir.path().join("terrain1.svds")).unwrap();
     let noisy =
-        svin_train::io::load_dataset(&dir.path().join("terrain-noisy-expert1.svds")).unwrap();
+        svin_worlds::dataset_file::load_dataset(&dir.path().join("terrain-noisy-expert1.svds"))
+            .unwrap();
     assert_eq!(
         exact.maps, noisy.maps,
         "the expert's noise must not change the tiles"
@@ -247,11 +248,10 @@ fn gen_world_writes_npy_inputs_and_cost() {
         "{}",
         String::from_utf8_lossy(&st.stderr)
     );
-    let (c, h, w, layers) = svin_train::io::npy::read_layers(&out.join("layers.npy")).unwrap();
+    let (c, h, w, layers) = svin_worlds::npy::read_layers(&out.join("layers.npy")).unwrap();
     assert_eq!((c, h, w), (2, 40, 40));
     assert!(layers[..1600].iter().all(|v| (0.0..=1.0).contains(v)));
-    let (_, _, cost) =
-        svin_train::io::npy::read_map_allow_nonfinite(&out.join("cost.npy")).unwrap();
+    let (_, _, cost) = svin_worlds::npy::read_map_allow_nonfinite(&out.join("cost.npy")).unwrap();
     assert!(cost.iter().all(|&c| c >= 1.0));
     assert!(out.join("world.png").exists());
 }

@@ -8,10 +8,10 @@ use rand_chacha::ChaCha8Rng;
 use svin_core::model::{Activation, MapChannel, UpdateRule};
 use svin_core::{Model, I16F16};
 use svin_golden::{self as golden, Backend};
-use svin_train::deployed;
-use svin_train::model::{FloatLayer, FloatModel};
+use svin_host::deployed;
+use svin_nn::model::{FloatLayer, FloatModel};
+use svin_reference::{self as reference, RefInput, RefModel};
 use svin_train::quant;
-use svin_train::reference::{self, RefInput, RefModel};
 
 fn random_model(rng: &mut ChaCha8Rng) -> FloatModel {
     let map_channels = if rng.random_bool(0.5) {
@@ -42,7 +42,7 @@ fn random_model(rng: &mut ChaCha8Rng) -> FloatModel {
         });
         cin = cout;
     }
-    let mut step_weights = svin_train::data::DEFAULT_STEP_WEIGHTS;
+    let mut step_weights = svin_worlds::DEFAULT_STEP_WEIGHTS;
     if rng.random_bool(0.3) {
         for l in &mut step_weights {
             *l = rng.random_range(0.0..2.0);

@@ -1,4 +1,4 @@
-//! The AVX-512, AVX2 and baseline builds of the hot loops (`svin_train::simd`)
+//! The AVX-512, AVX2 and baseline builds of the hot loops (`svin_nn::simd`)
 //! give the same bits: a short soft and hard training run on a grid whose
 //! width exercises both the 16-lane chunks and the one-cell tail, with the
 //! convolutional terrain net, must write byte-identical checkpoints at every
@@ -13,7 +13,7 @@ use train_support::tiny_gridworld;
 fn every_vector_level_trains_the_same_bits() {
     let dir = tempfile::tempdir().unwrap();
     let ds = dir.path().join("tiny.svds");
-    svin_train::io::save_dataset(&tiny_gridworld(6, 4, 12, 21, 7), &ds).unwrap();
+    svin_worlds::dataset_file::save_dataset(&tiny_gridworld(6, 4, 12, 21, 7), &ds).unwrap();
     for hard in [false, true] {
         let mut models = Vec::new();
         for level in ["avx512", "avx2", "baseline"] {

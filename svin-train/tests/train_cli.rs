@@ -34,7 +34,7 @@ fn write_npy_f64(path: &Path, h: usize, w: usize, v: &[f64]) {
 fn train_eval_plan_and_errors() {
     let dir = tempfile::tempdir().unwrap();
     let ds = dir.path().join("tiny.svds");
-    svin_train::io::save_dataset(&tiny_gridworld(10, 6, 8, 8, 4), &ds).unwrap();
+    svin_worlds::dataset_file::save_dataset(&tiny_gridworld(10, 6, 8, 8, 4), &ds).unwrap();
     let out = dir.path().join("run");
     let common = || {
         let mut c = train_cmd(&ds, &out);
@@ -178,7 +178,7 @@ fn train_eval_plan_and_errors() {
             .for_each(|c| *c = 5.0);
     }
     let open_ds = dir.path().join("open.svds");
-    svin_train::io::save_dataset(&open_data, &open_ds).unwrap();
+    svin_worlds::dataset_file::save_dataset(&open_data, &open_ds).unwrap();
     let mut c = train_cmd(&open_ds, &dir.path().join("bad"));
     run_err(
         c.args(["--steps", "1", "--quiet", "--wall-weight", "1"]),
@@ -323,7 +323,7 @@ fn augment_adds_expert_demos_off_the_validation_maps() {
     let dir = tempfile::tempdir().unwrap();
     let ds = dir.path().join("tiny.svds");
     let data = tiny_gridworld(10, 6, 8, 8, 4);
-    svin_train::io::save_dataset(&data, &ds).unwrap();
+    svin_worlds::dataset_file::save_dataset(&data, &ds).unwrap();
     let run = dir.path().join("run");
     run_ok(train_cmd(&ds, &run).args(["--k", "10", "--batch", "5", "--steps", "2", "--quiet"]));
     let model = run.join("model.json");
@@ -340,7 +340,7 @@ fn augment_adds_expert_demos_off_the_validation_maps() {
         c
     };
     run_ok(&mut augment(&model, &out));
-    let new = svin_train::io::load_dataset(&out).unwrap();
+    let new = svin_worlds::dataset_file::load_dataset(&out).unwrap();
     // A barely trained model deviates: expert demos were added after the old ones.
     assert!(new.train.len() > data.train.len());
     assert_eq!(new.train[..data.train.len()], data.train[..]);

@@ -4,15 +4,15 @@
 mod train_support;
 
 use svin_core::model::*;
+use svin_host::deployed::Arithmetic;
+use svin_nn::net::presets::NetPreset;
 use svin_train::cli::eval_svin::evaluate_svin;
-use svin_train::deployed::Arithmetic;
 use svin_train::metrics::evaluate_float;
-use svin_train::nn::presets::NetPreset;
 use svin_train::train::{TrainConfig, Trainer};
 use train_support::tiny_gridworld;
 
 /// Per-output-channel symmetric int8 quantization (test-only exporter).
-fn export(m: &svin_train::model::FloatModel) -> Vec<u8> {
+fn export(m: &svin_nn::model::FloatModel) -> Vec<u8> {
     let qs: Vec<(Vec<u8>, Vec<f32>)> = m
         .layers
         .iter()

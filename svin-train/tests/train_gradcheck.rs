@@ -6,8 +6,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use svin_core::model::Activation;
 use svin_core::ACTIONS;
-use svin_train::nn::{Net, NetWorkspace};
-use svin_train::vi::{ViParams, ViTape, DEFAULT_STEP_WEIGHTS};
+use svin_nn::net::{Net, NetWorkspace};
+use svin_nn::vi::{ViParams, ViTape, DEFAULT_STEP_WEIGHTS};
 
 /// Plain f64 value iteration: returns Q_k as `q[cell][a]` (None off-grid).
 fn vi_ref(p: &ViParams, r: &[f64]) -> Vec<[Option<f64>; 9]> {

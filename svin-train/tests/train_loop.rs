@@ -4,9 +4,9 @@
 
 mod train_support;
 
-use svin_train::io::Checkpoint;
+use svin_nn::net::presets::NetPreset;
+use svin_train::checkpoint::Checkpoint;
 use svin_train::metrics::evaluate_float;
-use svin_train::nn::presets::NetPreset;
 use svin_train::train::{TrainConfig, Trainer};
 use train_support::tiny_gridworld;
 
@@ -127,8 +127,8 @@ fn model_json_round_trips_exactly() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("model.json");
     let m = t.model().unwrap();
-    svin_train::io::save_float_model(&p, &m).unwrap();
-    assert_eq!(svin_train::io::load_float_model(&p).unwrap(), m);
+    svin_nn::float_model::save_float_model(&p, &m).unwrap();
+    assert_eq!(svin_nn::float_model::load_float_model(&p).unwrap(), m);
 }
 
 #[test]
@@ -143,7 +143,7 @@ fn validation_maps_are_held_out_of_training() {
     let (train, val) = (t.training_demos(&data, 0), t.validation_demos(&data, 0));
     assert_eq!(train.len() + val.len(), data.train.len());
     assert_eq!(t.train_len(), train.len());
-    let maps = |d: &[svin_train::data::Demo]| -> std::collections::BTreeSet<usize> {
+    let maps = |d: &[svin_worlds::Demo]| -> std::collections::BTreeSet<usize> {
         d.iter().map(|d| d.map).collect()
     };
     assert_eq!(maps(&val).len(), 4);
@@ -262,8 +262,8 @@ fn qat_trains_the_float_weights_and_saves_their_int8_rounding() {
         }
     }
     // The checkpoint holds the float weights, and a resumed run goes on bit for bit.
-    let ck =
-        svin_train::io::Checkpoint::from_bytes(&t.checkpoint(1.0).to_bytes().unwrap()).unwrap();
+    let ck = svin_train::checkpoint::Checkpoint::from_bytes(&t.checkpoint(1.0).to_bytes().unwrap())
+        .unwrap();
     assert!(ck.config.qat);
     assert_eq!(ck.model, float);
     let mut resumed = Trainer::resume(ck, &data).unwrap();
@@ -274,8 +274,8 @@ fn qat_trains_the_float_weights_and_saves_their_int8_rounding() {
 
 /// Mean wall loss (the policy's log-odds of stepping onto impassable ground, at
 /// every passable cell next to it) of a model over the test maps.
-fn mean_wall_loss(t: &Trainer, data: &svin_train::data::Dataset) -> f64 {
-    use svin_train::float_plan::{float_reward, FloatScratch, Setup};
+fn mean_wall_loss(t: &Trainer, data: &svin_worlds::Dataset) -> f64 {
+    use svin_nn::float_plan::{float_reward, FloatScratch, Setup};
     use svin_train::wall_loss::{avoid_loss, wall_moves};
     let model = t.model().unwrap();
     let (h, w) = (data.meta.height, data.meta.width);
@@ -292,7 +292,7 @@ fn mean_wall_loss(t: &Trainer, data: &svin_train::data::Dataset) -> f64 {
             goal,
             &mut FloatScratch::default(),
         );
-        let mut tape = svin_train::vi::ViTape::default();
+        let mut tape = svin_nn::vi::ViTape::default();
         tape.forward(&setup.vi, &r);
         for (cell, mask) in wall_moves(&map.cost, h, w) {
             let q = tape.q_at(&setup.vi, &r, cell as usize / w, cell as usize % w);

@@ -135,7 +135,7 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
     let mut skipped = BTreeMap::new();
     match optional_model(&args.float_model, &dir, "terrain-svin.float.json") {
         Ok(path) => {
-            let m = svin_train::io::load_float_model(&path)?;
+            let m = svin_nn::float_model::load_float_model(&path)?;
             let fname = path.display().to_string();
             all.push(methods::svin_q16_global(&bytes, &mname, m.clone(), &fname)?);
             all.push(methods::svin_float(m, &fname)?);

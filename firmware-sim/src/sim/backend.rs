@@ -1,16 +1,16 @@
 //! Value-map sources for the loop: svin-core (Q16.16 or f32) on a shipped model file, or
-//! svin-train's float model (reward net + value iteration in f32, as trained).
+//! the float model (reward net + value iteration in f32, as trained).
 
 use anyhow::{bail, Context, Result};
 use std::time::Instant;
 use svin_core::model::{MapChannel, ModelFile, UpdateRule, MODEL_CRC};
 use svin_core::Model;
-use svin_train::deployed::{self, Query, Workspaces};
-use svin_train::float_plan::{float_value_map, Setup};
-use svin_train::model::FloatModel;
+use svin_host::deployed::{self, Query, Workspaces};
+use svin_nn::float_plan::{float_value_map, Setup};
+use svin_nn::model::FloatModel;
 
-/// The simulator's name for svin-train's backend choice (one enum for both crates).
-pub use svin_train::deployed::Arithmetic as Arith;
+/// The simulator's name for the host runtime's backend choice (one enum for both).
+pub use svin_host::deployed::Arithmetic as Arith;
 
 /// Largest tile the svin-core backends accept (the host workspace capacity).
 pub const MAX_TILE: usize = deployed::CAP;
@@ -43,17 +43,25 @@ pub struct ModelInfo {
     pub step_weights: [f32; 9],
 }
 
-/// A loaded, validated model.
+/// A loaded, validated model, parsed once at load.
 pub enum Source {
     /// A model file run by svin-core.
     Core {
-        /// The file's bytes (the parsed model borrows them on each use).
-        bytes: Vec<u8>,
+        /// The parsed model. It borrows the file's bytes, which are kept for the whole
+        /// run (a model file is a few kilobytes and is loaded once per method).
+        model: Model<'static>,
+        /// Its parameters, read once at load.
+        info: ModelInfo,
         /// Arithmetic.
         arith: Arith,
     },
-    /// A float model run by svin-train's forward pass.
-    Float(Box<FloatModel>),
+    /// A float model run by the float forward pass.
+    Float {
+        /// The model.
+        model: Box<FloatModel>,
+        /// Its parameters.
+        info: ModelInfo,
+    },
 }
 
 /// Checks that a model's inputs are something the terrain world can provide.
@@ -70,14 +78,22 @@ fn check_channels(channels: &[MapChannel], what: &str) -> Result<()> {
 impl Source {
     /// Parses and validates a model file for svin-core; `name` is used in errors.
     pub fn core(bytes: Vec<u8>, arith: Arith, name: &str) -> Result<Source> {
-        {
-            let m = Model::parse(&bytes)
-                .map_err(|e| anyhow::anyhow!("{name}: not a valid model file: {e}"))?;
-            m.check_capacity(deployed::Ws::<f32>::CAPACITY)
-                .map_err(|e| anyhow::anyhow!("{name}: model does not fit the simulator: {e}"))?;
-            check_channels(&m.config().map_channels, name)?;
-        }
-        Ok(Source::Core { bytes, arith })
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        let model = Model::parse(bytes)
+            .map_err(|e| anyhow::anyhow!("{name}: not a valid model file: {e}"))?;
+        model
+            .check_capacity(deployed::Ws::<f32>::CAPACITY)
+            .map_err(|e| anyhow::anyhow!("{name}: model does not fit the simulator: {e}"))?;
+        check_channels(&model.config().map_channels, name)?;
+        let c = model.config();
+        let info = ModelInfo {
+            grid: (c.grid_height as usize, c.grid_width as usize),
+            channels: c.map_channels.to_vec(),
+            k: c.iterations as usize,
+            update: c.update,
+            step_weights: c.step_weights,
+        };
+        Ok(Source::Core { model, info, arith })
     }
 
     /// Validates a float model; `name` is used in errors.
@@ -90,30 +106,23 @@ impl Source {
                 m.grid_width
             );
         }
-        Ok(Source::Float(Box::new(m)))
+        let info = ModelInfo {
+            grid: (m.grid_height, m.grid_width),
+            channels: m.map_channels.clone(),
+            k: m.iterations,
+            update: m.update,
+            step_weights: m.step_weights,
+        };
+        Ok(Source::Float {
+            model: Box::new(m),
+            info,
+        })
     }
 
     /// The model's parameters.
-    pub fn info(&self) -> ModelInfo {
+    pub fn info(&self) -> &ModelInfo {
         match self {
-            Source::Core { bytes, .. } => {
-                let m = Model::parse(bytes).expect("validated at load");
-                let c = m.config();
-                ModelInfo {
-                    grid: (c.grid_height as usize, c.grid_width as usize),
-                    channels: c.map_channels.to_vec(),
-                    k: c.iterations as usize,
-                    update: c.update,
-                    step_weights: c.step_weights,
-                }
-            }
-            Source::Float(m) => ModelInfo {
-                grid: (m.grid_height, m.grid_width),
-                channels: m.map_channels.clone(),
-                k: m.iterations,
-                update: m.update,
-                step_weights: m.step_weights,
-            },
+            Source::Core { info, .. } | Source::Float { info, .. } => info,
         }
     }
 }
@@ -165,11 +174,10 @@ impl Planner {
         let t0 = Instant::now();
         out.clear();
         let mut stats = match (src, target) {
-            (Source::Core { bytes, arith }, target) => {
-                let model = Model::parse(bytes).map_err(|e| anyhow::anyhow!("model: {e}"))?;
+            (Source::Core { model, arith, .. }, target) => {
                 let query = match target {
-                    TileTarget::Goal(goal) => Query::new(&model, h, w, layers, goal),
-                    TileTarget::Border(b) => Query::new(&model, h, w, layers, (0, 0))
+                    TileTarget::Goal(goal) => Query::new(model, h, w, layers, goal),
+                    TileTarget::Border(b) => Query::new(model, h, w, layers, (0, 0))
                         .with_border(b)
                         .beyond(),
                 };
@@ -180,10 +188,10 @@ impl Planner {
                     ..Default::default()
                 }
             }
-            (Source::Float(_), TileTarget::Border(_)) => {
+            (Source::Float { .. }, TileTarget::Border(_)) => {
                 bail!("border values need a svin-core model file")
             }
-            (Source::Float(m), TileTarget::Goal(goal)) => {
+            (Source::Float { model: m, .. }, TileTarget::Goal(goal)) => {
                 let setup = Setup::from_model(m, h, w)?;
                 let params = setup.net.params_of(m);
                 out.extend(float_value_map(&setup, &params, layers, goal).value);

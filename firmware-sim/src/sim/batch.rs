@@ -17,8 +17,8 @@ use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use svin_train::global::{self, WorldLayers};
-use svin_train::model::FloatModel;
+use svin_host::global::{self, WorldLayers};
+use svin_nn::model::FloatModel;
 
 /// A batch to simulate.
 pub struct SimSetup {
@@ -156,7 +156,7 @@ fn drive_all(
 
 /// The ground segment's global value map of a scenario's world toward its goal: the
 /// ground model's reward mosaic over the whole orbital map, then the converged value on it
-/// ([`svin_train::global`]), in the model's reward units.
+/// ([`svin_host::global`]), in the model's reward units.
 fn global_values(ground: &FloatModel, scn: &Scenario) -> Result<Vec<f32>> {
     let world = &scn.world;
     let layers = WorldLayers::from_terrain(world, &ground.map_channels);

@@ -14,8 +14,8 @@ use super::traverse::LoopConfig;
 use anyhow::{bail, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use svin_train::data::terrain::{generate_world, tile_layers, TerrainParams};
-use svin_train::planner::CostGrid;
+use svin_worlds::planner::CostGrid;
+use svin_worlds::terrain::{generate_world, tile_layers, TerrainParams};
 
 /// Seed of the calibration world (fixed: the scale is a property of the model).
 pub const CALIBRATION_SEED: u64 = 0x5EED_CA1B;

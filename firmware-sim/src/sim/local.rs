@@ -14,7 +14,7 @@
 
 use std::collections::BinaryHeap;
 use svin_core::ACTIONS;
-use svin_train::planner::Entry;
+use svin_worlds::planner::Entry;
 
 /// A local plan.
 #[derive(Debug, Clone, PartialEq)]

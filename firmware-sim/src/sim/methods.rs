@@ -4,7 +4,7 @@
 use super::backend::{self, Arith, ModelInfo, Source};
 use anyhow::{bail, Result};
 use std::collections::BTreeMap;
-use svin_train::model::FloatModel;
+use svin_nn::model::FloatModel;
 
 /// A method of the comparison.
 pub struct MethodSpec {
@@ -15,7 +15,7 @@ pub struct MethodSpec {
     /// Value-map source; `None` = straight-line heuristic.
     pub source: Option<Source>,
     /// The ground model of a long-range method: its reward mosaic of the whole world and the
-    /// global value toward the goal ([`svin_train::global`]) give each tile its border values.
+    /// global value toward the goal ([`svin_host::global`]) give each tile its border values.
     pub ground: Option<Box<FloatModel>>,
 }
 
@@ -121,5 +121,5 @@ pub fn select(
 pub fn first_model_info(methods: &[MethodSpec]) -> Option<ModelInfo> {
     methods
         .iter()
-        .find_map(|m| m.source.as_ref().map(|s| s.info()))
+        .find_map(|m| m.source.as_ref().map(|s| s.info().clone()))
 }

@@ -31,7 +31,7 @@ pub use table::table;
 use anyhow::{bail, Result};
 
 /// Default l_a (1 straight and stay, sqrt 2 diagonal), the true-cost model of the expert.
-pub const STEP_WEIGHTS: [f32; 9] = svin_train::data::DEFAULT_STEP_WEIGHTS;
+pub const STEP_WEIGHTS: [f32; 9] = svin_worlds::DEFAULT_STEP_WEIGHTS;
 
 /// The command: loads the shipped models, simulates, prints the table (or the JSON summary)
 /// and writes the PNGs and `summary.json`.

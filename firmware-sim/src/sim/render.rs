@@ -12,7 +12,7 @@ use super::world::Scenario;
 use anyhow::{anyhow, Result};
 use plotters::prelude::*;
 use std::path::Path;
-use svin_train::figures::{finite_range, init_font, write_png, Colormap, FONT};
+use svin_figures::{finite_range, init_font, write_png, Colormap, FONT};
 
 const PANEL: u32 = 512;
 const MARGIN: u32 = 16;

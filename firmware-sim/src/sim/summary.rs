@@ -200,7 +200,7 @@ impl Summary {
         let json = serde_json::to_string_pretty(self).context("encoding the summary")?;
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let path = dir.join("summary.json");
-        svin_train::io::atomic_write_bytes(&path, json.as_bytes())?;
+        svin_worlds::fs::atomic_write_bytes(&path, json.as_bytes())?;
         Ok(path)
     }
 }

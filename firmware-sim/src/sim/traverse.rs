@@ -13,9 +13,9 @@ use super::tile::{tile_goal, Tile};
 use super::world::Scenario;
 use anyhow::{bail, Result};
 use std::time::Instant;
-use svin_train::data::terrain::{tile_layers, TerrainWorld};
-use svin_train::global::border_ring;
-use svin_train::planner::CostGrid;
+use svin_host::global::border_ring;
+use svin_worlds::planner::CostGrid;
+use svin_worlds::terrain::{tile_layers, TerrainWorld};
 
 /// Loop settings shared by every method.
 #[derive(Debug, Clone, PartialEq)]
@@ -151,7 +151,7 @@ pub fn drive(
         Guide::Value { source, .. } => Some(source.info()),
         Guide::StraightLine => None,
     };
-    check_sizes(info.as_ref(), cfg, &scn.world)?;
+    check_sizes(info, cfg, &scn.world)?;
     let max_steps = ((cfg.max_steps_factor * scn.expert_path.len() as f64).ceil() as usize).max(20);
     let mut rover = Rover::new(scn);
     let mut r = TraverseResult {

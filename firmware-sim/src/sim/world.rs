@@ -4,9 +4,9 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use svin_train::data::gridworld::free_components;
-use svin_train::data::terrain::{generate_world, TerrainParams, TerrainWorld};
-use svin_train::planner::CostGrid;
+use svin_worlds::gridworld::free_components;
+use svin_worlds::planner::CostGrid;
+use svin_worlds::terrain::{generate_world, TerrainParams, TerrainWorld};
 
 /// One traverse problem. Every field is a pure function of (`seed`, `index`, `size`).
 #[derive(Debug, Clone)]

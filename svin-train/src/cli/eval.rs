@@ -6,14 +6,14 @@
 
 use super::eval_model::EvalModel;
 use super::ModelOnDataset;
-use crate::data::{Dataset, Demo};
-use crate::deployed::Arithmetic;
-use crate::io::load_dataset;
 use crate::metrics::{EvalResult, TieBreakdown};
 use crate::selection::ValidationSplit;
 use anyhow::{ensure, Context, Result};
 use serde::Serialize;
 use std::borrow::Cow;
+use svin_host::deployed::Arithmetic;
+use svin_worlds::dataset_file::load_dataset;
+use svin_worlds::{Dataset, Demo};
 
 /// Which demonstrations to evaluate.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Serialize)]

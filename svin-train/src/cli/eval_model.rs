@@ -3,17 +3,18 @@
 //! forward pass and VI, or an exported `.svin` (recognized by its magic)
 //! running svin-core's f32 or Q16.16 backend.
 
-use crate::data::{Dataset, Demo};
-use crate::deployed::Arithmetic;
-use crate::float_plan::float_value_map;
-use crate::io::{load_float_model, read_file};
 use crate::metrics::{
     evaluate_with, float_setup, rollouts_with, with_float_planner, DemoRollout, EvalResult,
     PlanRequest, Planner,
 };
-use crate::model::FloatModel;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
+use svin_host::deployed::Arithmetic;
+use svin_nn::float_model::load_float_model;
+use svin_nn::float_plan::float_value_map;
+use svin_nn::model::FloatModel;
+use svin_worlds::fs::read_file;
+use svin_worlds::{Dataset, Demo};
 
 /// What a model file holds.
 enum Kind {

@@ -1,11 +1,11 @@
 //! `svin-train gen`: seeded dataset generation and VIN `.npz` import.
 
-use crate::data::{gridworld, terrain, Dataset};
-use crate::planner::TieRule;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Instant;
+use svin_worlds::planner::TieRule;
+use svin_worlds::{gridworld, terrain, Dataset};
 
 /// Which generator to run.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -127,7 +127,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let steps = if args.unit_steps {
         [1.0f32; 9]
     } else {
-        crate::data::DEFAULT_STEP_WEIGHTS
+        svin_worlds::DEFAULT_STEP_WEIGHTS
     };
     if args.ties.is_some() && args.kind != Some(Kind::Gridworld) {
         bail!("--ties is a grid-world option");
@@ -139,14 +139,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return gen_terrain_world(&args);
     }
     let ds = if let Some(npz) = &args.import_npz {
-        crate::io::vin::import_npz(npz)?
+        svin_worlds::vin::import_npz(npz)?
     } else {
         let kind = args.kind.context("give a generator kind or --import-npz")?;
         generate(&args, kind, steps)?
     };
-    crate::io::save_dataset(&ds, &args.out)?;
+    svin_worlds::dataset_file::save_dataset(&ds, &args.out)?;
     if let Some(npz) = &args.export_npz {
-        crate::io::vin::export_npz(&ds, npz)?;
+        svin_worlds::vin::export_npz(&ds, npz)?;
         eprintln!("wrote {}", npz.display());
     }
     let bytes = std::fs::metadata(&args.out).map(|m| m.len()).unwrap_or(0);
@@ -161,7 +161,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// The dataset of a grid-world or terrain `gen` (`World` is [`gen_world`]'s).
-fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<crate::data::Dataset> {
+fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<svin_worlds::Dataset> {
     Ok(match kind {
         Kind::Gridworld => {
             if args.tiles.is_some() || args.no_elevation || args.expert_noise.is_some() {
@@ -228,8 +228,8 @@ fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<crate::d
 }
 
 fn gen_world(args: &Args) -> anyhow::Result<()> {
-    use crate::io::npy::{write_layers_f32, write_map_f32, write_map_u8};
     use svin_core::model::MapChannel;
+    use svin_worlds::npy::{write_layers_f32, write_map_f32, write_map_u8};
     let size = args.size.unwrap_or(256);
     if !(16..=8192).contains(&size) {
         bail!("--size must be in 16..=8192 for a world, got {size}");
@@ -248,7 +248,7 @@ fn gen_world(args: &Args) -> anyhow::Result<()> {
     write_map_f32(&dir.join("slope_deg.npy"), size, size, &w.slope_deg)?;
     let class: Vec<u8> = w.class.iter().map(|&c| c as u8).collect();
     write_map_u8(&dir.join("class.npy"), size, size, &class)?;
-    crate::figures::render_world(
+    svin_figures::render_world(
         &dir.join("world.png"),
         &w,
         &format!("terrain world, seed {}, {size}x{size}", args.seed),
@@ -261,8 +261,8 @@ fn gen_world(args: &Args) -> anyhow::Result<()> {
 /// stream) as one C x H x W file of the terrain models' layers with absolute
 /// elevation, for `plan --global`. Same seed, same bytes.
 fn gen_terrain_world(args: &Args) -> anyhow::Result<()> {
-    use crate::global::WorldLayers;
     use svin_core::model::MapChannel;
+    use svin_host::global::WorldLayers;
     let t0 = Instant::now();
     let size = args.size.unwrap_or(512);
     if !(16..=8192).contains(&size) {
@@ -273,7 +273,7 @@ fn gen_terrain_world(args: &Args) -> anyhow::Result<()> {
     let chans = [MapChannel::OrbitalImage, MapChannel::Elevation];
     let layers = WorldLayers::from_terrain(&w, &chans);
     drop(w);
-    crate::io::npy::write_layers_f32(&args.out, 2, size, size, &layers.data)?;
+    svin_worlds::npy::write_layers_f32(&args.out, 2, size, size, &layers.data)?;
     eprintln!(
         "wrote {}: {size}x{size} terrain world (image, elevation in m), seed {}, {:.1} s",
         args.out.display(),

@@ -8,11 +8,12 @@
 //! model (the terrain cards were exported from an earlier generator's set).
 
 use super::export::{card_cases, check_golden_with_core, golden_table};
-use crate::golden_gen::{self, CaseInput};
-use crate::io::{atomic_write_bytes, read_file};
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use svin_golden::GoldenFile;
+use svin_reference::golden_gen::{self, CaseInput};
+use svin_worlds::fs::atomic_write_bytes;
+use svin_worlds::fs::read_file;
 
 /// Options of `svin-train golden`.
 #[derive(clap::Args, Debug)]

@@ -2,19 +2,13 @@
 
 use std::path::PathBuf;
 
-pub mod augment;
 pub mod bench;
-pub mod ceiling;
-pub mod ceiling_mix;
-pub mod ceiling_regress;
 pub mod eval;
 pub mod eval_model;
 pub mod eval_svin;
 pub mod export;
-pub mod failures;
 pub mod gen;
 pub mod golden;
-pub mod inspect;
 pub mod plan;
 pub mod plan_global;
 pub mod render;

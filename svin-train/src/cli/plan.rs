@@ -5,15 +5,15 @@
 //! policy panels) when a model made the reward. `--global` is the global value
 //! map of a whole world ([`super::plan_global`]).
 
-use crate::figures::{render_plan_figure, PlanFigure};
-use crate::float_plan::{float_value_map, vi_params, Setup};
-use crate::io::load_float_model;
-use crate::io::npy::{read_layers, read_map, write_map_f32, write_map_u8};
-use crate::nn::Net;
-use crate::vi::{greedy_policy, value_iteration, ViParams, DEFAULT_STEP_WEIGHTS};
 use anyhow::{bail, ensure, Context, Result};
 use std::path::{Path, PathBuf};
 use svin_core::model::MapChannel;
+use svin_figures::{render_plan_figure, PlanFigure};
+use svin_nn::float_model::load_float_model;
+use svin_nn::float_plan::{float_value_map, vi_params, Setup};
+use svin_nn::net::Net;
+use svin_nn::vi::{greedy_policy, value_iteration, ViParams, DEFAULT_STEP_WEIGHTS};
+use svin_worlds::npy::{read_layers, read_map, write_map_f32, write_map_u8};
 
 /// Options of `svin-train plan`.
 #[derive(clap::Args, Debug)]

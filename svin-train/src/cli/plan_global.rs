@@ -4,18 +4,18 @@
 //! after everything is computed, so bad input leaves no files behind.
 
 use super::plan::Args;
-use crate::figures::{render_global_figure, GlobalFigure};
-use crate::global::{
-    block_count, cost_floor, global_value, reward_mosaic, GlobalMap, WorldLayers, DEFAULT_BLOCK,
-};
-use crate::io::float_model::load_float_model_with_crc;
-use crate::io::npy::{read_layers, write_map_f32};
-use crate::model::FloatModel;
 use anyhow::{ensure, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 use std::time::Instant;
 use svin_core::model::MapChannel;
+use svin_figures::{render_global_figure, GlobalFigure};
+use svin_host::global::{
+    block_count, cost_floor, global_value, reward_mosaic, GlobalMap, WorldLayers, DEFAULT_BLOCK,
+};
+use svin_nn::float_model::load_float_model_with_crc;
+use svin_nn::model::FloatModel;
+use svin_worlds::npy::{read_layers, write_map_f32};
 
 /// The world file, checked against the model and the goal (errors name it).
 fn load_world(path: &Path, m: &FloatModel, goal: (usize, usize)) -> Result<WorldLayers> {

@@ -1,8 +1,8 @@
 //! `svin-train render`: figures as PNG.
 
-use crate::figures::{self, Colormap};
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
+use svin_figures::{self as figures, Colormap};
 
 /// Options of `svin-train render`.
 #[derive(clap::Args, Debug)]
@@ -36,26 +36,6 @@ enum What {
         /// Figure title (default: the metric).
         #[arg(long)]
         title: Option<String>,
-        /// Output PNG.
-        #[arg(long)]
-        out: PathBuf,
-    },
-    /// The accuracy-rollout frontier of `ceiling --json --mix-model` outputs: ceilings
-    /// (b) and (c) as points, each file's (d) rows as a line labelled with lambda (the
-    /// first file's), and the terrain goal region shaded.
-    ///
-    /// Example: render frontier --ceiling vin.json --label VIN --ceiling svin.json
-    /// --label SVIN --out frontier.png
-    Frontier {
-        /// `ceiling --json` output with (d) rows; repeat for several models.
-        #[arg(long = "ceiling", required = true)]
-        files: Vec<PathBuf>,
-        /// Legend label per --ceiling, in the same order (default: file stem).
-        #[arg(long = "label")]
-        labels: Vec<String>,
-        /// Figure title.
-        #[arg(long, default_value = "held-out accuracy against rollout success")]
-        title: String,
         /// Output PNG.
         #[arg(long)]
         out: PathBuf,
@@ -115,12 +95,6 @@ enum What {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Failed held-out greedy rollouts of a model, one column each: map with the true
-    /// impassable cells, reward and value, with paths and the failure cell.
-    ///
-    /// Example: render failures --model weights/terrain-vin.svin --dataset terrain.svds
-    /// --kind impassable:4 --kind blocked:2 --out failures.png
-    Failures(super::failures::Args),
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -145,25 +119,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         } => {
             render_curves(&logs, &labels, &metric, &split, by_epoch, title, &out)?;
         }
-        What::Frontier {
-            files,
-            labels,
-            title,
-            out,
-        } => {
-            let files = labelled(&files, &labels, "--ceiling")?
-                .into_iter()
-                .map(|(path, label)| figures::read_ceiling_json(path, label))
-                .collect::<anyhow::Result<Vec<_>>>()?;
-            figures::render_frontier(&out, &files, &title)?;
-            eprintln!("wrote {}", out.display());
-        }
         What::Dataset {
             dataset,
             index,
             out,
         } => {
-            let ds = crate::io::load_dataset(&dataset)?;
+            let ds = svin_worlds::dataset_file::load_dataset(&dataset)?;
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
             for f in figures::render_dataset_map(&ds, index, &out)
                 .with_context(|| format!("rendering map {index} of {}", dataset.display()))?
@@ -183,9 +144,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if !(8..=4096).contains(&size) {
                 bail!("--size must be in 8..=4096, got {size}");
             }
-            let mut rng = crate::data::gridworld::item_rng(seed, 0);
-            let p = crate::data::terrain::TerrainParams::default();
-            let world = crate::data::terrain::generate_world(size, size, &p, &mut rng);
+            let mut rng = svin_worlds::gridworld::item_rng(seed, 0);
+            let p = svin_worlds::terrain::TerrainParams::default();
+            let world = svin_worlds::terrain::generate_world(size, size, &p, &mut rng);
             figures::render_world(
                 &out,
                 &world,
@@ -199,7 +160,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             title,
             out,
         } => {
-            let (h, w, v) = crate::io::npy::read_map_allow_nonfinite(&npy)?;
+            let (h, w, v) = svin_worlds::npy::read_map_allow_nonfinite(&npy)?;
             if v.iter().any(|x| x.is_nan()) {
                 bail!("{}: contains NaN", npy.display());
             }
@@ -213,7 +174,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             figures::render_heatmap(&out, &title, &v, h, w, cmap)?;
             eprintln!("wrote {}", out.display());
         }
-        What::Failures(a) => super::failures::run(a)?,
     }
     Ok(())
 }
@@ -230,7 +190,7 @@ fn render_curves(
     out: &Path,
 ) -> anyhow::Result<()> {
     let mut runs = Vec::new();
-    for (log, label) in labelled(logs, labels, "--log")? {
+    for (log, label) in figures::labelled(logs, labels, "--log")? {
         runs.push((label, figures::read_metrics_log(log)?));
     }
     let title = title.unwrap_or_else(|| format!("{split} {metric}"));
@@ -241,7 +201,7 @@ fn render_curves(
 
 /// `render expert`: the expert's own plan figure of one demonstration.
 fn render_expert(dataset: &Path, demo: usize, split: &str, out: &Path) -> anyhow::Result<()> {
-    let ds = crate::io::load_dataset(dataset)?;
+    let ds = svin_worlds::dataset_file::load_dataset(dataset)?;
     let demos = match split {
         "train" => &ds.train,
         "test" => &ds.test,
@@ -257,32 +217,4 @@ fn render_expert(dataset: &Path, demo: usize, split: &str, out: &Path) -> anyhow
     figures::render_expert_figure(out, &ds, d, &format!("{split} demo {demo}"))?;
     eprintln!("wrote {}", out.display());
     Ok(())
-}
-
-/// Each input file with its `--label` (default: the file stem); the labels must be
-/// one per file (`flag` names the file option) or none.
-fn labelled<'a>(
-    files: &'a [PathBuf],
-    labels: &[String],
-    flag: &str,
-) -> anyhow::Result<Vec<(&'a Path, String)>> {
-    if !labels.is_empty() && labels.len() != files.len() {
-        bail!(
-            "{} --label for {} {flag}; give one per file or none",
-            labels.len(),
-            files.len()
-        );
-    }
-    Ok(files
-        .iter()
-        .enumerate()
-        .map(|(i, f)| {
-            let label = labels.get(i).cloned().unwrap_or_else(|| {
-                f.file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default()
-            });
-            (f.as_path(), label)
-        })
-        .collect())
 }

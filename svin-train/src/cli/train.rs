@@ -2,8 +2,8 @@
 //!
 //! A share of the training maps (`--val-fraction`, seeded by `--val-seed`)
 //! is held out as a validation split. Writes into `--out`: `model.json` (the
-//! [`crate::model::FloatModel`] as JSON), `checkpoint` (see
-//! [`crate::io::Checkpoint`]), `metrics.jsonl` (one line per split at every
+//! [`svin_nn::model::FloatModel`] as JSON), `checkpoint` (see
+//! [`crate::checkpoint::Checkpoint`]), `metrics.jsonl` (one line per split at every
 //! evaluation, [`super::train_log::MetricsLine`]), and, with a validation
 //! split, `best-model.json` and `best.json`: the model and metrics of the
 //! evaluation with the best validation accuracy. All are rewritten
@@ -11,10 +11,7 @@
 //! a fresh run and at the end).
 
 use super::train_log::{RunLog, WarmStart};
-use crate::data::{Dataset, DatasetKind};
-use crate::io::float_model::load_float_model_with_crc;
-use crate::io::{load_dataset, Checkpoint};
-use crate::nn::presets::NetPreset;
+use crate::checkpoint::Checkpoint;
 use crate::schedule::{LrSchedule, ScheduleKind};
 use crate::selection::ValidationSplit;
 use crate::train::{TrainConfig, Trainer};
@@ -22,6 +19,10 @@ use anyhow::{ensure, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Instant;
+use svin_nn::float_model::load_float_model_with_crc;
+use svin_nn::net::presets::NetPreset;
+use svin_worlds::dataset_file::load_dataset;
+use svin_worlds::{Dataset, DatasetKind};
 
 /// Options of `svin-train train`.
 #[derive(clap::Args, Debug)]
@@ -305,7 +306,7 @@ fn total_steps(args: &Args, train_len: usize, batch: usize) -> Result<u64> {
 }
 
 /// The step progress bar (hidden with `--quiet`).
-pub(crate) fn progress_bar(quiet: bool, steps: u64) -> ProgressBar {
+pub fn progress_bar(quiet: bool, steps: u64) -> ProgressBar {
     let bar = if quiet {
         ProgressBar::hidden()
     } else {

@@ -7,16 +7,16 @@
 //! split chooses `best-model.json`; the test split is logged for the
 //! figures and never read back.
 
-use crate::data::{Dataset, Demo};
-use crate::io::save_float_model;
 use crate::metrics::{evaluate_float, EvalResult};
-use crate::model::FloatModel;
 use crate::selection::best_step;
 use crate::train::Trainer;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use svin_core::model::UpdateRule;
+use svin_nn::float_model::save_float_model;
+use svin_nn::model::FloatModel;
+use svin_worlds::{Dataset, Demo};
 
 /// The best model by validation accuracy, beside `model.json` in a run folder.
 pub const BEST_MODEL_FILE: &str = "best-model.json";
@@ -57,7 +57,7 @@ impl WarmStart {
     /// Writes it as `INIT_FILE` into run folder `out` (atomically).
     pub fn save(&self, out: &Path) -> Result<()> {
         let json = serde_json::to_string_pretty(self).context("encoding init.json")?;
-        crate::io::atomic_write_bytes(&out.join(INIT_FILE), json.as_bytes())
+        svin_worlds::fs::atomic_write_bytes(&out.join(INIT_FILE), json.as_bytes())
     }
 
     /// Removes an earlier run's `INIT_FILE` from run folder `out`, for a fresh run from
@@ -193,7 +193,7 @@ impl<'a> RunLog<'a> {
             save_float_model(&self.out.join(BEST_MODEL_FILE), &model)?;
             let line = self.last("val").context("a validation line")?;
             let json = serde_json::to_string_pretty(line).context("encoding best.json")?;
-            crate::io::atomic_write_bytes(&self.out.join(BEST_LINE_FILE), json.as_bytes())?;
+            svin_worlds::fs::atomic_write_bytes(&self.out.join(BEST_LINE_FILE), json.as_bytes())?;
         }
         t.checkpoint(wall_s).save(&self.out.join("checkpoint"))
     }
@@ -242,5 +242,5 @@ fn write_metrics(path: &Path, lines: &[MetricsLine]) -> Result<()> {
         s.push_str(&serde_json::to_string(l).context("encoding metrics")?);
         s.push('\n');
     }
-    crate::io::atomic_write_bytes(path, s.as_bytes())
+    svin_worlds::fs::atomic_write_bytes(path, s.as_bytes())
 }

@@ -6,7 +6,7 @@
 //! - *accuracy*: share of labelled states where argmax_a Q_k (lowest index on
 //!   ties) equals the demonstrated action (the goal's label is "stay").
 //! - *tie-aware accuracy*: share where that action is one of the optimal
-//!   actions under the expert's true cost-to-go ([`crate::planner::CostGrid::optimal_actions`]).
+//!   actions under the expert's true cost-to-go ([`svin_worlds::planner::CostGrid::optimal_actions`]).
 //! - *rollout success*: share of demos whose greedy rollout from the demo's
 //!   start reaches the goal. A rollout fails when it takes "stay" before the
 //!   goal, enters an impassable cell (true cost infinite) or revisits a cell;
@@ -23,14 +23,14 @@
 pub mod ties;
 pub mod trace;
 
-use crate::data::{Dataset, Demo, Label, Map};
-use crate::float_plan::{float_value_map, Setup};
-use crate::model::FloatModel;
 use crate::train::cross_entropy;
-use crate::vi::argmax9;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
+use svin_nn::float_plan::{float_value_map, Setup};
+use svin_nn::model::FloatModel;
+pub use svin_nn::PlanOut;
+use svin_worlds::{Dataset, Demo, Label, Map};
 pub use ties::{TieBreakdown, TieCounts};
 pub use trace::{demo_rollout, rollouts_with, trace_rollout, DemoRollout, Failed, RolloutTrace};
 
@@ -101,34 +101,6 @@ struct DemoStats {
     success: bool,
     failure: Option<RolloutFailure>,
     ratio: f64,
-}
-
-/// A planner's output on one map and goal: what the metrics score.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlanOut {
-    /// Greedy action per cell (the planner's own argmax, ties to the lowest index).
-    pub policy: Vec<u8>,
-    /// Q_k for every cell, `q[cell * 9 + a]`, -inf for off-grid actions, for the
-    /// loss; `None` for a planner scored by its policy alone.
-    pub q: Option<Vec<f32>>,
-}
-
-impl PlanOut {
-    /// Output with the policy taken as the argmax of `q`.
-    pub fn from_q(q: Vec<f32>) -> Self {
-        let policy = q.chunks_exact(9).map(|c| argmax9(c) as u8).collect();
-        Self::with_q(q, policy)
-    }
-
-    /// Output of a planner with its own greedy policy and Q values.
-    pub fn with_q(q: Vec<f32>, policy: Vec<u8>) -> Self {
-        PlanOut { policy, q: Some(q) }
-    }
-
-    /// Output of a planner that exposes only its greedy policy (no loss).
-    pub fn policy_only(policy: Vec<u8>) -> Self {
-        PlanOut { policy, q: None }
-    }
 }
 
 /// One plan that [`evaluate_with`] asks for: a map of the dataset and a goal.

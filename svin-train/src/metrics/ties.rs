@@ -2,7 +2,7 @@
 //! and the score of the exact planner (issue 12).
 //!
 //! A label is a *tie* when more than one action is optimal under the
-//! expert's true cost ([`crate::planner::CostGrid::optimal_actions`]). On a tie the
+//! expert's true cost ([`svin_worlds::planner::CostGrid::optimal_actions`]). On a tie the
 //! paper's accuracy rewards only the one optimal action the expert happened
 //! to take, so it measures how well a model copies the expert's tie rule.
 //! The *exact planner* is the argmax of the true Q values with the lowest

@@ -4,10 +4,10 @@
 //! figures of the failures (`svin-train render failures`).
 
 use super::{request, PlanOut, PlanRequest, RolloutFailure};
-use crate::data::{Dataset, Demo};
-use crate::planner::step;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
+use svin_worlds::planner::step;
+use svin_worlds::{Dataset, Demo};
 
 /// How and where a greedy rollout failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

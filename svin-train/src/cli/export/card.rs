@@ -2,9 +2,9 @@
 
 use crate::cli::train_log::WarmStart;
 use crate::metrics::EvalResult;
-use crate::model::FloatModel;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use svin_nn::model::FloatModel;
 
 /// Training facts for the card, from the checkpoint.
 #[derive(Serialize, Deserialize, Debug, Clone)]

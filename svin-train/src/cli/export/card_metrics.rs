@@ -3,17 +3,17 @@
 //! backend's agreement with the float policy.
 
 use super::card::CardMetrics;
-use crate::data::{Dataset, Demo};
-use crate::deployed::{self, Query};
-use crate::float_plan::{float_value_map, Setup};
 use crate::metrics::{evaluate_float, evaluate_with, PlanOut};
-use crate::model::FloatModel;
-use crate::vi::argmax9;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 use svin_core::{Model, I16F16};
+use svin_host::deployed::{self, Query};
+use svin_nn::float_plan::{float_value_map, Setup};
+use svin_nn::model::FloatModel;
+use svin_nn::vi::argmax9;
+use svin_worlds::{Dataset, Demo};
 
 /// The greedy policies of one held-out (map, goal).
 struct DemoPolicies {

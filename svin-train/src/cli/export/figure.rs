@@ -1,10 +1,10 @@
 //! Paper-style plan figures of held-out demos for `svin-train export --figures`.
 
-use crate::data::{Dataset, Demo};
-use crate::figures::{render_plan_figure, PathKind, PlanFigure};
-use crate::reference::{run_q16, RefInput, RefModel};
 use anyhow::Result;
 use std::path::Path;
+use svin_figures::{render_plan_figure, PathKind, PlanFigure};
+use svin_reference::{run_q16, RefInput, RefModel};
+use svin_worlds::{Dataset, Demo};
 
 /// Draws the plan figure of the golden case `case` (deployed Q16.16 outputs from the
 /// reference, which svin-core matches bit for bit) with the demonstrated path.

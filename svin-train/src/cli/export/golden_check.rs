@@ -1,10 +1,10 @@
 //! The export's gate: svin-core must reproduce every golden case bit for bit.
 
-use crate::deployed::{self, Query};
-use crate::golden_gen::CaseInput;
 use anyhow::{Context, Result};
 use svin_core::{Model, I16F16};
 use svin_golden::{self as golden, Backend};
+use svin_host::deployed::{self, Query};
+use svin_reference::golden_gen::CaseInput;
 
 /// Checks svin-core (both backends) against every case of a golden file, bit for bit.
 pub fn check_golden_with_core(model_bytes: &[u8], golden_bytes: &[u8]) -> Result<()> {

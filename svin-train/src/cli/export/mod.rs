@@ -22,15 +22,18 @@ pub use golden_check::check_golden_with_core;
 
 use super::train_log::{BEST_LINE_FILE, BEST_MODEL_FILE, INIT_FILE};
 use super::ModelOnDataset;
-use crate::data::Dataset;
-use crate::golden_gen;
-use crate::io::{atomic_write_bytes, load_dataset, load_float_model, Checkpoint};
-use crate::model::FloatModel;
+use crate::checkpoint::Checkpoint;
 use crate::quant;
 use anyhow::{ensure, Context, Result};
 use card::{arch, pct, SelectedStep};
 use std::path::{Path, PathBuf};
 use svin_golden as golden;
+use svin_nn::float_model::load_float_model;
+use svin_nn::model::FloatModel;
+use svin_reference::golden_gen;
+use svin_worlds::dataset_file::load_dataset;
+use svin_worlds::fs::atomic_write_bytes;
+use svin_worlds::Dataset;
 
 /// Options of `svin-train export`.
 #[derive(clap::Args, Debug)]
@@ -152,7 +155,7 @@ fn read_json_if_present<T: serde::de::DeserializeOwned>(
     if !path.exists() {
         return Ok(None);
     }
-    let bytes = crate::io::read_file(path)?;
+    let bytes = svin_worlds::fs::read_file(path)?;
     let v = serde_json::from_slice(&bytes)
         .with_context(|| format!("{}: not a {what}", path.display()))?;
     Ok(Some(v))
@@ -274,7 +277,7 @@ fn quantize(args: &Args, m: &FloatModel, data: &Dataset) -> Result<Vec<u8>> {
             .map(|d| {
                 let mut x = Vec::new();
                 let goal = (usize::from(d.goal.0), usize::from(d.goal.1));
-                crate::nn::make_input(&data.maps[d.map].layers, h, w, Some(goal), &mut x);
+                svin_nn::net::make_input(&data.maps[d.map].layers, h, w, Some(goal), &mut x);
                 x
             })
             .collect();

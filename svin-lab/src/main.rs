@@ -1,0 +1,51 @@
+use clap::{Parser, Subcommand};
+use svin_lab::cli;
+
+/// Research tools of Rover SVIN: ceilings of a terrain dataset, on-policy demonstrations,
+/// how a reward net uses its ReLUs, and the figures of failed rollouts and of the
+/// accuracy-rollout frontier.
+#[derive(Parser)]
+#[command(name = "svin-lab", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Ceilings of a terrain dataset: the planner on the true cost, on the cost the terrain
+    /// net regresses from the visible layers with the true cost as supervision, and on the
+    /// generator's cost formula fed with only the visible layers; with --mix-model, also a
+    /// trained model's reward plus lambda times the regressed cost.
+    Ceiling(cli::ceiling::Args),
+    /// Add on-policy demonstrations (one DAgger round): the expert's paths from the
+    /// states where a trained model's greedy rollouts on the training demos went wrong.
+    Augment(cli::augment::Args),
+    /// How a float model's reward net uses its ReLUs on a dataset's maps: the share of
+    /// cells each channel is active on, and the reward's spread.
+    Inspect(cli::inspect::Args),
+    /// Failed held-out greedy rollouts of a model, one column each: map with the true
+    /// impassable cells, reward and value, with paths and the failure cell.
+    ///
+    /// Example: svin-lab failures --model weights/terrain-vin.svin --dataset terrain.svds
+    /// --kind impassable:4 --kind blocked:2 --out failures.png
+    Failures(cli::failures::Args),
+    /// The accuracy-rollout frontier of `ceiling --json --mix-model` outputs.
+    Frontier(cli::frontier::Args),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Ceiling(a) => cli::ceiling::run(a),
+        Command::Augment(a) => cli::augment::run(a),
+        Command::Inspect(a) => cli::inspect::run(a),
+        Command::Failures(a) => cli::failures::run(a),
+        Command::Frontier(a) => cli::frontier::run(a),
+    };
+    if let Err(e) = result {
+        // One line: the context chain joined, e.g. "reading data/x.bin: unexpected end of file".
+        eprintln!("svin-lab: error: {e:#}");
+        std::process::exit(1);
+    }
+}
