@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The paper's Fig. 8 on two grid-world sources, and the tries of issue 12:
-# SVIN and VIN, each with the paper's discount 0.98 and with 1, on
+# The paper's Fig. 8 on two grid-world sources: SVIN and VIN, each with the
+# paper's discount 0.98 and with 1, on
 #   ours   = `gen gridworld --seed 1` (expert ties: the default, dijkstra)
 #   public = a set in VIN's .npz layout from the public PyTorch VIN generator
 # then a few tries on the public set (inverse temperature, k, learning rate,
@@ -12,7 +12,8 @@
 #
 # Outputs: data/fig8/*.svds, runs/fig8/<source>-<model>-g<gamma>/ and
 # runs/fig8/try-*/ (metrics.jsonl, best.json, eval.json), the curves in
-# weights/figures/fig8-<source>-<metric>.png. weights/RESULTS.md tabulates them.
+# lab/figures/fig8-<source>-<metric>.png. lab/README.md ("Grid world: ties and
+# Fig. 8") tabulates them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PUBLIC=${1:?usage: scripts/fig8.sh PUBLIC_VIN_SET.npz}
@@ -21,7 +22,7 @@ TRY_STEPS=${TRY_STEPS:-4000}
 THREADS=${THREADS:-2}
 DATA=${DATA:-data/fig8}
 RUNS=${RUNS:-runs/fig8}
-FIGS=${FIGS:-weights/figures}
+FIGS=${FIGS:-lab/figures}
 # BIN: a prebuilt svin-train (default: build this checkout).
 [ -n "${BIN:-}" ] || { cargo build --release -q -p svin-train; BIN=${CARGO_TARGET_DIR:-target}/release/svin-train; }
 mkdir -p "$DATA" "$RUNS" "$FIGS"

@@ -37,8 +37,8 @@ TERRAIN_LR=${TERRAIN_LR:-0.003}
 TERRAIN_FT_LR=${TERRAIN_FT_LR:-0.001}
 TERRAIN_MAX_TEST=${TERRAIN_MAX_TEST:-300}
 # Training seed of every terrain run (the dataset keeps its own, 2). Seed 2 is the
-# best of seeds 1-3 on validation for both models (weights/RESULTS.md, "The whole
-# terrain recipe under another seed"); the pair shipped before 2026-12-24 is seed 1.
+# best of seeds 1-3 on validation for both models (lab/README.md, "SVIN against VIN
+# on terrain", seeds).
 TERRAIN_SEED=${TERRAIN_SEED:-2}
 GRID_MAX_TEST=${GRID_MAX_TEST:-1000}
 THREADS=${THREADS:-2}
@@ -54,7 +54,7 @@ MODELS=${MODELS:-grid terrain}
 want() { [[ " $MODELS " == *" $1 "* ]]; }
 
 if want grid; then
-    # Grid world on the defaults of issue 12: expert ties in Dijkstra order,
+    # Grid world: expert ties in Dijkstra order (the generator's default),
     # discount 1, 10% of the training maps validate; the shipped model is the
     # best by validation accuracy (best-model.json).
     step "grid-world dataset"
@@ -78,7 +78,7 @@ if want grid; then
 fi
 
 if want terrain; then
-    # Terrain on the settings of issue 13: discount 1 (the trainer's default), 10% of
+    # Terrain: discount 1 (the trainer's default), 10% of
     # the training maps validate (200 demos per evaluation), every model is its run's
     # best by validation accuracy (best-model.json). A hard-max (VIN) base run at lr
     # 3e-3 on a cosine schedule, then 6 more hard epochs at lr 1e-3 cosine from its
@@ -88,8 +88,9 @@ if want terrain; then
     # rounding: the VIN hard, the SVIN soft at beta 8. Soft from the start, the SVIN
     # ends behind (from scratch 3.4 points, from the base at beta 1 0.5); the soft
     # backup at beta 8 from the VIN's model is the best SVIN that exports (beta 16
-    # and 32 overflow f32 on the q16-saturation golden case). weights/RESULTS.md,
-    # "Warm start", "Quantization-aware fine-tune" and "A sharper soft backup".
+    # and 32 overflow f32 on the q16-saturation golden case). lab/README.md, "SVIN
+    # against VIN on terrain" and "Quantization: bias correction and
+    # quantization-aware training".
     step "terrain dataset"
     [ -f "$DATA/terrain.svds" ] || $BIN gen terrain --seed 2 --out "$DATA/terrain.svds"
     length=(--epochs "$TERRAIN_EPOCHS")
