@@ -52,7 +52,7 @@ for features in "" "fixed" "defmt" "fixed,defmt"; do
     cargo build -p svin-core --release --target thumbv7em-none-eabihf --no-default-features ${features:+--features "$features"}
 done
 
-# --- Parity on emulated targets, the no-panic proof (issues 4 and 6) ---
+# --- Parity on emulated targets, the no-panic proof ---
 # The self-made fixture (svin-testkit's test code, host-computed expectations) is
 # written by x86-64; the other targets check their own bits against it.
 fixture="$PWD/firmware-sim/firmware/target/fixture"
@@ -77,7 +77,7 @@ unset SVIN_FW_DATA
 
 step "no-panic proof: svin-core parse/plan/rollout and the svin-ffi C functions link with an undefined panic handler"
 (cd firmware-sim/nopanic && cargo build --release) || {
-    echo "no-panic build failed: a panic path remains; list it with scripts/nopanic-locate.sh (see NOPANIC.md)" >&2
+    echo "no-panic build failed: a panic path remains; list it with scripts/nopanic-locate.sh (see firmware-sim/nopanic/README.md)" >&2
     exit 1
 }
 

@@ -2,8 +2,8 @@
 //! cells where the unit is active (pre-activation > 0), and the spread of the reward map.
 //!
 //! A net whose units are active on every cell is a linear filter of its inputs, whose
-//! reward barely varies; a channel active nowhere is dead. Issue 13's small terrain SVIN
-//! at lr 1e-3 sat on a plateau of the first kind (`svin-train inspect` shows it).
+//! reward barely varies; a channel active nowhere is dead. The small terrain SVIN
+//! trained at lr 1e-3 sat on a plateau of the first kind (`svin-lab inspect` shows it).
 
 use anyhow::{ensure, Result};
 use serde::Serialize;

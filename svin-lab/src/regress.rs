@@ -1,4 +1,4 @@
-//! Supervised cost regression (issue 13, ceiling (b)): the terrain reward-net
+//! Supervised cost regression (ceiling (b) of `svin-lab ceiling`): the terrain reward-net
 //! architecture trained to predict the hidden expert cost from the visible
 //! layers, cell by cell, with the cost known on every training map. It bounds
 //! what IRL can reach with that net: IRL only sees demonstrated paths.

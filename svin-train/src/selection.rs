@@ -1,4 +1,4 @@
-//! Model selection without the test split (issue 12): a validation split
+//! Model selection without the test split: a validation split
 //! carved from the training maps, and the choice of the best evaluation.
 //!
 //! The validation demos are those of a seeded random subset of the maps the

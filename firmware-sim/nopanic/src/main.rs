@@ -1,4 +1,4 @@
-//! Link-time proof that svin-core has no panic path (issue 6).
+//! Link-time proof that svin-core has no panic path.
 //!
 //! This binary calls `Model::parse`, `Workspace::plan` on both backends, the
 //! output queries and the rollout (`PolicyView::rollout`), plus the golden-file parser,

@@ -1,4 +1,4 @@
-//! The closed replanning loop (issue 5): an onboard SVIN value map from orbit guides a local
+//! The closed replanning loop: an onboard SVIN value map from orbit guides a local
 //! planner that knows the true cost near the rover, driving across Mars-like worlds much
 //! larger than the model's tiles; measured against baselines.
 //!

@@ -1,4 +1,4 @@
-//! The ground-side global value map (issue 14): the learned reward of a whole
+//! The ground-side global value map: the learned reward of a whole
 //! orbital world ([`reward_mosaic`]), its converged value toward a far goal
 //! ([`global_value`]), the `.svgl` file that carries it ([`GlobalMap`]) and the
 //! ring of values the onboard planner reads at the border of each tile

@@ -1,6 +1,6 @@
-//! The accuracy-rollout frontier of `svin-train ceiling --json` outputs: ceilings
+//! The accuracy-rollout frontier of `svin-lab ceiling --json` outputs: ceilings
 //! (b) and (c) as points, each file's ceiling (d) rows (a trained model's reward
-//! plus lambda times (b)'s cost) as a line labelled with lambda, and issue 13's
+//! plus lambda times (b)'s cost) as a line labelled with lambda, and the terrain
 //! goal region (accuracy >= 75%, rollout success >= 95%) shaded.
 
 use anyhow::{bail, Context};

@@ -1,5 +1,5 @@
 //! Held-out metrics: loss, accuracy, tie-aware accuracy, rollout success and
-//! cost ratio (issue 3, "Metrics").
+//! cost ratio, as the paper defines them.
 //!
 //! - *loss*: mean Eq. 7 cross-entropy over all labelled states (as in training);
 //!   NaN for a planner scored by its policy alone ([`PlanOut::policy_only`]).

@@ -1,5 +1,5 @@
 //! Where the expert had a choice: accuracy split by tie and non-tie labels,
-//! and the score of the exact planner (issue 12).
+//! and the score of the exact planner (the ceiling any learned planner is held to).
 //!
 //! A label is a *tie* when more than one action is optimal under the
 //! expert's true cost ([`svin_worlds::planner::CostGrid::optimal_actions`]). On a tie the
