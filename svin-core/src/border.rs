@@ -7,7 +7,7 @@ use crate::scalar::Scalar;
 
 /// The border values of the last plan, converted to the backend, in the workspace (no
 /// capacity arithmetic in the types: `2 * (H + W) + 4` is split into rows, columns and
-/// corners). Whether the last plan had them is [`crate::workspace::State`]'s `border`.
+/// corners). Whether the last plan had them is [`crate::view::State`]'s `border`.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Halo<S, const H: usize, const W: usize> {
     /// Row -1, columns 0..w.

@@ -10,7 +10,8 @@ use crate::scalar::Scalar;
 use crate::types::{Cell, Goal, MapInput, PlanOptions, PlanReport};
 use crate::validate::check_plan_inputs;
 use crate::vi::{ViOutcome, ViParams};
-use crate::workspace::{State, Workspace};
+use crate::view::State;
+use crate::workspace::Workspace;
 
 impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S, H, W, LINES> {
     /// Runs the reward net on `map` with the one-hot goal layer (all 0 for

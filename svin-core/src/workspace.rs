@@ -6,23 +6,7 @@ use crate::error::PlanError;
 use crate::model::Capacity;
 use crate::scalar::Scalar;
 use crate::types::{Cell, QValues};
-use crate::view::{PlanView, PolicyView};
-
-/// What the last plan left for the queries.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct State<S> {
-    pub(crate) planned: bool,
-    pub(crate) height: usize,
-    pub(crate) width: usize,
-    /// The plan had border values (held in the workspace's `halo`).
-    pub(crate) border: bool,
-    /// `None`: the goal lies beyond the grid.
-    pub(crate) goal: Option<Cell>,
-    /// Which of the two value buffers holds V_k.
-    pub(crate) cur: usize,
-    pub(crate) gamma: S,
-    pub(crate) step: [S; 9],
-}
+use crate::view::{PlanView, PolicyView, State};
 
 /// All working memory of the planner: line buffers for the reward net, the reward map, two
 /// value maps (Jacobi), the policy map and the border values. Caller-owned; `const fn new()` so it can be a
@@ -151,5 +135,71 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     /// Copies the greedy policy map (action indices, row-major) into `out`.
     pub fn copy_policy_map(&self, out: &mut [u8]) -> Result<(), PlanError> {
         self.policy().copy_policy_map(out)
+    }
+}
+
+#[cfg(all(test, feature = "fixed"))]
+mod tests {
+    //! `PlanView::q_values` (3x3 neighbourhood) against `terms_of` on the whole value map, bit
+    //! for bit and saturation for saturation, on every cell of grids from 1x1 up, in a
+    //! workspace whose row stride is larger than the grid. (Here rather than in `view`, which
+    //! does not depend on the workspace: the test fills a workspace's maps by hand.)
+    use super::Workspace;
+    use crate::types::Cell;
+    use crate::vi::terms_of;
+    use crate::{Scalar, I16F16};
+    use proptest::prelude::*;
+    use proptest::std_facade::Vec;
+
+    fn check<S: Scalar>(h: usize, w: usize, vals: &[f32], gamma: f32, step: &[f32; 9]) {
+        let mut ws = Workspace::<S, 5, 7, 1>::new();
+        let mut sat = 0;
+        let mut it = vals.iter().cycle();
+        for r in 0..5 {
+            for c in 0..7 {
+                ws.reward[r][c] = S::from_f32(*it.next().unwrap(), &mut sat);
+                ws.value[1][r][c] = S::from_f32(*it.next().unwrap(), &mut sat);
+            }
+        }
+        ws.state.planned = true;
+        ws.state.height = h;
+        ws.state.width = w;
+        ws.state.cur = 1;
+        ws.state.gamma = S::from_f32(gamma, &mut sat);
+        ws.state.step = step.map(|l| S::from_f32(l, &mut sat));
+        for r in 0..h {
+            for c in 0..w {
+                let got = ws.q_values(Cell::new(r as u16, c as u16)).unwrap();
+                let mut want_sat = 0;
+                let (t, valid) = terms_of(
+                    &ws.value[1][..],
+                    h,
+                    w,
+                    (r, c),
+                    ws.reward[r][c],
+                    ws.state.gamma,
+                    &ws.state.step,
+                    None,
+                    &mut want_sat,
+                );
+                let q = t.map(|t| t.q);
+                assert_eq!((got.q, got.valid, got.saturations), (q, valid, want_sat));
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn q_values_match_terms_of(
+            h in 1usize..=5,
+            w in 1usize..=7,
+            vals in proptest::collection::vec(-40000.0f32..40000.0, 70),
+            gamma in 0.0f32..=1.0,
+            step in proptest::array::uniform9(0.0f32..3.0),
+        ) {
+            let vals: Vec<f32> = vals;
+            check::<f32>(h, w, &vals, gamma, &step);
+            check::<I16F16>(h, w, &vals, gamma, &step);
+        }
     }
 }

@@ -3,6 +3,7 @@
 
 pub(crate) mod conv;
 pub(crate) mod vi_arith;
+mod vi_backup;
 #[cfg(feature = "fixed")]
 pub(crate) mod vi_div;
 pub(crate) mod vi_fast;

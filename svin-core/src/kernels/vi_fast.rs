@@ -20,10 +20,11 @@
 //! reference runs.
 
 use super::vi_arith::{Counting, Proven, SweepArith};
+use super::vi_backup::RowCtx;
 use super::vi_group_maps::{group_maps, group_row, GroupMaps};
 use super::vi_ops::BetaMul;
 use super::vi_reference::{self as reference, Repeats, ViOutcome, ViParams};
-use super::vi_rows::{padded_row_update, q_valid, row_update, RowCtx, Rows, Sides};
+use super::vi_rows::{padded_row_update, q_valid, row_update, Rows, Sides};
 use crate::border::HaloView;
 use crate::model::UpdateRule;
 use crate::scalar::Scalar;

@@ -4,9 +4,9 @@
 //! factored over the stay, straight and diagonal groups.
 
 use super::vi_arith::SweepArith;
+use super::vi_backup::{first_max, soft_term, soft_value, RowCtx};
 use super::vi_group_rewards::{GroupRewards, SharedStraight, UnitStraight, Weighted};
 use super::vi_ops::BetaMul;
-use super::vi_rows::{first_max, soft_term, soft_value, RowCtx};
 use crate::model::UpdateRule;
 use crate::scalar::Scalar;
 
