@@ -9,7 +9,6 @@ use svin_core::{Cell, Model};
 
 use crate::status::SvinStatus;
 use crate::types::SvinCell;
-use crate::workspace::{SvinWorkspaceKind, WsHeader};
 
 /// Alignment, in bytes, that every model storage and workspace buffer must have.
 pub const SVIN_ALIGN: usize = 8;
@@ -179,23 +178,44 @@ pub(crate) unsafe fn model_ref<'a>(storage: *const SvinModel) -> Result<&'a Mode
     Ok(unsafe { (*slot).model.assume_init_ref() })
 }
 
-/// Checks a workspace buffer pointer and length against its kind's layout.
-pub(crate) fn check_buffer(
-    buf: *const u8,
-    len: usize,
-    kind: SvinWorkspaceKind,
-) -> Result<(), SvinStatus> {
+/// Checks a workspace buffer pointer and length against the `size` its kind's layout
+/// needs.
+pub(crate) fn check_buffer(buf: *const u8, len: usize, size: usize) -> Result<(), SvinStatus> {
     check_handle(buf)?;
-    if len < kind.layout().size {
+    if len < size {
         return Err(SvinStatus::BufferTooSmall);
     }
     Ok(())
 }
 
+/// First 8 bytes of an initialised workspace buffer: the tag, then the workspace kind
+/// (a `SvinWorkspaceKind` value, which `workspace.rs` maps to a type).
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct WsHeader {
+    tag: u32,
+    kind: u32,
+}
+
+/// Tag of an initialised workspace ("SvWs" in memory).
+const WS_TAG: u32 = u32::from_le_bytes(*b"SvWs");
+
+impl WsHeader {
+    /// The header of a workspace of `kind`.
+    pub(crate) fn new(kind: u32) -> Self {
+        Self { tag: WS_TAG, kind }
+    }
+
+    /// The kind this header names, `None` unless it carries the workspace tag.
+    pub(crate) fn kind(self) -> Option<u32> {
+        (self.tag == WS_TAG).then_some(self.kind)
+    }
+}
+
 /// Writes a fresh workspace of type `T` (header then workspace) into a checked buffer.
 ///
 /// # Safety
-/// `buf` passed [`check_buffer`] for a kind whose layout is that of `WsSlot<T>`, and is
+/// `buf` passed [`check_buffer`] for the size of `WsSlot<T>`, and is
 /// valid for writes of that many bytes, not accessed by anything else during the call.
 pub(crate) unsafe fn init_slot<T>(buf: *mut u8, header: WsHeader, ws: T) {
     let slot = buf.cast::<WsSlot<T>>();

@@ -9,10 +9,9 @@ use svin_core::{Cell, Goal, MapInput, PlanError, PlanOptions, PlanView, Scalar, 
 use crate::memory::{self, SvinModel};
 use crate::status::{status_of, SvinStatus};
 use crate::types::{
-    CScalar, SvinCell, SvinMap, SvinPlanOptions, SvinPlanReport, SvinQF32, SvinQQ16,
-    SvinRolloutResult,
+    SvinCell, SvinMap, SvinPlanOptions, SvinPlanReport, SvinQF32, SvinQQ16, SvinRolloutResult,
 };
-use crate::workspace::{self, View, SVIN_MAX_PATH};
+use crate::workspace::{self, CScalar, View, SVIN_MAX_PATH};
 
 /// Plans on `map` with the goal `goal` into the workspace `ws`: reward net, value iteration,
 /// greedy policy. `options` and `report` may be NULL. On error the workspace holds no plan.

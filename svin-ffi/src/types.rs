@@ -3,10 +3,7 @@
 
 use core::mem::{align_of, size_of};
 
-use svin_core::{Cell, PlanView, QValues, RolloutOutcome, Scalar, I16F16};
-
-use crate::status::SvinStatus;
-use crate::workspace::View;
+use svin_core::{Cell, RolloutOutcome, I16F16};
 
 /// A grid cell; row 0 is the top row.
 #[repr(C)]
@@ -119,49 +116,6 @@ impl From<RolloutOutcome> for SvinOutcome {
             RolloutOutcome::Blocked => Self::Blocked,
             RolloutOutcome::MaxLength => Self::MaxLength,
             RolloutOutcome::Exited => Self::Exited,
-        }
-    }
-}
-
-/// A backend and the C types that carry its numbers and Q values: what lets one generic
-/// function serve an `_f32` call and its `_q16` twin.
-pub(crate) trait CScalar: Scalar {
-    /// The C struct of one cell's Q values.
-    type Q;
-    fn q_to_c(q: QValues<Self>) -> Self::Q;
-    /// This backend's view of a workspace's last plan, or WRONG_KIND.
-    fn pick(v: View<'_>) -> Result<PlanView<'_, Self>, SvinStatus>;
-}
-
-impl CScalar for f32 {
-    type Q = SvinQF32;
-    fn q_to_c(q: QValues<f32>) -> SvinQF32 {
-        SvinQF32 {
-            q: q.q,
-            valid: q.valid.map(u8::from),
-        }
-    }
-    fn pick(v: View<'_>) -> Result<PlanView<'_, f32>, SvinStatus> {
-        match v {
-            View::F32(p) => Ok(p),
-            View::Q16(_) => Err(SvinStatus::WrongKind),
-        }
-    }
-}
-
-impl CScalar for I16F16 {
-    type Q = SvinQQ16;
-    fn q_to_c(q: QValues<I16F16>) -> SvinQQ16 {
-        SvinQQ16 {
-            q: q.q.map(I16F16::to_bits),
-            valid: q.valid.map(u8::from),
-            saturations: q.saturations,
-        }
-    }
-    fn pick(v: View<'_>) -> Result<PlanView<'_, I16F16>, SvinStatus> {
-        match v {
-            View::Q16(p) => Ok(p),
-            View::F32(_) => Err(SvinStatus::WrongKind),
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Workspace kinds: the four svin-core workspace types a C caller can put in its own memory,
 //! their sizes and alignment, `svin_workspace_init`, and the dispatch from a checked buffer
-//! to the workspace behind it (per kind for planning, per backend for reading its results).
+//! to the workspace behind it (per kind for planning, per backend for reading its results:
+//! `View`, and `CScalar`, which pairs each backend with its C number and Q value types).
 
 use core::ffi::c_void;
 use core::marker::PhantomData;
@@ -8,11 +9,12 @@ use core::mem::{align_of, size_of};
 
 use svin_core::{
     Goal, GridWorldF32, GridWorldQ16, MapInput, Model, ModelError, PlanError, PlanOptions,
-    PlanReport, PlanView, PolicyView, TerrainF32, TerrainQ16, I16F16,
+    PlanReport, PlanView, PolicyView, QValues, Scalar, TerrainF32, TerrainQ16, I16F16,
 };
 
-use crate::memory::{self, WsSlot, SVIN_ALIGN};
+use crate::memory::{self, WsHeader, WsSlot, SVIN_ALIGN};
 use crate::status::{status_of, SvinStatus};
+use crate::types::{SvinQF32, SvinQQ16};
 
 /// The workspace types a C caller can use (pass the value as `uint32_t kind`).
 #[repr(u32)]
@@ -52,17 +54,6 @@ pub struct SvinLayout {
     /// Alignment the buffer must have (`SVIN_ALIGN`; 0 for an unknown kind).
     pub align: usize,
 }
-
-/// First 8 bytes of an initialised workspace buffer.
-#[repr(C)]
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct WsHeader {
-    tag: u32,
-    kind: u32,
-}
-
-/// Tag of an initialised workspace ("SvWs" in memory).
-const WS_TAG: u32 = u32::from_le_bytes(*b"SvWs");
 
 /// `$f32` or `$q16` (by backend, or `$any` for both) with `$T` standing for the workspace type of `$kind`: the
 /// one place that maps kinds to svin-core types (the table in the second rule).
@@ -131,6 +122,49 @@ impl<'a> View<'a> {
     }
 }
 
+/// A backend and the C types that carry its numbers and Q values: what lets one generic
+/// function serve an `_f32` call and its `_q16` twin.
+pub(crate) trait CScalar: Scalar {
+    /// The C struct of one cell's Q values.
+    type Q;
+    fn q_to_c(q: QValues<Self>) -> Self::Q;
+    /// This backend's view of a workspace's last plan, or WRONG_KIND.
+    fn pick(v: View<'_>) -> Result<PlanView<'_, Self>, SvinStatus>;
+}
+
+impl CScalar for f32 {
+    type Q = SvinQF32;
+    fn q_to_c(q: QValues<f32>) -> SvinQF32 {
+        SvinQF32 {
+            q: q.q,
+            valid: q.valid.map(u8::from),
+        }
+    }
+    fn pick(v: View<'_>) -> Result<PlanView<'_, f32>, SvinStatus> {
+        match v {
+            View::F32(p) => Ok(p),
+            View::Q16(_) => Err(SvinStatus::WrongKind),
+        }
+    }
+}
+
+impl CScalar for I16F16 {
+    type Q = SvinQQ16;
+    fn q_to_c(q: QValues<I16F16>) -> SvinQQ16 {
+        SvinQQ16 {
+            q: q.q.map(I16F16::to_bits),
+            valid: q.valid.map(u8::from),
+            saturations: q.saturations,
+        }
+    }
+    fn pick(v: View<'_>) -> Result<PlanView<'_, I16F16>, SvinStatus> {
+        match v {
+            View::Q16(p) => Ok(p),
+            View::F32(_) => Err(SvinStatus::WrongKind),
+        }
+    }
+}
+
 /// A checked workspace buffer, for planning: its kind and exclusive access for `'a`.
 pub(crate) struct WsMut<'a> {
     buf: *mut u8,
@@ -163,10 +197,9 @@ impl WsMut<'_> {
 unsafe fn kind_of(buf: *const c_void) -> Result<SvinWorkspaceKind, SvinStatus> {
     // SAFETY: forwarded contract.
     let h = unsafe { memory::header(buf.cast())? };
-    match SvinWorkspaceKind::from_u32(h.kind) {
-        Some(k) if h.tag == WS_TAG => Ok(k),
-        _ => Err(SvinStatus::BadWorkspace),
-    }
+    h.kind()
+        .and_then(SvinWorkspaceKind::from_u32)
+        .ok_or(SvinStatus::BadWorkspace)
 }
 
 /// The workspace in a buffer, for planning.
@@ -230,11 +263,8 @@ pub unsafe extern "C" fn svin_workspace_init(
 /// As [`svin_workspace_init`].
 unsafe fn init(buf: *mut u8, len: usize, kind: u32) -> Result<(), SvinStatus> {
     let kind = SvinWorkspaceKind::from_u32(kind).ok_or(SvinStatus::BadKind)?;
-    memory::check_buffer(buf, len, kind)?;
-    let header = WsHeader {
-        tag: WS_TAG,
-        kind: kind as u32,
-    };
+    memory::check_buffer(buf, len, kind.layout().size)?;
+    let header = WsHeader::new(kind as u32);
     // SAFETY (all arms): the buffer passed `check_buffer` for this kind, whose layout is that
     // of the slot type written; exclusive access is the caller's contract.
     unsafe { by_kind!(kind, T => memory::init_slot(buf, header, T::new())) }
