@@ -3,19 +3,9 @@
 
 use super::panel::{render_heatmap, render_panels, Panel};
 use super::plan::{render_plan_figure, PlanFigure};
-use super::style::{Colormap, PathKind};
+use super::style::{channel_title, Colormap, PathKind};
 use anyhow::Context;
 use std::path::Path;
-use svin_core::model::MapChannel;
-
-/// Panel title of a map channel.
-pub fn channel_title(ch: MapChannel) -> &'static str {
-    match ch {
-        MapChannel::Obstacle => "obstacles",
-        MapChannel::OrbitalImage => "orbital image",
-        MapChannel::Elevation => "elevation (10 m, rel. mean)",
-    }
-}
 
 /// Figures of one map of a dataset, into `dir`: `map{index}.png` (every
 /// layer and the hidden cost, with all of the map's demonstrations) and one

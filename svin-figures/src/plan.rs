@@ -1,8 +1,7 @@
 //! The paper-style plan figure (Fig. 1/6/7).
 
-use super::maps::channel_title;
 use super::panel::{render_panels, Panel};
-use super::style::{Colormap, PathKind};
+use super::style::{channel_title, Colormap, PathKind};
 use std::path::Path;
 use svin_core::model::MapChannel;
 
@@ -40,7 +39,7 @@ pub struct PlanFigure<'a> {
 ///
 /// ```
 /// use svin_core::model::MapChannel;
-/// use crate::{render_plan_figure, PathKind, PlanFigure};
+/// use svin_figures::{render_plan_figure, PathKind, PlanFigure};
 /// let (h, w) = (8, 8);
 /// let obstacles = vec![0.0f32; h * w];
 /// let value: Vec<f32> = (0..h * w).map(|i| -((i % w) as f32)).collect();

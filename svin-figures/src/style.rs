@@ -1,4 +1,4 @@
-//! Figure style: the embedded font, colour maps and path colours.
+//! Figure style: the embedded font, colour maps, path colours and map-channel titles.
 
 use plotters::prelude::*;
 use std::sync::Once;
@@ -87,6 +87,15 @@ impl Colormap {
             MapChannel::OrbitalImage => (Colormap::Gray, Some((0.0, 1.0))),
             MapChannel::Elevation => (Colormap::Earth, None),
         }
+    }
+}
+
+/// Panel title of a map channel.
+pub fn channel_title(ch: MapChannel) -> &'static str {
+    match ch {
+        MapChannel::Obstacle => "obstacles",
+        MapChannel::OrbitalImage => "orbital image",
+        MapChannel::Elevation => "elevation (10 m, rel. mean)",
     }
 }
 

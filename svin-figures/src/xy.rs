@@ -2,7 +2,8 @@
 //! accuracy-rollout frontier share: caption, axes with their descriptions,
 //! the caller's series, a legend.
 
-use super::{init_font, write_png, FONT};
+use super::panel::write_png;
+use super::style::{init_font, FONT};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::ops::Range;
