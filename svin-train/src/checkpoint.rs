@@ -1,43 +1,14 @@
-//! Resumable training checkpoints: the file format and the dataset identity a
-//! checkpoint is tied to.
+//! Resumable training checkpoints: the file format, and a [`Trainer`]'s
+//! checkpoint and resume (the dataset identity a checkpoint is tied to,
+//! [`DatasetId`], is the trainer's and re-exported here).
 
-use crate::train::{Adam, TrainConfig};
+pub use crate::train::DatasetId;
+use crate::train::{Adam, TrainConfig, Trainer};
 use anyhow::{ensure, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use svin_nn::model::FloatModel;
 use svin_worlds::Dataset;
-
-/// What identifies the dataset a checkpoint was trained on.
-#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
-pub struct DatasetId {
-    /// Grid height.
-    pub height: usize,
-    /// Grid width.
-    pub width: usize,
-    /// Generator seed.
-    pub seed: u64,
-    /// Number of maps.
-    pub maps: usize,
-    /// Training demonstrations.
-    pub train: usize,
-    /// Held-out demonstrations.
-    pub test: usize,
-}
-
-impl DatasetId {
-    /// The identity of `data`.
-    pub fn of(data: &Dataset) -> Self {
-        DatasetId {
-            height: data.meta.height,
-            width: data.meta.width,
-            seed: data.meta.seed,
-            maps: data.maps.len(),
-            train: data.train.len(),
-            test: data.test.len(),
-        }
-    }
-}
 
 /// Magic at the start of a checkpoint file (version 4: the wall-term weight is
 /// part of the configuration).
@@ -123,6 +94,32 @@ impl Checkpoint {
     pub fn load(path: &Path) -> Result<Self> {
         let b = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
         Self::from_bytes(&b).with_context(|| format!("reading {}", path.display()))
+    }
+}
+
+/// A run's checkpoint and its resume (here rather than in `train`, so that the
+/// training state does not depend on its file format).
+impl Trainer {
+    /// Resumes a run from a checkpoint on the same dataset.
+    pub fn resume(ck: Checkpoint, data: &Dataset) -> Result<Self> {
+        ensure!(
+            ck.dataset == DatasetId::of(data),
+            "checkpoint was trained on another dataset ({:?})",
+            ck.dataset
+        );
+        Self::assemble(ck.config, ck.model, ck.adam, ck.step, data)
+    }
+
+    /// A checkpoint of the current state.
+    pub fn checkpoint(&self, wall_s: f64) -> Checkpoint {
+        Checkpoint {
+            config: self.config.clone(),
+            dataset: self.dataset.clone(),
+            model: self.float_model(),
+            adam: self.adam.clone(),
+            step: self.step,
+            wall_s,
+        }
     }
 }
 

@@ -1,6 +1,7 @@
 //! Training: the Eq. 7 loss, per-sample forward/backward through the reward
-//! net and the fused VI, Adam, and the run state (checkpoint files are
-//! [`crate::checkpoint`]).
+//! net and the fused VI, Adam, and the run state (its checkpoint files, and
+//! [`Trainer::resume`] and [`Trainer::checkpoint`], are in the `checkpoint` module,
+//! which builds on this one).
 //!
 //! Loss (paper Eq. 7): at every demonstrated state s with label a*,
 //! `-log softmax(Q_k(s, .))[a*]`, the softmax over the valid actions of s
@@ -21,7 +22,6 @@
 //! follows the run's [`LrSchedule`].
 
 use crate::batch_order::EpochOrder;
-use crate::checkpoint::{Checkpoint, DatasetId};
 use crate::quant::{self, ScaleRule};
 use crate::schedule::LrSchedule;
 use crate::selection::ValidationSplit;
@@ -234,6 +234,38 @@ pub struct TrainConfig {
     pub wall_weight: f32,
 }
 
+/// What identifies the dataset a run trains on (kept in its checkpoint: resuming refuses
+/// another dataset).
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct DatasetId {
+    /// Grid height.
+    pub height: usize,
+    /// Grid width.
+    pub width: usize,
+    /// Generator seed.
+    pub seed: u64,
+    /// Number of maps.
+    pub maps: usize,
+    /// Training demonstrations.
+    pub train: usize,
+    /// Held-out demonstrations.
+    pub test: usize,
+}
+
+impl DatasetId {
+    /// The identity of `data`.
+    pub fn of(data: &Dataset) -> Self {
+        DatasetId {
+            height: data.meta.height,
+            width: data.meta.width,
+            seed: data.meta.seed,
+            maps: data.maps.len(),
+            train: data.train.len(),
+            test: data.test.len(),
+        }
+    }
+}
+
 /// The training state of a run.
 pub struct Trainer {
     /// Hyper-parameters.
@@ -241,14 +273,14 @@ pub struct Trainer {
     model: FloatModel,
     setup: Setup,
     params: Vec<f32>,
-    adam: Adam,
+    pub(crate) adam: Adam,
     /// Steps taken.
     pub step: u64,
     labels: Vec<Vec<Label>>,
     /// Indices into the dataset's training demos: trained on, and held out.
     train_idx: Vec<usize>,
     val_idx: Vec<usize>,
-    dataset: DatasetId,
+    pub(crate) dataset: DatasetId,
     order: EpochOrder,
 }
 
@@ -285,17 +317,7 @@ impl Trainer {
         Self::assemble(config, model, adam, 0, data)
     }
 
-    /// Resumes a run from a checkpoint on the same dataset.
-    pub fn resume(ck: Checkpoint, data: &Dataset) -> Result<Self> {
-        ensure!(
-            ck.dataset == DatasetId::of(data),
-            "checkpoint was trained on another dataset ({:?})",
-            ck.dataset
-        );
-        Self::assemble(ck.config, ck.model, ck.adam, ck.step, data)
-    }
-
-    fn assemble(
+    pub(crate) fn assemble(
         config: TrainConfig,
         model: FloatModel,
         adam: Adam,
@@ -449,18 +471,6 @@ impl Trainer {
     /// Current flat parameters.
     pub fn params(&self) -> &[f32] {
         &self.params
-    }
-
-    /// A checkpoint of the current state.
-    pub fn checkpoint(&self, wall_s: f64) -> Checkpoint {
-        Checkpoint {
-            config: self.config.clone(),
-            dataset: self.dataset.clone(),
-            model: self.float_model(),
-            adam: self.adam.clone(),
-            step: self.step,
-            wall_s,
-        }
     }
 }
 
