@@ -18,7 +18,8 @@
 //! for bit, so what a trainer reads is exactly what the generator made.
 //! - `F32`: 4 bytes, the f32 little-endian bits.
 //! - `U8Unit`: 1 byte q, value `q as f32 / 255.0` (images and 0/1 masks; the
-//!   terrain generator quantizes its image to this grid on purpose).
+//!   terrain generator quantizes its image to this grid on purpose, with
+//!   [`crate::quantize`]).
 //! - `I16Milli`: 2 bytes LE signed q, value `q as f32 / 1000.0` (elevation in
 //!   units of 10 m at 1 cm resolution).
 //! - `U16Inf256`: 2 bytes LE q, value `q as f32 / 256.0`, `0xFFFF` = +inf
@@ -141,27 +142,6 @@ impl Encoding {
             }
         }
         Encoding::F32
-    }
-}
-
-/// Quantizes `v` (clamped to 0..=1) to the `U8Unit` grid, so the stored value
-/// is the generated one.
-pub fn quantize_unit(v: f32) -> f32 {
-    ((v.clamp(0.0, 1.0) * 255.0).round() as u8) as f32 / 255.0
-}
-
-/// Quantizes `v` to the `I16Milli` grid (saturating at the i16 range).
-pub fn quantize_milli(v: f32) -> f32 {
-    ((v * 1000.0).round().clamp(-32768.0, 32767.0) as i16) as f32 / 1000.0
-}
-
-/// Quantizes a positive cost to the `U16Inf256` grid (+inf stays +inf; finite
-/// costs are clamped to 1/256 ..= 65534/256).
-pub fn quantize_cost(v: f32) -> f32 {
-    if v == f32::INFINITY {
-        v
-    } else {
-        ((v * 256.0).round().clamp(1.0, 65534.0) as u16) as f32 / 256.0
     }
 }
 

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 /// ```
 /// # let dir = std::env::temp_dir();
 /// let p = dir.join(format!("svin-atomic-doc-{}.txt", std::process::id()));
-/// crate::fs::atomic_write(&p, |w| {
+/// svin_worlds::fs::atomic_write(&p, |w| {
 ///     use std::io::Write;
 ///     w.write_all(b"hello")?;
 ///     Ok(())

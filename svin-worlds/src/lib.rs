@@ -2,8 +2,9 @@
 //!
 //! - [`gridworld`] and [`terrain`]: seeded grid-world and Mars-like terrain generators;
 //! - [`planner`]: the expert (Dijkstra on the hidden cost) whose paths are the demonstrations;
-//! - [`Dataset`] and its file format ([`dataset_file`], `.svds`), `.npy` maps ([`npy`]) and
-//!   the VIN `.npz` interchange format ([`vin`]);
+//! - [`Dataset`] and its file format ([`dataset_file`], `.svds`, whose compact value grids
+//!   [`quantize`] rounds to), `.npy` maps ([`npy`]) and the VIN `.npz` interchange format
+//!   ([`vin`]);
 //! - [`fs`]: atomic file writes, so no command leaves a partial file behind.
 
 mod dataset;
@@ -12,6 +13,7 @@ pub mod fs;
 pub mod gridworld;
 pub mod npy;
 pub mod planner;
+pub mod quantize;
 pub mod terrain;
 pub mod test_sets;
 pub mod vin;

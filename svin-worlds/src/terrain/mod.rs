@@ -18,7 +18,7 @@
 //! default, [`MapChannel::Elevation`] (metres relative to the tile mean / 10).
 //!
 //! All stored values sit on the lossless grids of the dataset file
-//! ([`crate::dataset_file`]): image in steps of 1/255, elevation in steps
+//! ([`crate::quantize`]): image in steps of 1/255, elevation in steps
 //! of 1 cm, cost in steps of 1/256.
 
 mod noise;

@@ -2,9 +2,9 @@
 //! and drawing expert demonstrations on them.
 
 use super::{Noise, TerrainWorld};
-use crate::dataset_file::quantize_milli;
 use crate::gridworld::free_components;
 use crate::planner::CostGrid;
+use crate::quantize::quantize_milli;
 use crate::{Demo, Map};
 use rand::Rng;
 use svin_core::model::MapChannel;

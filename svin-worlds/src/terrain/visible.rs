@@ -13,7 +13,7 @@
 
 use super::world::{base_rocks, hillshade, illumination, slopes, CLASS_ALBEDO};
 use super::{traversal_cost, TerrainClass, TerrainParams};
-use crate::dataset_file::quantize_cost;
+use crate::quantize::quantize_cost;
 
 /// The estimated cost map (`row * w + col`) of an `h x w` tile from its layers, image first
 /// then relative elevation in 10 m units (`tile_layers` with `[OrbitalImage, Elevation]`).

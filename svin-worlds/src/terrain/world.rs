@@ -3,7 +3,7 @@
 
 use super::noise::{hash2, splitmix, unit, Noise};
 use super::{TerrainClass, TerrainParams, TerrainWorld};
-use crate::dataset_file::{quantize_cost, quantize_milli, quantize_unit};
+use crate::quantize::{quantize_cost, quantize_milli, quantize_unit};
 use rand::Rng;
 
 /// The traversal-time cost of one cell (before quantization): a class base
@@ -328,8 +328,8 @@ fn render_image(
 ///
 /// ```
 /// use svin_core::model::MapChannel;
-/// use crate::gridworld::item_rng;
-/// use crate::terrain::{generate_world, tile_map, TerrainParams};
+/// use svin_worlds::gridworld::item_rng;
+/// use svin_worlds::terrain::{generate_world, tile_map, TerrainParams};
 /// let mut rng = item_rng(42, 0); // world 0 of seed 42
 /// let world = generate_world(96, 96, &TerrainParams::default(), &mut rng);
 /// let tile = tile_map(&world, 16, 16, 64, &[MapChannel::OrbitalImage, MapChannel::Elevation]);
