@@ -1,21 +1,29 @@
-//! The model file schema (`docs/DESIGN.md` section 6).
+//! The model file schema (`docs/DESIGN.md` section 6), its decoder and its encoder.
 //!
-//! These serde types are the one schema of `weights/*.svin`: svin-core parses
-//! them in place and svin-train writes them. A file is the postcard encoding of
-//! [`ModelFile`] followed by a little-endian CRC-32 (`CRC_32_ISO_HDLC`) of every
-//! byte before it, as produced by `postcard::to_slice_crc32` /
-//! `postcard::to_allocvec_crc32` with [`MODEL_CRC`].
+//! These serde types are the one schema of `weights/*.svin`, and this module is the one
+//! place that reads and writes it: [`Model::parse`] (decode and validate, the flight entry
+//! point), [`ModelFile::decode`] (decode only), [`ModelFile::encode_to_slice`] (no heap) and
+//! [`ModelFile::to_vec`] (feature `alloc`), which the exporter, the simulator, the test kit
+//! and the fuzz seeds write with. A format change is made here and nowhere else.
+//!
+//! # Format
+//!
+//! A file is the postcard encoding of [`ModelFile`] followed by a little-endian CRC-32
+//! ([`MODEL_CRC`], `CRC_32_ISO_HDLC`) of every byte before it, the layout of
+//! `postcard::to_slice_crc32` / `postcard::to_allocvec_crc32` with [`MODEL_CRC`].
 //!
 //! Postcard writes `[u8; 4]` and `u8` raw, so bytes 0..4 of every file are
-//! [`MODEL_MAGIC`] and byte 4 is the format version: a reader can tell "not a
-//! model" and "newer format" apart from corruption before checking the CRC.
+//! [`MODEL_MAGIC`] and byte 4 is the format version ([`MODEL_FORMAT_VERSION`]): a reader can
+//! tell "not a model" and "newer format" apart from corruption before checking the CRC.
 //! Multi-byte numbers are little-endian (f32) or varints, never native order.
 
 use serde::{Deserialize, Serialize};
 
+mod encode;
 mod error;
 mod parse;
 
+pub use encode::EncodeError;
 pub use error::ModelError;
 pub use parse::{Capacity, Model};
 

@@ -14,17 +14,13 @@ pub struct Capacity {
     pub lines: usize,
 }
 
-/// A parsed and fully validated model, borrowing its weights from the file bytes.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Model<'a> {
-    file: ModelFile<'a>,
-}
-
-impl<'a> Model<'a> {
-    /// Parses and validates a model file without copying the weights (see [`ModelError`] for
-    /// the order of the checks). Does not know the workspace: [`Model::parse_for`] or
-    /// [`crate::Workspace::plan`] also check capacity.
-    pub fn parse(bytes: &'a [u8]) -> Result<Self, ModelError> {
+impl<'a> ModelFile<'a> {
+    /// Decodes a model file without copying the weights and without the semantic checks: the
+    /// length, magic, version, CRC-32 and postcard decoding of [`Model::parse`] (the first six
+    /// [`ModelError`] variants, in that order). [`Model::parse`] is this, then validation:
+    /// plan with a parsed [`Model`]; decode a file to read or rewrite its fields (the encoder
+    /// is [`ModelFile::encode_to_slice`]).
+    pub fn decode(bytes: &'a [u8]) -> Result<Self, ModelError> {
         let len = bytes.len();
         if len < MIN_FILE_LEN {
             return Err(ModelError::TooShort { len });
@@ -53,13 +49,26 @@ impl<'a> Model<'a> {
         }
         // postcard checks the CRC again after decoding; with the whole-buffer CRC already
         // correct, a CRC failure there (or left-over bytes) means the body ended early.
-        let file: ModelFile<'a> = match postcard::take_from_bytes_crc32(bytes, MODEL_CRC.digest()) {
-            Ok((file, [])) => file,
-            Ok(_) | Err(postcard::Error::DeserializeBadCrc) => {
-                return Err(ModelError::TrailingBytes)
-            }
-            Err(_) => return Err(ModelError::Decode),
-        };
+        match postcard::take_from_bytes_crc32(bytes, MODEL_CRC.digest()) {
+            Ok((file, [])) => Ok(file),
+            Ok(_) | Err(postcard::Error::DeserializeBadCrc) => Err(ModelError::TrailingBytes),
+            Err(_) => Err(ModelError::Decode),
+        }
+    }
+}
+
+/// A parsed and fully validated model, borrowing its weights from the file bytes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model<'a> {
+    file: ModelFile<'a>,
+}
+
+impl<'a> Model<'a> {
+    /// Parses and validates a model file without copying the weights (see [`ModelError`] for
+    /// the order of the checks). Does not know the workspace: [`Model::parse_for`] or
+    /// [`crate::Workspace::plan`] also check capacity.
+    pub fn parse(bytes: &'a [u8]) -> Result<Self, ModelError> {
+        let file = ModelFile::decode(bytes)?;
         validate(&file)?;
         Ok(Model { file })
     }

@@ -1,0 +1,203 @@
+//! The model file encoder, beside its decoder ([`ModelFile::decode`] in `parse.rs`): the one
+//! writer of `weights/*.svin` that the exporter, the simulator, the tests and the fuzz seeds
+//! share.
+//!
+//! [`ModelFile::encode_to_slice`] is no_std and uses no heap; [`ModelFile::to_vec`] (feature
+//! `alloc`) returns an owned buffer of exactly [`ModelFile::encoded_len`] bytes. Both write
+//! the postcard encoding of the [`ModelFile`] followed by its CRC-32 trailer, byte for byte
+//! what `postcard::to_slice_crc32` / `postcard::to_allocvec_crc32` with [`MODEL_CRC`] write.
+//! Neither validates: a file the encoder writes is what its fields say, and
+//! [`crate::Model::parse`] decides whether the planner accepts it. The flight parse and plan
+//! path never calls the encoder.
+
+use super::{ModelFile, MODEL_CRC};
+
+#[cfg(feature = "alloc")]
+extern crate alloc;
+
+/// Why a model file could not be encoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum EncodeError {
+    /// The output buffer is shorter than the encoded file.
+    BufferTooSmall {
+        /// Bytes the encoded file takes, CRC-32 trailer included ([`ModelFile::encoded_len`]).
+        needed: usize,
+        /// Bytes the buffer has.
+        capacity: usize,
+    },
+}
+
+impl core::fmt::Display for EncodeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            EncodeError::BufferTooSmall { needed, capacity } => write!(
+                f,
+                "model file needs {needed} bytes, the buffer has {capacity}"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for EncodeError {}
+
+impl ModelFile<'_> {
+    /// Bytes of the encoded file: the postcard body plus the 4-byte CRC-32 trailer.
+    pub fn encoded_len(&self) -> usize {
+        // Counting into postcard's size flavor cannot fail: every field of the schema is a
+        // plain number, enum, byte slice or bounded vector.
+        postcard::experimental::serialized_size(self).map_or(0, |n| n + 4)
+    }
+
+    /// Encodes the file (postcard body, then the little-endian CRC-32 of every byte before
+    /// it) into the start of `buf`; returns the number of bytes written. No heap.
+    ///
+    /// # Errors
+    /// [`EncodeError::BufferTooSmall`] when `buf` is shorter than [`ModelFile::encoded_len`];
+    /// `buf` may then hold a partial encoding.
+    pub fn encode_to_slice(&self, buf: &mut [u8]) -> Result<usize, EncodeError> {
+        let capacity = buf.len();
+        match postcard::to_slice_crc32(self, buf, MODEL_CRC.digest()) {
+            Ok(written) => Ok(written.len()),
+            Err(_) => Err(EncodeError::BufferTooSmall {
+                needed: self.encoded_len(),
+                capacity,
+            }),
+        }
+    }
+
+    /// The encoded file as an owned buffer of [`ModelFile::encoded_len`] bytes (feature
+    /// `alloc`); the same bytes as [`ModelFile::encode_to_slice`].
+    #[cfg(feature = "alloc")]
+    pub fn to_vec(&self) -> alloc::vec::Vec<u8> {
+        let mut out = alloc::vec![0u8; self.encoded_len()];
+        // A buffer of exactly encoded_len() bytes always fits.
+        let written = self.encode_to_slice(&mut out).unwrap_or(0);
+        out.truncate(written);
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::*;
+    use super::EncodeError;
+
+    const WEIGHTS: [u8; 8] = [1, 2, 3, 4, 250, 251, 252, 253];
+
+    fn file() -> ModelFile<'static> {
+        ModelFile {
+            magic: MODEL_MAGIC,
+            version: MODEL_FORMAT_VERSION,
+            config: ModelConfig {
+                grid_height: 12,
+                grid_width: 9,
+                map_channels: heapless::Vec::from_slice(&[MapChannel::Obstacle]).unwrap(),
+                gamma: 0.97,
+                iterations: 40,
+                beta: 2.5,
+                step_weights: [1.0, 1.0, 1.5, 1.0, 1.5, 1.0, 1.5, 1.0, 1.5],
+                update: UpdateRule::Soft,
+                action_model: ActionModel::KingWithStay,
+            },
+            layers: heapless::Vec::from_slice(&[
+                LayerSpec {
+                    in_channels: 2,
+                    out_channels: 4,
+                    kernel: 1,
+                    activation: Activation::Relu,
+                    weights: &WEIGHTS,
+                    scales: heapless::Vec::from_slice(&[0.01, 0.02, 0.03, 0.04]).unwrap(),
+                    biases: heapless::Vec::from_slice(&[0.1, -0.1, 0.0, 0.5]).unwrap(),
+                },
+                LayerSpec {
+                    in_channels: 4,
+                    out_channels: 1,
+                    kernel: 1,
+                    activation: Activation::Identity,
+                    weights: &WEIGHTS[..4],
+                    scales: heapless::Vec::from_slice(&[0.25]).unwrap(),
+                    biases: heapless::Vec::from_slice(&[-1.5]).unwrap(),
+                },
+            ])
+            .unwrap(),
+        }
+    }
+
+    #[test]
+    fn encode_decode_round_trip() {
+        let f = file();
+        let mut buf = [0u8; 256];
+        let n = f.encode_to_slice(&mut buf).unwrap();
+        assert_eq!(n, f.encoded_len());
+        let bytes = &buf[..n];
+        assert_eq!(bytes[0..4], MODEL_MAGIC);
+        assert_eq!(bytes[4], MODEL_FORMAT_VERSION);
+        assert_eq!(ModelFile::decode(bytes), Ok(f.clone()));
+        let model = Model::parse(bytes).unwrap();
+        assert_eq!(model.file(), &f);
+    }
+
+    #[test]
+    fn encoder_writes_what_postcard_writes() {
+        let f = file();
+        let mut ours = [0u8; 256];
+        let n = f.encode_to_slice(&mut ours).unwrap();
+        let mut theirs = [0u8; 256];
+        let old = postcard::to_slice_crc32(&f, &mut theirs, MODEL_CRC.digest()).unwrap();
+        assert_eq!(&ours[..n], &*old);
+    }
+
+    #[cfg(feature = "alloc")]
+    #[test]
+    fn to_vec_equals_encode_to_slice() {
+        let f = file();
+        let mut buf = [0u8; 256];
+        let n = f.encode_to_slice(&mut buf).unwrap();
+        assert_eq!(f.to_vec(), &buf[..n]);
+    }
+
+    #[test]
+    fn too_small_buffer_is_a_typed_error() {
+        let f = file();
+        let needed = f.encoded_len();
+        for capacity in [0, 4, needed - 4, needed - 1] {
+            let mut buf = [0u8; 256];
+            assert_eq!(
+                f.encode_to_slice(&mut buf[..capacity]),
+                Err(EncodeError::BufferTooSmall { needed, capacity }),
+            );
+        }
+        let mut buf = [0u8; 256];
+        assert_eq!(f.encode_to_slice(&mut buf[..needed]), Ok(needed));
+    }
+
+    #[test]
+    fn decode_refuses_what_parse_refuses_before_validation() {
+        let f = file();
+        let mut buf = [0u8; 256];
+        let n = f.encode_to_slice(&mut buf).unwrap();
+        let bytes = &buf[..n];
+        assert_eq!(
+            ModelFile::decode(&bytes[..3]),
+            Err(ModelError::TooShort { len: 3 })
+        );
+        let mut bad = [0u8; 256];
+        bad[..n].copy_from_slice(bytes);
+        bad[n - 1] ^= 1;
+        assert!(matches!(
+            ModelFile::decode(&bad[..n]),
+            Err(ModelError::BadCrc { .. })
+        ));
+        // An unvalidated file decodes: decode checks the encoding only.
+        let mut odd = f.clone();
+        odd.config.gamma = 7.0;
+        let mut buf = [0u8; 256];
+        let n = odd.encode_to_slice(&mut buf).unwrap();
+        assert_eq!(ModelFile::decode(&buf[..n]), Ok(odd));
+        assert_eq!(
+            Model::parse(&buf[..n]),
+            Err(ModelError::BadGamma { gamma: 7.0 })
+        );
+    }
+}
