@@ -2,7 +2,7 @@
 
 use svin_core::{Scalar, I16F16};
 
-use crate::format::Backend;
+use crate::outputs::Backend;
 
 /// A backend number whose raw 32 bits the golden format stores: f32 bits, or the Q16.16
 /// `i32` bits.
@@ -24,5 +24,16 @@ impl RawBits for I16F16 {
     const BACKEND: Backend = Backend::Q16;
     fn raw(self) -> u32 {
         self.to_bits() as u32
+    }
+}
+
+/// Little-endian 32-bit word `index` of `bytes` (0 when out of range).
+pub(crate) fn le32(bytes: &[u8], index: usize) -> u32 {
+    let word = index
+        .checked_mul(4)
+        .and_then(|at| bytes.get(at..)?.get(..4));
+    match word {
+        Some(&[a, b, c, d]) => u32::from_le_bytes([a, b, c, d]),
+        _ => 0,
     }
 }

@@ -2,8 +2,7 @@
 
 use core::fmt;
 
-use crate::digest::PlanOutputs;
-use crate::format::{outcome_code, Backend};
+use crate::outputs::{outcome_code, Backend, PlanOutputs};
 
 /// Which output differs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

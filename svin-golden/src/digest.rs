@@ -1,64 +1,6 @@
-//! The digest of a plan's outputs (FNV-1a 64 over a fixed little-endian byte string) and
-//! the read-only view of outputs it and the comparison work on.
+//! The digest of a plan's outputs: FNV-1a 64 over a fixed little-endian byte string.
 
-use svin_core::RolloutOutcome;
-
-use crate::format::{le32, outcome_code, Backend, GoldenCase};
-
-/// Read access to one plan's outputs, implemented by a golden case (the
-/// expected side) and by a [`crate::Runner`] run of a case (the actual side), so one
-/// comparison and one digest serve both.
-pub trait PlanOutputs {
-    /// Backend that produced the outputs.
-    fn backend(&self) -> Backend;
-    /// Grid (H, W).
-    fn dims(&self) -> (u16, u16);
-    /// Reward map entry as raw 32 bits (f32 bits or Q16.16 raw).
-    fn reward_bits(&self, cell: usize) -> u32;
-    /// Value map entry as raw 32 bits.
-    fn value_bits(&self, cell: usize) -> u32;
-    /// Greedy action of a cell.
-    fn action(&self, cell: usize) -> u8;
-    /// Cells in the rollout path.
-    fn path_len(&self) -> usize;
-    /// Rollout path cell `i` (row, col).
-    fn path_cell(&self, i: usize) -> (u16, u16);
-    /// Rollout outcome.
-    fn outcome(&self) -> RolloutOutcome;
-    /// Saturated operations counted during the plan.
-    fn saturations(&self) -> u32;
-}
-
-impl PlanOutputs for GoldenCase<'_> {
-    fn backend(&self) -> Backend {
-        self.backend
-    }
-    fn dims(&self) -> (u16, u16) {
-        (self.height, self.width)
-    }
-    fn reward_bits(&self, cell: usize) -> u32 {
-        le32(self.reward, cell)
-    }
-    fn value_bits(&self, cell: usize) -> u32 {
-        le32(self.value, cell)
-    }
-    fn action(&self, cell: usize) -> u8 {
-        self.policy.get(cell).copied().unwrap_or(u8::MAX)
-    }
-    fn path_len(&self) -> usize {
-        self.path.len() / 4
-    }
-    fn path_cell(&self, i: usize) -> (u16, u16) {
-        let w = le32(self.path, i);
-        ((w & 0xFFFF) as u16, (w >> 16) as u16)
-    }
-    fn outcome(&self) -> RolloutOutcome {
-        self.outcome
-    }
-    fn saturations(&self) -> u32 {
-        self.saturations
-    }
-}
+use crate::outputs::{outcome_code, PlanOutputs};
 
 const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;

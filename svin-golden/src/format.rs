@@ -1,4 +1,5 @@
-//! The on-disk format: the file and case schema, its constants, parsing and validation.
+//! The on-disk format: the file and case schema, its constants, parsing and validation (the
+//! writer is `encode`).
 
 use core::fmt;
 
@@ -6,7 +7,9 @@ use serde::{Deserialize, Serialize};
 use svin_core::model::MODEL_CRC;
 use svin_core::RolloutOutcome;
 
-use crate::digest::{digest, PlanOutputs};
+use crate::bits::le32;
+use crate::digest::digest;
+use crate::outputs::{Backend, PlanOutputs};
 
 /// First four bytes of every golden file.
 pub const GOLDEN_MAGIC: [u8; 4] = *b"SVGV";
@@ -20,48 +23,8 @@ pub const MAX_GOLDEN_PATH: usize = 512;
 /// Most border values a golden case may hold (a 64x64 grid's ring, the [`Runner`](crate::Runner) buffer).
 pub const MAX_GOLDEN_BORDER: usize = svin_core::border_len(64, 64);
 
-/// Arithmetic backend a case was computed with.
-#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum Backend {
-    /// f32 backend; maps hold f32 bits.
-    F32,
-    /// Q16.16 backend; maps hold raw `i32` Q16.16 values.
-    Q16,
-}
-
-impl Backend {
-    /// Byte used for this backend in the digest.
-    pub const fn code(self) -> u8 {
-        match self {
-            Backend::F32 => 0,
-            Backend::Q16 => 1,
-        }
-    }
-
-    /// Short lower-case name (`f32`, `q16`), as the firmware prints it.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Backend::F32 => "f32",
-            Backend::Q16 => "q16",
-        }
-    }
-}
-
-/// Byte of a rollout outcome in the file and in the digest: its position in
-/// [`RolloutOutcome`] (`Reached` 0, `Loop` 1, `Blocked` 2, `MaxLength` 3, `Exited` 4).
-pub const fn outcome_code(outcome: RolloutOutcome) -> u8 {
-    match outcome {
-        RolloutOutcome::Reached => 0,
-        RolloutOutcome::Loop => 1,
-        RolloutOutcome::Blocked => 2,
-        RolloutOutcome::MaxLength => 3,
-        RolloutOutcome::Exited => 4,
-    }
-}
-
 /// Serde mirror of [`RolloutOutcome`] (svin-core has no serde derive on it): the same
-/// variants in the same order, so postcard writes the [`outcome_code`] byte.
+/// variants in the same order, so postcard writes the [`outcome_code`](crate::outcome_code) byte.
 #[derive(Serialize, Deserialize)]
 #[serde(remote = "RolloutOutcome")]
 enum OutcomeCode {
@@ -111,7 +74,7 @@ pub struct GoldenCase<'a> {
     /// Expected rollout path, `row: u16, col: u16` little-endian per cell.
     #[serde(borrow)]
     pub path: &'a [u8],
-    /// Expected rollout outcome (encoded as its [`outcome_code`]).
+    /// Expected rollout outcome (encoded as its [`outcome_code`](crate::outcome_code)).
     #[serde(with = "OutcomeCode")]
     pub outcome: RolloutOutcome,
     /// Expected count of saturated operations (0 for f32).
@@ -210,17 +173,6 @@ pub fn file_crc(bytes: &[u8]) -> u32 {
     }
 }
 
-/// Little-endian 32-bit word `index` of `bytes` (0 when out of range).
-pub(crate) fn le32(bytes: &[u8], index: usize) -> u32 {
-    let word = index
-        .checked_mul(4)
-        .and_then(|at| bytes.get(at..)?.get(..4));
-    match word {
-        Some(&[a, b, c, d]) => u32::from_le_bytes([a, b, c, d]),
-        _ => 0,
-    }
-}
-
 impl GoldenCase<'_> {
     /// Cells of the grid, `H*W`.
     pub fn cells(&self) -> usize {
@@ -288,5 +240,36 @@ impl GoldenCase<'_> {
             return Err(GoldenError::BadDigest(i));
         }
         Ok(())
+    }
+}
+
+impl PlanOutputs for GoldenCase<'_> {
+    fn backend(&self) -> Backend {
+        self.backend
+    }
+    fn dims(&self) -> (u16, u16) {
+        (self.height, self.width)
+    }
+    fn reward_bits(&self, cell: usize) -> u32 {
+        le32(self.reward, cell)
+    }
+    fn value_bits(&self, cell: usize) -> u32 {
+        le32(self.value, cell)
+    }
+    fn action(&self, cell: usize) -> u8 {
+        self.policy.get(cell).copied().unwrap_or(u8::MAX)
+    }
+    fn path_len(&self) -> usize {
+        self.path.len() / 4
+    }
+    fn path_cell(&self, i: usize) -> (u16, u16) {
+        let w = le32(self.path, i);
+        ((w & 0xFFFF) as u16, (w >> 16) as u16)
+    }
+    fn outcome(&self) -> RolloutOutcome {
+        self.outcome
+    }
+    fn saturations(&self) -> u32 {
+        self.saturations
     }
 }

@@ -1,17 +1,20 @@
 //! svin-golden: the golden-vector files of Rover SVIN (`docs/DESIGN.md` section 5): inputs
 //! and expected outputs of svin-core, as raw bits, that every parity check reads (host,
 //! big-endian PowerPC, Cortex-M4F firmware), with their digest, the bit-for-bit comparison
-//! and a [`Runner`] that plans a case with svin-core on both backends.
+//! and a [`Runner`] that plans a case with svin-core on both backends. It owns the format in
+//! both directions: [`GoldenFile::parse`] reads and validates a file, and
+//! [`GoldenFile::encode_to_slice`] / [`GoldenFile::to_vec`] write one (the golden generator
+//! of svin-reference and the fixture of svin-testkit write with them).
 //!
 //! `#![no_std]`, no heap: the firmware links it. Feature `std` adds [`host`], the host-side
-//! check of whole folders of golden files.
+//! check of whole folders of golden files, [`PlanRecord`] and [`GoldenFile::to_vec`].
 //!
 //! # Format
 //!
 //! A golden file (`weights/golden/*.golden`) is the postcard encoding of
 //! [`GoldenFile`] followed by a little-endian CRC-32 (`CRC_32_ISO_HDLC`, the
 //! same as the model file, [`svin_core::model::MODEL_CRC`]) of every byte before it,
-//! as written by `postcard::to_allocvec_crc32` / `postcard::to_slice_crc32`.
+//! the layout of `postcard::to_allocvec_crc32` / `postcard::to_slice_crc32`.
 //! Bytes 0..4 are [`GOLDEN_MAGIC`], byte 4 is [`GOLDEN_FORMAT_VERSION`].
 //!
 //! One file holds the cases of one model: [`GoldenFile::model`] is the file
@@ -51,20 +54,24 @@ extern crate std;
 mod bits;
 mod compare;
 mod digest;
+mod encode;
 mod format;
 #[cfg(feature = "std")]
 pub mod host;
+mod outputs;
 #[cfg(feature = "std")]
 mod record;
 mod runner;
 
 pub use bits::RawBits;
 pub use compare::{compare, CaseMismatch, Mismatch, OutputName};
-pub use digest::{digest, Fnv1a64, PlanOutputs};
+pub use digest::{digest, Fnv1a64};
+pub use encode::EncodeError;
 pub use format::{
-    file_crc, outcome_code, Backend, GoldenCase, GoldenError, GoldenFile, GOLDEN_FORMAT_VERSION,
-    GOLDEN_MAGIC, MAX_GOLDEN_CASES, MAX_GOLDEN_PATH,
+    file_crc, GoldenCase, GoldenError, GoldenFile, GOLDEN_FORMAT_VERSION, GOLDEN_MAGIC,
+    MAX_GOLDEN_CASES, MAX_GOLDEN_PATH,
 };
+pub use outputs::{outcome_code, Backend, PlanOutputs};
 #[cfg(feature = "std")]
 pub use record::PlanRecord;
 pub use runner::{GoldenRunner, RunError, RunOutputs, Runner};

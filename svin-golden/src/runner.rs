@@ -9,8 +9,8 @@ use svin_core::{
 };
 
 use crate::bits::RawBits;
-use crate::digest::PlanOutputs;
-use crate::format::{Backend, GoldenCase, MAX_GOLDEN_BORDER, MAX_GOLDEN_PATH};
+use crate::format::{GoldenCase, MAX_GOLDEN_BORDER, MAX_GOLDEN_PATH};
+use crate::outputs::{Backend, PlanOutputs};
 
 /// Why a golden case could not be run.
 #[derive(Debug, Clone, Copy, PartialEq)]
