@@ -80,6 +80,30 @@ fn valid_models_parse() {
     }
 }
 
+/// svin-core's encoder writes every model back byte for byte (shipped files included):
+/// decode, re-encode into a slice and into a Vec, compare; a buffer one byte short is refused
+/// with the typed error.
+#[test]
+fn decode_then_encode_is_byte_identical() {
+    for (name, bytes) in models() {
+        let file = ModelFile::decode(&bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(&file, Model::parse(&bytes).unwrap().file(), "{name}");
+        assert_eq!(file.encoded_len(), bytes.len(), "{name}");
+        assert_eq!(file.to_vec(), bytes, "{name}");
+        let mut buf = vec![0u8; bytes.len()];
+        assert_eq!(file.encode_to_slice(&mut buf), Ok(bytes.len()), "{name}");
+        assert_eq!(buf, bytes, "{name}");
+        assert_eq!(
+            file.encode_to_slice(&mut buf[..bytes.len() - 1]),
+            Err(EncodeError::BufferTooSmall {
+                needed: bytes.len(),
+                capacity: bytes.len() - 1
+            }),
+            "{name}"
+        );
+    }
+}
+
 #[test]
 fn truncated_at_every_offset() {
     for (name, bytes) in models() {
@@ -129,7 +153,8 @@ fn every_single_bit_flip() {
     }
 }
 
-/// Encodes any serializable value as a model file body with a correct CRC.
+/// Encodes any serializable value as a model file body with a correct CRC: for the wider
+/// look-alike schemas below, which svin-core's encoder cannot express (that is their point).
 fn with_crc<T: Serialize>(v: &T) -> Vec<u8> {
     let mut buf = vec![0u8; 1 << 16];
     let n = postcard::to_slice_crc32(v, &mut buf, MODEL_CRC.digest())

@@ -38,6 +38,27 @@ fn shipped_golden_files_match_bit_for_bit() {
     check(&entries);
 }
 
+/// svin-golden's writer writes every shipped and fixture golden file back byte for byte:
+/// parse, re-encode into a Vec and into a slice, compare.
+#[test]
+fn parse_then_encode_is_byte_identical() {
+    let mut entries = host::discover(&weights_dir()).expect("reading weights/");
+    entries.extend(fixture::entries());
+    for e in &entries {
+        let file = GoldenFile::parse(&e.golden).unwrap_or_else(|err| panic!("{}: {err}", e.origin));
+        assert_eq!(file.encoded_len(), e.golden.len(), "{}", e.origin);
+        assert_eq!(file.to_vec(), e.golden, "{}", e.origin);
+        let mut buf = vec![0u8; e.golden.len()];
+        assert_eq!(
+            file.encode_to_slice(&mut buf),
+            Ok(e.golden.len()),
+            "{}",
+            e.origin
+        );
+        assert_eq!(buf, e.golden, "{}", e.origin);
+    }
+}
+
 #[test]
 fn golden_dirs_from_env_match_bit_for_bit() {
     let Some(dirs) = std::env::var_os("SVIN_GOLDEN_DIRS") else {
@@ -189,15 +210,15 @@ fn corrupt_golden_files_are_refused_with_their_error() {
     let file = GoldenFile::parse(bytes).unwrap();
     let mut f = file.clone();
     f.cases[2].digest ^= 1;
-    let enc = postcard::to_allocvec_crc32(&f, svin_core::model::MODEL_CRC.digest()).unwrap();
+    let enc = f.to_vec();
     assert_eq!(GoldenFile::parse(&enc), Err(GoldenError::BadDigest(2)));
     let mut f = file.clone();
     f.cases[3].value = &f.cases[3].value[4..];
-    let enc = postcard::to_allocvec_crc32(&f, svin_core::model::MODEL_CRC.digest()).unwrap();
+    let enc = f.to_vec();
     assert_eq!(GoldenFile::parse(&enc), Err(GoldenError::BadLength(3)));
     let mut f = file;
     f.cases[0].goal = Some((f.cases[0].height, 0));
-    let enc = postcard::to_allocvec_crc32(&f, svin_core::model::MODEL_CRC.digest()).unwrap();
+    let enc = f.to_vec();
     assert_eq!(GoldenFile::parse(&enc), Err(GoldenError::OutOfGrid(0)));
 }
 

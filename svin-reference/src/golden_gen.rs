@@ -1,6 +1,6 @@
 //! Golden vectors (DESIGN.md section 5) of a shipped model, computed by the
-//! independent [`crate`] implementation and written in svin-core's
-//! golden format ([`svin_golden`]).
+//! independent [`crate`] implementation and written in the golden format by svin-golden's
+//! writer ([`GoldenFile::to_vec`]).
 //!
 //! Cases (every one on a held-out map, each for both backends):
 //! - `demo-0`, `demo-1`, `demo-2`: held-out demonstrations as they are (goal and start).
@@ -19,7 +19,6 @@
 use crate as reference;
 use crate::{RefInput, RefModel};
 use anyhow::{ensure, Context, Result};
-use svin_core::model::MODEL_CRC;
 use svin_golden::PlanRecord;
 use svin_golden::{
     self as golden, Backend, GoldenCase, GoldenFile, GOLDEN_FORMAT_VERSION, GOLDEN_MAGIC,
@@ -310,8 +309,7 @@ pub fn golden_file(name: &str, model_bytes: &[u8], cases: &[CaseInput]) -> Resul
         model_crc: golden::file_crc(model_bytes),
         cases: file_cases,
     };
-    let bytes =
-        postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).context("encoding golden")?;
+    let bytes = file.to_vec();
     GoldenFile::parse(&bytes)
         .map_err(|e| anyhow::anyhow!("written golden file does not parse back: {e}"))?;
     Ok(bytes)

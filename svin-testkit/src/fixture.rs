@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use svin_core::model::{Activation, MapChannel, UpdateRule, MODEL_CRC};
+use svin_core::model::{Activation, MapChannel, UpdateRule};
 use svin_core::RolloutOutcome;
 use svin_golden::host::Entry;
 use svin_golden::{
@@ -290,7 +290,8 @@ pub fn le_f32(values: &[f32]) -> Vec<u8> {
         .collect()
 }
 
-/// Encodes a golden file from inputs and the outputs of each (input, backend).
+/// Encodes a golden file from inputs and the outputs of each (input, backend), with
+/// svin-golden's writer ([`GoldenFile::to_vec`]).
 pub fn encode_golden(
     model: &str,
     model_file: &[u8],
@@ -331,7 +332,7 @@ pub fn encode_golden(
         model_crc: file_crc(model_file),
         cases: golden_cases,
     };
-    postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).expect("encode golden file")
+    file.to_vec()
 }
 
 /// Runs the host svin-core on every (input, backend) of a fixture model and

@@ -2,14 +2,14 @@
 //! never linked into a production binary).
 //!
 //! - [`Rng`]: SplitMix64, tiny and deterministic.
-//! - [`model`]: owned layers, model configurations and the model-file encoder, plus the
-//!   small hand-set models the tests plan with.
+//! - [`model`]: owned layers, model configurations and model-file encoding (through
+//!   svin-core's encoder), plus the small hand-set models the tests plan with.
 //! - [`maps`]: terrain-like input maps without libm (glibc's PowerPC `sin`/`cos` trap under
 //!   qemu-ppc).
 //! - [`fixture`]: the self-made fixture models and golden files (host-computed
 //!   expectations), written to disk by the `write-fixture` binary.
 //!
-//! Small and portable: svin-core, svin-golden, postcard and heapless only, so the tests run
+//! Small and portable: svin-core, svin-golden and heapless only, so the tests run
 //! on big-endian PowerPC too.
 #![forbid(unsafe_code)]
 

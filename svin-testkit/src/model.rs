@@ -1,4 +1,5 @@
-//! Model building for tests: owned layers, configurations, the model-file encoder and
+//! Model building for tests: owned layers, configurations, model-file encoding (svin-core's
+//! encoder) and
 //! the small hand-set models the tests plan with.
 #![allow(clippy::too_many_arguments)]
 
@@ -69,14 +70,10 @@ impl OwnedLayer {
     }
 }
 
-/// Encodes a model file (postcard + CRC-32 trailer).
+/// Encodes a model file (postcard + CRC-32 trailer) with svin-core's encoder,
+/// [`ModelFile::to_vec`].
 pub fn encode(file: &ModelFile<'_>) -> Vec<u8> {
-    let mut buf = vec![0u8; 1 << 20];
-    let n = postcard::to_slice_crc32(file, &mut buf, MODEL_CRC.digest())
-        .unwrap()
-        .len();
-    buf.truncate(n);
-    buf
+    file.to_vec()
 }
 
 /// Encodes a model file of `cfg` and `layers`.

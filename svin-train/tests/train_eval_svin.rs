@@ -59,7 +59,7 @@ fn export(m: &svin_nn::model::FloatModel) -> Vec<u8> {
             })
             .collect(),
     };
-    postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).unwrap()
+    file.to_vec()
 }
 
 #[test]

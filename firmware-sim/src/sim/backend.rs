@@ -1,9 +1,9 @@
 //! Value-map sources for the loop: svin-core (Q16.16 or f32) on a shipped model file, or
 //! the float model (reward net + value iteration in f32, as trained).
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use std::time::Instant;
-use svin_core::model::{MapChannel, ModelFile, UpdateRule, MODEL_CRC};
+use svin_core::model::{MapChannel, ModelFile, UpdateRule};
 use svin_core::Model;
 use svin_host::deployed::{self, Query, Workspaces};
 use svin_nn::float_plan::{float_value_map, Setup};
@@ -130,12 +130,10 @@ impl Source {
 /// Re-encodes a model file with the hard (VIN) update instead of its own: the same reward
 /// net, value iteration by max instead of softmax expectation.
 pub fn with_hard_update(bytes: &[u8], name: &str) -> Result<Vec<u8>> {
-    let body = &bytes[..bytes.len().saturating_sub(4)];
-    let mut file: ModelFile =
-        postcard::from_bytes(body).map_err(|e| anyhow::anyhow!("{name}: cannot decode: {e}"))?;
+    let mut file =
+        ModelFile::decode(bytes).map_err(|e| anyhow::anyhow!("{name}: cannot decode: {e}"))?;
     file.config.update = UpdateRule::Hard;
-    postcard::to_allocvec_crc32(&file, MODEL_CRC.digest())
-        .with_context(|| format!("{name}: re-encoding with the hard update"))
+    Ok(file.to_vec())
 }
 
 /// What a tile's value map pulls toward.

@@ -1,7 +1,8 @@
 //! Shared pieces of the fuzz targets: a valid built-in model and the input decoder.
 use svin_core::model::*;
 
-/// A small valid model (conv3x3(2->4)+ReLU, conv1x1(4->1)) encoded into `buf`.
+/// A small valid model (conv3x3(2->4)+ReLU, conv1x1(4->1)) encoded into `buf` by svin-core's
+/// encoder; `None` when `buf` is too small.
 pub fn builtin_model(
     buf: &mut [u8],
     gamma: f32,
@@ -56,7 +57,6 @@ pub fn builtin_model(
         ])
         .ok()?,
     };
-    postcard::to_slice_crc32(&file, buf, MODEL_CRC.digest())
-        .ok()
-        .map(|b| &*b)
+    let n = file.encode_to_slice(buf).ok()?;
+    buf.get(..n)
 }

@@ -231,7 +231,7 @@ mod tests {
     #[test]
     fn global_file_validation_errors() {
         // Encoded with a valid CRC but inconsistent contents.
-        let enc = |m: &GlobalMap| postcard::to_allocvec_crc32(m, MODEL_CRC.digest()).unwrap();
+        let enc = |m: &GlobalMap| m.to_bytes();
         let mut m = map();
         m.values.pop();
         let e = GlobalMap::from_bytes(&enc(&m)).unwrap_err();
