@@ -42,10 +42,10 @@
 //! let bytes = postcard::to_slice_crc32(&file, &mut buf, MODEL_CRC.digest()).unwrap();
 //! let model = Model::parse(bytes).unwrap();
 //!
-//! // 4x4 grid, no obstacles; workspace for up to 8x8 grids and 8 line rows (a `static` on
-//! // a microcontroller; boxed here only to keep the doc test's stack small).
+//! // 4x4 grid, no obstacles; workspace for up to 8x8 grids and 8 line rows (about 1.4 KB:
+//! // on the stack here, a `static` for the flight sizes).
 //! let map = [0.0f32; 16];
-//! let mut ws: Box<Workspace<f32, 8, 8, 8>> = Box::new(Workspace::new());
+//! let mut ws = Workspace::<f32, 8, 8, 8>::new();
 //! let goal = Cell::new(3, 3);
 //! let report = ws.plan(&model, &MapInput::new(4, 4, &map), goal, &PlanOptions::default()).unwrap();
 //! assert_eq!(report.iterations, 8);
@@ -55,6 +55,39 @@
 //! let outcome = ws.policy().rollout(Cell::new(0, 0), 16, &mut path).unwrap();
 //! assert_eq!(outcome, RolloutOutcome::Reached);
 //! assert_eq!(path.as_slice(), &[Cell::new(0, 0), Cell::new(1, 1), Cell::new(2, 2), goal]);
+//! ```
+//!
+//! The main entry points, each with an example: [`Model::parse`] (below), [`Workspace`] and
+//! [`Workspace::new`], [`Workspace::plan`], [`MapInput::new`] and [`MapInput::with_border`],
+//! [`PlanOptions`], [`PolicyView::rollout`], [`Workspace::q_values`],
+//! [`Workspace::copy_value_map`] and [`PlanView`]. Their examples take a model file from the
+//! dev-only test kit (`svin_testkit::synthetic_model`, `direct_reward_model`), which returns
+//! the bytes in a `Vec`; everything the planner itself touches is on the stack.
+//!
+//! # Loading a model
+//!
+//! [`Model::parse`] checks a `.svin` file (magic, version, CRC-32, then every field) and
+//! borrows its weights, so the bytes can stay in flash. It never panics on bad bytes.
+//!
+//! ```
+//! use svin_core::{Model, ModelError, Workspace};
+//!
+//! // On the rover: `static MODEL: &[u8] = include_bytes!("terrain-svin.svin");`
+//! let bytes = svin_testkit::synthetic_model(8, 16);
+//! let model = Model::parse(&bytes)?;
+//! assert_eq!(model.config().iterations, 16);
+//! assert_eq!(model.map_channels(), 1); // the orbital image; the goal layer is implicit
+//! assert_eq!(model.line_rows(), 2); // one 1x1 layer over 2 input layers
+//! Model::parse_for(&bytes, Workspace::<f32, 8, 8, 2>::CAPACITY)?;
+//!
+//! // A flipped bit is refused by the CRC check, a truncated file by its length.
+//! let mut bad = [0u8; 128];
+//! let bad = &mut bad[..bytes.len()];
+//! bad.copy_from_slice(&bytes);
+//! bad[12] ^= 1;
+//! assert!(matches!(Model::parse(bad), Err(ModelError::BadCrc { .. })));
+//! assert!(Model::parse(&bytes[..3]).is_err());
+//! # Ok::<(), ModelError>(())
 //! ```
 //!
 //! # Arithmetic contract, version 4 ([`CONTRACT_VERSION`]; `docs/DESIGN.md` section 7)
@@ -130,7 +163,8 @@
 //!   (|V| above about 2.8e31 at beta 1) is refused as non-finite, and so, well before that,
 //!   is a backup whose scaled values reach about 2^53 (|V| about 7e8 / beta): there the
 //!   arg-max's `d~`, a few units in the last place of `m~`, can exceed 2^30 and its exp
-//!   overflow to inf (measured: beta 32 on a map times 1e5, weights/RESULTS.md).
+//!   overflow to inf (measured with beta 32 on a map scaled by 1e5: `lab/README.md`,
+//!   section "SVIN against VIN on terrain").
 //! - Exactly k updates (model `iterations`) unless [`PlanOptions::early_stop_tol`] is set:
 //!   then after update n, if `max_s |V_n(s) - V_{n-1}(s)| <= tol` (backend arithmetic;
 //!   Q16.16 `|.|` saturates) the loop stops; [`PlanReport::iterations`] says how many ran.
@@ -272,8 +306,9 @@ pub const GRID_WORLD_LINES: usize = 18;
 /// Line rows of the largest shipped terrain net conv5x5(3->16), conv3x3(16->16),
 /// conv3x3(16->8), conv1x1(8->1): 5*3 + 3*16 + 3*16 + 1*8.
 pub const TERRAIN_LINES: usize = 119;
-/// Line rows for the 32-channel bench net of issue 3, conv5x5(3->32), conv3x3(32->32),
-/// conv3x3(32->16), conv1x1(16->1): 15 + 96 + 96 + 16 = 223, rounded up.
+/// Line rows for the 32-channel bench net, twice the terrain net's width and the largest
+/// model family the host runs, conv5x5(3->32), conv3x3(32->32), conv3x3(32->16),
+/// conv1x1(16->1): 15 + 96 + 96 + 16 = 223, rounded up.
 pub const BENCH_LINES: usize = 224;
 
 /// Grid world 32x32, f32.

@@ -23,6 +23,32 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     /// length and finite border values, goal in bounds (a border for [`Goal::Beyond`]),
     /// tolerance. Bounded: at most `(layers + 1) * height` row steps for the net and
     /// k <= [`crate::MAX_ITERATIONS`] sweeps of `height * width * 9` actions.
+    ///
+    /// ```
+    /// use svin_core::{Cell, MapInput, Model, PlanError, PlanOptions, Workspace};
+    ///
+    /// // A `.svin` file (flash or `include_bytes!` on the rover; here the test kit's small
+    /// // soft SVIN, reward 0.47 * image + 10 * goal - 1.5 on grids up to 8x8, k = 16).
+    /// let bytes = svin_testkit::synthetic_model(8, 16);
+    /// let model = Model::parse(&bytes)?;
+    ///
+    /// // One map layer (the orbital image), row-major; a 6x8 grid in an 8x8 workspace.
+    /// let mut image = [0.2f32; 6 * 8];
+    /// image[2 * 8 + 3] = 0.9;
+    /// let mut ws = Workspace::<f32, 8, 8, 2>::new();
+    /// let map = MapInput::new(6, 8, &image);
+    /// let report = ws.plan(&model, &map, Cell::new(5, 7), &PlanOptions::default())?;
+    /// assert_eq!((report.iterations, report.early_stopped, report.saturations), (16, false, 0));
+    /// assert_eq!(ws.grid()?, (6, 8));
+    /// // Moving toward the goal (south-east) beats staying.
+    /// assert!(ws.value(Cell::new(4, 6))? > ws.value(Cell::new(0, 0))?);
+    ///
+    /// // A refused plan names the problem and leaves no plan behind.
+    /// let err = ws.plan(&model, &map, Cell::new(6, 0), &PlanOptions::default());
+    /// assert_eq!(err, Err(PlanError::GoalOutOfBounds(Cell::new(6, 0))));
+    /// assert_eq!(ws.grid(), Err(PlanError::NotPlanned));
+    /// # Ok::<(), PlanError>(())
+    /// ```
     pub fn plan(
         &mut self,
         model: &Model<'_>,

@@ -13,6 +13,30 @@ impl PolicyView<'_> {
     /// grid (border values) -> `Exited`; next cell already on the path -> `Loop`; path full
     /// -> `MaxLength`; else step. `max_len == 0` gives an empty path
     /// and `MaxLength`. Bound: at most `min(max_len, N)` steps, each scanning the path once.
+    ///
+    /// ```
+    /// use svin_core::{Cell, MapInput, Model, PlanOptions, RolloutOutcome, Workspace};
+    ///
+    /// let bytes = svin_testkit::synthetic_model(8, 16);
+    /// let model = Model::parse(&bytes)?;
+    /// let image = [0.2f32; 8 * 8];
+    /// let mut ws = Workspace::<f32, 8, 8, 2>::new();
+    /// let goal = Cell::new(7, 7);
+    /// ws.plan(&model, &MapInput::new(8, 8, &image), goal, &PlanOptions::default())?;
+    ///
+    /// // The path lives on the stack: a heapless vector of at most 64 cells.
+    /// let mut path: heapless::Vec<Cell, 64> = heapless::Vec::new();
+    /// let outcome = ws.policy().rollout(Cell::new(0, 0), 64, &mut path)?;
+    /// assert_eq!(outcome, RolloutOutcome::Reached);
+    /// assert_eq!(path.len(), 8); // the diagonal, start and goal included
+    /// assert_eq!(path.last(), Some(&goal));
+    ///
+    /// // A shorter limit stops early; the path holds what was walked.
+    /// let outcome = ws.policy().rollout(Cell::new(0, 0), 3, &mut path)?;
+    /// assert_eq!(outcome, RolloutOutcome::MaxLength);
+    /// assert_eq!(path.as_slice(), &[Cell::new(0, 0), Cell::new(1, 1), Cell::new(2, 2)]);
+    /// # Ok::<(), svin_core::PlanError>(())
+    /// ```
     // Not inlined: one copy serves both backends and every workspace capacity.
     #[inline(never)]
     pub fn rollout<const N: usize>(

@@ -40,6 +40,29 @@ pub struct MapInput<'m> {
 impl<'m> MapInput<'m> {
     /// Bundles a grid size and its layers (checked by
     /// [`Workspace::plan`](crate::Workspace::plan)).
+    ///
+    /// ```
+    /// use svin_core::{Cell, MapInput, Model, PlanError, PlanOptions, Workspace};
+    ///
+    /// // The test kit's model reads one layer (the orbital image); a model with more map
+    /// // channels takes them one after the other: `layers[(ch * height + row) * width + col]`.
+    /// let bytes = svin_testkit::synthetic_model(8, 16);
+    /// let model = Model::parse(&bytes)?;
+    /// let mut image = [0.5f32; 3 * 4]; // 3 rows of 4
+    /// image[1 * 4 + 2] = 1.0; // row 1, column 2
+    /// let map = MapInput::new(3, 4, &image);
+    /// assert_eq!((map.height, map.width, map.border), (3, 4, None));
+    ///
+    /// let mut ws = Workspace::<f32, 8, 8, 2>::new();
+    /// ws.plan(&model, &map, Cell::new(2, 3), &PlanOptions::default())?;
+    /// // The planner checks the length against the model's channels and the grid.
+    /// let short = MapInput::new(3, 4, &image[..11]);
+    /// assert_eq!(
+    ///     ws.plan(&model, &short, Cell::new(2, 3), &PlanOptions::default()),
+    ///     Err(PlanError::MapSize { expected: 12, found: 11 })
+    /// );
+    /// # Ok::<(), PlanError>(())
+    /// ```
     pub const fn new(height: usize, width: usize, layers: &'m [f32]) -> Self {
         Self {
             height,
@@ -55,6 +78,31 @@ impl<'m> MapInput<'m> {
     /// row -1 from column -1 to `width` (`width + 2` values), row `height` from column -1 to
     /// `width` (`width + 2`), column -1 for rows `0..height` (`height`), column `width` for
     /// rows `0..height` (`height`). See the crate docs, "Border values".
+    ///
+    /// ```
+    /// use svin_core::{border_len, Cell, Goal, MapInput, Model, PlanOptions};
+    /// use svin_core::{RolloutOutcome, Workspace};
+    ///
+    /// let bytes = svin_testkit::synthetic_model(8, 16);
+    /// let model = Model::parse(&bytes)?;
+    /// let (h, w) = (4, 6);
+    /// let image = [0.2f32; 4 * 6];
+    /// // A global plan valued the cells east of the tile at 0 and every other border cell at
+    /// // -50; the goal lies beyond the tile.
+    /// let mut border = [-50.0f32; border_len(4, 6)];
+    /// let east = 2 * (w + 2) + h; // column `w`, rows 0..h: the last h values
+    /// border[east..].fill(0.0);
+    /// let map = MapInput::new(h, w, &image).with_border(&border);
+    ///
+    /// let mut ws = Workspace::<f32, 8, 8, 2>::new();
+    /// ws.plan(&model, &map, Goal::Beyond, &PlanOptions::default())?;
+    /// let mut path: heapless::Vec<Cell, 16> = heapless::Vec::new();
+    /// let outcome = ws.policy().rollout(Cell::new(1, 0), 16, &mut path)?;
+    /// // The route leaves the tile on its east side.
+    /// assert_eq!(outcome, RolloutOutcome::Exited);
+    /// assert_eq!(path.last().map(|c| c.col), Some(5));
+    /// # Ok::<(), svin_core::PlanError>(())
+    /// ```
     pub const fn with_border(self, border: &'m [f32]) -> Self {
         Self {
             border: Some(border),
@@ -100,6 +148,36 @@ impl Goal {
 }
 
 /// Options of one plan. The default runs exactly the model's k iterations (as in training).
+///
+/// ```
+/// use svin_core::model::UpdateRule;
+/// use svin_core::{Cell, MapInput, Model, PlanOptions, Workspace};
+///
+/// // Hard VI, gamma 0.9, up to k = 100 updates, and a reward that is the map layer itself:
+/// // -1 everywhere, 0 at the goal. The values settle long before 100 updates.
+/// let step = svin_testkit::DEFAULT_STEP;
+/// let bytes = svin_testkit::direct_reward_model(8, 8, 0.9, 100, 1.0, step, UpdateRule::Hard);
+/// let model = Model::parse(&bytes)?;
+/// let goal = Cell::new(7, 7);
+/// let mut reward = [-1.0f32; 8 * 8];
+/// reward[7 * 8 + 7] = 0.0;
+/// let map = MapInput::new(8, 8, &reward);
+///
+/// let mut ws = Workspace::<f32, 8, 8, 2>::new();
+/// let full = ws.plan(&model, &map, goal, &PlanOptions::default())?;
+/// assert_eq!((full.iterations, full.early_stopped), (100, false));
+/// let mut policy_full = [0u8; 64];
+/// ws.copy_policy_map(&mut policy_full)?;
+///
+/// // Stop once no value changes by more than 1e-4 between two updates.
+/// let opts = PlanOptions { early_stop_tol: Some(1e-4) };
+/// let early = ws.plan(&model, &map, goal, &opts)?;
+/// assert!(early.early_stopped && early.iterations < 100);
+/// let mut policy_early = [0u8; 64];
+/// ws.copy_policy_map(&mut policy_early)?;
+/// assert_eq!(policy_early, policy_full);
+/// # Ok::<(), svin_core::PlanError>(())
+/// ```
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct PlanOptions {

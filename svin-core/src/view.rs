@@ -49,6 +49,40 @@ pub struct PolicyView<'a> {
 /// parameters the Q values need, and the [`PolicyView`]. [`Workspace`](crate::Workspace)'s
 /// queries delegate here, so code that serves workspaces of several capacities (the C ABI in
 /// svin-ffi) compiles them once per backend instead of once per capacity.
+///
+/// ```
+/// use svin_core::{Cell, MapInput, Model, PlanError, PlanOptions, PlanView, Scalar, Workspace};
+///
+/// // One function for every workspace capacity (and, generic in `S`, for both backends).
+/// fn value_sum<S: Scalar>(v: PlanView<'_, S>) -> Result<f32, PlanError> {
+///     let (h, w) = v.policy().grid()?;
+///     let mut sum = 0.0;
+///     for r in 0..h as u16 {
+///         for c in 0..w as u16 {
+///             sum += v.value(Cell::new(r, c))?.to_f32();
+///         }
+///     }
+///     Ok(sum)
+/// }
+///
+/// let bytes = svin_testkit::synthetic_model(8, 16);
+/// let model = Model::parse(&bytes)?;
+/// let image = [0.2f32; 8 * 8];
+/// let (map, goal) = (MapInput::new(8, 8, &image), Cell::new(7, 7));
+/// let mut small = Workspace::<f32, 8, 8, 2>::new();
+/// let mut large = Workspace::<f32, 16, 16, 4>::new();
+/// small.plan(&model, &map, goal, &PlanOptions::default())?;
+/// large.plan(&model, &map, goal, &PlanOptions::default())?;
+/// assert_eq!(value_sum(small.view())?, value_sum(large.view())?);
+/// # #[cfg(feature = "fixed")]
+/// # {
+/// // The Q16.16 backend plans the same model in fixed point.
+/// let mut q16 = Workspace::<svin_core::I16F16, 8, 8, 2>::new();
+/// q16.plan(&model, &map, goal, &PlanOptions::default())?;
+/// assert!((value_sum(q16.view())? - value_sum(small.view())?).abs() < 1.0);
+/// # }
+/// # Ok::<(), PlanError>(())
+/// ```
 #[derive(Debug, Clone, Copy)]
 pub struct PlanView<'a, S> {
     pub(crate) reward: &'a [S],

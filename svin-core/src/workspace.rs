@@ -20,6 +20,20 @@ use crate::view::{PlanView, PolicyView, State};
 ///
 /// Size: `size_of = 4 * W * (LINES + 3 * H) + W * H + 8 * (H + W) + small`, see the crate
 /// docs for the shipped instantiations.
+///
+/// ```
+/// use svin_core::{Cell, PlanError, Workspace};
+///
+/// // 16x16 grids, nets of up to 4 line rows, f32. `new` is `const`, so the flight software
+/// // can place a workspace in a `static` (planning needs `&mut`: behind a critical-section
+/// // mutex, say); a small one also fits on the stack.
+/// type Ws = Workspace<f32, 16, 16, 4>;
+/// static IDLE: Ws = Workspace::new();
+/// assert_eq!(IDLE.grid(), Err(PlanError::NotPlanned));
+/// assert_eq!(IDLE.value(Cell::new(0, 0)), Err(PlanError::NotPlanned));
+/// assert_eq!((Ws::CAPACITY.height, Ws::CAPACITY.width, Ws::CAPACITY.lines), (16, 16, 4));
+/// assert!(core::mem::size_of::<Ws>() <= 4 * 16 * (4 + 3 * 16) + 16 * 16 + 8 * (16 + 16) + 96);
+/// ```
 pub struct Workspace<S: Scalar, const H: usize, const W: usize, const LINES: usize> {
     pub(crate) lines: [[S; W]; LINES],
     pub(crate) reward: [[S; W]; H],
@@ -46,6 +60,19 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     };
 
     /// A zeroed workspace holding no plan. `const`, so it can initialise a `static`.
+    ///
+    /// ```
+    /// use svin_core::{Model, Workspace};
+    ///
+    /// let bytes = svin_testkit::synthetic_model(8, 16);
+    /// let model = Model::parse(&bytes)?;
+    /// // The model's grid and line rows must fit the workspace type (`plan` checks it too).
+    /// model.check_capacity(Workspace::<f32, 8, 8, 2>::CAPACITY)?;
+    /// assert!(model.check_capacity(Workspace::<f32, 4, 4, 2>::CAPACITY).is_err());
+    /// let ws = Workspace::<f32, 8, 8, 2>::new();
+    /// assert_eq!(ws.grid(), Err(svin_core::PlanError::NotPlanned));
+    /// # Ok::<(), svin_core::ModelError>(())
+    /// ```
     pub const fn new() -> Self {
         Self {
             lines: [[S::ZERO; W]; LINES],
@@ -66,7 +93,9 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         }
     }
 
-    /// The results of the last plan, for reading (every query below delegates to it).
+    /// The results of the last plan, for reading (every query below delegates to it). The
+    /// view's type has no capacity in it, so one function serves every workspace type of a
+    /// backend (see [`PlanView`]).
     pub fn view(&self) -> PlanView<'_, S> {
         let st = &self.state;
         PlanView {
@@ -113,6 +142,25 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     }
 
     /// Q_k(s, .) of the last plan (Q from V_k, as in training).
+    ///
+    /// ```
+    /// use svin_core::{Cell, MapInput, Model, PlanOptions, Workspace};
+    ///
+    /// let bytes = svin_testkit::synthetic_model(8, 16);
+    /// let model = Model::parse(&bytes)?;
+    /// let image = [0.2f32; 8 * 8];
+    /// let mut ws = Workspace::<f32, 8, 8, 2>::new();
+    /// ws.plan(&model, &MapInput::new(8, 8, &image), Cell::new(7, 7), &PlanOptions::default())?;
+    ///
+    /// // In the top-left corner only stay, E, SE and S stay on the grid.
+    /// let q = ws.q_values(Cell::new(0, 0))?;
+    /// assert_eq!(q.valid, [true, false, false, true, true, true, false, false, false]);
+    /// assert_eq!(q.get(1), None);
+    /// // The greedy action is the first maximum: SE (4), toward the goal.
+    /// assert_eq!(q.greedy(), 4);
+    /// assert_eq!(ws.greedy_action(Cell::new(0, 0))?, 4);
+    /// # Ok::<(), svin_core::PlanError>(())
+    /// ```
     pub fn q_values(&self, c: Cell) -> Result<QValues<S>, PlanError> {
         self.view().q_values(c)
     }
@@ -128,6 +176,27 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     }
 
     /// Copies V_k (row-major, `height * width`) into `out`.
+    ///
+    /// ```
+    /// use svin_core::{Cell, MapInput, Model, PlanError, PlanOptions, Workspace};
+    ///
+    /// let bytes = svin_testkit::synthetic_model(8, 16);
+    /// let model = Model::parse(&bytes)?;
+    /// let image = [0.2f32; 4 * 6];
+    /// let mut ws = Workspace::<f32, 8, 8, 2>::new();
+    /// ws.plan(&model, &MapInput::new(4, 6, &image), Cell::new(0, 5), &PlanOptions::default())?;
+    ///
+    /// // The plan's grid, not the workspace's capacity: 4 * 6 values, row-major.
+    /// let mut values = [0.0f32; 4 * 6];
+    /// ws.copy_value_map(&mut values)?;
+    /// assert_eq!(values[2 * 6 + 3], ws.value(Cell::new(2, 3))?);
+    /// let mut too_big = [0.0f32; 8 * 8];
+    /// assert_eq!(
+    ///     ws.copy_value_map(&mut too_big),
+    ///     Err(PlanError::OutputSize { expected: 24, found: 64 })
+    /// );
+    /// # Ok::<(), PlanError>(())
+    /// ```
     pub fn copy_value_map(&self, out: &mut [S]) -> Result<(), PlanError> {
         self.view().copy_value_map(out)
     }
