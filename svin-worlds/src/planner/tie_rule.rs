@@ -1,4 +1,4 @@
-//! How an expert chooses among several optimal actions (issue 12).
+//! How an expert chooses among several optimal actions (`svin-train gen --ties`, grid worlds).
 //!
 //! On a grid world with unit costs and sqrt(2) diagonals about a third of the
 //! path states have more than one optimal action, so the tie rule decides a

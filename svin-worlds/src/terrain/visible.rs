@@ -1,6 +1,6 @@
-//! The generator's own cost formula fed with only what a tile's input layers show: the
-//! ceiling (c) of issue 13, what a reward net could at best recover without learning what
-//! the layers hide.
+//! The generator's own cost formula fed with only what a tile's input layers show: ceiling
+//! (c) of `svin-lab ceiling` (`lab/README.md`, section "Ceilings"), what a reward net could
+//! at best recover without learning what the layers hide.
 //!
 //! From the layers: the elevation (tile-relative, 1 cm steps) gives the slope and the
 //! hillshade exactly as the generator computed them, up to the 1 cm quantization and the
