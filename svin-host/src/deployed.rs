@@ -21,7 +21,7 @@ pub const LINES: usize = svin_core::BENCH_LINES;
 pub const MAX_PATH: usize = CAP * CAP;
 
 /// Which svin-core arithmetic runs an exported model.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Arithmetic {
     /// svin-core's f32 backend.
@@ -31,12 +31,44 @@ pub enum Arithmetic {
 }
 
 impl Arithmetic {
+    /// Every arithmetic by name, as [`Arithmetic::name`] writes and `FromStr` reads it.
+    pub const NAMES: &'static [&'static str] = &["f32", "q16"];
+
+    /// The arithmetic's name (`f32`, `q16`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Arithmetic::F32 => "f32",
+            Arithmetic::Q16 => "q16",
+        }
+    }
+
     /// The golden backend tag of this arithmetic.
     pub fn backend(self) -> Backend {
         match self {
             Arithmetic::F32 => f32::BACKEND,
             Arithmetic::Q16 => I16F16::BACKEND,
         }
+    }
+}
+
+impl std::str::FromStr for Arithmetic {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "f32" => Ok(Arithmetic::F32),
+            "q16" => Ok(Arithmetic::Q16),
+            _ => Err(format!(
+                "unknown arithmetic {s:?}; valid: {}",
+                Arithmetic::NAMES.join(", ")
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for Arithmetic {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 

@@ -122,6 +122,10 @@ fn failures_of_a_fresh_model_are_selected_and_drawn() {
         KindFilter::Only(RolloutFailure::Blocked)
     );
     assert!(parse_kind("stuck").is_err() && parse_kind("loop:0").is_err());
+    assert_eq!(
+        parse_kind("stuck:2").unwrap_err(),
+        "unknown failure kind \"stuck\"; valid: impassable, blocked, loop, any"
+    );
     check_command(dir.path(), &ds, &mp, &rollouts);
 }
 
@@ -177,6 +181,28 @@ fn check_command(dir: &Path, ds: &Path, mp: &Path, rollouts: &[DemoRollout]) {
             assert!(err.contains("nothing written"), "{err}");
         }
     }
+    // The figure is there: another run onto it is refused, naming it and --force.
+    let before = std::fs::read(&out).unwrap();
+    let o = render(ds, mp, &out, "any:1");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("f.png: already exists; pass --force to replace it"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&out).unwrap(), before);
+    let mut c = Command::new(env!("CARGO_BIN_EXE_svin-lab"));
+    c.args(["failures", "--threads", "1", "--kind", "any:1", "--force"])
+        .arg("--dataset")
+        .arg(ds)
+        .arg("--model")
+        .arg(mp)
+        .arg("--out")
+        .arg(&out);
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(image::open(&out).unwrap().width(), 424);
     let missing = dir.join("nope.json");
     let o = render(ds, &missing, &out, "any");
     let err = String::from_utf8_lossy(&o.stderr);

@@ -18,7 +18,7 @@ use svin_nn::vi::{ViParams, DEFAULT_STEP_WEIGHTS};
 use svin_worlds::Label;
 
 /// One benchmark configuration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BenchConfig {
     /// (a) grid world.
     Gridworld,
@@ -26,7 +26,25 @@ pub enum BenchConfig {
     Terrain,
 }
 
+impl std::str::FromStr for BenchConfig {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "gridworld" => Ok(BenchConfig::Gridworld),
+            "terrain" => Ok(BenchConfig::Terrain),
+            _ => Err(format!(
+                "unknown configuration {s:?}; valid: {}",
+                BenchConfig::NAMES.join(", ")
+            )),
+        }
+    }
+}
+
 impl BenchConfig {
+    /// Every configuration by name, as `FromStr` reads them.
+    pub const NAMES: &'static [&'static str] = &["gridworld", "terrain"];
+
     /// Name used in the JSON output.
     pub fn name(self) -> &'static str {
         match self {

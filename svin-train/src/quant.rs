@@ -39,7 +39,7 @@ pub struct QuantLayer {
 }
 
 /// How each output channel's scale is chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ScaleRule {
     /// `max |w| / 127`: no weight is clipped.
     #[default]
@@ -50,6 +50,34 @@ pub enum ScaleRule {
     /// (measured on the shipped terrain SVIN: deployed f32 accuracy 77.12% -> 77.15%,
     /// float 77.31%).
     Mse,
+}
+
+impl ScaleRule {
+    /// Every rule by name, as [`ScaleRule::name`] writes and `FromStr` reads them.
+    pub const NAMES: &'static [&'static str] = &["max-abs", "mse"];
+
+    /// The rule's name (`max-abs`, `mse`), as the model card records it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScaleRule::MaxAbs => "max-abs",
+            ScaleRule::Mse => "mse",
+        }
+    }
+}
+
+impl std::str::FromStr for ScaleRule {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "max-abs" => Ok(ScaleRule::MaxAbs),
+            "mse" => Ok(ScaleRule::Mse),
+            _ => Err(format!(
+                "unknown scale rule {s:?}; valid: {}",
+                ScaleRule::NAMES.join(", ")
+            )),
+        }
+    }
 }
 
 /// Clip ratios [`ScaleRule::Mse`] tries, in 0.5% steps.

@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 /// The schedule kinds the command line offers.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ScheduleKind {
     /// The base rate throughout.
     Constant,
@@ -15,6 +15,27 @@ pub enum ScheduleKind {
     Cosine,
     /// The base rate, x0.1 from half of the steps, x0.01 from three quarters.
     Step,
+}
+
+impl ScheduleKind {
+    /// Every kind by name, as `FromStr` reads them.
+    pub const NAMES: &'static [&'static str] = &["constant", "cosine", "step"];
+}
+
+impl std::str::FromStr for ScheduleKind {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "constant" => Ok(ScheduleKind::Constant),
+            "cosine" => Ok(ScheduleKind::Cosine),
+            "step" => Ok(ScheduleKind::Step),
+            _ => Err(format!(
+                "unknown schedule {s:?}; valid: {}",
+                ScheduleKind::NAMES.join(", ")
+            )),
+        }
+    }
 }
 
 /// A learning-rate schedule with its horizon.

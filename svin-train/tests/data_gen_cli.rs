@@ -255,3 +255,73 @@ fn gen_world_writes_npy_inputs_and_cost() {
     assert!(cost.iter().all(|&c| c >= 1.0));
     assert!(out.join("world.png").exists());
 }
+
+#[test]
+fn existing_outputs_need_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("g.svds");
+    let args = [
+        "gridworld",
+        "--maps",
+        "2",
+        "--demos-per-map",
+        "2",
+        "--quiet",
+    ];
+    gen(&args, &ds, "1");
+    let before = std::fs::read(&ds).unwrap();
+    let again = |extra: &[&str], out: &Path| {
+        bin()
+            .arg("gen")
+            .args(args)
+            .args(["--seed", "4"])
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let o = again(&[], &ds);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("g.svds: already exists; pass --force to replace it"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&ds).unwrap(), before);
+    assert!(again(&["--force"], &ds).status.success());
+    assert_ne!(std::fs::read(&ds).unwrap(), before);
+    // A world folder: its files are refused, other files in the folder are not.
+    let w = dir.path().join("w");
+    std::fs::create_dir(&w).unwrap();
+    std::fs::write(w.join("notes.txt"), b"mine").unwrap();
+    let world = |extra: &[&str]| {
+        bin()
+            .args(["gen", "world", "--size", "16", "--out"])
+            .arg(&w)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    assert!(world(&[]).status.success());
+    let o = world(&[]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("layers.npy already exists"));
+    assert!(world(&["--force"]).status.success());
+    // render: an existing PNG needs --force too.
+    let png = dir.path().join("world.png");
+    let render = |extra: &[&str]| {
+        bin()
+            .args(["render", "world", "--size", "16", "--out"])
+            .arg(&png)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    assert!(render(&[]).status.success());
+    let o = render(&[]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("world.png: already exists"));
+    assert!(render(&["--force"]).status.success());
+}

@@ -185,8 +185,11 @@ fn train_eval_plan_and_errors() {
         "open.svds: no impassable cell in the set",
     );
     assert!(!dir.path().join("bad").exists());
-    // A fresh run from random weights into the same folder leaves no warm-start record.
-    run_ok(train_cmd(&ds, &warm).args(["--k", "10", "--batch", "5", "--steps", "1", "--quiet"]));
+    // A fresh run from random weights into the same folder (--force) leaves no warm-start
+    // record.
+    run_ok(train_cmd(&ds, &warm).args([
+        "--k", "10", "--batch", "5", "--steps", "1", "--quiet", "--force",
+    ]));
     assert!(!warm.join("init.json").exists());
     // Another net's weights are refused, naming the file, and no run folder is left.
     let mut c = train_cmd(&ds, &dir.path().join("bad"));
@@ -318,52 +321,239 @@ fn train_eval_plan_and_errors() {
     );
 }
 
+/// The files of a run folder, by name.
+fn run_files(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect()
+}
+
 #[test]
-fn augment_adds_expert_demos_off_the_validation_maps() {
+fn a_second_run_into_the_same_folder_needs_force() {
     let dir = tempfile::tempdir().unwrap();
     let ds = dir.path().join("tiny.svds");
-    let data = tiny_gridworld(10, 6, 8, 8, 4);
-    svin_worlds::dataset_file::save_dataset(&data, &ds).unwrap();
+    svin_worlds::dataset_file::save_dataset(&tiny_gridworld(10, 6, 8, 8, 4), &ds).unwrap();
+    let out = dir.path().join("run");
+    let small = ["--k", "10", "--batch", "5", "--steps", "2", "--quiet"];
+    run_ok(train_cmd(&ds, &out).args(small));
+    let first = run_files(&out);
+    assert!(first.contains_key("best-model.json"), "{:?}", first.keys());
+    // Refused with one line naming the folder and --force; the first run is intact.
+    run_err(
+        train_cmd(&ds, &out).args(small).args(["--seed", "3"]),
+        "--out",
+    );
+    let o = train_cmd(&ds, &out)
+        .args(small)
+        .args(["--seed", "3"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&out.display().to_string()) && err.contains("--force"),
+        "{err}"
+    );
+    assert_eq!(run_files(&out), first, "the refused run touched the folder");
+    // --force replaces the run: no file of the first is left over (this one holds out
+    // no validation maps, so it writes no best model).
+    run_ok(train_cmd(&ds, &out).args(small).args([
+        "--seed",
+        "3",
+        "--val-fraction",
+        "0",
+        "--force",
+    ]));
+    let second = run_files(&out);
+    assert!(
+        !second.contains_key("best-model.json"),
+        "{:?}",
+        second.keys()
+    );
+    assert!(!second.contains_key("best.json"));
+    assert_ne!(second["model.json"], first["model.json"]);
+    // Resuming the folder's own run needs no --force.
+    let mut c = train_cmd(&ds, &out);
+    c.args([
+        "--k", "10", "--batch", "5", "--steps", "4", "--quiet", "--resume",
+    ])
+    .arg(out.join("checkpoint"));
+    run_ok(&mut c);
+    // An empty folder is no earlier run.
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    run_ok(train_cmd(&ds, &empty).args(small));
+    assert!(empty.join("model.json").exists());
+}
+
+#[test]
+fn progress_is_plain_lines_off_a_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("tiny.svds");
+    svin_worlds::dataset_file::save_dataset(&tiny_gridworld(10, 6, 8, 8, 4), &ds).unwrap();
+    // The test's stderr is a pipe, not a terminal.
+    let o = train_cmd(&ds, &dir.path().join("run"))
+        .args([
+            "--k",
+            "10",
+            "--batch",
+            "5",
+            "--steps",
+            "6",
+            "--eval-every",
+            "3",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("train: step 6/6 (100%), ")
+                && l.contains(" elapsed, ETA ")
+                && l.contains("loss ")),
+        "{err}"
+    );
+    for step in [0, 3, 6] {
+        assert!(
+            err.contains(&format!("evaluating at step {step} ")),
+            "no evaluating line at step {step}: {err}"
+        );
+        assert!(
+            err.contains(&format!("step {step} epoch ")),
+            "no metrics line at step {step}: {err}"
+        );
+    }
+    // --quiet hides it all.
+    let o = train_cmd(&ds, &dir.path().join("quiet"))
+        .args(["--k", "10", "--batch", "5", "--steps", "6", "--quiet"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !err.contains("train: step") && !err.contains("evaluating"),
+        "{err}"
+    );
+    // gen prints its own lines.
+    let o = bin()
+        .args([
+            "gen",
+            "gridworld",
+            "--maps",
+            "3",
+            "--demos-per-map",
+            "2",
+            "--out",
+        ])
+        .arg(dir.path().join("g.svds"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("gen: grid-world map 3/3 (100%)"), "{err}");
+}
+
+#[test]
+fn export_and_plan_outputs_need_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("tiny.svds");
+    svin_worlds::dataset_file::save_dataset(&tiny_gridworld(10, 6, 8, 8, 4), &ds).unwrap();
     let run = dir.path().join("run");
-    run_ok(train_cmd(&ds, &run).args(["--k", "10", "--batch", "5", "--steps", "2", "--quiet"]));
-    let model = run.join("model.json");
-    let out = dir.path().join("dagger.svds");
-    let augment = |model: &Path, out: &Path| {
+    run_ok(train_cmd(&ds, &run).args(["--k", "10", "--batch", "5", "--steps", "1", "--quiet"]));
+    let svin = dir.path().join("w").join("m.svin");
+    let export = || {
         let mut c = bin();
-        c.args(["augment", "--dataset"])
+        c.args(["export", "--no-metrics", "--model"])
+            .arg(run.join("model.json"))
+            .arg("--dataset")
             .arg(&ds)
-            .arg("--model")
-            .arg(model)
             .arg("--out")
-            .arg(out)
-            .arg("--quiet");
+            .arg(&svin);
         c
     };
-    run_ok(&mut augment(&model, &out));
-    let new = svin_worlds::dataset_file::load_dataset(&out).unwrap();
-    // A barely trained model deviates: expert demos were added after the old ones.
-    assert!(new.train.len() > data.train.len());
-    assert_eq!(new.train[..data.train.len()], data.train[..]);
-    assert_eq!(new.test, data.test);
-    assert_eq!(new.maps, data.maps);
-    // None on the maps train's validation split holds out, which stays the same.
-    let split = svin_train::selection::ValidationSplit::DEFAULT;
-    let (_, val_old) = split.carve(&data.train);
-    let (_, val_new) = split.carve(&new.train);
-    assert_eq!(val_old, val_new);
-    // Every added demo is an expert path: it passes the dataset's validation on load
-    // and ends at its goal.
-    for d in &new.train[data.train.len()..] {
-        assert_eq!(*d.path.last().unwrap(), d.goal);
-    }
-    // Same inputs, same bytes.
-    let again = dir.path().join("again.svds");
-    run_ok(&mut augment(&model, &again));
-    assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&again).unwrap());
-    // A bad model file: one line naming it, nothing written.
-    let bad = dir.path().join("bad.json");
-    std::fs::write(&bad, "{").unwrap();
-    let lost = dir.path().join("lost.svds");
-    run_err(&mut augment(&bad, &lost), "bad.json");
-    assert!(!lost.exists());
+    run_ok(&mut export());
+    let card = svin.with_extension("json");
+    let before = std::fs::read(&card).unwrap();
+    run_err(&mut export(), "m.svin: already exists; pass --force");
+    // Only the card left: still refused, naming it.
+    std::fs::remove_file(&svin).unwrap();
+    run_err(&mut export(), "m.json already exists");
+    assert_eq!(std::fs::read(&card).unwrap(), before);
+    run_ok(export().arg("--force"));
+    assert!(svin.exists());
+    // golden rewrites its golden file in place: --force.
+    let golden = || {
+        let mut c = bin();
+        c.args(["golden", "--model"]).arg(&svin);
+        c
+    };
+    run_err(&mut golden(), "m.golden: already exists; pass --force");
+    run_ok(golden().arg("--force"));
+
+    // plan: a second plan into the same folder needs --force; bad input writes nothing.
+    let r = dir.path().join("r.npy");
+    write_npy_f64(&r, 4, 4, &[-1.0; 16]);
+    let p = dir.path().join("plan");
+    let plan = |goal: &str| {
+        let mut c = bin();
+        c.args(["plan", "--reward"])
+            .arg(&r)
+            .args(["--goal", goal, "--k", "5", "--gamma", "0.9", "--out"])
+            .arg(&p);
+        c
+    };
+    run_err(&mut plan("9,9"), "outside");
+    assert!(!p.exists(), "a refused plan made its folder");
+    run_ok(&mut plan("1,1"));
+    run_err(&mut plan("1,1"), "value.npy already exists; pass --force");
+    run_ok(plan("2,2").arg("--force"));
+}
+
+#[test]
+fn unknown_names_list_the_valid_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("m.jsonl");
+    std::fs::write(
+        &log,
+        "{\"step\":0,\"epoch\":0,\"split\":\"val\",\"accuracy\":0.5,\"loss\":1}\n",
+    )
+    .unwrap();
+    let curves = |metric: &str, split: &str| {
+        let mut c = bin();
+        c.args([
+            "render", "curves", "--metric", metric, "--split", split, "--log",
+        ])
+        .arg(&log)
+        .arg("--out")
+        .arg(dir.path().join("c.png"));
+        c
+    };
+    run_err(
+        &mut curves("acc", "val"),
+        "unknown metric \"acc\"; valid: accuracy, loss",
+    );
+    run_err(
+        &mut curves("accuracy", "test"),
+        "unknown split \"test\"; valid: val",
+    );
+    assert!(!dir.path().join("c.png").exists());
+    // Library enums are read by name; clap lists the names.
+    let o = bin()
+        .args(["train", "--net", "big", "--dataset", "x", "--out", "y"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("gridworld, gridworld-wide, terrain, terrain-small, bench"),
+        "{err}"
+    );
+    let help = bin().args(["eval", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(help.contains("[possible values: f32, q16]"), "{help}");
 }

@@ -1,4 +1,4 @@
-//! `svin-train augment`: a dataset with on-policy demonstrations added (one DAgger
+//! `svin-lab augment`: a dataset with on-policy demonstrations added (one DAgger
 //! round, [`crate::augment`]): the expert's paths from the states where a trained
 //! model's greedy rollouts on the training demos left the expert's choices.
 
@@ -8,11 +8,14 @@ use std::path::PathBuf;
 use std::time::Instant;
 use svin_host::deployed::Arithmetic;
 use svin_train::cli::eval_model::EvalModel;
+use svin_train::cli::names;
+use svin_train::cli::outputs;
+use svin_train::cli::progress::Progress;
 use svin_train::selection::ValidationSplit;
 use svin_worlds::dataset_file::load_dataset;
 use svin_worlds::dataset_file::save_dataset;
 
-/// Options of `svin-train augment`.
+/// Options of `svin-lab augment`.
 ///
 /// Only the demos `train` would train on get rollouts: the maps its validation split
 /// holds out (`--val-fraction`, `--val-seed`, as `train` will take them) get no new
@@ -20,7 +23,7 @@ use svin_worlds::dataset_file::save_dataset;
 /// follow the old ones in the training split; the held-out split is unchanged.
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Example:\n  \
-    svin-train augment --dataset data/terrain.svds --model runs/svin/best-model.json --out data/terrain-dagger.svds\n  \
+    svin-lab augment --dataset data/terrain.svds --model runs/svin/best-model.json --out data/terrain-dagger.svds\n  \
     svin-train train --dataset data/terrain-dagger.svds --init runs/svin/best-model.json ...")]
 pub struct Args {
     /// Dataset file the model was trained on.
@@ -30,12 +33,16 @@ pub struct Args {
     /// `.svin` (run by svin-core, `--backend`).
     #[arg(long)]
     pub model: PathBuf,
-    /// svin-core backend for a `.svin` model.
-    #[arg(long, value_enum, default_value_t = Arithmetic::F32)]
+    /// svin-core arithmetic for a `.svin` model (ignored for a float model).
+    #[arg(long, value_parser = names::parser::<Arithmetic>(Arithmetic::NAMES), default_value = "f32")]
     pub backend: Arithmetic,
-    /// Output dataset file (written atomically).
+    /// Output dataset file (written atomically); an existing one is refused unless
+    /// --force.
     #[arg(long)]
     pub out: PathBuf,
+    /// Replace an existing --out file.
+    #[arg(long)]
+    pub force: bool,
     /// Per rollout, expert paths from at most this many of its first deviating states.
     #[arg(long, default_value_t = 1)]
     pub first: usize,
@@ -49,12 +56,12 @@ pub struct Args {
     /// Seed of the choice of validation maps.
     #[arg(long, default_value_t = ValidationSplit::DEFAULT.seed)]
     pub val_seed: u64,
-    /// No progress bar.
+    /// No progress.
     #[arg(long)]
     pub quiet: bool,
 }
 
-/// Runs `svin-train augment`.
+/// Runs `svin-lab augment`.
 pub fn run(args: Args) -> Result<()> {
     let split = ValidationSplit {
         fraction: args.val_fraction,
@@ -63,6 +70,7 @@ pub fn run(args: Args) -> Result<()> {
     split.check().context("--val-fraction")?;
     let mut data = load_dataset(&args.dataset)?;
     let model = EvalModel::load(&args.model, args.backend)?;
+    outputs::check_new_file(&args.out, "--out", args.force)?;
     let (train_idx, _) = split.carve(&data.train);
     let demos: Vec<_> = train_idx.iter().map(|&i| data.train[i].clone()).collect();
     let picks = Picks {
@@ -70,8 +78,7 @@ pub fn run(args: Args) -> Result<()> {
         last: args.last,
     };
     let t0 = Instant::now();
-    let bar = svin_train::cli::train::progress_bar(args.quiet, demos.len() as u64);
-    bar.set_message("rollouts");
+    let bar = Progress::new("augment: rollout", demos.len() as u64, args.quiet);
     let mut added = Vec::new();
     let mut failed = 0usize;
     for chunk in demos.chunks(500) {
@@ -83,10 +90,10 @@ pub fn run(args: Args) -> Result<()> {
         added.extend(on_policy_demos(&data, chunk, &rollouts, picks));
         bar.inc(chunk.len() as u64);
     }
-    bar.finish_and_clear();
+    bar.finish();
     let n_added = added.len();
     data.meta.generator += &format!(
-        "; + {n_added} on-policy demos (svin-train augment, model {}, {}, first {} last {})",
+        "; + {n_added} on-policy demos (svin-lab augment, model {}, {}, first {} last {})",
         args.model.display(),
         model.backend(),
         args.first,

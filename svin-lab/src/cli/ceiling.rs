@@ -1,5 +1,6 @@
-//! `svin-train ceiling`: what a planner can reach on a terrain dataset's held-out split when
-//! it knows more than a reward net can learn (issue 13): (a) the expert planner on the true
+//! `svin-lab ceiling`: what a planner can reach on a terrain dataset's held-out split when
+//! it knows more than a reward net can learn, to tell how much of the gap between the
+//! trained models and the expert is the net's and how much is the visible layers': (a) the expert planner on the true
 //! hidden cost (only ties keep it below 100%), (b) the expert planner on the cost that the
 //! terrain reward net regresses from the visible layers when trained on the true cost of
 //! every training map ([`crate::regress`], [`super::ceiling_regress`]): what IRL could reach
@@ -21,7 +22,7 @@ use svin_worlds::planner::CostGrid;
 use svin_worlds::terrain::{visible_cost, TerrainParams};
 use svin_worlds::{Dataset, DatasetKind};
 
-/// Options of `svin-train ceiling`.
+/// Options of `svin-lab ceiling`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Terrain dataset file.
@@ -75,7 +76,7 @@ fn score(
     })
 }
 
-/// Runs `svin-train ceiling`.
+/// Runs `svin-lab ceiling`.
 pub fn run(args: Args) -> Result<()> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
@@ -164,8 +165,7 @@ fn run_inner(args: Args) -> Result<()> {
         args.demos.split
     );
     if reg.is_some() {
-        let net = clap::ValueEnum::to_possible_value(&args.regress.regress_net)
-            .map_or_else(String::new, |v| v.get_name().to_string());
+        let net = args.regress.regress_net.name();
         println!("(b) regresses the `{net}` net");
     }
     println!(

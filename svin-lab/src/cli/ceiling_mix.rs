@@ -1,4 +1,4 @@
-//! Ceiling (d) of `svin-train ceiling` (`--mix-model`): the exact planner on a
+//! Ceiling (d) of `svin-lab ceiling` (`--mix-model`): the exact planner on a
 //! trained model's reward turned into a cost, plus lambda times a second cost,
 //! for each lambda given. The second cost is ceiling (b)'s regressed cost, or,
 //! with `--mix-partner`, a second trained model's reward turned into a cost.

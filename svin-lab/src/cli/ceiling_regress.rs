@@ -1,5 +1,5 @@
-//! Ceiling (b) of `svin-train ceiling`: runs the supervised cost regression
-//! ([`crate::regress`]) on the training maps with a progress bar and a logged
+//! Ceiling (b) of `svin-lab ceiling`: runs the supervised cost regression
+//! ([`crate::regress`]) on the training maps with progress and a logged
 //! MSE curve, and predicts the cost of the maps the scored demos use.
 
 use crate::regress::{CostRegressor, RegressConfig};
@@ -8,9 +8,11 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 use svin_nn::net::presets::NetPreset;
+use svin_train::cli::names;
+use svin_train::cli::progress::Progress;
 use svin_worlds::{Dataset, Demo};
 
-/// The regression options of `svin-train ceiling`.
+/// The regression options of `svin-lab ceiling`.
 #[derive(clap::Args, Debug)]
 pub struct RegressArgs {
     /// Ceiling (b): Adam steps of the supervised regression of the terrain net
@@ -23,7 +25,11 @@ pub struct RegressArgs {
     #[arg(long, default_value_t = 8)]
     pub regress_batch: usize,
     /// The reward-net architecture regressed: ceiling (b) for a net of that size.
-    #[arg(long, value_enum, default_value_t = NetPreset::Terrain)]
+    #[arg(
+        long,
+        value_parser = names::parser::<NetPreset>(NetPreset::NAMES),
+        default_value = "terrain"
+    )]
     pub regress_net: NetPreset,
     /// Base Adam learning rate of the regression (cosine decay to 1% of it over the steps).
     #[arg(long, default_value_t = 3e-3)]
@@ -41,7 +47,7 @@ pub struct RegressArgs {
     /// same weights whatever --threads.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// No progress bar.
+    /// No progress (the regression's MSE lines are still printed).
     #[arg(long)]
     pub quiet: bool,
 }
@@ -113,7 +119,11 @@ pub struct RegressReport {
 /// still NaN (see [`predicted_costs`]).
 pub fn train(args: &RegressArgs, data: &Dataset) -> Result<(CostRegressor, RegressReport)> {
     let mut r = CostRegressor::new(args.config(), data)?;
-    let bar = svin_train::cli::train::progress_bar(args.quiet, args.regress_steps);
+    let bar = Progress::new(
+        "ceiling (b): regression step",
+        args.regress_steps,
+        args.quiet,
+    );
     let say = |line: String| match bar.is_hidden() {
         true => eprintln!("{line}"),
         false => bar.println(line),
@@ -151,7 +161,7 @@ pub fn train(args: &RegressArgs, data: &Dataset) -> Result<(CostRegressor, Regre
             window = (0.0, 0);
         }
     }
-    bar.finish_and_clear();
+    bar.finish();
     let report = RegressReport {
         steps: r.step,
         batch: args.regress_batch,

@@ -2,6 +2,7 @@
 
 use crate::figures::{read_ceiling_json, render_frontier};
 use std::path::PathBuf;
+use svin_train::cli::outputs;
 
 /// The accuracy-rollout frontier of `ceiling --json --mix-model` outputs: ceilings
 /// (b) and (c) as points, each file's (d) rows as a line labelled with lambda (the
@@ -20,9 +21,12 @@ pub struct Args {
     /// Figure title.
     #[arg(long, default_value = "held-out accuracy against rollout success")]
     title: String,
-    /// Output PNG.
+    /// Output PNG; an existing one is refused unless --force.
     #[arg(long)]
     out: PathBuf,
+    /// Replace an existing --out file.
+    #[arg(long)]
+    force: bool,
 }
 
 /// Runs `svin-lab frontier`.
@@ -31,6 +35,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .into_iter()
         .map(|(path, label)| read_ceiling_json(path, label))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    outputs::check_new_file(&args.out, "--out", args.force)?;
     render_frontier(&args.out, &files, &args.title)?;
     eprintln!("wrote {}", args.out.display());
     Ok(())

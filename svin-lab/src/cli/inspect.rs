@@ -1,22 +1,28 @@
-//! `svin-train inspect`: how a float model's reward net uses its ReLUs on a dataset's maps
+//! `svin-lab inspect`: how a float model's reward net uses its ReLUs on a dataset's maps
 //! ([`crate::activity`]): per channel the share of cells where it is active, and the
 //! spread of the reward. A net active everywhere is a linear filter (a training plateau);
 //! a channel active nowhere is dead.
 
 use crate::activity::net_activity;
 use anyhow::{ensure, Result};
+use std::path::PathBuf;
 use svin_nn::float_model::load_float_model;
 use svin_train::cli::eval::DemoArgs;
 use svin_train::cli::export::held_out_sample;
-use svin_train::cli::ModelOnDataset;
 use svin_worlds::dataset_file::load_dataset;
 
-/// Options of `svin-train inspect`.
+/// Options of `svin-lab inspect`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// `--model` (a float model JSON) and `--dataset`.
-    #[command(flatten)]
-    pub inputs: ModelOnDataset,
+    /// The float model whose reward net is inspected: `model.json` or `best-model.json`
+    /// of a `svin-train train` run (an exported `.svin` is not read: its int8 weights
+    /// are not the net's float activations).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// The dataset whose maps and goals are fed to the net (`.svds`, or a VIN `.npz`);
+    /// its layers and grid must be the model's.
+    #[arg(long)]
+    pub dataset: PathBuf,
     /// The split (and for `val` its carve) whose maps and goals are fed to the net.
     #[command(flatten)]
     pub split: DemoArgs,
@@ -28,17 +34,17 @@ pub struct Args {
     pub json: bool,
 }
 
-/// Runs `svin-train inspect`.
+/// Runs `svin-lab inspect`.
 pub fn run(args: Args) -> Result<()> {
-    let path = &args.inputs.model;
+    let path = &args.model;
     let m = load_float_model(path)?;
-    let data = load_dataset(&args.inputs.dataset)?;
+    let data = load_dataset(&args.dataset)?;
     ensure!(
         m.map_channels == data.meta.map_channels
             && (m.grid_height, m.grid_width) == (data.meta.height, data.meta.width),
         "{}: model inputs/grid do not match dataset {}",
         path.display(),
-        args.inputs.dataset.display()
+        args.dataset.display()
     );
     let split = args.split.demos(&data)?;
     let demos = held_out_sample(&split, (args.demos > 0).then_some(args.demos));

@@ -9,14 +9,12 @@ use svin_core::model::{Activation, MapChannel, UpdateRule};
 use Activation::{Identity, Relu};
 
 /// A named reward-net architecture.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum NetPreset {
     /// The paper's grid-world net: conv1x1(c->16)+ReLU, conv1x1(16->1).
     Gridworld,
     /// A wider and deeper 1x1 grid-world net: conv1x1(c->64)+ReLU,
-    /// conv1x1(64->32)+ReLU, conv1x1(32->1) (issue 12's capacity try).
+    /// conv1x1(64->32)+ReLU, conv1x1(32->1) (a capacity try on the grid world).
     GridworldWide,
     /// Our terrain net, small enough for a microcontroller (4.7k weights for
     /// 3 inputs): conv5x5(c->16)+ReLU, conv3x3(16->16)+ReLU,
@@ -31,7 +29,52 @@ pub enum NetPreset {
     Bench,
 }
 
+/// Every preset, in [`NetPreset::NAMES`] order.
+const ALL: [NetPreset; 5] = [
+    NetPreset::Gridworld,
+    NetPreset::GridworldWide,
+    NetPreset::Terrain,
+    NetPreset::TerrainSmall,
+    NetPreset::Bench,
+];
+
+impl std::str::FromStr for NetPreset {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        ALL.into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| format!("unknown net {s:?}; valid: {}", NetPreset::NAMES.join(", ")))
+    }
+}
+
+impl std::fmt::Display for NetPreset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl NetPreset {
+    /// Every preset by name (the command line's), as `FromStr` reads them.
+    pub const NAMES: &'static [&'static str] = &[
+        "gridworld",
+        "gridworld-wide",
+        "terrain",
+        "terrain-small",
+        "bench",
+    ];
+
+    /// The preset's name on the command line (`terrain-small`).
+    pub fn name(self) -> &'static str {
+        match self {
+            NetPreset::Gridworld => "gridworld",
+            NetPreset::GridworldWide => "gridworld-wide",
+            NetPreset::Terrain => "terrain",
+            NetPreset::TerrainSmall => "terrain-small",
+            NetPreset::Bench => "bench",
+        }
+    }
+
     /// Layers `(in, out, kernel, activation)` for `cin` input channels (goal included).
     pub fn specs(self, cin: usize) -> Vec<(usize, usize, usize, Activation)> {
         match self {

@@ -1,6 +1,7 @@
 //! `svin-train bench`: milliseconds per full training step (see
 //! [`crate::bench`] for the configurations). Build with `--release`.
 
+use super::names;
 use crate::bench::{BenchCase, BenchConfig};
 use anyhow::Result;
 
@@ -12,7 +13,7 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
     /// Only this configuration [default: both].
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = names::parser::<BenchConfig>(BenchConfig::NAMES))]
     pub config: Option<BenchConfig>,
     /// Measured steps per configuration.
     #[arg(long, default_value_t = 10)]

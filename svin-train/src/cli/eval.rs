@@ -5,12 +5,13 @@
 //! svin-core's f32 or Q16.16 backend ([`super::eval_model`]).
 
 use super::eval_model::EvalModel;
-use super::ModelOnDataset;
+use super::names;
 use crate::metrics::{EvalResult, TieBreakdown};
 use crate::selection::ValidationSplit;
 use anyhow::{ensure, Context, Result};
 use serde::Serialize;
 use std::borrow::Cow;
+use std::path::PathBuf;
 use svin_host::deployed::Arithmetic;
 use svin_worlds::dataset_file::load_dataset;
 use svin_worlds::{Dataset, Demo};
@@ -81,17 +82,23 @@ impl DemoArgs {
 /// Options of `svin-train eval`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// `--model` and `--dataset`.
-    #[command(flatten)]
-    pub inputs: ModelOnDataset,
+    /// The model to score: a float model JSON (`model.json` or `best-model.json` of a
+    /// `train` run), run by the trainer's own forward pass and value iteration, or an
+    /// exported `.svin` file, run by svin-core (`--backend`).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// The dataset whose `--split` is scored (`.svds` from `gen`, or a VIN `.npz`); its
+    /// maps' layers and grid must be the model's.
+    #[arg(long)]
+    pub dataset: PathBuf,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
     /// The demonstrations to evaluate.
     #[command(flatten)]
     pub demos: DemoArgs,
-    /// Backend for `.svin` models.
-    #[arg(long, value_enum, default_value_t = Arithmetic::F32)]
+    /// svin-core arithmetic for a `.svin` model (ignored for a float model).
+    #[arg(long, value_parser = names::parser::<Arithmetic>(Arithmetic::NAMES), default_value = "f32")]
     pub backend: Arithmetic,
 }
 
@@ -118,27 +125,27 @@ impl Split {
 
 /// Runs `svin-train eval`.
 pub fn run(args: Args) -> Result<()> {
-    let model = EvalModel::load(&args.inputs.model, args.backend)?;
-    let data = load_dataset(&args.inputs.dataset)?;
+    let model = EvalModel::load(&args.model, args.backend)?;
+    let data = load_dataset(&args.dataset)?;
     let demos = args.demos.demos(&data)?;
     let backend = model.backend();
     let result = model
         .evaluate(&data, &demos)
-        .with_context(|| format!("evaluating on {}", args.inputs.dataset.display()))?;
+        .with_context(|| format!("evaluating on {}", args.dataset.display()))?;
     if args.json {
         let rep = Report {
-            model: args.inputs.model.display().to_string(),
-            dataset: args.inputs.dataset.display().to_string(),
+            model: args.model.display().to_string(),
+            dataset: args.dataset.display().to_string(),
             split: args.demos.split,
             backend,
             result: &result,
         };
         println!("{}", serde_json::to_string(&rep)?);
     } else {
-        println!("model               {}", args.inputs.model.display());
+        println!("model               {}", args.model.display());
         println!(
             "dataset             {} ({:?} split, {} demos, {} states)",
-            args.inputs.dataset.display(),
+            args.dataset.display(),
             args.demos.split,
             result.n,
             result.states

@@ -1,7 +1,9 @@
 //! `svin-train gen`: seeded dataset generation and VIN `.npz` import.
 
+use super::names;
+use super::outputs;
+use super::progress::Progress;
 use anyhow::{bail, Context};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Instant;
 use svin_worlds::planner::TieRule;
@@ -30,7 +32,8 @@ pub enum Kind {
 ///
 /// Every item (map or tile) draws from its own ChaCha8 stream seeded by
 /// (seed, item index), so the same seed writes the same bytes whatever the
-/// number of threads. The file is written to a temporary file and renamed.
+/// number of threads. The file is written to a temporary file and renamed. An output
+/// that already exists is refused unless `--force`.
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Examples:\n  \
     svin-train gen gridworld --seed 1 --out data/grid.svds            # 1000 maps x 50 demos\n  \
@@ -47,6 +50,13 @@ pub struct Args {
     /// Output dataset file (`.svds`), folder for `world`, `.npy` file for `terrain-world`.
     #[arg(long)]
     pub out: PathBuf,
+    /// Replace an existing --out (and --export-npz) file, or the files of an earlier
+    /// `world` in the --out folder.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress.
+    #[arg(long)]
+    pub quiet: bool,
     /// Grid world: number of maps [default: 1000].
     #[arg(long)]
     pub maps: Option<usize>,
@@ -81,7 +91,7 @@ pub struct Args {
     /// index, `random` (uniform, seeded by --seed), or `dijkstra` (the successor the
     /// reverse Dijkstra search settled first, like the public VIN generator's expert)
     /// [default: dijkstra; why: svin-train/README-data.md].
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = names::parser::<TieRule>(TieRule::NAMES))]
     pub ties: Option<TieRule>,
     /// Import a VIN grid-world `.npz` (arr_0..arr_7) instead of generating.
     #[arg(long, conflicts_with = "kind")]
@@ -91,15 +101,28 @@ pub struct Args {
     pub export_npz: Option<PathBuf>,
 }
 
-fn bar(len: u64, what: &str) -> ProgressBar {
-    let pb = ProgressBar::new(len);
-    pb.set_style(
-        ProgressStyle::with_template(&format!(
-            "{what} {{bar:40.cyan/blue}} {{pos}}/{{len}} [{{elapsed_precise}} elapsed, ETA {{eta}}]"
-        ))
-        .expect("valid template"),
-    );
-    pb
+/// The files `gen world` writes into its --out folder.
+const WORLD_FILES: [&str; 8] = [
+    "layers.npy",
+    "cost.npy",
+    "image.npy",
+    "elevation_m.npy",
+    "rocks.npy",
+    "slope_deg.npy",
+    "class.npy",
+    "world.png",
+];
+
+/// Refuses (unless --force) the outputs of this call that exist.
+fn check_outputs(args: &Args) -> anyhow::Result<()> {
+    if args.kind == Some(Kind::World) {
+        return outputs::check_new_in_dir(&args.out, &WORLD_FILES, "--out", args.force);
+    }
+    outputs::check_new_file(&args.out, "--out", args.force)?;
+    if let Some(npz) = &args.export_npz {
+        outputs::check_new_file(npz, "--export-npz", args.force)?;
+    }
+    Ok(())
 }
 
 fn summary(ds: &Dataset) -> String {
@@ -132,6 +155,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.ties.is_some() && args.kind != Some(Kind::Gridworld) {
         bail!("--ties is a grid-world option");
     }
+    check_outputs(&args)?;
     if args.kind == Some(Kind::World) {
         return gen_world(&args);
     }
@@ -181,9 +205,9 @@ fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<svin_wor
             if p.size < 8 || p.maps == 0 || p.demos_per_map == 0 {
                 bail!("need --size >= 8, --maps >= 1 and --demos-per-map >= 1");
             }
-            let pb = bar(p.maps as u64, "grid world");
+            let pb = Progress::new("gen: grid-world map", p.maps as u64, args.quiet);
             let ds = gridworld::generate(&p, args.seed, &|| pb.inc(1));
-            pb.finish_and_clear();
+            pb.finish();
             ds
         }
         Kind::World | Kind::TerrainWorld => {
@@ -219,9 +243,9 @@ fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<svin_wor
             if p.size < 16 || p.tiles == 0 || p.demos_per_tile == 0 {
                 bail!("need --size >= 16, --tiles >= 1 and --demos-per-map >= 1");
             }
-            let pb = bar(p.tiles as u64, "terrain");
+            let pb = Progress::new("gen: terrain tile", p.tiles as u64, args.quiet);
             let ds = terrain::generate_dataset(&p, args.seed, &|| pb.inc(1));
-            pb.finish_and_clear();
+            pb.finish();
             ds
         }
     })

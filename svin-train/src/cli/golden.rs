@@ -6,8 +6,12 @@
 //!
 //! Why: a golden-format or contract change must not need the training set of every shipped
 //! model (the terrain cards were exported from an earlier generator's set).
+//!
+//! It replaces files in place (the golden file, the card's golden tables), so it needs
+//! `--force` when they exist; everything is checked before that.
 
 use super::export::{card_cases, check_golden_with_core, golden_table};
+use super::outputs;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use svin_golden::GoldenFile;
@@ -27,6 +31,11 @@ pub struct Args {
     /// Where to write [default: the `--from` file, replaced atomically].
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace the existing golden file (and the golden tables of the model's card,
+    /// `NAME.json` and `NAME.md` beside it): without it, any of them that exists is
+    /// refused.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// The distinct inputs of a golden file (each is stored once per backend), in file order.
@@ -67,6 +76,11 @@ pub fn run(args: Args) -> Result<()> {
     let bytes = golden_gen::golden_file(&name, &model_bytes, &cases)?;
     check_golden_with_core(&model_bytes, &bytes)?;
     let out = args.out.unwrap_or(from);
+    outputs::check_new_file(&out, "--out", args.force)?;
+    for ext in ["json", "md"] {
+        let card = dir.join(format!("{name}.{ext}"));
+        outputs::check_new_file(&card, "the model's card", args.force)?;
+    }
     atomic_write_bytes(&out, &bytes)?;
     let n = GoldenFile::parse(&bytes)
         .map(|f| f.cases.len())

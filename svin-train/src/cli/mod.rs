@@ -1,6 +1,7 @@
-//! One module per subcommand; each defines its clap `Args` and a `run`.
-
-use std::path::PathBuf;
+//! One module per subcommand; each defines its clap `Args` and a `run`. Shared by
+//! them (and by `svin-lab`): [`outputs`] (existing outputs need `--force`),
+//! [`progress`] (a bar on a terminal, plain lines otherwise) and [`names`] (option
+//! values read by name, the valid ones listed).
 
 pub mod bench;
 pub mod eval;
@@ -9,22 +10,11 @@ pub mod eval_svin;
 pub mod export;
 pub mod gen;
 pub mod golden;
+pub mod names;
+pub mod outputs;
 pub mod plan;
 pub mod plan_global;
+pub mod progress;
 pub mod render;
 pub mod train;
 pub mod train_log;
-
-/// `--model` and `--dataset` of the commands that measure a model on a dataset (`eval`,
-/// `export`).
-#[derive(clap::Args, Debug)]
-pub struct ModelOnDataset {
-    /// Model file: float model JSON (`model.json` from `svin-train train`); `eval` also
-    /// takes an exported `.svin`.
-    #[arg(long)]
-    pub model: PathBuf,
-    /// Dataset file (ours, or a VIN `.npz`); for `export`, the one the model was trained
-    /// on (its held-out split is evaluated).
-    #[arg(long)]
-    pub dataset: PathBuf,
-}

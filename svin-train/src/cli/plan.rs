@@ -3,8 +3,12 @@
 //! `policy.npy` (uint8 H x W greedy actions, DESIGN.md section 3 order)
 //! into `--out`, plus `reward.npy` and `plan.png` (map, reward, value and
 //! policy panels) when a model made the reward. `--global` is the global value
-//! map of a whole world ([`super::plan_global`]).
+//! map of a whole world ([`super::plan_global`]). Every input is checked before
+//! anything is written; an output file that already exists is refused unless
+//! `--force`.
 
+use super::outputs;
+use super::plan_global::{self, GlobalArgs};
 use anyhow::{bail, ensure, Context, Result};
 use std::path::{Path, PathBuf};
 use svin_core::model::MapChannel;
@@ -65,11 +69,19 @@ pub struct Args {
     /// Soft-update inverse temperature [default: 1, or the model's].
     #[arg(long)]
     pub beta: Option<f32>,
-    /// Output folder.
+    /// Output folder (created if missing).
     #[arg(long)]
     pub out: PathBuf,
+    /// Replace the files of an earlier plan in --out (without it, an existing output
+    /// file is refused).
+    #[arg(long)]
+    pub force: bool,
+    /// --global: no progress of the reward mosaic.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
+/// Parses `ROW,COL`.
 fn parse_cell(s: &str) -> Result<(usize, usize), String> {
     let (r, c) = s
         .split_once(',')
@@ -176,7 +188,18 @@ fn model_source(args: &Args, mpath: &Path, map: &Path) -> Result<Planned> {
 /// Runs `svin-train plan`.
 pub fn run(args: Args) -> Result<()> {
     if args.global {
-        return super::plan_global::run(&args);
+        let (Some(model), Some(map)) = (&args.model, &args.map) else {
+            bail!("--global needs --model and --map");
+        };
+        return plan_global::run(&GlobalArgs {
+            model: model.clone(),
+            map: map.clone(),
+            goal: args.goal,
+            block: args.block,
+            out: args.out.clone(),
+            force: args.force,
+            quiet: args.quiet,
+        });
     }
     let planned = match (&args.reward, &args.model, &args.map) {
         (Some(path), _, _) => reward_source(&args, path)?,
@@ -189,12 +212,17 @@ pub fn run(args: Args) -> Result<()> {
         value: v,
         model_input,
     } = planned;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating output folder {}", args.out.display()))?;
     ensure!(
         v.iter().all(|x| x.is_finite()),
         "value iteration overflowed (non-finite values); reduce the reward magnitude or k"
     );
+    let mut files = vec!["value.npy", "policy.npy"];
+    if model_input.is_some() {
+        files.extend(["reward.npy", "plan.png"]);
+    }
+    outputs::check_new_in_dir(&args.out, &files, "--out", args.force)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating output folder {}", args.out.display()))?;
     let pol = greedy_policy(&p, &r, &v);
     write_map_f32(&args.out.join("value.npy"), p.h, p.w, &v)?;
     write_map_u8(&args.out.join("policy.npy"), p.h, p.w, &pol)?;

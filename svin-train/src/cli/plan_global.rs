@@ -1,12 +1,13 @@
 //! `svin-train plan --global`: the global value map of a whole world toward a
 //! goal. Writes `global.svgl` ([`GlobalMap`]), `value.npy`, `reward.npy`
 //! (float32 H x W) and `global.png` into `--out`, all atomically and only
-//! after everything is computed, so bad input leaves no files behind.
+//! after everything is computed, so bad input leaves no files behind. Existing
+//! outputs are refused (unless `--force`) before the long reward mosaic starts.
 
-use super::plan::Args;
+use super::outputs;
+use super::progress::Progress;
 use anyhow::{ensure, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 use svin_core::model::MapChannel;
 use svin_figures::{render_global_figure, GlobalFigure};
@@ -38,17 +39,27 @@ fn load_world(path: &Path, m: &FloatModel, goal: (usize, usize)) -> Result<World
         .with_context(|| format!("{}", path.display()))
 }
 
-/// A progress bar over the mosaic blocks (indicatif hides it off a terminal).
-fn bar(len: usize) -> ProgressBar {
-    let pb = ProgressBar::new(len as u64);
-    pb.set_style(
-        ProgressStyle::with_template(
-            "reward mosaic {bar:40.cyan/blue} {pos}/{len} blocks [{elapsed_precise}, ETA {eta}]",
-        )
-        .expect("valid template"),
-    );
-    pb
+/// The options of `plan --global` (`svin-train plan` checks their combination).
+#[derive(Debug, Clone)]
+pub struct GlobalArgs {
+    /// Float model file.
+    pub model: PathBuf,
+    /// The world: C x H x W layers, elevation in absolute metres.
+    pub map: PathBuf,
+    /// Goal cell (row, col).
+    pub goal: (usize, usize),
+    /// Side of the reward-mosaic blocks [default: `DEFAULT_BLOCK`].
+    pub block: Option<usize>,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Replace existing outputs.
+    pub force: bool,
+    /// No progress.
+    pub quiet: bool,
 }
+
+/// The files written into `--out`.
+const OUTPUT_FILES: [&str; 4] = ["global.svgl", "value.npy", "reward.npy", "global.png"];
 
 /// Share of cells with R >= 0, and min, median and max of R.
 fn reward_stats(r: &[f32]) -> (f64, f32, f32, f32) {
@@ -97,13 +108,10 @@ fn write_outputs(
     render_global_figure(&out.join("global.png"), &fig)
 }
 
-/// Runs `svin-train plan --global` (clap ensures --model and --map).
-pub fn run(args: &Args) -> Result<()> {
+/// Runs `svin-train plan --global`.
+pub fn run(args: &GlobalArgs) -> Result<()> {
     let t0 = Instant::now();
-    let (mpath, wpath) = match (&args.model, &args.map) {
-        (Some(m), Some(w)) => (m, w),
-        _ => anyhow::bail!("--global needs --model and --map"),
-    };
+    let (mpath, wpath) = (&args.model, &args.map);
     let (m, model_crc) = load_float_model_with_crc(mpath)?;
     let world = load_world(wpath, &m, args.goal)?;
     let (h, w) = (world.height, world.width);
@@ -114,10 +122,15 @@ pub fn run(args: &Args) -> Result<()> {
         "--block {block} must be in 1..={side} (the grid side of model {})",
         mpath.display()
     );
-    let pb = bar(block_count(h, w, block));
+    outputs::check_new_in_dir(&args.out, &OUTPUT_FILES, "--out", args.force)?;
+    let pb = Progress::new(
+        "plan --global: reward-mosaic block",
+        block_count(h, w, block) as u64,
+        args.quiet,
+    );
     let reward = reward_mosaic(&m, &world, block, &|| pb.inc(1))
         .with_context(|| format!("running {}", mpath.display()))?;
-    pb.finish_and_clear();
+    pb.finish();
     let t_mosaic = t0.elapsed().as_secs_f64();
     let values = global_value(&reward, h, w, args.goal, &m.step_weights);
     let map = GlobalMap::new((h, w), args.goal, block, model_crc, values)

@@ -1,6 +1,10 @@
-//! `svin-train render`: figures as PNG.
+//! `svin-train render`: figures as PNG. An output that already exists is refused
+//! unless `--force`.
 
+use super::names::unknown;
+use super::outputs;
 use anyhow::{bail, Context};
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use svin_figures::{self as figures, Colormap};
 
@@ -9,6 +13,9 @@ use svin_figures::{self as figures, Colormap};
 pub struct Args {
     #[command(subcommand)]
     what: What,
+    /// Replace an existing output PNG (for `dataset`, the map's PNGs in the folder).
+    #[arg(long, global = true)]
+    force: bool,
 }
 
 #[derive(clap::Subcommand, Debug)]
@@ -24,10 +31,12 @@ enum What {
         /// Legend label per --log, in the same order (default: file stem).
         #[arg(long = "label")]
         labels: Vec<String>,
-        /// Metric key: loss, accuracy, tie_aware_accuracy, rollout_success, cost_ratio, ...
+        /// Metric key of the log records: loss, accuracy, tie_aware_accuracy,
+        /// rollout_success, cost_ratio, accuracy_on_ties, ... (any numeric key of the
+        /// logs; another is refused with the list of them).
         #[arg(long, default_value = "accuracy")]
         metric: String,
-        /// Records of this split only.
+        /// Records of this split only (`train` logs: val, test or train).
         #[arg(long, default_value = "test")]
         split: String,
         /// Epochs on the x axis instead of steps.
@@ -107,6 +116,8 @@ enum Cmap {
 
 /// Runs `svin-train render`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let force = args.force;
+    let new_png = |out: &Path| outputs::check_new_file(out, "--out", force);
     match args.what {
         What::Curves {
             logs,
@@ -117,7 +128,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             title,
             out,
         } => {
-            render_curves(&logs, &labels, &metric, &split, by_epoch, title, &out)?;
+            let c = Curves {
+                metric: &metric,
+                split: &split,
+                by_epoch,
+                title,
+            };
+            render_curves(&logs, &labels, &c, &out, force)?;
         }
         What::Dataset {
             dataset,
@@ -125,6 +142,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             out,
         } => {
             let ds = svin_worlds::dataset_file::load_dataset(&dataset)?;
+            if index >= ds.maps.len() {
+                bail!(
+                    "--index {index}: {} has {} maps",
+                    dataset.display(),
+                    ds.maps.len()
+                );
+            }
+            let mut files: Vec<String> = (0..ds.meta.map_channels.len())
+                .map(|i| format!("map{index}_layer{i}.png"))
+                .collect();
+            files.extend([format!("map{index}_cost.png"), format!("map{index}.png")]);
+            let files: Vec<&str> = files.iter().map(String::as_str).collect();
+            outputs::check_new_in_dir(&out, &files, "--out", force)?;
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
             for f in figures::render_dataset_map(&ds, index, &out)
                 .with_context(|| format!("rendering map {index} of {}", dataset.display()))?
@@ -138,12 +168,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             split,
             out,
         } => {
-            render_expert(&dataset, demo, &split, &out)?;
+            render_expert(&dataset, demo, &split, &out, force)?;
         }
         What::World { seed, size, out } => {
             if !(8..=4096).contains(&size) {
                 bail!("--size must be in 8..=4096, got {size}");
             }
+            new_png(&out)?;
             let mut rng = svin_worlds::gridworld::item_rng(seed, 0);
             let p = svin_worlds::terrain::TerrainParams::default();
             let world = svin_worlds::terrain::generate_world(size, size, &p, &mut rng);
@@ -164,6 +195,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if v.iter().any(|x| x.is_nan()) {
                 bail!("{}: contains NaN", npy.display());
             }
+            new_png(&out)?;
             let cmap = match cmap {
                 Cmap::Viridis => Colormap::Viridis,
                 Cmap::Gray => Colormap::Gray,
@@ -178,34 +210,83 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// What `render curves` draws of the logs.
+struct Curves<'a> {
+    metric: &'a str,
+    split: &'a str,
+    by_epoch: bool,
+    title: Option<String>,
+}
+
+/// Keys of the log records that are not metrics.
+const NOT_METRICS: [&str; 3] = ["step", "epoch", "split"];
+
+/// Refuses a `--split` or `--metric` that no record of the logs has, listing those they
+/// have.
+fn check_curve_keys(
+    runs: &[(String, Vec<figures::MetricRecord>)],
+    c: &Curves,
+) -> anyhow::Result<()> {
+    let recs = || runs.iter().flat_map(|(_, r)| r.iter());
+    let splits: BTreeSet<&str> = recs().map(|r| r.split.as_str()).collect();
+    if !splits.contains(c.split) {
+        let valid: Vec<&str> = splits.into_iter().collect();
+        bail!("--split: {}", unknown("split", c.split, &valid));
+    }
+    let metrics: BTreeSet<&str> = recs()
+        .filter(|r| r.split == c.split)
+        .flat_map(|r| r.values.iter())
+        .filter(|(k, v)| v.is_number() && !NOT_METRICS.contains(&k.as_str()))
+        .map(|(k, _)| k.as_str())
+        .collect();
+    if !metrics.contains(c.metric) {
+        let valid: Vec<&str> = metrics.into_iter().collect();
+        bail!("--metric: {}", unknown("metric", c.metric, &valid));
+    }
+    Ok(())
+}
+
 /// `render curves`: one metric of several training logs on one axes.
-#[allow(clippy::too_many_arguments)]
 fn render_curves(
     logs: &[PathBuf],
     labels: &[String],
-    metric: &str,
-    split: &str,
-    by_epoch: bool,
-    title: Option<String>,
+    c: &Curves,
     out: &Path,
+    force: bool,
 ) -> anyhow::Result<()> {
     let mut runs = Vec::new();
     for (log, label) in figures::labelled(logs, labels, "--log")? {
         runs.push((label, figures::read_metrics_log(log)?));
     }
-    let title = title.unwrap_or_else(|| format!("{split} {metric}"));
-    figures::render_curves(out, &runs, metric, split, by_epoch, &title)?;
+    check_curve_keys(&runs, c)?;
+    outputs::check_new_file(out, "--out", force)?;
+    let (metric, split) = (c.metric, c.split);
+    let title = c
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("{split} {metric}"));
+    figures::render_curves(out, &runs, metric, split, c.by_epoch, &title)?;
     eprintln!("wrote {}", out.display());
     Ok(())
 }
 
 /// `render expert`: the expert's own plan figure of one demonstration.
-fn render_expert(dataset: &Path, demo: usize, split: &str, out: &Path) -> anyhow::Result<()> {
+fn render_expert(
+    dataset: &Path,
+    demo: usize,
+    split: &str,
+    out: &Path,
+    force: bool,
+) -> anyhow::Result<()> {
+    const SPLITS: [&str; 2] = ["train", "test"];
+    if !SPLITS.contains(&split) {
+        bail!("--split: {}", unknown("split", split, &SPLITS));
+    }
     let ds = svin_worlds::dataset_file::load_dataset(dataset)?;
-    let demos = match split {
-        "train" => &ds.train,
-        "test" => &ds.test,
-        s => bail!("--split must be train or test, got {s:?}"),
+    let demos = if split == "train" {
+        &ds.train
+    } else {
+        &ds.test
     };
     let d = demos.get(demo).with_context(|| {
         format!(
@@ -214,6 +295,7 @@ fn render_expert(dataset: &Path, demo: usize, split: &str, out: &Path) -> anyhow
             demos.len()
         )
     })?;
+    outputs::check_new_file(out, "--out", force)?;
     figures::render_expert_figure(out, &ds, d, &format!("{split} demo {demo}"))?;
     eprintln!("wrote {}", out.display());
     Ok(())

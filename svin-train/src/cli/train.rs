@@ -9,15 +9,21 @@
 //! evaluation with the best validation accuracy. All are rewritten
 //! atomically at every evaluation (every `--eval-every` steps, at step 0 of
 //! a fresh run and at the end).
+//!
+//! An `--out` folder that already holds files is refused unless `--force` (which removes
+//! the earlier run's files first), except when `--resume` continues the run of that very
+//! folder (its own `checkpoint`).
 
-use super::train_log::{RunLog, WarmStart};
+use super::names;
+use super::outputs;
+use super::progress::Progress;
+use super::train_log::{RunLog, WarmStart, BEST_LINE_FILE, BEST_MODEL_FILE, INIT_FILE};
 use crate::checkpoint::Checkpoint;
 use crate::schedule::{LrSchedule, ScheduleKind};
 use crate::selection::ValidationSplit;
 use crate::train::{TrainConfig, Trainer};
 use anyhow::{ensure, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 use svin_nn::float_model::load_float_model_with_crc;
 use svin_nn::net::presets::NetPreset;
@@ -30,14 +36,20 @@ pub struct Args {
     /// Dataset file (ours, or a VIN `.npz`).
     #[arg(long)]
     pub dataset: PathBuf,
-    /// Output folder (created if missing).
+    /// Output folder of the run (created if missing). One that already holds files is
+    /// refused unless --force, or unless --resume continues this folder's own run.
     #[arg(long)]
     pub out: PathBuf,
+    /// Replace the earlier run in --out: its run files (model.json, checkpoint,
+    /// metrics.jsonl, best-model.json, best.json, init.json) are removed before this run
+    /// starts.
+    #[arg(long)]
+    pub force: bool,
     /// Train the hard-max VIN baseline instead of SVIN.
     #[arg(long)]
     pub hard: bool,
     /// Architecture [default: gridworld for grid worlds, terrain for terrain].
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = names::parser::<NetPreset>(NetPreset::NAMES))]
     pub net: Option<NetPreset>,
     /// Epochs to train (passes over the training demos) [default: 10].
     #[arg(long, conflicts_with = "steps")]
@@ -50,7 +62,11 @@ pub struct Args {
     pub lr: Option<f32>,
     /// Learning-rate schedule over the planned steps: `constant`, `cosine` (down
     /// to 1% of --lr at the last step) or `step` (x0.1 at half, x0.01 at three quarters).
-    #[arg(long, value_enum, default_value_t = ScheduleKind::Constant)]
+    #[arg(
+        long,
+        value_parser = names::parser::<ScheduleKind>(ScheduleKind::NAMES),
+        default_value = "constant"
+    )]
     pub lr_schedule: ScheduleKind,
     /// Share of the training maps held out as the validation split that picks
     /// best-model.json (0 = none; every training demo is trained on).
@@ -104,14 +120,15 @@ pub struct Args {
     /// trained to keep off impassable cells, at every cell next to one, using the
     /// training maps' true cost (every generated set has it). 0 = the paper's loss
     /// alone. An experiment: on our terrain, whose walls the layers hardly show, it
-    /// cost accuracy and did not lift rollout success (weights/RESULTS.md, "A wall
-    /// term in the loss").
+    /// cost accuracy and did not lift rollout success (lab/README.md, "Walls: a reward
+    /// floor and a wall term").
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub wall_weight: f32,
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// No progress bar.
+    /// No progress: neither the bar (on a terminal) nor the progress and evaluation lines
+    /// (otherwise).
     #[arg(long)]
     pub quiet: bool,
 }
@@ -128,9 +145,9 @@ pub struct KindDefaults {
     /// Discount: 1 on both kinds, because the expert minimises undiscounted
     /// cost. Grid world: with gamma < 1 the discount breaks ties between
     /// equally long paths toward the one that puts its costly (diagonal) moves
-    /// last, against an expert that takes them first (issue 12). Terrain: the
-    /// same 10-epoch SVIN run is ahead with gamma 1 at every evaluation
-    /// (weights/RESULTS.md, "Discount: gamma 1", issue 13).
+    /// last, against an expert that takes them first, which costs accuracy on
+    /// the tied labels. Terrain: the same 10-epoch SVIN run is ahead with gamma 1
+    /// at every evaluation (lab/README.md, "Beta and gamma").
     pub gamma: f32,
 }
 
@@ -166,6 +183,7 @@ fn run_inner(args: Args) -> Result<()> {
     // The folder is made only once the run has started, so that a refused --init or
     // --resume leaves nothing behind.
     let (mut trainer, wall0, warm) = start_trainer(&args, &data)?;
+    prepare_out(&args)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating output folder {}", args.out.display()))?;
     match warm {
@@ -185,10 +203,16 @@ fn run_inner(args: Args) -> Result<()> {
     )?;
     let start = Instant::now();
     let wall = |s: &Instant| wall0 + s.elapsed().as_secs_f64();
+    let progress = Progress::starting_at("train: step", trainer.step, total, args.quiet);
+    let evaluating = |step: u64| {
+        format!("evaluating at step {step} (validation, test and trained-on demos) ...")
+    };
     if args.resume.is_none() {
-        log.evaluate(&trainer, wall(&start))?;
+        progress.during(&evaluating(trainer.step), || {
+            log.evaluate(&trainer, wall(&start))
+        })?;
+        progress.println(progress_line(&log));
     }
-    let bar = progress_bar(args.quiet, total.saturating_sub(trainer.step));
     let mut ema = f64::NAN;
     while trainer.step < total {
         let l = trainer.train_step(&data)?;
@@ -202,14 +226,16 @@ fn run_inner(args: Args) -> Result<()> {
         } else {
             0.98 * ema + 0.02 * l
         };
-        bar.set_message(format!("loss {ema:.4}"));
-        bar.inc(1);
+        progress.set_message(format!("loss {ema:.4}"));
+        progress.inc(1);
         if trainer.step % eval_every == 0 || trainer.step == total {
-            log.evaluate(&trainer, wall(&start))?;
-            bar.println(progress_line(&log));
+            progress.during(&evaluating(trainer.step), || {
+                log.evaluate(&trainer, wall(&start))
+            })?;
+            progress.println(progress_line(&log));
         }
     }
-    bar.finish_and_clear();
+    progress.finish();
     eprintln!(
         "trained {} steps ({:.2} epochs); wrote {}",
         trainer.step,
@@ -305,18 +331,48 @@ fn total_steps(args: &Args, train_len: usize, batch: usize) -> Result<u64> {
     })
 }
 
-/// The step progress bar (hidden with `--quiet`).
-pub fn progress_bar(quiet: bool, steps: u64) -> ProgressBar {
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(steps)
+/// The files of a run folder that `--force` removes before a new run.
+const RUN_FILES: [&str; 6] = [
+    "model.json",
+    "checkpoint",
+    "metrics.jsonl",
+    BEST_MODEL_FILE,
+    BEST_LINE_FILE,
+    INIT_FILE,
+];
+
+/// Whether `--resume` continues the run of the `--out` folder itself.
+fn resumes_own_run(args: &Args) -> bool {
+    let Some(ck) = &args.resume else {
+        return false;
     };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps, ETA {eta} {msg}",
-        )
-        .expect("valid template"),
-    );
-    bar
+    let parent = match ck.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    matches!(
+        (parent.canonicalize(), args.out.canonicalize()),
+        (Ok(a), Ok(b)) if a == b
+    )
+}
+
+/// Refuses an `--out` folder that holds files unless `--force` or it is the resumed run's;
+/// with `--force`, removes the earlier run's files.
+fn prepare_out(args: &Args) -> Result<()> {
+    if resumes_own_run(args) {
+        return Ok(());
+    }
+    outputs::check_new_dir(&args.out, "--out", "earlier files", args.force)?;
+    if args.force {
+        for f in RUN_FILES {
+            let p = args.out.join(f);
+            match std::fs::remove_file(&p) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(e).with_context(|| format!("removing {}", p.display()))
+                }
+                _ => {}
+            }
+        }
+    }
+    Ok(())
 }

@@ -10,7 +10,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 /// The expert's tie rule.
-#[derive(clap::ValueEnum, Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum TieRule {
     /// The optimal action with the lowest index (the greedy policy's own rule).
@@ -22,7 +22,26 @@ pub enum TieRule {
     Dijkstra,
 }
 
+impl std::str::FromStr for TieRule {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "lowest" => Ok(TieRule::Lowest),
+            "random" => Ok(TieRule::Random),
+            "dijkstra" => Ok(TieRule::Dijkstra),
+            _ => Err(format!(
+                "unknown tie rule {s:?}; valid: {}",
+                TieRule::NAMES.join(", ")
+            )),
+        }
+    }
+}
+
 impl TieRule {
+    /// Every rule by name, as [`TieRule::name`] writes and `FromStr` reads it.
+    pub const NAMES: &'static [&'static str] = &["lowest", "random", "dijkstra"];
+
     /// The name used on the command line and in dataset descriptions.
     pub fn name(self) -> &'static str {
         match self {

@@ -1,5 +1,5 @@
-//! `svin-train render failures`: figures of failed held-out greedy rollouts
-//! (issue 13, item 3). The model's greedy rollouts are the ones `eval` scores
+//! `svin-lab failures`: figures of failed held-out greedy rollouts, to see where and
+//! why a trained model's rollouts fail (the walls it cannot see, the loops). The model's greedy rollouts are the ones `eval` scores
 //! ([`svin_train::cli::eval_model::EvalModel::rollouts`]); the failures to show are
 //! chosen by [`select`], drawn by [`figure`].
 
@@ -12,10 +12,12 @@ use std::path::{Path, PathBuf};
 use svin_host::deployed::Arithmetic;
 use svin_train::cli::eval::DemoArgs;
 use svin_train::cli::eval_model::EvalModel;
+use svin_train::cli::names;
+use svin_train::cli::outputs;
 use svin_train::metrics::{DemoRollout, FailureCounts};
 use svin_worlds::dataset_file::load_dataset;
 
-/// Options of `svin-train render failures`.
+/// Options of `svin-lab failures`.
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "The model's greedy rollouts over the split's demos are the ones \
@@ -28,8 +30,9 @@ reward R, row 3 the value V_k, each with the demonstrated path, the rollout up t
 including its failing move, start, goal and an orange cross on the failure cell (the \
 cell it stayed in, the impassable cell, or the cell the loop re-enters). With fewer \
 failures than asked it draws those there are and says so; with none it says so and \
-writes nothing (exit status 0). The PNG is written to a temporary file and renamed.\n\n\
-Example:\n  svin-train render failures --model weights/terrain-vin.svin --dataset terrain.svds \\\n    \
+writes nothing (exit status 0). The PNG is written to a temporary file and renamed; \
+an existing --out is refused unless --force.\n\n\
+Example:\n  svin-lab failures --model weights/terrain-vin.svin --dataset terrain.svds \\\n    \
 --kind impassable:4 --kind blocked:2 --out terrain-vin-failures.png"
 )]
 pub struct Args {
@@ -43,6 +46,9 @@ pub struct Args {
     /// Output PNG.
     #[arg(long)]
     pub out: PathBuf,
+    /// Replace an existing --out file.
+    #[arg(long)]
+    pub force: bool,
     /// Failures to show per --kind that gives no count.
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u16).range(1..=64))]
     pub count: u16,
@@ -59,15 +65,15 @@ pub struct Args {
     /// The first failures of each kind in demo order (the default).
     #[arg(long)]
     pub first: bool,
-    /// Backend for `.svin` models.
-    #[arg(long, value_enum, default_value_t = Arithmetic::F32)]
+    /// svin-core arithmetic for a `.svin` model (ignored for a float model).
+    #[arg(long, value_parser = names::parser::<Arithmetic>(Arithmetic::NAMES), default_value = "f32")]
     pub backend: Arithmetic,
     /// Worker threads [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
 }
 
-/// Runs `svin-train render failures`.
+/// Runs `svin-lab failures`.
 pub fn run(args: Args) -> Result<()> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
@@ -81,6 +87,7 @@ fn run_inner(args: &Args) -> Result<()> {
     let data = load_dataset(&args.dataset)?;
     let demos = args.demos.demos(&data)?;
     let demos = &demos[..];
+    outputs::check_new_file(&args.out, "--out", args.force)?;
     let rollouts = model
         .rollouts(&data, demos)
         .with_context(|| format!("rolling out on {}", args.dataset.display()))?;

@@ -1,4 +1,4 @@
-//! Which failed rollouts `render failures` draws: per requested kind, the first
+//! Which failed rollouts `svin-lab failures` draws: per requested kind, the first
 //! N failures in demo order, or a seeded sample of them; deterministic.
 
 use rand::SeedableRng;
@@ -50,7 +50,10 @@ pub struct KindRequest {
     pub count: Option<usize>,
 }
 
-/// Parses `KIND[:N]` (KIND one of impassable, blocked, loop, any).
+/// The kinds `--kind` takes.
+pub const KIND_NAMES: [&str; 4] = ["impassable", "blocked", "loop", "any"];
+
+/// Parses `KIND[:N]` (KIND one of [`KIND_NAMES`]).
 pub fn parse_kind(s: &str) -> Result<KindRequest, String> {
     let (name, count) = match s.split_once(':') {
         Some((k, n)) => {
@@ -68,8 +71,10 @@ pub fn parse_kind(s: &str) -> Result<KindRequest, String> {
         "blocked" => KindFilter::Only(RolloutFailure::Blocked),
         "loop" => KindFilter::Only(RolloutFailure::Loop),
         _ => {
-            return Err(format!(
-                "expected impassable, blocked, loop or any, got {name:?}"
+            return Err(svin_train::cli::names::unknown(
+                "failure kind",
+                name,
+                &KIND_NAMES,
             ))
         }
     };

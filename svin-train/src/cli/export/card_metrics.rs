@@ -3,9 +3,9 @@
 //! backend's agreement with the float policy.
 
 use super::card::CardMetrics;
+use crate::cli::progress::Progress;
 use crate::metrics::{evaluate_float, evaluate_with, PlanOut};
 use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 use svin_core::{Model, I16F16};
@@ -31,12 +31,13 @@ fn key(d: &Demo) -> PlanKey {
 }
 
 /// Plans every distinct (map, goal) of `demos` once with the float model and both
-/// deployed backends.
+/// deployed backends, with progress unless `quiet`.
 fn plan_held_out(
     m: &FloatModel,
     core: &Model,
     data: &Dataset,
     demos: &[Demo],
+    quiet: bool,
 ) -> Result<HashMap<PlanKey, DemoPolicies>> {
     let (h, w) = (data.meta.height, data.meta.width);
     let setup = Setup::from_model(m, h, w)?;
@@ -44,13 +45,7 @@ fn plan_held_out(
     let mut uniq: Vec<PlanKey> = demos.iter().map(key).collect();
     uniq.sort();
     uniq.dedup();
-    let pb = ProgressBar::new(uniq.len() as u64);
-    pb.set_style(
-        ProgressStyle::with_template(
-            "export: planning held-out maps {bar:40.cyan/blue} {pos}/{len} [ETA {eta}]",
-        )
-        .expect("valid template"),
-    );
+    let pb = Progress::new("export: held-out plan", uniq.len() as u64, quiet);
     let plans: Vec<DemoPolicies> = uniq
         .par_iter()
         .map_init(
@@ -78,7 +73,7 @@ fn plan_held_out(
             },
         )
         .collect::<Result<_>>()?;
-    pb.finish_and_clear();
+    pb.finish();
     Ok(uniq.into_iter().zip(plans).collect())
 }
 
@@ -107,15 +102,17 @@ fn backend_metrics(
     Ok(cm)
 }
 
-/// Computes the card's metrics for the float model and both deployed backends.
+/// Computes the card's metrics for the float model and both deployed backends (progress
+/// on stderr unless `quiet`).
 pub fn deployed_metrics(
     m: &FloatModel,
     model_bytes: &[u8],
     data: &Dataset,
     demos: &[Demo],
+    quiet: bool,
 ) -> Result<BTreeMap<String, CardMetrics>> {
     let core = Model::parse(model_bytes).map_err(|e| anyhow::anyhow!("exported model: {e}"))?;
-    let plans = plan_held_out(m, &core, data, demos)?;
+    let plans = plan_held_out(m, &core, data, demos, quiet)?;
     let mut out = BTreeMap::new();
     out.insert(
         "float".to_string(),

@@ -10,6 +10,10 @@
 //! itself (what the rover runs); the golden vectors from the independent
 //! reference, and export refuses to write them unless svin-core reproduces
 //! every golden case bit for bit.
+//!
+//! Export replaces nothing without `--force`: the model file, its card, its golden file
+//! and the figures are checked before the work starts (the weights folder holds the
+//! shipped models).
 
 mod card;
 mod card_metrics;
@@ -20,8 +24,9 @@ pub use card::{card_markdown, golden_table, Card, CardCase, CardMetrics, Trainin
 pub use card_metrics::{deployed_metrics, held_out_sample};
 pub use golden_check::check_golden_with_core;
 
+use super::names;
+use super::outputs;
 use super::train_log::{BEST_LINE_FILE, BEST_MODEL_FILE, INIT_FILE};
-use super::ModelOnDataset;
 use crate::checkpoint::Checkpoint;
 use crate::quant;
 use anyhow::{ensure, Context, Result};
@@ -38,15 +43,29 @@ use svin_worlds::Dataset;
 /// Options of `svin-train export`.
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Example:\n  \
-    svin-train export --model runs/grid-svin/model.json --dataset data/grid.svds \\\n    \
-    --out weights/gridworld-svin.svin")]
+    svin-train export --model runs/grid-svin/best-model.json --dataset data/grid.svds \\\n    \
+    --out out/gridworld-svin.svin\n\
+Writes NAME.svin, NAME.json, NAME.md and golden/NAME.golden (and with --figures \
+NAME-demo-0.png, NAME-demo-1.png); any of them that exists is refused unless --force, \
+so that re-exporting a shipped model in weights/ is a deliberate act.")]
 pub struct Args {
-    /// `--model` and `--dataset`.
-    #[command(flatten)]
-    pub inputs: ModelOnDataset,
-    /// Output model file, `weights/NAME.svin`; the card and golden file go beside it.
+    /// The float model to quantize: `model.json` or `best-model.json` of a `train` run
+    /// (the run folder's `checkpoint`, `best.json` and `init.json` fill the card's
+    /// training facts).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// The dataset the model was trained on (`.svds`, or a VIN `.npz`): its held-out
+    /// split gives the card's metrics and the golden cases, its training demos the bias
+    /// correction.
+    #[arg(long)]
+    pub dataset: PathBuf,
+    /// Output model file, `DIR/NAME.svin`; the card (`NAME.json`, `NAME.md`) and
+    /// `golden/NAME.golden` go beside it.
     #[arg(long)]
     pub out: PathBuf,
+    /// Replace an existing model file, card, golden file or figure of the same NAME.
+    #[arg(long)]
+    pub force: bool,
     /// Training checkpoint for the card's training facts [default: `checkpoint` beside
     /// `--model`, if present].
     #[arg(long)]
@@ -61,13 +80,20 @@ pub struct Args {
     /// How each output channel's int8 scale is chosen: `max-abs` (max |w| / 127, nothing
     /// clipped) or `mse` (the clip ratio, 60-100% of that, with the least squared weight
     /// error).
-    #[arg(long, value_enum, default_value_t = quant::ScaleRule::MaxAbs)]
+    #[arg(
+        long,
+        value_parser = names::parser::<quant::ScaleRule>(quant::ScaleRule::NAMES),
+        default_value = "max-abs"
+    )]
     pub scales: quant::ScaleRule,
     /// Correct each output channel's bias for the mean shift that int8 rounding causes,
     /// measured on this many training demonstrations (evenly spaced; their maps and
     /// goals); 0 = off.
     #[arg(long, default_value_t = 0)]
     pub bias_correction: usize,
+    /// No progress of the held-out metrics.
+    #[arg(long)]
+    pub quiet: bool,
     /// Also draw paper-style plan figures (Fig. 1/6/7) of two held-out demos, from the
     /// deployed Q16.16 backend, into this folder (`NAME-demo-N.png`).
     #[arg(long)]
@@ -112,7 +138,7 @@ fn training_facts(args: &Args, data: &Dataset) -> Result<Option<TrainingFacts>> 
     let ck_path = args
         .checkpoint
         .clone()
-        .or_else(|| Some(args.inputs.model.with_file_name("checkpoint")).filter(|p| p.exists()));
+        .or_else(|| Some(args.model.with_file_name("checkpoint")).filter(|p| p.exists()));
     let Some(p) = ck_path else {
         return previous_training_facts(&args.out.with_extension("json"));
     };
@@ -125,9 +151,9 @@ fn training_facts(args: &Args, data: &Dataset) -> Result<Option<TrainingFacts>> 
         lr: ck.config.lr,
         batch: ck.config.batch,
         wall_s: ck.wall_s,
-        selected: selected_step(&args.inputs.model)?,
+        selected: selected_step(&args.model)?,
         warm_start: read_json_if_present(
-            &args.inputs.model.with_file_name(INIT_FILE),
+            &args.model.with_file_name(INIT_FILE),
             "init.json of svin-train train --init",
         )?,
         qat: ck.config.qat,
@@ -179,7 +205,6 @@ fn card_of(name: &str, args: &Args, m: &FloatModel, data: &Dataset, bytes: &[u8]
         file_bytes: bytes.len(),
         model_crc: format!("{:#010x}", golden::file_crc(bytes)),
         dataset: args
-            .inputs
             .dataset
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
@@ -197,10 +222,7 @@ fn card_of(name: &str, args: &Args, m: &FloatModel, data: &Dataset, bytes: &[u8]
         inputs: m.map_channels.iter().map(|c| format!("{c:?}")).collect(),
         architecture: arch(m),
         weights: m.layers.iter().map(|l| l.weights.len()).sum(),
-        scales: clap::ValueEnum::to_possible_value(&args.scales).map_or_else(
-            || format!("{:?}", args.scales),
-            |v| v.get_name().to_string(),
-        ),
+        scales: args.scales.name().to_string(),
         bias_correction_demos: args.bias_correction,
         contract_version: svin_core::CONTRACT_VERSION,
         metrics: None,
@@ -217,6 +239,23 @@ fn write_figures(fig_dir: &Path, name: &str, data: &Dataset, bytes: &[u8]) -> Re
         let title = format!("{name}: held-out demo, svin-core Q16.16 (reward, value, policy)");
         figure::plan_figure(&out, title, data, d, bytes)?;
         println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+/// Refuses (unless `--force`) every output of `name` that exists: the model file, its card,
+/// its golden file, and with `--figures` its figures.
+fn check_outputs(args: &Args, name: &str) -> Result<()> {
+    let dir = args.out.parent().unwrap_or(Path::new(".")).to_path_buf();
+    outputs::check_new_file(&args.out, "--out", args.force)?;
+    let card = [format!("{name}.json"), format!("{name}.md")];
+    let golden = format!("golden/{name}.golden");
+    let beside: Vec<&str> = card.iter().map(String::as_str).chain([&*golden]).collect();
+    outputs::check_new_in_dir(&dir, &beside, "--out", args.force)?;
+    if let Some(fig_dir) = &args.figures {
+        let figs = [format!("{name}-demo-0.png"), format!("{name}-demo-1.png")];
+        let figs: Vec<&str> = figs.iter().map(String::as_str).collect();
+        outputs::check_new_in_dir(fig_dir, &figs, "--figures", args.force)?;
     }
     Ok(())
 }
@@ -292,14 +331,14 @@ fn quantize(args: &Args, m: &FloatModel, data: &Dataset) -> Result<Vec<u8>> {
 
 /// Runs `svin-train export`.
 pub fn run(args: Args) -> Result<()> {
-    let m = load_float_model(&args.inputs.model)?;
-    let data = load_dataset(&args.inputs.dataset)?;
+    let m = load_float_model(&args.model)?;
+    let data = load_dataset(&args.dataset)?;
     ensure!(
         m.map_channels == data.meta.map_channels
             && (m.grid_height, m.grid_width) == (data.meta.height, data.meta.width),
         "{}: model inputs/grid do not match dataset {}",
-        args.inputs.model.display(),
-        args.inputs.dataset.display()
+        args.model.display(),
+        args.dataset.display()
     );
     let name = args
         .out
@@ -307,14 +346,15 @@ pub fn run(args: Args) -> Result<()> {
         .and_then(|s| s.to_str())
         .with_context(|| format!("{}: not a file name", args.out.display()))?
         .to_string();
+    check_outputs(&args, &name)?;
     let bytes = quantize(&args, &m, &data)
-        .with_context(|| format!("quantizing {}", args.inputs.model.display()))?;
+        .with_context(|| format!("quantizing {}", args.model.display()))?;
     let (golden_bytes, golden_cases) = golden_vectors(&name, &bytes, &data)?;
     let metrics = if args.no_metrics {
         None
     } else {
         let demos = held_out_sample(&data.test, args.max_test);
-        Some(deployed_metrics(&m, &bytes, &data, &demos)?)
+        Some(deployed_metrics(&m, &bytes, &data, &demos, args.quiet)?)
     };
     let card = Card {
         training: training_facts(&args, &data)?,
