@@ -55,18 +55,24 @@ fn setup(seed: u64, scenarios: usize) -> SimSetup {
                 description: "synthetic".into(),
                 source: Some(Source::core(bytes.clone(), Arith::Q16, "synthetic").unwrap()),
                 ground: None,
+                model: Some("synthetic".into()),
+                ground_model: None,
             },
             MethodSpec {
                 name: "svin_f32".into(),
                 description: "synthetic".into(),
                 source: Some(Source::core(bytes, Arith::F32, "synthetic").unwrap()),
                 ground: None,
+                model: Some("synthetic".into()),
+                ground_model: None,
             },
             MethodSpec {
                 name: "straight_line".into(),
                 description: "baseline".into(),
                 source: None,
                 ground: None,
+                model: None,
+                ground_model: None,
             },
         ],
         scenarios,
@@ -159,6 +165,32 @@ fn determinism_same_seed_same_summary() {
         v
     };
     let a = sim::simulate(&setup(5, 3)).unwrap().0;
+    // The table and the summary name each row's model file.
+    let table = sim::table(&a);
+    let row = |name: &str| {
+        table
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("no {name} row: {table}"))
+            .to_string()
+    };
+    assert!(
+        table.lines().next().unwrap().ends_with("  model"),
+        "{table}"
+    );
+    assert!(row("svin_q16").ends_with("  synthetic"), "{table}");
+    assert!(
+        row("svin_q16_global").ends_with("  synthetic + synthetic float"),
+        "{table}"
+    );
+    assert!(row("straight_line").ends_with("  -"), "{table}");
+    let js = serde_json::to_value(&a).unwrap();
+    assert_eq!(js["methods"]["svin_q16"]["model"], "synthetic");
+    assert_eq!(
+        js["methods"]["svin_q16_global"]["ground_model"],
+        "synthetic float"
+    );
+    assert!(js["methods"]["straight_line"]["model"].is_null());
     let b = sim::simulate(&setup(5, 3)).unwrap().0;
     assert_eq!(strip(&a), strip(&b));
     let c = sim::simulate(&setup(6, 3)).unwrap().0;
@@ -447,5 +479,56 @@ fn missing_and_corrupt_weights_name_the_file() {
         ["svin_q16", "svin_f32", "hard_vi_q16", "straight_line"]
     );
     assert!(skipped.contains_key("svin_float") && skipped.contains_key("vin_q16"));
+
+    // An unknown method lists the valid ones (the skipped ones too).
+    let args = Cli::parse_from([
+        "x",
+        "--model",
+        good.to_str().unwrap(),
+        "--weights",
+        dir.to_str().unwrap(),
+        "--methods",
+        "svin_q16,foo",
+    ])
+    .args;
+    let e = format!("{:#}", sim::cli_methods(&args).err().unwrap());
+    assert_eq!(
+        e,
+        "--methods: unknown method \"foo\"; valid: svin_q16, svin_f32, hard_vi_q16, \
+         straight_line, svin_float, svin_q16_global, vin_q16"
+    );
+
+    // An --out folder with an earlier run's summary is refused unless --force.
+    let out = dir.join("out");
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    let with_out = |extra: &[&str]| {
+        let mut a = vec![
+            "x",
+            "--model",
+            good.to_str().unwrap(),
+            "--weights",
+            dir.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        Cli::parse_from(a).args
+    };
+    let args = with_out(&["--size", "64"]);
+    sim::args::batch_setup(&args, sim::cli_methods(&args).unwrap().0).unwrap();
+    std::fs::write(out.join("summary.json"), "{}").unwrap();
+    let e = format!(
+        "{:#}",
+        sim::args::batch_setup(&args, sim::cli_methods(&args).unwrap().0)
+            .err()
+            .unwrap()
+    );
+    assert!(
+        e.contains("summary.json of an earlier run already exists; pass --force"),
+        "{e}"
+    );
+    let args = with_out(&["--size", "64", "--force"]);
+    sim::args::batch_setup(&args, sim::cli_methods(&args).unwrap().0).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }

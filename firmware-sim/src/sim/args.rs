@@ -12,6 +12,9 @@ use std::path::{Path, PathBuf};
 /// Built-in seed of the default run.
 pub const DEFAULT_SEED: u64 = 2026;
 
+/// The default output folder: the simulator's scratch folder, replaced by every run.
+pub const DEFAULT_OUT: &str = "out/sim";
+
 /// Options of the simulator (`firmware-sim` with no subcommand, or `firmware-sim sim`).
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
@@ -41,12 +44,19 @@ pub struct Args {
     /// folder; if absent, `hard_vi_q16`, the SVIN reward net with the hard update, stands in).
     #[arg(long)]
     pub vin_model: Option<PathBuf>,
-    /// Methods to run, comma separated [default: all available].
+    /// Methods to run, comma separated [default: all available]: svin_q16, svin_f32,
+    /// svin_q16_global, svin_float, vin_q16 (or hard_vi_q16 without a terrain VIN),
+    /// straight_line.
     #[arg(long, value_delimiter = ',')]
     pub methods: Option<Vec<String>>,
-    /// Output folder for the PNGs and summary.json.
-    #[arg(long, default_value = "out/sim")]
+    /// Output folder for the PNGs and summary.json (also written with --json). The default
+    /// folder is scratch, replaced by every run; in any other folder an earlier run's
+    /// summary.json or PNGs are refused unless --force.
+    #[arg(long, default_value = DEFAULT_OUT)]
     pub out: PathBuf,
+    /// Replace the summary.json and PNGs of an earlier run in --out.
+    #[arg(long)]
+    pub force: bool,
     /// No PNGs (summary only).
     #[arg(long)]
     pub no_png: bool,
@@ -167,7 +177,41 @@ pub fn cli_methods(args: &Args) -> Result<(Vec<MethodSpec>, BTreeMap<String, Str
     Ok((all, skipped))
 }
 
-/// The batch the options describe, checked against the methods' tile size.
+/// Refuses (unless `--force`, or the default scratch folder) to replace the files of an
+/// earlier run in `--out`: `summary.json` and the PNGs this run would write.
+fn check_out(args: &Args, setup: &SimSetup) -> Result<()> {
+    let dir = &args.out;
+    if args.force || dir == Path::new(DEFAULT_OUT) {
+        return Ok(());
+    }
+    if let Ok(m) = std::fs::metadata(dir) {
+        if !m.is_dir() {
+            bail!(
+                "--out {}: is a file, not a folder; give a folder path",
+                dir.display()
+            );
+        }
+    }
+    let mut files = vec!["summary.json".to_string()];
+    if setup.png_dir.is_some() {
+        for s in 0..setup.scenarios {
+            for m in &setup.methods {
+                files.push(format!("scenario{s:02}_{}.png", m.name));
+            }
+        }
+    }
+    if let Some(f) = files.iter().map(|f| dir.join(f)).find(|p| p.exists()) {
+        bail!(
+            "--out {}: {} of an earlier run already exists; pass --force to replace it",
+            dir.display(),
+            f.display()
+        );
+    }
+    Ok(())
+}
+
+/// The batch the options describe, checked against the methods' tile size and the
+/// earlier outputs in `--out`.
 pub fn batch_setup(args: &Args, methods: Vec<MethodSpec>) -> Result<SimSetup> {
     let setup = SimSetup {
         methods,
@@ -200,5 +244,6 @@ pub fn batch_setup(args: &Args, methods: Vec<MethodSpec>) -> Result<SimSetup> {
             );
         }
     }
+    check_out(args, &setup)?;
     Ok(setup)
 }

@@ -17,6 +17,10 @@ pub struct MethodSpec {
     /// The ground model of a long-range method: its reward mosaic of the whole world and the
     /// global value toward the goal ([`svin_host::global`]) give each tile its border values.
     pub ground: Option<Box<FloatModel>>,
+    /// The model file the value maps come from (`None` for the straight-line baseline).
+    pub model: Option<String>,
+    /// The float model file of `ground`, if any.
+    pub ground_model: Option<String>,
 }
 
 /// `svin_q16` and `svin_f32`: svin-core in both arithmetics on the terrain SVIN model file
@@ -28,12 +32,16 @@ pub fn svin_core(bytes: &[u8], name: &str) -> Result<Vec<MethodSpec>> {
             description: format!("SVIN loop, svin-core Q16.16 on {name}"),
             source: Some(Source::core(bytes.to_vec(), Arith::Q16, name)?),
             ground: None,
+            model: Some(name.to_string()),
+            ground_model: None,
         },
         MethodSpec {
             name: "svin_f32".into(),
             description: format!("SVIN loop, svin-core f32 on {name}"),
             source: Some(Source::core(bytes.to_vec(), Arith::F32, name)?),
             ground: None,
+            model: Some(name.to_string()),
+            ground_model: None,
         },
     ])
 }
@@ -54,6 +62,8 @@ pub fn svin_q16_global(
         ),
         source: Some(Source::core(bytes.to_vec(), Arith::Q16, name)?),
         ground: Some(Box::new(ground)),
+        model: Some(name.to_string()),
+        ground_model: Some(ground_name.to_string()),
     })
 }
 
@@ -64,6 +74,8 @@ pub fn svin_float(model: FloatModel, name: &str) -> Result<MethodSpec> {
         description: format!("SVIN loop, svin-train float model {name}"),
         source: Some(Source::float(model, name)?),
         ground: None,
+        model: Some(name.to_string()),
+        ground_model: None,
     })
 }
 
@@ -74,6 +86,8 @@ pub fn vin_q16(bytes: Vec<u8>, name: &str) -> Result<MethodSpec> {
         description: format!("VIN loop (hard max), svin-core Q16.16 on {name}"),
         source: Some(Source::core(bytes, Arith::Q16, name)?),
         ground: None,
+        model: Some(name.to_string()),
+        ground_model: None,
     })
 }
 
@@ -86,6 +100,8 @@ pub fn hard_vi_q16(svin_bytes: &[u8], name: &str) -> Result<MethodSpec> {
         description: format!("ablation: reward net of {name} with the hard (VIN) update, Q16.16"),
         source: Some(Source::core(hard, Arith::Q16, name)?),
         ground: None,
+        model: Some(name.to_string()),
+        ground_model: None,
     })
 }
 
@@ -97,11 +113,13 @@ pub fn straight_line() -> MethodSpec {
             "local planner alone, octile straight-line distance to the goal at the horizon".into(),
         source: None,
         ground: None,
+        model: None,
+        ground_model: None,
     }
 }
 
 /// Keeps the methods named in `want` (in `methods`' order); a name that is neither available
-/// nor `skipped` is an error.
+/// nor `skipped` is an error that lists the valid ones.
 pub fn select(
     mut methods: Vec<MethodSpec>,
     skipped: &BTreeMap<String, String>,
@@ -109,7 +127,15 @@ pub fn select(
 ) -> Result<Vec<MethodSpec>> {
     for w in want {
         if !methods.iter().any(|m| &m.name == w) && !skipped.contains_key(w) {
-            bail!("unknown method {w:?}");
+            let valid: Vec<&str> = methods
+                .iter()
+                .map(|m| m.name.as_str())
+                .chain(skipped.keys().map(String::as_str))
+                .collect();
+            bail!(
+                "--methods: unknown method {w:?}; valid: {}",
+                valid.join(", ")
+            );
         }
     }
     methods.retain(|m| want.contains(&m.name));

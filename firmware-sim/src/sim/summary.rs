@@ -25,6 +25,11 @@ pub struct Timing {
 pub struct MethodSummary {
     /// What it is.
     pub description: String,
+    /// The model file its value maps came from (`--model`, `--float-model`, `--vin-model`
+    /// or the shipped default); null for the straight-line baseline.
+    pub model: Option<String>,
+    /// The float model file of its ground-computed global value map, if any.
+    pub ground_model: Option<String>,
     /// Share of scenarios that reached the goal.
     pub success_rate: f64,
     /// Traverses that reached the goal.
@@ -166,6 +171,8 @@ impl MethodSummary {
             .collect();
         MethodSummary {
             description: method.description.clone(),
+            model: method.model.clone(),
+            ground_model: method.ground_model.clone(),
             success_rate: ratios.len() as f64 / n,
             successes: ratios.len(),
             cost_ratio: (!ratios.is_empty())

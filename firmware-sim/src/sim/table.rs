@@ -2,14 +2,32 @@
 //! start notes on stderr, the fixed-width table and where the files went.
 
 use super::batch::SimSetup;
+use super::summary::MethodSummary;
 use super::summary::Summary;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// The summary as a fixed-width table.
+/// The file name of a model path (the JSON summary has the whole path).
+fn file_name(path: &str) -> String {
+    Path::new(path)
+        .file_name()
+        .map_or_else(|| path.to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// The model column: the file the value maps came from, and the ground model's after a
+/// `+`; `-` for none.
+fn model_cell(m: &MethodSummary) -> String {
+    match (&m.model, &m.ground_model) {
+        (Some(a), Some(g)) => format!("{} + {}", file_name(a), file_name(g)),
+        (Some(a), None) => file_name(a),
+        (None, _) => "-".to_string(),
+    }
+}
+
+/// The summary as a fixed-width table; its last column names each row's model file.
 pub fn table(s: &Summary) -> String {
     let mut out = format!(
-        "{:<14} {:>8} {:>10} {:>8} {:>11} {:>12} {:>10} {:>9} {:>8}\n",
+        "{:<14} {:>8} {:>10} {:>8} {:>11} {:>12} {:>10} {:>9} {:>8}  {}\n",
         "method",
         "success",
         "cost ratio",
@@ -18,12 +36,13 @@ pub fn table(s: &Summary) -> String {
         "cycle ms",
         "iters",
         "cell upd",
-        "hazards"
+        "hazards",
+        "model"
     );
     for name in &s.method_order {
         let m = &s.methods[name];
         out += &format!(
-            "{:<14} {:>7.0}% {:>10} {:>8.1} {:>11.2} {:>12.2} {:>10.0} {:>9.0} {:>8}\n",
+            "{:<14} {:>7.0}% {:>10} {:>8.1} {:>11.2} {:>12.2} {:>10.0} {:>9.0} {:>8}  {}\n",
             name,
             100.0 * m.success_rate,
             m.cost_ratio.map_or("-".to_string(), |c| format!("{c:.3}")),
@@ -32,7 +51,8 @@ pub fn table(s: &Summary) -> String {
             m.timing.cycle_ms_per_replan,
             m.iterations_per_replan,
             m.cell_updates_per_replan,
-            m.hazard_entries
+            m.hazard_entries,
+            model_cell(m)
         );
     }
     out
