@@ -44,7 +44,7 @@ use svin_worlds::Dataset;
 #[derive(clap::Args, Debug)]
 #[command(after_help = "Example:\n  \
     svin-train export --model runs/grid-svin/best-model.json --dataset data/grid.svds \\\n    \
-    --out out/gridworld-svin.svin\n\
+    --out out/gridworld-svin.svin\n\n\
 Writes NAME.svin, NAME.json, NAME.md and golden/NAME.golden (and with --figures \
 NAME-demo-0.png, NAME-demo-1.png); any of them that exists is refused unless --force, \
 so that re-exporting a shipped model in weights/ is a deliberate act.")]
