@@ -9,13 +9,13 @@
 //! so the range is symmetric. A channel whose weights are all zero gets scale
 //! 1.0 (the file requires scales > 0; the weights are 0 either way). Biases are
 //! stored as f32 unchanged. The file is written with svin-core's own serde types
-//! ([`svin_core::model::ModelFile`]) by `postcard::to_allocvec_crc32` with
-//! [`svin_core::model::MODEL_CRC`], so there is one schema.
+//! ([`svin_core::model::ModelFile`]) by svin-core's own encoder
+//! ([`svin_core::model::ModelFile::to_vec`]), so there is one schema and one writer.
 
 use anyhow::{ensure, Context, Result};
 use svin_core::model::{
     ActionModel, LayerSpec, ModelConfig, ModelFile, MAX_CHANNELS, MAX_LAYERS, MAX_MAP_CHANNELS,
-    MODEL_CRC, MODEL_FORMAT_VERSION, MODEL_MAGIC,
+    MODEL_FORMAT_VERSION, MODEL_MAGIC,
 };
 use svin_nn::model::{FloatLayer, FloatModel};
 
@@ -240,7 +240,7 @@ pub fn encode_model(config: ModelConfig, layers: &[QuantLayer]) -> Result<Vec<u8
         config,
         layers: specs,
     };
-    let out = postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).context("encoding model")?;
+    let out = file.to_vec();
     // Every file we write must be one svin-core accepts.
     svin_core::Model::parse(&out).map_err(|e| anyhow::anyhow!("exported model is invalid: {e}"))?;
     Ok(out)
@@ -269,7 +269,7 @@ pub fn dequantized(m: &FloatModel, rule: ScaleRule) -> Result<FloatModel> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use svin_core::model::{Activation, MapChannel, UpdateRule};
+    use svin_core::model::{Activation, MapChannel, UpdateRule, MODEL_CRC};
 
     fn layer(w: Vec<f32>, cout: usize) -> FloatLayer {
         FloatLayer {
@@ -352,7 +352,12 @@ mod tests {
         let bytes = quantize(&m, ScaleRule::MaxAbs).unwrap();
         let parsed = svin_core::Model::parse(&bytes).unwrap();
         drop(parsed);
-        let file: ModelFile = postcard::from_bytes_crc32(&bytes, MODEL_CRC.digest()).unwrap();
+        let file = ModelFile::decode(&bytes).unwrap();
+        // svin-core's encoder writes what the exporter wrote before it (postcard + CRC-32).
+        assert_eq!(
+            postcard::to_allocvec_crc32(&file, MODEL_CRC.digest()).unwrap(),
+            bytes
+        );
         assert_eq!(file.layers.len(), 2);
         assert_eq!(file.layers[1].weights, &[32u8, (-64i8) as u8, 127]);
         // Dequantized weights are within half a step of the float ones.
