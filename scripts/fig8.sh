@@ -37,7 +37,7 @@ run() {
     local name=$1 data=$2 steps=$3
     shift 3
     step "$name ($steps steps: $*)"
-    $BIN train --dataset "$data" --out "$RUNS/$name" --steps "$steps" --seed 1 \
+    $BIN train --force --dataset "$data" --out "$RUNS/$name" --steps "$steps" --seed 1 \
         --eval-every 250 --eval-limit 1000 --threads "$THREADS" --quiet "$@"
     $BIN eval --model "$RUNS/$name/best-model.json" --dataset "$data" --json > "$RUNS/$name/eval.json"
 }
@@ -52,7 +52,7 @@ for src in ours public; do
         for pair in "svin-g1:SVIN, gamma 1" "vin-g1:VIN, gamma 1" "svin-g0.98:SVIN, gamma 0.98" "vin-g0.98:VIN, gamma 0.98"; do
             logs+=(--log "$RUNS/$src-${pair%%:*}/metrics.jsonl" --label "${pair#*:}")
         done
-        $BIN render curves "${logs[@]}" --metric "$metric" --title "$src: test $metric" \
+        $BIN render curves --force "${logs[@]}" --metric "$metric" --title "$src: test $metric" \
             --out "$FIGS/fig8-$src-$metric.png"
     done
 done

@@ -2,7 +2,8 @@
 # Regenerates every shipped model in weights/ from seeds: generates the default
 # datasets, trains grid-world SVIN, grid-world VIN (hard baseline) and terrain
 # SVIN and terrain VIN (the simulator's hard baseline), exports each (quantized .svin, model card .json/.md, golden vectors) and
-# draws the figures in weights/figures/. Deterministic: same seeds, same bytes
+# draws the figures in weights/figures/, replacing the shipped files on purpose (the
+# commands' --force). Deterministic: same seeds, same bytes
 # (training results do not depend on the thread count).
 #
 #   scripts/make-weights.sh                      # the shipped settings (see weights/RESULTS.md)
@@ -60,18 +61,18 @@ if want grid; then
     step "grid-world dataset"
     [ -f "$DATA/gridworld.svds" ] || $BIN gen gridworld --seed 1 --out "$DATA/gridworld.svds"
     step "train grid-world SVIN ($GRID_SVIN_STEPS steps)"
-    $BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-svin" --steps "$GRID_SVIN_STEPS" \
+    $BIN train --force --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-svin" --steps "$GRID_SVIN_STEPS" \
         --seed 1 --eval-every "$GRID_EVAL_EVERY" --eval-limit 500 --threads "$THREADS" --quiet
     step "train grid-world VIN ($GRID_VIN_STEPS steps)"
-    $BIN train --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-vin" --hard --steps "$GRID_VIN_STEPS" \
+    $BIN train --force --dataset "$DATA/gridworld.svds" --out "$RUNS/gridworld-vin" --hard --steps "$GRID_VIN_STEPS" \
         --seed 1 --eval-every "$GRID_EVAL_EVERY" --eval-limit 500 --threads "$THREADS" --quiet
     step "export grid world"
     for m in svin vin; do
-        $BIN export --model "$RUNS/gridworld-$m/best-model.json" --dataset "$DATA/gridworld.svds" \
+        $BIN export --force --model "$RUNS/gridworld-$m/best-model.json" --dataset "$DATA/gridworld.svds" \
             --out "$OUT/gridworld-$m.svin" --figures "$OUT/figures" --max-test "$GRID_MAX_TEST"
     done
     for metric in accuracy tie_aware_accuracy accuracy_on_ties loss; do
-        $BIN render curves --log "$RUNS/gridworld-svin/metrics.jsonl" --label SVIN \
+        $BIN render curves --force --log "$RUNS/gridworld-svin/metrics.jsonl" --label SVIN \
             --log "$RUNS/gridworld-vin/metrics.jsonl" --label VIN --metric "$metric" \
             --title "grid world 32x32: held-out $metric" --out "$OUT/figures/gridworld-$metric.png"
     done
@@ -99,30 +100,30 @@ if want terrain; then
     [ -z "${TERRAIN_FT_STEPS:-}" ] || ft_length=(--steps "$TERRAIN_FT_STEPS")
     common=(--seed "$TERRAIN_SEED" --eval-every "$TERRAIN_EVAL_EVERY" --eval-limit 200 --threads "$THREADS" --quiet)
     step "train terrain VIN base (${length[*]}, lr $TERRAIN_LR cosine)"
-    $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin-base" --hard "${length[@]}" \
+    $BIN train --force --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin-base" --hard "${length[@]}" \
         --lr "$TERRAIN_LR" --lr-schedule cosine "${common[@]}"
     step "train terrain VIN from the base (${ft_length[*]}, lr $TERRAIN_FT_LR cosine)"
-    $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin" --hard "${ft_length[@]}" \
+    $BIN train --force --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-vin" --hard "${ft_length[@]}" \
         --init "$RUNS/terrain-vin-base/best-model.json" --lr "$TERRAIN_FT_LR" --lr-schedule cosine \
         "${common[@]}"
     for m in svin vin; do
         backup=(--beta "$TERRAIN_SVIN_BETA")
         [ "$m" = vin ] && backup=(--hard)
         step "quantization-aware terrain $m (${backup[*]}, ${TERRAIN_QAT_STEPS} steps, lr $TERRAIN_QAT_LR cosine)"
-        $BIN train --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-$m-qat" "${backup[@]}" --qat \
+        $BIN train --force --dataset "$DATA/terrain.svds" --out "$RUNS/terrain-$m-qat" "${backup[@]}" --qat \
             --steps "$TERRAIN_QAT_STEPS" --init "$RUNS/terrain-vin/best-model.json" \
             --lr "$TERRAIN_QAT_LR" --lr-schedule cosine --seed "$TERRAIN_SEED" --eval-every 250 --eval-limit 1000 \
             --threads "$THREADS" --quiet
     done
     step "export terrain"
     for m in svin vin; do
-        $BIN export --model "$RUNS/terrain-$m-qat/best-model.json" --dataset "$DATA/terrain.svds" \
+        $BIN export --force --model "$RUNS/terrain-$m-qat/best-model.json" --dataset "$DATA/terrain.svds" \
             --out "$OUT/terrain-$m.svin" --figures "$OUT/figures" --max-test "$TERRAIN_MAX_TEST"
     done
     # The replanning simulator's svin_float method runs the float terrain model.
     cp "$RUNS/terrain-svin-qat/best-model.json" "$OUT/terrain-svin.float.json"
     for metric in accuracy rollout_success cost_ratio; do
-        $BIN render curves --log "$RUNS/terrain-svin-qat/metrics.jsonl" --label "SVIN, beta $TERRAIN_SVIN_BETA" \
+        $BIN render curves --force --log "$RUNS/terrain-svin-qat/metrics.jsonl" --label "SVIN, beta $TERRAIN_SVIN_BETA" \
             --log "$RUNS/terrain-vin-qat/metrics.jsonl" --label "VIN" --metric "$metric" \
             --title "terrain 64x64, quantization-aware from the 6-epoch VIN: $metric" \
             --out "$OUT/figures/terrain-$metric.png"

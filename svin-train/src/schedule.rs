@@ -1,4 +1,4 @@
-//! Learning-rate schedules over a run's planned length (issue 12).
+//! Learning-rate schedules over a run's planned length.
 //!
 //! The rate at step t (0-based, before the update of step t + 1) is the base
 //! rate (`--lr`) times a factor that depends on t and the planned number of

@@ -1,7 +1,7 @@
 //! The greedy rollout of one held-out demo, traced: the cells it visited and,
 //! when it failed, how and where. [`super::evaluate_with`] scores exactly this
 //! rollout ([`demo_rollout`]); [`rollouts_with`] returns it per demo, for
-//! figures of the failures (`svin-train render failures`).
+//! figures of the failures (`svin-lab failures`).
 
 use super::{request, PlanOut, PlanRequest, RolloutFailure};
 use anyhow::{Context, Result};
