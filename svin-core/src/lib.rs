@@ -38,9 +38,10 @@
 //!     }])
 //!     .unwrap(),
 //! };
+//! // Encoded without a heap (postcard body and CRC-32 trailer), then parsed back.
 //! let mut buf = [0u8; 256];
-//! let bytes = postcard::to_slice_crc32(&file, &mut buf, MODEL_CRC.digest()).unwrap();
-//! let model = Model::parse(bytes).unwrap();
+//! let len = file.encode_to_slice(&mut buf).unwrap();
+//! let model = Model::parse(&buf[..len]).unwrap();
 //!
 //! // 4x4 grid, no obstacles; workspace for up to 8x8 grids and 8 line rows (about 1.4 KB:
 //! // on the stack here, a `static` for the flight sizes).
