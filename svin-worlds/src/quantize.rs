@@ -1,4 +1,4 @@
-//! The value grids of the dataset file's compact encodings ([`crate::dataset_file`]), as
+//! The value grids of the dataset file's compact encodings (`dataset_file`), as
 //! quantizers: a generator that rounds its values with these stores them losslessly in one
 //! or two bytes each (the terrain generator does, for its image, elevation and cost).
 
