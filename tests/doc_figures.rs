@@ -54,7 +54,7 @@ fn header_sizes() -> BTreeMap<String, u64> {
 fn number_after(line: &str, at: usize) -> Option<u64> {
     let rest = &line[at..];
     let start = rest.find(|c: char| c.is_ascii_digit())?;
-    let b = rest[start..].as_bytes();
+    let b = &rest.as_bytes()[start..];
     let mut digits = String::new();
     let mut i = 0;
     loop {
@@ -105,7 +105,10 @@ fn c_sizes_in_docs_match_the_header() {
             }
         }
     }
-    assert!(checked > 0, "no doc states a C size: the pattern no longer matches");
+    assert!(
+        checked > 0,
+        "no doc states a C size: the pattern no longer matches"
+    );
 }
 
 #[test]

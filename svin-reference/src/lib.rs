@@ -21,7 +21,7 @@ use vi::{greedy, value_iteration};
 pub use vi::{rollout, Border};
 
 use anyhow::{bail, ensure, Context, Result};
-use svin_core::model::{Activation, ModelFile, UpdateRule, MODEL_CRC};
+use svin_core::model::{Activation, ModelFile, UpdateRule};
 use svin_golden::{Backend, PlanRecord};
 
 /// Action offsets (d_row, d_col) of DESIGN.md section 5, in action order: stay, then
@@ -88,10 +88,11 @@ pub struct RefModel {
 }
 
 impl RefModel {
-    /// Decodes `.svin` bytes (postcard + CRC-32 trailer) with the schema types. Only the
-    /// structural checks the reference itself needs are made here; svin-core validates files.
+    /// Decodes `.svin` bytes with the format's own decoder ([`ModelFile::decode`]: header,
+    /// CRC-32 trailer, schema). Only the structural checks the reference itself needs are
+    /// made here; svin-core's planner validates files its own way.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
-        let file: ModelFile = postcard::from_bytes_crc32(bytes, MODEL_CRC.digest())
+        let file = ModelFile::decode(bytes)
             .map_err(|e| anyhow::anyhow!("model file does not decode: {e}"))?;
         let layers: Vec<RefLayer> = file
             .layers

@@ -47,9 +47,10 @@ pub struct ModelInfo {
 pub enum Source {
     /// A model file run by svin-core.
     Core {
-        /// The parsed model. It borrows the file's bytes, which are kept for the whole
-        /// run (a model file is a few kilobytes and is loaded once per method).
-        model: Model<'static>,
+        /// The parsed model (boxed: its layer table is a few kilobytes). It borrows the
+        /// file's bytes, which are kept for the whole run (a model file is a few
+        /// kilobytes and is loaded once per method).
+        model: Box<Model<'static>>,
         /// Its parameters, read once at load.
         info: ModelInfo,
         /// Arithmetic.
@@ -93,7 +94,11 @@ impl Source {
             update: c.update,
             step_weights: c.step_weights,
         };
-        Ok(Source::Core { model, info, arith })
+        Ok(Source::Core {
+            model: Box::new(model),
+            info,
+            arith,
+        })
     }
 
     /// Validates a float model; `name` is used in errors.
