@@ -1,4 +1,4 @@
-//! Model-file hardening (issue 6): every corruption of a model file gets its own error and
+//! Model-file hardening: every corruption of a model file gets its own error and
 //! nothing panics. Uses realistic terrain and grid-world models built here, plus every shipped
 //! `weights/*.svin` if present.
 #![allow(clippy::too_many_arguments)]
@@ -89,7 +89,6 @@ fn decode_then_encode_is_byte_identical() {
         let file = ModelFile::decode(&bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(&file, Model::parse(&bytes).unwrap().file(), "{name}");
         assert_eq!(file.encoded_len(), bytes.len(), "{name}");
-        assert_eq!(file.to_vec(), bytes, "{name}");
         let mut buf = vec![0u8; bytes.len()];
         assert_eq!(file.encode_to_slice(&mut buf), Ok(bytes.len()), "{name}");
         assert_eq!(buf, bytes, "{name}");

@@ -1,4 +1,4 @@
-//! Plan, query and rollout with every bad input the API admits (issue 6): a specific error or
+//! Plan, query and rollout with every bad input the API admits: a specific error or
 //! a reported saturation, never a wrap or a panic.
 #![allow(clippy::too_many_arguments)]
 use svin_core::model::*;

@@ -1,4 +1,4 @@
-//! Property tests of the fuzz targets' properties, run on stable in CI (issue 6): the parser
+//! Property tests of the fuzz targets' properties, run on stable in CI: the parser
 //! and plan + rollout never panic on arbitrary bytes, and errors are the typed ones.
 #![allow(clippy::too_many_arguments)]
 use proptest::prelude::*;

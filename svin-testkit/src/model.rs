@@ -71,9 +71,14 @@ impl OwnedLayer {
 }
 
 /// Encodes a model file (postcard + CRC-32 trailer) with svin-core's encoder,
-/// [`ModelFile::to_vec`].
+/// [`ModelFile::encode_to_slice`], into a buffer of [`ModelFile::encoded_len`] bytes.
 pub fn encode(file: &ModelFile<'_>) -> Vec<u8> {
-    file.to_vec()
+    let mut out = vec![0u8; file.encoded_len()];
+    let n = file
+        .encode_to_slice(&mut out)
+        .expect("a buffer of encoded_len bytes holds the file");
+    out.truncate(n);
+    out
 }
 
 /// Encodes a model file of `cfg` and `layers`.

@@ -10,7 +10,7 @@
 //! 1.0 (the file requires scales > 0; the weights are 0 either way). Biases are
 //! stored as f32 unchanged. The file is written with svin-core's own serde types
 //! ([`svin_core::model::ModelFile`]) by svin-core's own encoder
-//! ([`svin_core::model::ModelFile::to_vec`]), so there is one schema and one writer.
+//! ([`svin_core::model::ModelFile::encode_to_slice`]), so there is one schema and one writer.
 
 use anyhow::{ensure, Context, Result};
 use svin_core::model::{
@@ -240,7 +240,11 @@ pub fn encode_model(config: ModelConfig, layers: &[QuantLayer]) -> Result<Vec<u8
         config,
         layers: specs,
     };
-    let out = file.to_vec();
+    let mut out = vec![0u8; file.encoded_len()];
+    let n = file
+        .encode_to_slice(&mut out)
+        .map_err(|e| anyhow::anyhow!("encoding the model: {e}"))?;
+    out.truncate(n);
     // Every file we write must be one svin-core accepts.
     svin_core::Model::parse(&out).map_err(|e| anyhow::anyhow!("exported model is invalid: {e}"))?;
     Ok(out)

@@ -59,7 +59,7 @@ fn export(m: &svin_nn::model::FloatModel) -> Vec<u8> {
             })
             .collect(),
     };
-    file.to_vec()
+    svin_testkit::model::encode(&file)
 }
 
 #[test]

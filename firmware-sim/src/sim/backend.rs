@@ -138,7 +138,12 @@ pub fn with_hard_update(bytes: &[u8], name: &str) -> Result<Vec<u8>> {
     let mut file =
         ModelFile::decode(bytes).map_err(|e| anyhow::anyhow!("{name}: cannot decode: {e}"))?;
     file.config.update = UpdateRule::Hard;
-    Ok(file.to_vec())
+    let mut out = vec![0u8; file.encoded_len()];
+    let n = file
+        .encode_to_slice(&mut out)
+        .map_err(|e| anyhow::anyhow!("{name}: re-encoding with the hard update: {e}"))?;
+    out.truncate(n);
+    Ok(out)
 }
 
 /// What a tile's value map pulls toward.

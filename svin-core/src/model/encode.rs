@@ -2,18 +2,14 @@
 //! writer of `weights/*.svin` that the exporter, the simulator, the tests and the fuzz seeds
 //! share.
 //!
-//! [`ModelFile::encode_to_slice`] is no_std and uses no heap; [`ModelFile::to_vec`] (feature
-//! `alloc`) returns an owned buffer of exactly [`ModelFile::encoded_len`] bytes. Both write
-//! the postcard encoding of the [`ModelFile`] followed by its CRC-32 trailer, byte for byte
-//! what `postcard::to_slice_crc32` / `postcard::to_allocvec_crc32` with [`MODEL_CRC`] write.
-//! Neither validates: a file the encoder writes is what its fields say, and
+//! [`ModelFile::encode_to_slice`] is no_std and uses no heap: a host caller hands it a
+//! buffer of [`ModelFile::encoded_len`] bytes (svin-core never allocates). It writes the
+//! postcard encoding of the [`ModelFile`] followed by its CRC-32 trailer, byte for byte what
+//! `postcard::to_slice_crc32` with [`MODEL_CRC`] writes. It does not validate: a file the encoder writes is what its fields say, and
 //! [`crate::Model::parse`] decides whether the planner accepts it. The flight parse and plan
 //! path never calls the encoder.
 
 use super::{ModelFile, MODEL_CRC};
-
-#[cfg(feature = "alloc")]
-extern crate alloc;
 
 /// Why a model file could not be encoded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,17 +60,6 @@ impl ModelFile<'_> {
                 capacity,
             }),
         }
-    }
-
-    /// The encoded file as an owned buffer of [`ModelFile::encoded_len`] bytes (feature
-    /// `alloc`); the same bytes as [`ModelFile::encode_to_slice`].
-    #[cfg(feature = "alloc")]
-    pub fn to_vec(&self) -> alloc::vec::Vec<u8> {
-        let mut out = alloc::vec![0u8; self.encoded_len()];
-        // A buffer of exactly encoded_len() bytes always fits.
-        let written = self.encode_to_slice(&mut out).unwrap_or(0);
-        out.truncate(written);
-        out
     }
 }
 
@@ -146,15 +131,6 @@ mod tests {
         let mut theirs = [0u8; 256];
         let old = postcard::to_slice_crc32(&f, &mut theirs, MODEL_CRC.digest()).unwrap();
         assert_eq!(&ours[..n], &*old);
-    }
-
-    #[cfg(feature = "alloc")]
-    #[test]
-    fn to_vec_equals_encode_to_slice() {
-        let f = file();
-        let mut buf = [0u8; 256];
-        let n = f.encode_to_slice(&mut buf).unwrap();
-        assert_eq!(f.to_vec(), &buf[..n]);
     }
 
     #[test]

@@ -2,8 +2,8 @@
 //!
 //! These serde types are the one schema of `weights/*.svin`, and this module is the one
 //! place that reads and writes it: [`Model::parse`] (decode and validate, the flight entry
-//! point), [`ModelFile::decode`] (decode only), [`ModelFile::encode_to_slice`] (no heap) and
-//! `ModelFile::to_vec` (feature `alloc`), which the exporter, the simulator, the test kit
+//! point), [`ModelFile::decode`] (decode only) and [`ModelFile::encode_to_slice`] (no heap),
+//! which the exporter, the simulator, the test kit
 //! and the fuzz seeds write with. A format change is made here and nowhere else.
 //!
 //! # Format
