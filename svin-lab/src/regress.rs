@@ -26,9 +26,9 @@ use rayon::prelude::*;
 use std::cell::RefCell;
 use svin_nn::net::presets::{init_params, NetPreset};
 use svin_nn::net::{make_input, Net, NetWorkspace};
+use svin_train::adam::Adam;
 use svin_train::batch_order::EpochOrder;
 use svin_train::schedule::LrSchedule;
-use svin_train::train::Adam;
 use svin_worlds::Dataset;
 
 /// Settings of one regression run.

@@ -7,7 +7,8 @@
 //! states at random cells with random valid actions. A step is the full
 //! forward, backward and Adam update.
 
-use crate::train::{batch_loss_grad, Adam, Sample};
+use crate::adam::Adam;
+use crate::train::{batch_loss_grad, Sample};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;

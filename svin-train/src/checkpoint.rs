@@ -2,8 +2,9 @@
 //! checkpoint and resume (the dataset identity a checkpoint is tied to,
 //! [`DatasetId`], is the trainer's and re-exported here).
 
+use crate::adam::Adam;
 pub use crate::train::DatasetId;
-use crate::train::{Adam, TrainConfig, Trainer};
+use crate::train::{TrainConfig, Trainer};
 use anyhow::{ensure, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -128,9 +129,10 @@ impl Trainer {
 /// previous one's followed by the field it added.
 mod legacy {
     use super::DatasetId;
+    use crate::adam::Adam;
     use crate::schedule::LrSchedule;
     use crate::selection::ValidationSplit;
-    use crate::train::{Adam, TrainConfig};
+    use crate::train::TrainConfig;
     use serde::Deserialize;
     use svin_nn::model::FloatModel;
     use svin_nn::net::presets::NetPreset;

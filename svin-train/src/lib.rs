@@ -2,6 +2,7 @@
 //! metrics, the quantizer and the export of `.svin` model files with their cards and
 //! golden vectors, and the `svin-train` command line.
 
+pub mod adam;
 pub mod batch_order;
 pub mod bench;
 pub mod checkpoint;
