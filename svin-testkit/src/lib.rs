@@ -2,6 +2,7 @@
 //! never linked into a production binary).
 //!
 //! - [`Rng`]: SplitMix64, tiny and deterministic.
+//! - [`cli`]: the one-line error rule of the command-line tools, as a test assertion.
 //! - [`model`]: owned layers, model configurations and model-file encoding (through
 //!   svin-core's encoder), plus the small hand-set models the tests plan with.
 //! - [`maps`]: terrain-like input maps without libm (glibc's PowerPC `sin`/`cos` trap under
@@ -13,6 +14,7 @@
 //! on big-endian PowerPC too.
 #![forbid(unsafe_code)]
 
+pub mod cli;
 pub mod fixture;
 pub mod maps;
 pub mod model;

@@ -78,7 +78,7 @@ pub struct Args {
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// No progress bar.
+    /// No progress (bar or lines).
     #[arg(long)]
     pub quiet: bool,
 }

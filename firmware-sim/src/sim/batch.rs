@@ -12,12 +12,12 @@ use super::summary::{MethodSummary, RunSummary, ScenarioSummary, Summary};
 use super::traverse::{self, Guide, LoopConfig, TraverseResult};
 use super::world::{self, Scenario};
 use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use svin_host::global::{self, WorldLayers};
+use svin_host::progress::Progress;
 use svin_nn::model::FloatModel;
 
 /// A batch to simulate.
@@ -36,7 +36,7 @@ pub struct SimSetup {
     pub loop_cfg: LoopConfig,
     /// Where to write PNGs (`None` = none).
     pub png_dir: Option<PathBuf>,
-    /// Show a progress bar.
+    /// Show progress (a bar on a terminal, plain lines otherwise).
     pub progress: bool,
 }
 
@@ -120,7 +120,7 @@ fn drive_all(
     let jobs: Vec<(usize, usize)> = (0..scenarios.len())
         .flat_map(|s| (0..nm).map(move |m| (s, m)))
         .collect();
-    let bar = progress_bar(setup.progress, jobs.len());
+    let bar = Progress::new("firmware-sim: traverse", jobs.len() as u64, !setup.progress);
     let results = jobs
         .par_iter()
         .map_init(Planner::new, |backend, &(s, m)| {
@@ -150,7 +150,7 @@ fn drive_all(
             Ok((r, png))
         })
         .collect::<Result<_>>()?;
-    bar.finish_and_clear();
+    bar.finish();
     Ok(results)
 }
 
@@ -172,21 +172,6 @@ fn global_values(ground: &FloatModel, scn: &Scenario) -> Result<Vec<f32>> {
         scn.goal,
         &ground.step_weights,
     ))
-}
-
-/// A progress bar over `len` traverses, hidden unless `show`.
-fn progress_bar(show: bool, len: usize) -> ProgressBar {
-    if !show {
-        return ProgressBar::hidden();
-    }
-    let b = ProgressBar::new(len as u64);
-    b.set_style(
-        ProgressStyle::with_template(
-            "{spinner} traverses {bar:30} {pos}/{len} [{elapsed} < {eta}] {msg}",
-        )
-        .expect("valid template"),
-    );
-    b
 }
 
 /// Draws traverse `r` of method `method` on scenario number `s` into `dir`; returns its path.

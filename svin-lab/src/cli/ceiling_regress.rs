@@ -7,9 +7,9 @@ use anyhow::{ensure, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
+use svin_host::progress::Progress;
 use svin_nn::net::presets::NetPreset;
 use svin_train::cli::names;
-use svin_train::cli::progress::Progress;
 use svin_worlds::{Dataset, Demo};
 
 /// The regression options of `svin-lab ceiling`.

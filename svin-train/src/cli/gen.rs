@@ -2,10 +2,10 @@
 
 use super::names;
 use super::outputs;
-use super::progress::Progress;
 use anyhow::{bail, Context};
 use std::path::PathBuf;
 use std::time::Instant;
+use svin_host::progress::Progress;
 use svin_worlds::planner::TieRule;
 use svin_worlds::{gridworld, terrain, Dataset};
 

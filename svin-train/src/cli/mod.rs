@@ -1,7 +1,7 @@
 //! One module per subcommand; each defines its clap `Args` and a `run`. Shared by
-//! them (and by `svin-lab`): [`outputs`] (existing outputs need `--force`),
-//! [`progress`] (a bar on a terminal, plain lines otherwise) and [`names`] (option
-//! values read by name, the valid ones listed).
+//! them (and by `svin-lab`): [`outputs`] (existing outputs need `--force`) and
+//! [`names`] (option values read by name, the valid ones listed); progress is
+//! [`svin_host::progress`], which the simulator shares.
 
 pub mod bench;
 pub mod eval;
@@ -14,7 +14,6 @@ pub mod names;
 pub mod outputs;
 pub mod plan;
 pub mod plan_global;
-pub mod progress;
 pub mod render;
 pub mod train;
 pub mod train_log;

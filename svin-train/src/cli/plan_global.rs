@@ -5,7 +5,6 @@
 //! outputs are refused (unless `--force`) before the long reward mosaic starts.
 
 use super::outputs;
-use super::progress::Progress;
 use anyhow::{ensure, Context, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -14,6 +13,7 @@ use svin_figures::{render_global_figure, GlobalFigure};
 use svin_host::global::{
     block_count, cost_floor, global_value, reward_mosaic, GlobalMap, WorldLayers, DEFAULT_BLOCK,
 };
+use svin_host::progress::Progress;
 use svin_nn::float_model::load_float_model_with_crc;
 use svin_nn::model::FloatModel;
 use svin_worlds::npy::{read_layers, write_map_f32};

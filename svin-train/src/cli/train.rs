@@ -16,7 +16,6 @@
 
 use super::names;
 use super::outputs;
-use super::progress::Progress;
 use super::train_log::{RunLog, WarmStart, BEST_LINE_FILE, BEST_MODEL_FILE, INIT_FILE};
 use crate::checkpoint::Checkpoint;
 use crate::schedule::{LrSchedule, ScheduleKind};
@@ -25,6 +24,7 @@ use crate::train::{TrainConfig, Trainer};
 use anyhow::{ensure, Context, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use svin_host::progress::Progress;
 use svin_nn::float_model::load_float_model_with_crc;
 use svin_nn::net::presets::NetPreset;
 use svin_worlds::dataset_file::load_dataset;

@@ -1,5 +1,6 @@
-//! Progress of the long commands (train, gen, export's card metrics, plan --global, and
-//! svin-lab's augment and ceiling regression), on stderr.
+//! Progress of the long host commands (svin-train's train, gen, export's card metrics and
+//! plan --global, svin-lab's augment and ceiling regression, firmware-sim's traverses), on
+//! stderr.
 //!
 //! On a terminal it is an indicatif bar. Otherwise (a log file, a pipe, CI) it is plain
 //! lines, one each time another tenth of the work is done or at least every
