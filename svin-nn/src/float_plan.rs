@@ -63,7 +63,7 @@ pub fn float_reward(
 }
 
 /// [`float_reward`] with an optional goal: `None` leaves the goal layer all
-/// zero, for the global reward mosaic ([`svin_host::global::reward_mosaic`]),
+/// zero, for the global reward mosaic (`svin_host::global::reward_mosaic`),
 /// where the goal is the global value map's terminal instead.
 pub fn float_reward_opt(
     setup: &Setup,
