@@ -37,7 +37,7 @@ pub struct GridParams {
     pub ties: TieRule,
 }
 
-/// The default tie rule of the grid-world generator (why: svin-train/README-data.md).
+/// The default tie rule of the grid-world generator (why: svin-worlds/README.md).
 pub const DEFAULT_TIE_RULE: TieRule = TieRule::Dijkstra;
 
 impl Default for GridParams {

@@ -90,7 +90,7 @@ pub struct Args {
     /// Grid world: how the expert chooses among several optimal actions: `lowest`
     /// index, `random` (uniform, seeded by --seed), or `dijkstra` (the successor the
     /// reverse Dijkstra search settled first, like the public VIN generator's expert)
-    /// [default: dijkstra; why: svin-train/README-data.md].
+    /// [default: dijkstra; why: svin-worlds/README.md].
     #[arg(long, value_parser = names::parser::<TieRule>(TieRule::NAMES))]
     pub ties: Option<TieRule>,
     /// Import a VIN grid-world `.npz` (arr_0..arr_7) instead of generating.
