@@ -3,48 +3,21 @@
 //!
 //! [`GoldenFile::encode_to_slice`] is no_std and uses no heap; [`GoldenFile::to_vec`]
 //! (feature `std`) returns an owned buffer. Both write the postcard encoding of the
-//! [`GoldenFile`] followed by its CRC-32 trailer ([`MODEL_CRC`]), byte for byte what
+//! [`GoldenFile`] followed by its CRC-32 trailer ([`svin_core::model::MODEL_CRC`]), byte for byte what
 //! `postcard::to_slice_crc32` / `postcard::to_allocvec_crc32` write. Neither validates: a
 //! writer that wants only files the checks accept parses its output back.
 
-use core::fmt;
-
-use svin_core::model::MODEL_CRC;
+/// Why a golden file could not be encoded: svin-core's error of the postcard + CRC-32
+/// framing the golden file shares with the model file.
+pub use svin_core::model::EncodeError;
+use svin_core::model::{encode_framed, framed_len};
 
 use crate::format::GoldenFile;
-
-/// Why a golden file could not be encoded.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum EncodeError {
-    /// The output buffer is shorter than the encoded file.
-    BufferTooSmall {
-        /// Bytes the encoded file takes, CRC-32 trailer included ([`GoldenFile::encoded_len`]).
-        needed: usize,
-        /// Bytes the buffer has.
-        capacity: usize,
-    },
-}
-
-impl fmt::Display for EncodeError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match *self {
-            EncodeError::BufferTooSmall { needed, capacity } => write!(
-                f,
-                "golden file needs {needed} bytes, the buffer has {capacity}"
-            ),
-        }
-    }
-}
-
-impl core::error::Error for EncodeError {}
 
 impl GoldenFile<'_> {
     /// Bytes of the encoded file: the postcard body plus the 4-byte CRC-32 trailer.
     pub fn encoded_len(&self) -> usize {
-        // Counting into postcard's size flavor cannot fail: the schema holds only numbers,
-        // enums, strings, byte slices and bounded vectors.
-        postcard::experimental::serialized_size(self).map_or(0, |n| n + 4)
+        framed_len(self)
     }
 
     /// Encodes the file (postcard body, then the little-endian CRC-32 of every byte before
@@ -54,14 +27,7 @@ impl GoldenFile<'_> {
     /// [`EncodeError::BufferTooSmall`] when `buf` is shorter than
     /// [`GoldenFile::encoded_len`]; `buf` may then hold a partial encoding.
     pub fn encode_to_slice(&self, buf: &mut [u8]) -> Result<usize, EncodeError> {
-        let capacity = buf.len();
-        match postcard::to_slice_crc32(self, buf, MODEL_CRC.digest()) {
-            Ok(written) => Ok(written.len()),
-            Err(_) => Err(EncodeError::BufferTooSmall {
-                needed: self.encoded_len(),
-                capacity,
-            }),
-        }
+        encode_framed(self, buf)
     }
 
     /// The encoded file as an owned buffer of [`GoldenFile::encoded_len`] bytes (feature

@@ -11,13 +11,14 @@
 
 use super::{ModelFile, MODEL_CRC};
 
-/// Why a model file could not be encoded.
+/// Why a file in the postcard + CRC-32 framing (the model file, and the golden file that
+/// shares it) could not be encoded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum EncodeError {
     /// The output buffer is shorter than the encoded file.
     BufferTooSmall {
-        /// Bytes the encoded file takes, CRC-32 trailer included ([`ModelFile::encoded_len`]).
+        /// Bytes the encoded file takes, CRC-32 trailer included ([`framed_len`]).
         needed: usize,
         /// Bytes the buffer has.
         capacity: usize,
@@ -29,7 +30,7 @@ impl core::fmt::Display for EncodeError {
         match *self {
             EncodeError::BufferTooSmall { needed, capacity } => write!(
                 f,
-                "model file needs {needed} bytes, the buffer has {capacity}"
+                "the encoded file needs {needed} bytes, the buffer has {capacity}"
             ),
         }
     }
@@ -37,12 +38,39 @@ impl core::fmt::Display for EncodeError {
 
 impl core::error::Error for EncodeError {}
 
+/// Bytes of `value` in the framing: its postcard body plus the 4-byte CRC-32 trailer.
+pub fn framed_len<T: serde::Serialize + ?Sized>(value: &T) -> usize {
+    // Counting into postcard's size flavor cannot fail for the file schemas: every field is
+    // a plain number, enum, string, byte slice or bounded vector.
+    postcard::experimental::serialized_size(value).map_or(0, |n| n + 4)
+}
+
+/// Encodes `value` in the framing (postcard body, then the little-endian CRC-32
+/// ([`MODEL_CRC`]) of every byte before it) into the start of `buf`; returns the number of
+/// bytes written. No heap. The one writer of the framing, for the model file and for
+/// svin-golden's golden file.
+///
+/// # Errors
+/// [`EncodeError::BufferTooSmall`] when `buf` is shorter than [`framed_len`]; `buf` may
+/// then hold a partial encoding.
+pub fn encode_framed<T: serde::Serialize + ?Sized>(
+    value: &T,
+    buf: &mut [u8],
+) -> Result<usize, EncodeError> {
+    let capacity = buf.len();
+    match postcard::to_slice_crc32(value, buf, MODEL_CRC.digest()) {
+        Ok(written) => Ok(written.len()),
+        Err(_) => Err(EncodeError::BufferTooSmall {
+            needed: framed_len(value),
+            capacity,
+        }),
+    }
+}
+
 impl ModelFile<'_> {
     /// Bytes of the encoded file: the postcard body plus the 4-byte CRC-32 trailer.
     pub fn encoded_len(&self) -> usize {
-        // Counting into postcard's size flavor cannot fail: every field of the schema is a
-        // plain number, enum, byte slice or bounded vector.
-        postcard::experimental::serialized_size(self).map_or(0, |n| n + 4)
+        framed_len(self)
     }
 
     /// Encodes the file (postcard body, then the little-endian CRC-32 of every byte before
@@ -52,14 +80,7 @@ impl ModelFile<'_> {
     /// [`EncodeError::BufferTooSmall`] when `buf` is shorter than [`ModelFile::encoded_len`];
     /// `buf` may then hold a partial encoding.
     pub fn encode_to_slice(&self, buf: &mut [u8]) -> Result<usize, EncodeError> {
-        let capacity = buf.len();
-        match postcard::to_slice_crc32(self, buf, MODEL_CRC.digest()) {
-            Ok(written) => Ok(written.len()),
-            Err(_) => Err(EncodeError::BufferTooSmall {
-                needed: self.encoded_len(),
-                capacity,
-            }),
-        }
+        encode_framed(self, buf)
     }
 }
 

@@ -23,7 +23,7 @@ mod encode;
 mod error;
 mod parse;
 
-pub use encode::EncodeError;
+pub use encode::{encode_framed, framed_len, EncodeError};
 pub use error::ModelError;
 pub use parse::{Capacity, Model};
 
