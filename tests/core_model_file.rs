@@ -4,7 +4,8 @@
 #![allow(clippy::too_many_arguments)]
 use serde::Serialize;
 use svin_core::model::*;
-use svin_core::{Cell, MapInput, PlanError, PlanOptions, TerrainQ16, Workspace};
+use svin_core::{Cell, MapInput, PlanError, PlanOptions, Workspace};
+use svin_ffi::kinds::{GridWorldQ16, TerrainQ16, TERRAIN_LINES};
 use svin_testkit::*;
 
 fn terrain_model() -> Vec<u8> {
@@ -76,7 +77,7 @@ fn macs_per_cell_counts_every_tap() {
 fn valid_models_parse() {
     for (name, bytes) in models() {
         let m = Model::parse(&bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert!(m.line_rows() <= svin_core::TERRAIN_LINES, "{name}");
+        assert!(m.line_rows() <= TERRAIN_LINES, "{name}");
     }
 }
 
@@ -450,8 +451,8 @@ fn semantic_errors() {
 fn capacity_errors() {
     let bytes = terrain_model();
     let m = Model::parse(&bytes).unwrap();
-    assert_eq!(m.line_rows(), svin_core::TERRAIN_LINES);
-    let cap = svin_core::TerrainQ16::CAPACITY;
+    assert_eq!(m.line_rows(), TERRAIN_LINES);
+    let cap = TerrainQ16::CAPACITY;
     assert!(Model::parse_for(&bytes, cap).is_ok());
     assert_eq!(
         Model::parse_for(
@@ -484,7 +485,7 @@ fn capacity_errors() {
         })
     );
     // Planning with a workspace that is too small: the same errors, wrapped.
-    let mut ws: Box<svin_core::GridWorldQ16> = Box::new(Workspace::new());
+    let mut ws: Box<GridWorldQ16> = Box::new(Workspace::new());
     let map = vec![0.0f32; 2 * 32 * 32];
     let e = ws.plan(
         &m,

@@ -5,9 +5,12 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 use svin_core::{
-    Cell, MapInput, Model, PlanOptions, PlanStage, Scalar, StageClock, TerrainF32, TerrainQ16,
-    Workspace,
+    Cell, MapInput, Model, PlanOptions, PlanStage, Scalar, StageClock, Workspace, I16F16,
 };
+
+/// The shipped terrain configuration (svin-ffi's `TerrainF32` / `TerrainQ16`): 119 line rows.
+type TerrainF32 = Workspace<f32, 64, 64, 119>;
+type TerrainQ16 = Workspace<I16F16, 64, 64, 119>;
 
 const H: usize = 64;
 const W: usize = 64;

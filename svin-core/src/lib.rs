@@ -232,11 +232,14 @@
 //! (`size_of = 4 * W * (LINES + 3 * H) + W * H + 8 * (H + W) + 96` bytes; `8 * (H + W)` holds
 //! the border values), measured by the test `workspace_sizes`:
 //!
-//! | type | grid | line rows | size_of |
-//! |---|---|---|---|
-//! | [`GridWorldF32`], `GridWorldQ16` | 32x32 | 18 | 16 224 B |
-//! | [`TerrainF32`], `TerrainQ16` | 64x64 | 119 | 84 832 B (pinned <= 128 KiB for Q16.16) |
-//! | [`BenchF32`], `BenchQ16` | 64x64 | 224 | 111 712 B |
+//! | `Workspace<S, H, W, LINES>` | line rows | size_of |
+//! |---|---|---|
+//! | 32x32, the shipped grid-world nets | 18 | 16 224 B |
+//! | 64x64, the shipped terrain nets | 119 | 84 832 B (the flight configuration: <= 128 KiB) |
+//! | 64x64, a 32-channel net (the host's widest) | 224 | 111 712 B |
+//!
+//! The shipped configurations are named in `svin-ffi` (`svin_ffi::kinds`), which the C API and
+//! the firmware use.
 //!
 //! [`Model`] itself is 2 456 bytes (it holds the scales and biases, the weights stay borrowed).
 #![no_std]
@@ -301,29 +304,3 @@ pub const ACTIONS: [(i8, i8); 9] = [
     (0, -1),
     (-1, -1),
 ];
-
-/// Line rows of the shipped grid-world net conv1x1(2->16), conv1x1(16->1): 1*2 + 1*16.
-pub const GRID_WORLD_LINES: usize = 18;
-/// Line rows of the largest shipped terrain net conv5x5(3->16), conv3x3(16->16),
-/// conv3x3(16->8), conv1x1(8->1): 5*3 + 3*16 + 3*16 + 1*8.
-pub const TERRAIN_LINES: usize = 119;
-/// Line rows for the 32-channel bench net, twice the terrain net's width and the largest
-/// model family the host runs, conv5x5(3->32), conv3x3(32->32), conv3x3(32->16),
-/// conv1x1(16->1): 15 + 96 + 96 + 16 = 223, rounded up.
-pub const BENCH_LINES: usize = 224;
-
-/// Grid world 32x32, f32.
-pub type GridWorldF32 = Workspace<f32, 32, 32, GRID_WORLD_LINES>;
-/// Terrain 64x64, f32.
-pub type TerrainF32 = Workspace<f32, 64, 64, TERRAIN_LINES>;
-/// 64x64 with line buffers for the 32-channel bench net, f32 (not within the 128 KiB budget).
-pub type BenchF32 = Workspace<f32, 64, 64, BENCH_LINES>;
-/// Grid world 32x32, Q16.16.
-#[cfg(feature = "fixed")]
-pub type GridWorldQ16 = Workspace<I16F16, 32, 32, GRID_WORLD_LINES>;
-/// Terrain 64x64, Q16.16: the flight configuration (pinned at <= 128 KiB by a test).
-#[cfg(feature = "fixed")]
-pub type TerrainQ16 = Workspace<I16F16, 64, 64, TERRAIN_LINES>;
-/// 64x64 with line buffers for the 32-channel bench net, Q16.16.
-#[cfg(feature = "fixed")]
-pub type BenchQ16 = Workspace<I16F16, 64, 64, BENCH_LINES>;

@@ -2,7 +2,7 @@
 //! in both backends; and the exp approximations meet their documented error bounds.
 #![allow(clippy::too_many_arguments)]
 use svin_core::model::{Activation, MapChannel, UpdateRule};
-use svin_core::{BenchF32, Cell, MapInput, Model, PlanOptions, Scalar, Workspace, I16F16};
+use svin_core::{Cell, MapInput, Model, PlanOptions, Scalar, Workspace, I16F16};
 use svin_testkit::*;
 
 /// Whole-map convolution following the contract's order (ci, ky, kx; skipped padding taps).
@@ -152,7 +152,7 @@ fn bench_net_with_32_channels_runs() {
     let model = Model::parse(&bytes).unwrap();
     assert_eq!(model.line_rows(), 223);
     let map = terrain_map(&mut rng, 64, 64);
-    let mut ws: Box<BenchF32> = Box::new(Workspace::new());
+    let mut ws: Box<Workspace<f32, 64, 64, 224>> = Box::new(Workspace::new());
     ws.plan(
         &model,
         &MapInput::new(64, 64, &map),
@@ -161,7 +161,7 @@ fn bench_net_with_32_channels_runs() {
     )
     .unwrap();
     // The terrain workspace is too small for it, with a specific error.
-    let mut small: Box<svin_core::TerrainF32> = Box::new(Workspace::new());
+    let mut small: Box<Workspace<f32, 64, 64, 119>> = Box::new(Workspace::new());
     let e = small.plan(
         &model,
         &MapInput::new(64, 64, &map),

@@ -504,21 +504,41 @@ fn early_stop_reports_iterations() {
 fn workspace_sizes() {
     use core::mem::size_of;
     use svin_core::*;
+    // The shipped configurations (svin-ffi's kinds) and the host's widest net.
     let sizes = [
-        ("GridWorldF32", size_of::<GridWorldF32>()),
-        ("GridWorldQ16", size_of::<GridWorldQ16>()),
-        ("TerrainF32", size_of::<TerrainF32>()),
-        ("TerrainQ16", size_of::<TerrainQ16>()),
-        ("BenchF32", size_of::<BenchF32>()),
-        ("BenchQ16", size_of::<BenchQ16>()),
+        (
+            "32x32, 18 lines, f32",
+            size_of::<Workspace<f32, 32, 32, 18>>(),
+        ),
+        (
+            "32x32, 18 lines, Q16.16",
+            size_of::<Workspace<I16F16, 32, 32, 18>>(),
+        ),
+        (
+            "64x64, 119 lines, f32",
+            size_of::<Workspace<f32, 64, 64, 119>>(),
+        ),
+        (
+            "64x64, 119 lines, Q16.16",
+            size_of::<Workspace<I16F16, 64, 64, 119>>(),
+        ),
+        (
+            "64x64, 224 lines, f32",
+            size_of::<Workspace<f32, 64, 64, 224>>(),
+        ),
+        (
+            "64x64, 224 lines, Q16.16",
+            size_of::<Workspace<I16F16, 64, 64, 224>>(),
+        ),
         ("Model", size_of::<Model<'static>>()),
     ];
     for (n, s) in sizes {
         println!("{n}: {s} bytes ({:.1} KiB)", s as f64 / 1024.0);
     }
     // `docs/DESIGN.md` section 7: the flight configuration fits 128 KiB with room for the stack.
+    type TerrainQ16 = Workspace<I16F16, 64, 64, 119>;
     assert!(size_of::<TerrainQ16>() <= 128 * 1024);
     // Formula from the Workspace docs: 4 * W * (LINES + 3H) + W * H + 8 * (H + W) + state.
-    let formula = 4 * 64 * (TERRAIN_LINES + 3 * 64) + 64 * 64 + 8 * (64 + 64);
+    let formula = 4 * 64 * (119 + 3 * 64) + 64 * 64 + 8 * (64 + 64);
     assert!(size_of::<TerrainQ16>() >= formula && size_of::<TerrainQ16>() < formula + 128);
 }

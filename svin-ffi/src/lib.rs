@@ -19,6 +19,7 @@
 #[cfg(not(target_os = "none"))]
 extern crate std;
 
+pub mod kinds;
 mod memory;
 mod model_api;
 mod plan_api;

@@ -8,9 +8,11 @@ use core::marker::PhantomData;
 use core::mem::{align_of, size_of};
 
 use svin_core::{
-    Goal, GridWorldF32, GridWorldQ16, MapInput, Model, ModelError, PlanError, PlanOptions,
-    PlanReport, PlanView, PolicyView, QValues, Scalar, TerrainF32, TerrainQ16, I16F16,
+    Goal, MapInput, Model, ModelError, PlanError, PlanOptions, PlanReport, PlanView, PolicyView,
+    QValues, Scalar, I16F16,
 };
+
+use crate::kinds::{GridWorldF32, GridWorldQ16, TerrainF32, TerrainQ16};
 
 use crate::memory::{self, WsHeader, WsSlot, SVIN_ALIGN};
 use crate::status::{status_of, SvinStatus};

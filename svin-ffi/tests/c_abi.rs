@@ -5,7 +5,8 @@
 use core::ffi::{c_void, CStr};
 use core::ptr::{null, null_mut};
 
-use svin_core::{Cell, GridWorldF32, GridWorldQ16, MapInput, Model, PlanOptions};
+use svin_core::{Cell, MapInput, Model, PlanOptions};
+use svin_ffi::kinds::{GridWorldF32, GridWorldQ16};
 use svin_ffi::*;
 
 static GRID_MODEL: &[u8] = include_bytes!("../../weights/gridworld-svin.svin");

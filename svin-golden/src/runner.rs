@@ -65,9 +65,14 @@ pub struct Runner<const H: usize, const W: usize, const L: usize, const M: usize
     path: heapless::Vec<Cell, MAX_GOLDEN_PATH>,
 }
 
+/// Line rows of the largest shipped net, the terrain net conv5x5(3->16), conv3x3(16->16),
+/// conv3x3(16->8), conv1x1(8->1): 5*3 + 3*16 + 3*16 + 1*8 (`svin_ffi::kinds::TERRAIN_LINES`,
+/// checked equal by a test there).
+pub const SHIPPED_LINES: usize = 119;
+
 /// Runner for every shipped model: 64x64 grids, the terrain net's line
 /// buffers, up to 4 map layers.
-pub type GoldenRunner = Runner<64, 64, { svin_core::TERRAIN_LINES }, { 4 * 64 * 64 }>;
+pub type GoldenRunner = Runner<64, 64, SHIPPED_LINES, { 4 * 64 * 64 }>;
 
 impl<const H: usize, const W: usize, const L: usize, const M: usize> Default
     for Runner<H, W, L, M>

@@ -13,10 +13,11 @@ use svin_nn::PlanOut;
 
 /// Grid capacity of the host workspaces (the largest shipped grid).
 pub const CAP: usize = 64;
-/// Line-buffer capacity: svin-core's bench-net figure, the largest model family, so
-/// that one host workspace type runs grid-world, terrain and bench models alike
-/// (svin-core's `GridWorld*`/`Terrain*` aliases are the smaller flight sizes).
-pub const LINES: usize = svin_core::BENCH_LINES;
+/// Line-buffer capacity: the 32-channel bench net conv5x5(3->32), conv3x3(32->32),
+/// conv3x3(32->16), conv1x1(16->1) needs 15 + 96 + 96 + 16 = 223 rows, the largest model
+/// family the host runs, so that one host workspace type runs grid-world, terrain and bench
+/// models alike (the flight configurations are the smaller `svin_ffi::kinds`).
+pub const LINES: usize = 224;
 /// Longest rollout the trainer asks svin-core for.
 pub const MAX_PATH: usize = CAP * CAP;
 

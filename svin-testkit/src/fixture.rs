@@ -205,7 +205,7 @@ fn hard_model(rng: &mut Rng) -> FixtureModel {
     }
 }
 
-/// `fixture-terrain64`: the layout of the shipped terrain net (svin_core::TERRAIN_LINES) on
+/// `fixture-terrain64`: the layout of the shipped terrain net (119 line rows) on
 /// a 64x64 grid with k = 150, for representative flash, RAM, stack and cost figures. Weight
 /// scales shrink with fan-in so the reward stays in a realistic range.
 fn terrain_model(rng: &mut Rng) -> FixtureModel {

@@ -199,8 +199,8 @@ fn main() -> ! {
 
     out.line(format_args!(
         "sizes workspace_f32 {} workspace_q16 {} runner {}",
-        core::mem::size_of::<svin_core::TerrainF32>(),
-        core::mem::size_of::<svin_core::TerrainQ16>(),
+        core::mem::size_of::<svin_ffi::kinds::TerrainF32>(),
+        core::mem::size_of::<svin_ffi::kinds::TerrainQ16>(),
         core::mem::size_of::<svin_golden::GoldenRunner>()
     ));
 

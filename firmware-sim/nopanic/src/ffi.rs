@@ -97,7 +97,8 @@ pub fn exercise(model_bytes: &[u8], layers: &[f32]) {
 /// builds.
 #[cfg(feature = "measure-direct")]
 pub fn exercise_direct(model_bytes: &[u8], layers: &[f32]) {
-    use svin_core::{GridWorldF32, GridWorldQ16, Model, TerrainF32, TerrainQ16};
+    use svin_core::Model;
+    use svin_ffi::kinds::{GridWorldF32, GridWorldQ16, TerrainF32, TerrainQ16};
     static mut GW_F32: GridWorldF32 = GridWorldF32::new();
     static mut GW_Q16: GridWorldQ16 = GridWorldQ16::new();
     static mut T_F32: TerrainF32 = TerrainF32::new();

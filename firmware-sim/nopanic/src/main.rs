@@ -18,7 +18,8 @@ use core::hint::black_box;
 use cortex_m_rt::entry;
 
 mod ffi;
-use svin_core::{Cell, MapInput, Model, PlanOptions, TerrainF32, TerrainQ16};
+use svin_core::{Cell, MapInput, Model, PlanOptions};
+use svin_ffi::kinds::{TerrainF32, TerrainQ16};
 use svin_golden::{self as golden, GoldenFile, GoldenRunner};
 
 #[cfg(not(feature = "locate"))]

@@ -3,7 +3,10 @@
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 use svin_core::model::{Model, MODEL_CRC};
-use svin_core::TerrainQ16;
+use svin_core::{Workspace, I16F16};
+
+/// The shipped terrain configuration (svin-ffi's `TerrainQ16`).
+type TerrainQ16 = Workspace<I16F16, 64, 64, 119>;
 
 fuzz_target!(|data: &[u8]| {
     let _ = Model::parse(data);
