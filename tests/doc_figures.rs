@@ -1,6 +1,8 @@
 //! The sizes and counts the docs state are the ones the code has: every
 //! `SVIN_*_SIZE` byte figure a Markdown file gives equals the C header's `#define`, and
-//! every "N/N golden cases" equals the number of cases in `weights/golden/`.
+//! every "N/N golden cases" equals the number of cases in `weights/golden/`; the
+//! README's results table equals the model cards' metrics. (The Cortex-M4F figures of
+//! `weights/RESULTS.md` are checked against a QEMU run by `firmware-sim/tests/parity_qemu.rs`.)
 //!
 //! A doc that drifts from the code fails here, with the file, the line and both figures.
 
@@ -147,4 +149,75 @@ fn golden_case_counts_in_docs_match_the_shipped_files() {
         }
     }
     assert!(checked > 0, "no doc states a golden case count");
+}
+
+/// `stated` (a figure as the doc prints it, e.g. "82.06" or "1.040") is `value` rounded to
+/// the decimals the doc shows.
+fn shows(stated: &str, value: f64) -> bool {
+    let decimals = stated.split_once('.').map_or(0, |(_, d)| d.len());
+    stated.parse::<f64>().is_ok_and(|s| {
+        let scale = 10f64.powi(decimals as i32);
+        ((value * scale).round() - s * scale).abs() < 0.5
+    })
+}
+
+#[test]
+fn readme_results_match_the_model_cards() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let mut checked = 0;
+    for line in readme.lines() {
+        let cells: Vec<&str> = line
+            .trim()
+            .trim_matches('|')
+            .split('|')
+            .map(str::trim)
+            .collect();
+        let stem = match cells[0].split([' ', ',']).take(2).collect::<Vec<_>>()[..] {
+            ["grid-world", kind] => format!("gridworld-{}", kind.to_lowercase()),
+            ["terrain", kind] => format!("terrain-{}", kind.to_lowercase()),
+            _ => continue,
+        };
+        let card = std::fs::read_to_string(root().join(format!("weights/{stem}.json"))).unwrap();
+        let card: serde_json::Value = serde_json::from_str(&card).unwrap();
+        let metric = |backend: &str, name: &str| card["metrics"][backend][name].as_f64().unwrap();
+        let accuracies: Vec<&str> = cells[1].trim_end_matches('%').split(" / ").collect();
+        let mut figures = vec![
+            (
+                "float accuracy",
+                accuracies[0],
+                100.0 * metric("float", "accuracy"),
+            ),
+            (
+                "f32 accuracy",
+                accuracies[1],
+                100.0 * metric("f32", "accuracy"),
+            ),
+            (
+                "Q16.16 accuracy",
+                accuracies[2],
+                100.0 * metric("q16", "accuracy"),
+            ),
+            (
+                "rollout success",
+                cells[3].trim_end_matches('%'),
+                100.0 * metric("f32", "rollout_success"),
+            ),
+            ("cost ratio", cells[4], metric("f32", "cost_ratio")),
+        ];
+        if cells[2] != "same as accuracy" {
+            let tie = 100.0 * metric("f32", "tie_aware_accuracy");
+            figures.push(("tie-aware accuracy", cells[2].trim_end_matches('%'), tie));
+        }
+        for (what, stated, value) in figures {
+            assert!(
+                shows(stated, value),
+                "README.md, {stem}: {what} stated as {stated}, the card has {value}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(
+        checked >= 20,
+        "the README's results table no longer parses ({checked} figures)"
+    );
 }

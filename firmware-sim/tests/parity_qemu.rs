@@ -9,7 +9,7 @@
 use std::path::Path;
 use std::time::Duration;
 
-use firmware_sim::parity::{measure, qemu, report};
+use firmware_sim::parity::{doc_figures, measure, qemu, report};
 use svin_golden::host;
 use svin_testkit::fixture;
 
@@ -51,4 +51,14 @@ fn firmware_under_qemu_matches_host_digests() {
         .join("qemu-report.txt");
     std::fs::write(&path, &report).expect("writing qemu-report.txt");
     assert!(cmp.ok, "firmware output:\n{output}");
+    // The shipped models' flight figures in weights/RESULTS.md are this run's.
+    if !shipped.is_empty() {
+        let doc = std::fs::read_to_string(root.join("weights/RESULTS.md")).expect("RESULTS.md");
+        let problems = doc_figures::check(&report, &doc);
+        assert!(
+            problems.is_empty(),
+            "weights/RESULTS.md, \"Cortex-M4F\": {}",
+            problems.join("; ")
+        );
+    }
 }
