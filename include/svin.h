@@ -24,6 +24,11 @@
 #define SVIN_MODEL_WORDS (SVIN_MODEL_SIZE / 8)
 
 /**
+ * Most map layers a model reads (the length of `map_channel_kinds` in `svin_model_config`).
+ */
+#define SVIN_MAX_MAP_CHANNELS 8
+
+/**
  * Bytes of a grid-world workspace buffer (both backends), an upper bound on every target;
  * `svin_workspace_layout` gives this build's exact figure.
  */
@@ -182,6 +187,14 @@ typedef enum {
    */
   SVIN_STATUS_MODEL_LINE_BUFFERS_TOO_SMALL = 44,
   /**
+   * The model's cell size is not finite and >= 0 (or 0 with image or elevation layers).
+   */
+  SVIN_STATUS_MODEL_BAD_CELL_SIZE = 45,
+  /**
+   * The model's elevation unit is not finite and >= 0 (or 0 with an elevation layer).
+   */
+  SVIN_STATUS_MODEL_BAD_ELEVATION_UNIT = 46,
+  /**
    * Map height or width is 0.
    */
   SVIN_STATUS_EMPTY_GRID = 60,
@@ -311,6 +324,40 @@ typedef uint32_t svin_workspace_kind;
 #endif // __cplusplus
 
 /**
+ * What a map layer holds, in `map_channel_kinds` of `svin_model_config` (as `uint32_t`).
+ */
+enum svin_map_channel
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  /**
+   * No layer (entries at and past `map_channels`).
+   */
+  SVIN_MAP_CHANNEL_NONE = 0,
+  /**
+   * Grid world: 1.0 where a cell is an obstacle, 0.0 where free.
+   */
+  SVIN_MAP_CHANNEL_OBSTACLE = 1,
+  /**
+   * Grayscale orbital image, 0.0 (black) ..= 1.0 (white), one value per cell.
+   */
+  SVIN_MAP_CHANNEL_ORBITAL_IMAGE = 2,
+  /**
+   * Elevation relative to the mean of the planned tile, in units of `elevation_unit_m`:
+   * `(metres - tile mean) / elevation_unit_m`.
+   */
+  SVIN_MAP_CHANNEL_ELEVATION = 3,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum svin_map_channel svin_map_channel;
+#else
+typedef uint32_t svin_map_channel;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
  * Caller-owned storage for one parsed model (`SVIN_MODEL_SIZE` bytes, 8-byte aligned).
  * Its contents are private: fill it with `svin_model_parse`. It keeps pointing into the
  * model file bytes given to the parse, so those bytes must stay valid and unchanged for as
@@ -324,7 +371,8 @@ typedef struct {
 } svin_model;
 
 /**
- * What a parsed model needs from its inputs and workspace.
+ * What a parsed model needs from its inputs and workspace, and how its map layers are
+ * measured: resample a map to `cell_size_m` and fill layer `i` as `map_channel_kinds[i]` says.
  */
 typedef struct {
   /**
@@ -348,6 +396,19 @@ typedef struct {
    * Line-buffer rows the model needs in a workspace.
    */
   uint32_t line_rows;
+  /**
+   * Ground size of one grid cell, metres (0: an abstract grid, the grid world).
+   */
+  float cell_size_m;
+  /**
+   * Metres per unit of an elevation layer (0: the model reads no elevation).
+   */
+  float elevation_unit_m;
+  /**
+   * What each map layer holds, in input order (`svin_map_channel` values; `NONE` past
+   * `map_channels`).
+   */
+  uint32_t map_channel_kinds[SVIN_MAX_MAP_CHANNELS];
 } svin_model_config;
 
 /**

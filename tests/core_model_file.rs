@@ -328,6 +328,36 @@ fn semantic_errors() {
     }
     assert!(with(&|c| c.step_weights = [0.0; 9]).is_ok());
 
+    // Input units: finite and >= 0, > 0 where a layer is physical.
+    use svin_core::model::{InputUnits, MapChannel};
+    let units = |cell: f32, unit: f32| InputUnits {
+        cell_size_m: cell,
+        elevation_unit_m: unit,
+    };
+    for v in [-1.0, f32::NAN, f32::INFINITY] {
+        let e = with(&|c| c.units = units(v, 0.0)).unwrap_err();
+        assert!(matches!(e, ModelError::BadCellSize { .. }), "{e:?}");
+        let e = with(&|c| c.units = units(0.0, v)).unwrap_err();
+        assert!(matches!(e, ModelError::BadElevationUnit { .. }), "{e:?}");
+    }
+    assert!(with(&|c| c.units = units(0.5, 0.0)).is_ok());
+    let as_layer = |ch: MapChannel, u: InputUnits| {
+        with(&move |c| {
+            c.map_channels = heapless::Vec::from_slice(&[ch]).unwrap();
+            c.units = u;
+        })
+    };
+    assert_eq!(
+        as_layer(MapChannel::OrbitalImage, InputUnits::ABSTRACT),
+        Err(ModelError::BadCellSize { value: 0.0 })
+    );
+    assert!(as_layer(MapChannel::OrbitalImage, units(1.0, 0.0)).is_ok());
+    assert_eq!(
+        as_layer(MapChannel::Elevation, units(1.0, 0.0)),
+        Err(ModelError::BadElevationUnit { value: 0.0 })
+    );
+    assert!(as_layer(MapChannel::Elevation, units(6.0, 10.0)).is_ok());
+
     // Layer shapes.
     assert_eq!(file_with(cfg(), &[]), Err(ModelError::NoLayers));
     let layer_with = |i: usize, f: &dyn Fn(&mut OwnedLayer)| {
@@ -535,6 +565,8 @@ fn every_error_has_a_message() {
             action: 2,
             value: -1.0,
         },
+        ModelError::BadCellSize { value: -1.0 },
+        ModelError::BadElevationUnit { value: f32::NAN },
         ModelError::NoLayers,
         ModelError::BadChannelCount {
             layer: 0,

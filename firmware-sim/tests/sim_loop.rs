@@ -27,6 +27,7 @@ fn synthetic_float(grid: usize, k: usize) -> FloatModel {
         beta: 1.0,
         step_weights: STEP_WEIGHTS,
         update: UpdateRule::Soft,
+        units: None,
         layers: vec![FloatLayer {
             in_channels: 2,
             out_channels: 1,

@@ -26,6 +26,7 @@
 //!         step_weights: [1.0; 9],
 //!         update: UpdateRule::Hard,
 //!         action_model: ActionModel::KingWithStay,
+//!         units: InputUnits::ABSTRACT,
 //!     },
 //!     layers: heapless::Vec::from_slice(&[LayerSpec {
 //!         in_channels: 2,

@@ -28,7 +28,10 @@ mod types;
 mod workspace;
 
 pub use memory::{SvinModel, SVIN_ALIGN, SVIN_MODEL_SIZE, SVIN_MODEL_WORDS};
-pub use model_api::{svin_model_check_kind, svin_model_info, svin_model_parse, SvinModelConfig};
+pub use model_api::{
+    svin_model_check_kind, svin_model_info, svin_model_parse, SvinMapChannel, SvinModelConfig,
+    SVIN_MAX_MAP_CHANNELS,
+};
 pub use plan_api::{
     svin_copy_policy_map, svin_copy_reward_map_f32, svin_copy_reward_map_q16,
     svin_copy_value_map_f32, svin_copy_value_map_q16, svin_greedy_action, svin_plan,

@@ -80,6 +80,10 @@ pub enum SvinStatus {
     ModelGridTooLarge = 43,
     /// The model needs more line-buffer rows than the workspace has.
     ModelLineBuffersTooSmall = 44,
+    /// The model's cell size is not finite and >= 0 (or 0 with image or elevation layers).
+    ModelBadCellSize = 45,
+    /// The model's elevation unit is not finite and >= 0 (or 0 with an elevation layer).
+    ModelBadElevationUnit = 46,
     /// Map height or width is 0.
     EmptyGrid = 60,
     /// The map grid exceeds the workspace capacity.
@@ -118,7 +122,7 @@ pub enum SvinStatus {
 
 impl SvinStatus {
     /// Every status, for code lookup.
-    pub const ALL: [SvinStatus; 51] = {
+    pub const ALL: [SvinStatus; 53] = {
         use SvinStatus::*;
         [
             Ok,
@@ -155,6 +159,8 @@ impl SvinStatus {
             ModelNonFiniteBias,
             ModelGridTooLarge,
             ModelLineBuffersTooSmall,
+            ModelBadCellSize,
+            ModelBadElevationUnit,
             EmptyGrid,
             GridTooLarge,
             MapSize,
@@ -218,6 +224,12 @@ impl SvinStatus {
             ModelNonFiniteBias => c"model bias is not finite",
             ModelGridTooLarge => c"model grid exceeds the workspace capacity",
             ModelLineBuffersTooSmall => c"model needs more line-buffer rows than the workspace has",
+            ModelBadCellSize => {
+                c"model cell size not finite and >= 0 (> 0 for image or elevation layers)"
+            }
+            ModelBadElevationUnit => {
+                c"model elevation unit not finite and >= 0 (> 0 for an elevation layer)"
+            }
             EmptyGrid => c"map grid has zero rows or columns",
             GridTooLarge => c"map grid exceeds the workspace capacity",
             MapSize => c"map layers length is not map_channels * height * width",
@@ -270,6 +282,8 @@ impl From<ModelError> for SvinStatus {
             E::NonFiniteBias { .. } => Self::ModelNonFiniteBias,
             E::GridTooLarge { .. } => Self::ModelGridTooLarge,
             E::LineBuffersTooSmall { .. } => Self::ModelLineBuffersTooSmall,
+            E::BadCellSize { .. } => Self::ModelBadCellSize,
+            E::BadElevationUnit { .. } => Self::ModelBadElevationUnit,
         }
     }
 }

@@ -134,6 +134,28 @@ fn null_pointers() {
 }
 
 #[test]
+fn model_info_states_the_input_units_and_layer_kinds() {
+    let mut info = SvinModelConfig::default();
+    let t = model(TERRAIN_MODEL);
+    assert_eq!(unsafe { svin_model_info(&*t, &mut info) }, SvinStatus::Ok);
+    assert_eq!(
+        (info.grid_height, info.grid_width, info.map_channels),
+        (64, 64, 2)
+    );
+    assert_eq!((info.cell_size_m, info.elevation_unit_m), (1.0, 10.0));
+    let kinds = [
+        SvinMapChannel::OrbitalImage as u32,
+        SvinMapChannel::Elevation as u32,
+    ];
+    assert_eq!(info.map_channel_kinds[..2], kinds);
+    assert!(info.map_channel_kinds[2..].iter().all(|&k| k == 0));
+    let g = model(GRID_MODEL);
+    assert_eq!(unsafe { svin_model_info(&*g, &mut info) }, SvinStatus::Ok);
+    assert_eq!((info.cell_size_m, info.elevation_unit_m), (0.0, 0.0));
+    assert_eq!(info.map_channel_kinds[0], SvinMapChannel::Obstacle as u32);
+}
+
+#[test]
 fn misaligned_pointers() {
     let m = model(GRID_MODEL);
     let mut b = Buf::new(SVIN_WS_GRID_WORLD_SIZE + 8);

@@ -1,7 +1,7 @@
 //! The float (training-time) model.
 
 use serde::{Deserialize, Serialize};
-use svin_core::model::{Activation, MapChannel, UpdateRule};
+use svin_core::model::{Activation, InputUnits, MapChannel, UpdateRule};
 
 /// One float convolution layer: stride 1, zero "same" padding.
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
@@ -39,6 +39,19 @@ pub struct FloatModel {
     pub step_weights: [f32; 9],
     /// Soft (SVIN) or hard (VIN).
     pub update: UpdateRule,
+    /// Physical scale of the map layers; `None` in files written before models recorded
+    /// it, which were all trained on the generators' maps ([`FloatModel::units`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub units: Option<InputUnits>,
     /// Convolution layers, first to last (last has one output channel).
     pub layers: Vec<FloatLayer>,
+}
+
+impl FloatModel {
+    /// Physical scale of the map layers: as recorded, else the generators' units for these
+    /// layers (every model that does not record them was trained on the generators' maps).
+    pub fn units(&self) -> InputUnits {
+        self.units
+            .unwrap_or_else(|| svin_worlds::units::input_units(&self.map_channels))
+    }
 }

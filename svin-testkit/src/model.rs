@@ -28,6 +28,25 @@ pub fn config(
         step_weights: step,
         update: rule,
         action_model: ActionModel::KingWithStay,
+        units: units_for(map_channels),
+    }
+}
+
+/// The units of a test model: the synthetic terrain's (1 m cells, elevation in units of
+/// 10 m) when a layer is an image or an elevation, else an abstract grid.
+pub fn units_for(map_channels: &[MapChannel]) -> InputUnits {
+    let has = |c: MapChannel| map_channels.contains(&c);
+    InputUnits {
+        cell_size_m: if has(MapChannel::OrbitalImage) || has(MapChannel::Elevation) {
+            1.0
+        } else {
+            0.0
+        },
+        elevation_unit_m: if has(MapChannel::Elevation) {
+            10.0
+        } else {
+            0.0
+        },
     }
 }
 

@@ -27,6 +27,8 @@ enum Command {
     Export(cli::export::Args),
     /// Rebuild a model's golden vectors from its golden file's inputs (no dataset needed).
     Golden(cli::golden::Args),
+    /// Rewrite a model file of an earlier format version in the current one (same weights).
+    Upgrade(cli::upgrade::Args),
 }
 
 fn main() {
@@ -40,6 +42,7 @@ fn main() {
         Command::Bench(a) => cli::bench::run(a),
         Command::Export(a) => cli::export::run(a),
         Command::Golden(a) => cli::golden::run(a),
+        Command::Upgrade(a) => cli::upgrade::run(a),
     };
     if let Err(e) = result {
         // One line: the context chain joined, e.g. "reading data/x.bin: unexpected end of file".

@@ -194,6 +194,7 @@ pub fn model_config(m: &FloatModel) -> Result<ModelConfig> {
         step_weights: m.step_weights,
         update: m.update,
         action_model: ActionModel::KingWithStay,
+        units: m.units(),
     })
 }
 
@@ -341,6 +342,7 @@ mod tests {
             beta: 1.0,
             step_weights: [1.0; 9],
             update: UpdateRule::Soft,
+            units: None,
             layers: vec![
                 FloatLayer {
                     in_channels: 2,

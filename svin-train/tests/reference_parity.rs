@@ -61,6 +61,7 @@ fn random_model(rng: &mut ChaCha8Rng) -> FloatModel {
         } else {
             UpdateRule::Hard
         },
+        units: None,
         layers,
     }
 }

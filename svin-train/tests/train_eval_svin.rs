@@ -43,6 +43,7 @@ fn export(m: &svin_nn::model::FloatModel) -> Vec<u8> {
             step_weights: m.step_weights,
             update: m.update,
             action_model: ActionModel::KingWithStay,
+            units: m.units(),
         },
         layers: m
             .layers

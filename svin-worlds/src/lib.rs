@@ -16,6 +16,7 @@ pub mod planner;
 pub mod quantize;
 pub mod terrain;
 pub mod test_sets;
+pub mod units;
 pub mod vin;
 
 pub use dataset::*;

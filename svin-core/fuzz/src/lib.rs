@@ -34,6 +34,7 @@ pub fn builtin_model(
             ],
             update: rule,
             action_model: ActionModel::KingWithStay,
+            units: InputUnits::ABSTRACT,
         },
         layers: heapless::Vec::from_slice(&[
             LayerSpec {

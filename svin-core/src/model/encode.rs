@@ -105,6 +105,7 @@ mod tests {
                 step_weights: [1.0, 1.0, 1.5, 1.0, 1.5, 1.0, 1.5, 1.0, 1.5],
                 update: UpdateRule::Soft,
                 action_model: ActionModel::KingWithStay,
+                units: InputUnits::ABSTRACT,
             },
             layers: heapless::Vec::from_slice(&[
                 LayerSpec {

@@ -59,6 +59,17 @@ pub enum ModelError {
         /// Value found.
         value: f32,
     },
+    /// The cell size is not finite and >= 0, or is 0 for a model that reads an image or an
+    /// elevation layer.
+    BadCellSize {
+        /// Value found (metres).
+        value: f32,
+    },
+    /// The elevation unit is not finite and >= 0, or is 0 for a model that reads elevation.
+    BadElevationUnit {
+        /// Value found (metres).
+        value: f32,
+    },
     /// The model has no layers.
     NoLayers,
     /// A layer has 0 input or output channels, or more than [`MAX_CHANNELS`].
@@ -182,6 +193,8 @@ impl core::fmt::Display for ModelError {
             BadIterations { iterations } => write!(f, "iterations {iterations} not in 1..={}", crate::MAX_ITERATIONS),
             BadBeta { beta } => write!(f, "beta {beta} not finite and > 0"),
             BadStepWeight { action, value } => write!(f, "step weight l_{action} = {value} not finite and >= 0"),
+            BadCellSize { value } => write!(f, "cell size {value} m not finite and >= 0 (> 0 for image or elevation layers)"),
+            BadElevationUnit { value } => write!(f, "elevation unit {value} m not finite and >= 0 (> 0 for an elevation layer)"),
             NoLayers => write!(f, "model has no layers"),
             BadChannelCount { layer, in_channels, out_channels } => write!(f, "layer {layer}: channels {in_channels}->{out_channels} not in 1..={MAX_CHANNELS}"),
             FirstLayerInputs { expected, found } => write!(f, "layer 0 takes {found} input channels, expected map channels + goal = {expected}"),

@@ -30,7 +30,7 @@ pub use parse::{Capacity, Model};
 /// First four bytes of every model file.
 pub const MODEL_MAGIC: [u8; 4] = *b"SVIN";
 /// Format version written in byte 4; bump on any schema change.
-pub const MODEL_FORMAT_VERSION: u8 = 1;
+pub const MODEL_FORMAT_VERSION: u8 = 2;
 /// Most convolution layers a model may have.
 pub const MAX_LAYERS: usize = 8;
 /// Most channels any layer may take or produce (the goal layer included).
@@ -77,10 +77,35 @@ pub enum Activation {
 pub enum MapChannel {
     /// Grid world: 1.0 where a cell is an obstacle, 0.0 where free.
     Obstacle,
-    /// Grayscale orbital image, 0.0 (black) ..= 1.0 (white).
+    /// Grayscale orbital image, 0.0 (black) ..= 1.0 (white), one value per cell of
+    /// [`InputUnits::cell_size_m`].
     OrbitalImage,
-    /// Elevation relative to the tile mean, in units of 10 m.
+    /// Elevation relative to the mean of the planned tile, in units of
+    /// [`InputUnits::elevation_unit_m`]: `(metres - tile mean) / elevation_unit_m`.
     Elevation,
+}
+
+/// The physical scale of the map layers: what a caller does to metres and images before a
+/// plan (resample to `cell_size_m`, normalise each layer as its [`MapChannel`] says). The
+/// planner itself never reads these; they make a model file self-describing, so that ground
+/// tools and flight software apply the conventions the model was trained with.
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct InputUnits {
+    /// Ground size of one grid cell, metres (finite, > 0 when a layer is an image or an
+    /// elevation; 0 for an abstract grid such as the grid world).
+    pub cell_size_m: f32,
+    /// Metres per unit of an [`MapChannel::Elevation`] layer (finite, > 0 when the model
+    /// reads elevation; 0 otherwise).
+    pub elevation_unit_m: f32,
+}
+
+impl InputUnits {
+    /// An abstract grid with no ground scale (the grid world: obstacle layers only).
+    pub const ABSTRACT: Self = Self {
+        cell_size_m: 0.0,
+        elevation_unit_m: 0.0,
+    };
 }
 
 /// Everything about a model except its weights.
@@ -104,6 +129,8 @@ pub struct ModelConfig {
     pub update: UpdateRule,
     /// Transition model.
     pub action_model: ActionModel,
+    /// Physical scale of the map layers.
+    pub units: InputUnits,
 }
 
 /// One quantized convolution layer.

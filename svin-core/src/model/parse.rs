@@ -181,6 +181,22 @@ fn validate_config(c: &ModelConfig) -> Result<(), ModelError> {
             return Err(ModelError::BadStepWeight { action: a, value });
         }
     }
+    validate_units(c)
+}
+
+/// The units are finite and >= 0, and > 0 where a layer needs them: a cell size for image
+/// and elevation layers, an elevation unit for elevation layers.
+fn validate_units(c: &ModelConfig) -> Result<(), ModelError> {
+    let has = |ch: MapChannel| c.map_channels.contains(&ch);
+    let physical = has(MapChannel::OrbitalImage) || has(MapChannel::Elevation);
+    let cell = c.units.cell_size_m;
+    if !(cell.is_finite() && cell >= 0.0) || (physical && cell <= 0.0) {
+        return Err(ModelError::BadCellSize { value: cell });
+    }
+    let unit = c.units.elevation_unit_m;
+    if !(unit.is_finite() && unit >= 0.0) || (has(MapChannel::Elevation) && unit <= 0.0) {
+        return Err(ModelError::BadElevationUnit { value: unit });
+    }
     Ok(())
 }
 

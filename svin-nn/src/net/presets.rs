@@ -150,6 +150,7 @@ pub fn new_model(
         beta: plan.beta,
         step_weights: plan.step_weights,
         update: plan.update,
+        units: Some(svin_worlds::units::input_units(map_channels)),
         layers: net.float_layers(&params),
     })
 }

@@ -17,3 +17,4 @@ pub mod plan_global;
 pub mod render;
 pub mod train;
 pub mod train_log;
+pub mod upgrade;

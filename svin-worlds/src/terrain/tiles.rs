@@ -5,6 +5,7 @@ use super::{Noise, TerrainWorld};
 use crate::gridworld::free_components;
 use crate::planner::CostGrid;
 use crate::quantize::quantize_milli;
+use crate::units::ELEVATION_UNIT_M;
 use crate::{Demo, Map};
 use rand::Rng;
 use svin_core::model::MapChannel;
@@ -51,13 +52,14 @@ pub fn tile_layers(
 }
 
 /// The elevation input layer of a window from its absolute elevations
-/// (metres, row-major): relative to the window mean, in units of 10 m, on
+/// (metres, row-major): relative to the window mean, in units of
+/// [`ELEVATION_UNIT_M`] (10 m), on
 /// 1 cm steps. Shared by [`tile_layers`] and the global reward mosaic so both
 /// see exactly the same inputs.
 pub fn relative_elevation(e: &[f32]) -> Vec<f32> {
     let mean = e.iter().map(|&v| v as f64).sum::<f64>() / e.len() as f64;
     e.iter()
-        .map(|&v| quantize_milli(((v as f64 - mean) / 10.0) as f32))
+        .map(|&v| quantize_milli(((v as f64 - mean) / f64::from(ELEVATION_UNIT_M)) as f32))
         .collect()
 }
 

@@ -14,13 +14,14 @@
 use super::world::{base_rocks, hillshade, illumination, slopes, CLASS_ALBEDO};
 use super::{traversal_cost, TerrainClass, TerrainParams};
 use crate::quantize::quantize_cost;
+use crate::units::ELEVATION_UNIT_M;
 
 /// The estimated cost map (`row * w + col`) of an `h x w` tile from its layers, image first
 /// then relative elevation in 10 m units (`tile_layers` with `[OrbitalImage, Elevation]`).
 pub fn visible_cost(layers: &[f32], h: usize, w: usize, p: &TerrainParams) -> Vec<f32> {
     let n = h * w;
     let (image, rel) = layers.split_at(n);
-    let elevation: Vec<f32> = rel.iter().map(|&e| e * 10.0).collect();
+    let elevation: Vec<f32> = rel.iter().map(|&e| e * ELEVATION_UNIT_M).collect();
     let (slope_deg, grad) = slopes(&elevation, h, w, p);
     (0..n)
         .map(|i| {

@@ -4,6 +4,7 @@ use crate::cli::train_log::WarmStart;
 use crate::metrics::EvalResult;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use svin_core::model::InputUnits;
 use svin_nn::model::FloatModel;
 
 /// Training facts for the card, from the checkpoint.
@@ -150,6 +151,8 @@ pub struct Card {
     pub step_weights: [f32; 9],
     /// Map input layers.
     pub inputs: Vec<String>,
+    /// Physical scale of the map layers, as the model file states it.
+    pub units: InputUnits,
     /// Layers as `convKxK(in->out)+act`.
     pub architecture: Vec<String>,
     /// int8 weights in the file.
@@ -188,6 +191,31 @@ pub fn arch(m: &FloatModel) -> Vec<String> {
         .collect()
 }
 
+/// The card's line on what a caller does to physical maps for this model.
+pub fn units_line(u: &InputUnits, inputs: &[String]) -> String {
+    let mut parts = Vec::new();
+    if u.cell_size_m > 0.0 {
+        parts.push(format!("cells of {} m", u.cell_size_m));
+    } else {
+        parts.push("an abstract grid (no ground scale)".to_string());
+    }
+    if inputs.iter().any(|i| i == "OrbitalImage") {
+        parts.push("image 0 (black) ..= 1 (white)".to_string());
+    }
+    if u.elevation_unit_m > 0.0 {
+        parts.push(format!(
+            "elevation = (metres - tile mean) / {} m",
+            u.elevation_unit_m
+        ));
+    }
+    format!("- Input units: {}\n", parts.join("; "))
+}
+
+/// The card's line on the model file.
+pub fn file_line(file: &str, bytes: usize, crc: &str, weights: usize) -> String {
+    format!("- File: `{file}` ({bytes} bytes, CRC-32 {crc}), {weights} int8 weights\n")
+}
+
 /// A share as a percentage with two decimals.
 pub fn pct(x: f64) -> String {
     format!("{:.2}%", 100.0 * x)
@@ -196,15 +224,13 @@ pub fn pct(x: f64) -> String {
 /// The card as Markdown.
 pub fn card_markdown(c: &Card) -> String {
     let mut s = format!("# Model card: {}\n\n", c.name);
-    s += &format!(
-        "- File: `{}` ({} bytes, CRC-32 {}), {} int8 weights\n",
-        c.file, c.file_bytes, c.model_crc, c.weights
-    );
+    s += &file_line(&c.file, c.file_bytes, &c.model_crc, c.weights);
     s += &format!(
         "- Architecture: {} ; inputs {:?} + goal layer\n",
         c.architecture.join(", "),
         c.inputs
     );
+    s += &units_line(&c.units, &c.inputs);
     s += &format!(
         "- Planning: {} update, k = {}, gamma = {}, beta = {}\n",
         c.update, c.k, c.gamma, c.beta

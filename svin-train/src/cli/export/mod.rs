@@ -15,7 +15,7 @@
 //! and the figures are checked before the work starts (the weights folder holds the
 //! shipped models).
 
-mod card;
+pub mod card;
 mod card_metrics;
 mod figure;
 mod golden_check;
@@ -220,6 +220,7 @@ fn card_of(name: &str, args: &Args, m: &FloatModel, data: &Dataset, bytes: &[u8]
         beta: m.beta,
         step_weights: m.step_weights,
         inputs: m.map_channels.iter().map(|c| format!("{c:?}")).collect(),
+        units: m.units(),
         architecture: arch(m),
         weights: m.layers.iter().map(|l| l.weights.len()).sum(),
         scales: args.scales.name().to_string(),
