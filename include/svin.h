@@ -24,6 +24,34 @@
 #define SVIN_MODEL_WORDS (SVIN_MODEL_SIZE / 8)
 
 /**
+ * Major version of svin-ffi (semantic versioning: the C API changes incompatibly only with
+ * it). `svin_version().major` is the linked library's.
+ */
+#define SVIN_VERSION_MAJOR 0
+
+/**
+ * Minor version of svin-ffi (additions that keep the C API compatible).
+ */
+#define SVIN_VERSION_MINOR 1
+
+/**
+ * Patch version of svin-ffi (fixes only).
+ */
+#define SVIN_VERSION_PATCH 0
+
+/**
+ * The model file format version this library reads (byte 4 of a `.svin` file); another
+ * one is `SVIN_STATUS_MODEL_UNSUPPORTED_VERSION`.
+ */
+#define SVIN_MODEL_FORMAT_VERSION 1
+
+/**
+ * The arithmetic contract version (svin-core crate docs): outputs are bit for bit those of
+ * golden vectors and model cards made under the same contract version.
+ */
+#define SVIN_CONTRACT_VERSION 4
+
+/**
  * Bytes of a grid-world workspace buffer (both backends), an upper bound on every target;
  * `svin_workspace_layout` gives this build's exact figure.
  */
@@ -279,6 +307,16 @@ typedef enum {
 
 /**
  * The workspace types a C caller can use (pass the value as `uint32_t kind`).
+ *
+ * Stack per kind: measured on the Cortex-M4F (this library for thumbv7em-none-eabihf, the
+ * c-lib profile) by tests/c/golden_cases.c under QEMU (scripts/test-c-api.sh prints it): the
+ * free stack painted before each call, the bytes used below the caller's stack pointer,
+ * largest over the golden cases of the kind. `svin_rollout` holds its path on the stack
+ * (`SVIN_MAX_PATH` cells, 2 KiB). Add the frames of any interrupt that may preempt a call.
+ *
+ * Worst-case Cortex-M4F instructions of one plan, for every input: the worst-case bound
+ * (a function of the model's configuration and the grid) is to be stated here; no figure
+ * is given until it is proven.
  */
 enum svin_workspace_kind
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
@@ -287,18 +325,22 @@ enum svin_workspace_kind
  {
   /**
    * Grid world: grids up to 32x32, the shipped grid-world nets (18 line rows), f32.
+   * Stack on the Cortex-M4F: `svin_plan` 2 412 B, `svin_rollout` 2 308 B.
    */
   SVIN_WORKSPACE_KIND_GRID_WORLD_F32 = 1,
   /**
    * Grid world, Q16.16 fixed point.
+   * Stack on the Cortex-M4F: `svin_plan` 1 792 B, `svin_rollout` 2 308 B.
    */
   SVIN_WORKSPACE_KIND_GRID_WORLD_Q16 = 2,
   /**
    * Terrain: grids up to 64x64, the shipped terrain nets (119 line rows), f32.
+   * Stack on the Cortex-M4F: `svin_plan` 2 580 B, `svin_rollout` 2 308 B.
    */
   SVIN_WORKSPACE_KIND_TERRAIN_F32 = 3,
   /**
    * Terrain, Q16.16 fixed point: the flight configuration.
+   * Stack on the Cortex-M4F: `svin_plan` 1 800 B, `svin_rollout` 2 308 B.
    */
   SVIN_WORKSPACE_KIND_TERRAIN_Q16 = 4,
 };
@@ -466,6 +508,36 @@ typedef struct {
    */
   svin_outcome outcome;
 } svin_rollout_result;
+
+/**
+ * The versions of the linked library, from `svin_version()`.
+ */
+typedef struct {
+  /**
+   * `SVIN_VERSION_MAJOR` of the library.
+   */
+  uint32_t major;
+  /**
+   * `SVIN_VERSION_MINOR` of the library.
+   */
+  uint32_t minor;
+  /**
+   * `SVIN_VERSION_PATCH` of the library.
+   */
+  uint32_t patch;
+  /**
+   * `SVIN_MODEL_FORMAT_VERSION` of the library.
+   */
+  uint32_t model_format;
+  /**
+   * `SVIN_CONTRACT_VERSION` of the library.
+   */
+  uint32_t contract;
+  /**
+   * "major.minor.patch", a static NUL-terminated string (never NULL, not to be freed).
+   */
+  const char *text;
+} svin_version_info;
 
 /**
  * Size and alignment, in bytes, of a workspace buffer.
@@ -691,6 +763,12 @@ svin_status svin_rollout(const void *ws,
  * "unknown status code". Never NULL; the string must not be freed or written.
  */
 const char *svin_error_message(int32_t code);
+
+/**
+ * The versions of the linked library: compare `major` with `SVIN_VERSION_MAJOR` (and
+ * `contract` with the one your golden vectors were made under) at start-up. Never fails.
+ */
+svin_version_info svin_version(void);
 
 /**
  * Size and alignment of a workspace buffer of `kind` in this build (at most

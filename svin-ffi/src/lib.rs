@@ -25,6 +25,7 @@ mod model_api;
 mod plan_api;
 mod status;
 mod types;
+mod version;
 mod workspace;
 
 pub use memory::{SvinModel, SVIN_ALIGN, SVIN_MODEL_SIZE, SVIN_MODEL_WORDS};
@@ -39,6 +40,10 @@ pub use status::{svin_error_message, SvinStatus};
 pub use types::{
     SvinCell, SvinMap, SvinOutcome, SvinPlanOptions, SvinPlanReport, SvinQF32, SvinQQ16,
     SvinRolloutResult,
+};
+pub use version::{
+    svin_version, SvinVersionInfo, SVIN_CONTRACT_VERSION, SVIN_MODEL_FORMAT_VERSION,
+    SVIN_VERSION_MAJOR, SVIN_VERSION_MINOR, SVIN_VERSION_PATCH,
 };
 pub use workspace::{
     svin_workspace_init, svin_workspace_layout, SvinLayout, SvinWorkspaceKind, SVIN_MAX_PATH,

@@ -19,16 +19,30 @@ use crate::status::{status_of, SvinStatus};
 use crate::types::{SvinQF32, SvinQQ16};
 
 /// The workspace types a C caller can use (pass the value as `uint32_t kind`).
+///
+/// Stack per kind: measured on the Cortex-M4F (this library for thumbv7em-none-eabihf, the
+/// c-lib profile) by tests/c/golden_cases.c under QEMU (scripts/test-c-api.sh prints it): the
+/// free stack painted before each call, the bytes used below the caller's stack pointer,
+/// largest over the golden cases of the kind. `svin_rollout` holds its path on the stack
+/// (`SVIN_MAX_PATH` cells, 2 KiB). Add the frames of any interrupt that may preempt a call.
+///
+/// Worst-case Cortex-M4F instructions of one plan, for every input: the worst-case bound
+/// (a function of the model's configuration and the grid) is to be stated here; no figure
+/// is given until it is proven.
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SvinWorkspaceKind {
     /// Grid world: grids up to 32x32, the shipped grid-world nets (18 line rows), f32.
+    /// Stack on the Cortex-M4F: `svin_plan` 2 412 B, `svin_rollout` 2 308 B.
     GridWorldF32 = 1,
     /// Grid world, Q16.16 fixed point.
+    /// Stack on the Cortex-M4F: `svin_plan` 1 792 B, `svin_rollout` 2 308 B.
     GridWorldQ16 = 2,
     /// Terrain: grids up to 64x64, the shipped terrain nets (119 line rows), f32.
+    /// Stack on the Cortex-M4F: `svin_plan` 2 580 B, `svin_rollout` 2 308 B.
     TerrainF32 = 3,
     /// Terrain, Q16.16 fixed point: the flight configuration.
+    /// Stack on the Cortex-M4F: `svin_plan` 1 800 B, `svin_rollout` 2 308 B.
     TerrainQ16 = 4,
 }
 

@@ -3,7 +3,9 @@
  * and outcome, and the saturation count. The cases come from the flat case file embedded by
  * cases.S (svin-ffi/examples/c_cases.rs writes it from the files in weights/golden). Built for the
  * host (cc) and for the Cortex-M4F (arm-none-eabi-gcc, semihosting) by scripts/test-c-api.sh;
- * prints "N/N golden cases match (C API, <target>)" and exits 0 only if all match. */
+ * prints "N/N golden cases match (C API, <target>)" and exits 0 only if all match. On the
+ * Cortex-M4F it also measures the stack of svin_plan and svin_rollout per workspace kind
+ * (largest over the cases) and prints it on standard error. */
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
@@ -51,6 +53,50 @@ static uint32_t word_at(const unsigned char *p) {
 }
 
 static size_t pad4(size_t n) { return (n + 3u) & ~(size_t)3u; }
+
+#if defined(__arm__)
+/* Stack of one call on the Cortex-M4F (no interrupts run in this test): paint() fills the
+ * free stack below its caller with a pattern, the call runs, and the deepest overwritten
+ * word gives the bytes used below the caller's stack pointer. */
+#define PAINT_WORD 0xA5A5A5A5u
+#define PAINT_WORDS 8192u /* 32 KiB, far below the 4 MiB of RAM the stack grows down in */
+#define PAINT_GAP 64u     /* left alone below paint()'s stack pointer: its own frame */
+static volatile uint32_t *painted_lo, *painted_hi;
+
+static inline uintptr_t sp_now(void) {
+    uintptr_t sp;
+    __asm volatile("mov %0, sp" : "=r"(sp));
+    return sp;
+}
+
+__attribute__((noinline)) static void paint(void) {
+    painted_hi = (volatile uint32_t *)((sp_now() - PAINT_GAP) & ~(uintptr_t)3u);
+    painted_lo = painted_hi - PAINT_WORDS;
+    for (volatile uint32_t *p = painted_lo; p < painted_hi; p++) *p = PAINT_WORD;
+}
+
+/* Bytes used below `base` since paint(); 0 when the call overran the painted area. */
+static uint32_t stack_used(uintptr_t base) {
+    const volatile uint32_t *p = painted_lo;
+    while (p < painted_hi && *p == PAINT_WORD) p++;
+    return p == painted_lo ? 0 : (uint32_t)(base - (uintptr_t)p);
+}
+
+/* Largest stack per workspace kind (index = kind) of the plan and of the rollout. */
+static uint32_t plan_stack[5], rollout_stack[5], stack_overrun;
+#define STACK_BEGIN() \
+    paint();          \
+    const uintptr_t stack_base = sp_now()
+#define STACK_END(table, kind)                                   \
+    do {                                                         \
+        const uint32_t used = stack_used(stack_base);            \
+        stack_overrun |= used == 0;                              \
+        if (used > (table)[kind]) (table)[kind] = used;          \
+    } while (0)
+#else
+#define STACK_BEGIN() (void)0
+#define STACK_END(table, kind) (void)0
+#endif
 
 static int fail(const case_header *c, const char *what, svin_status s) {
     printf("MISMATCH case %s: %s (%s)\n", c->name, what, svin_error_message((int32_t)s));
@@ -114,7 +160,7 @@ static size_t inline_bytes(const case_header *c) {
 
 /* Plans one case and checks every output. `maps` points at the case's maps (then border
  * values), `p` at its expected outputs. */
-static int run_case(void *ws, const case_header *c, const unsigned char *maps,
+static int run_case(void *ws, uint32_t kind, const case_header *c, const unsigned char *maps,
                     const unsigned char *p) {
     const size_t n = (size_t)c->height * c->width;
     const float *border = (const float *)(maps + 4 * n * c->map_channels);
@@ -128,18 +174,25 @@ static int run_case(void *ws, const case_header *c, const unsigned char *maps,
     svin_plan_report report;
     svin_rollout_result roll;
     svin_status s;
+    (void)kind;
+    STACK_BEGIN();
     if (c->border_len > 0)
         s = svin_plan_border(ws, &models[c->model].model, &map, border, c->border_len,
                              c->goal_beyond ? NULL : &goal, NULL, &report);
     else
         s = svin_plan(ws, &models[c->model].model, &map, goal, NULL, &report);
+    STACK_END(plan_stack, kind);
     if (s != SVIN_STATUS_OK) return fail(c, "plan", s);
     if (report.saturations != c->saturations) return fail(c, "saturations", s);
     if (!check_map(ws, c, 0, reward) || !check_map(ws, c, 1, value)) return 0;
     s = svin_copy_policy_map(ws, policy_out, n);
     if (s != SVIN_STATUS_OK || memcmp(policy_out, policy, n) != 0) return fail(c, "policy map", s);
     if (!check_actions(ws, c)) return 0;
-    s = svin_rollout(ws, start, c->max_rollout, path, SVIN_MAX_PATH, &roll);
+    {
+        STACK_BEGIN();
+        s = svin_rollout(ws, start, c->max_rollout, path, SVIN_MAX_PATH, &roll);
+        STACK_END(rollout_stack, kind);
+    }
     if (s != SVIN_STATUS_OK || roll.len != c->path_len || (uint32_t)roll.outcome != c->outcome)
         return fail(c, "rollout", s);
     for (size_t i = 0; i < roll.len; i++) {
@@ -204,10 +257,22 @@ int main(void) {
                 return 1;
             }
         }
-        matched += (uint32_t)run_case(workspace, &c, case_maps[i], p + inline_bytes(&c));
+        matched += (uint32_t)run_case(workspace, kind, &c, case_maps[i], p + inline_bytes(&c));
         p += case_bytes(&c);
     }
     printf("%u/%u golden cases match (C API, %s)\n", (unsigned)matched, (unsigned)n_cases,
            SVIN_TARGET_NAME);
+#if defined(__arm__)
+    static const char *const kinds[5] = {"", "GRID_WORLD_F32", "GRID_WORLD_Q16", "TERRAIN_F32",
+                                         "TERRAIN_Q16"};
+    for (uint32_t k = 1; k < 5; k++)
+        fprintf(stderr, "stack (C API, %s, painted, largest case): %s svin_plan %u B, "
+                "svin_rollout %u B\n", SVIN_TARGET_NAME, kinds[k], (unsigned)plan_stack[k],
+                (unsigned)rollout_stack[k]);
+    if (stack_overrun) {
+        printf("error: a call used more stack than the %u B painted\n", 4u * PAINT_WORDS);
+        return 1;
+    }
+#endif
     return matched == n_cases && n_cases > 0 ? 0 : 1;
 }

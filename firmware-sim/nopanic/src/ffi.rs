@@ -87,6 +87,7 @@ pub fn exercise(model_bytes: &[u8], layers: &[f32]) {
             &mut roll,
         ));
         black_box(svin_error_message(black_box(62)));
+        black_box(svin_version());
     }
     black_box((&report, &config, f, q, a, &qf, &qq, &path, &roll));
 }
