@@ -21,7 +21,9 @@
  * any code but SVIN_STATUS_OK is printed with svin_error_message and ends the program.
  *
  * The tile is computed with +, -, *, / and sqrtf only (IEEE-754 rounds each exactly), so it
- * has the same bits on every target, and so do the plan and the route. */
+ * has the same bits on every target, and so do the plan and the route. Build it in ISO C
+ * mode (-std=c11): GCC's GNU modes contract a * b + c into one fused multiply-add where the
+ * FPU has one (the Cortex-M4F does), which rounds differently. */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -65,8 +67,8 @@ static float layers[CHANNELS * H * W];
 static float height_m[H * W];
 
 /* A deterministic hash of a cell in 0..1: texture without a random number generator. */
-static float hash01(uint32_t r, uint32_t c) {
-    uint32_t x = r * 73856093u ^ c * 19349663u ^ 0x9E3779B9u;
+static float hash01(int r, int c) {
+    uint32_t x = (uint32_t)r * 73856093u ^ (uint32_t)c * 19349663u ^ 0x9E3779B9u;
     x ^= x >> 16;
     x *= 0x7FEB352Du;
     x ^= x >> 15;

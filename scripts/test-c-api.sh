@@ -103,14 +103,17 @@ if [[ -z $snippet || $(cat examples/plan.c) != *"$snippet"* ]]; then
     log "README.md's C snippet (Use from C) is not a verbatim part of examples/plan.c"
     exit 1
 fi
-cc -std=c11 -O2 -Wall -Wextra -Werror examples/bin2c.c -o "$out/bin2c"
+cc -std=c11 -O2 -Wall -Wextra -Wpedantic -Wconversion -Werror examples/bin2c.c -o "$out/bin2c"
 "$out/bin2c" weights/terrain-svin.svin terrain_model "$out/terrain_model.c"
 ex=(examples/plan.c "$out/terrain_model.c")
-excflags=(-std=c11 -O2 -Wall -Wextra -Werror -Iinclude)
+excflags=(-std=c11 -O2 -Wall -Wextra -Wpedantic -Wconversion -Wshadow -Werror -Iinclude)
 cc "${excflags[@]}" "${ex[@]}" target/c-lib/libsvin_ffi.a -lpthread -ldl -lm -o "$out/plan_host"
+# startup.c (a vector table: data pointers as function pointers) is not ISO C: no -Wpedantic.
+arm-none-eabi-gcc "${m4[@]}" -std=c11 -O2 -Wall -Wextra -Werror -c tests/c/m4f/startup.c \
+    -o "$out/startup_m4f.o"
 arm-none-eabi-gcc "${m4[@]}" "${excflags[@]}" -ffunction-sections -fdata-sections \
     --specs=rdimon.specs -nostartfiles -T tests/c/m4f/mps2-an386.ld -Wl,--gc-sections \
-    -Wl,-z,noexecstack "${ex[@]}" tests/c/m4f/startup.c "target/$thumb/c-lib/libsvin_ffi.a" -lm \
+    -Wl,-z,noexecstack "${ex[@]}" "$out/startup_m4f.o" "target/$thumb/c-lib/libsvin_ffi.a" -lm \
     -o "$out/plan_m4f.elf"
 for t in host m4f; do
     rc=0

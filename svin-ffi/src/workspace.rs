@@ -23,7 +23,7 @@ use crate::types::{SvinQF32, SvinQQ16};
 /// Stack per kind: measured on the Cortex-M4F (this library for thumbv7em-none-eabihf, the
 /// c-lib profile) by tests/c/golden_cases.c under QEMU (scripts/test-c-api.sh prints it): the
 /// free stack painted before each call, the bytes used below the caller's stack pointer,
-/// largest over the golden cases of the kind. `svin_rollout` holds its path on the stack
+/// largest over the golden cases of the kind; `svin_plan` stands for `svin_plan_border` too. `svin_rollout` holds its path on the stack
 /// (`SVIN_MAX_PATH` cells, 2 KiB). Add the frames of any interrupt that may preempt a call.
 ///
 /// Worst-case Cortex-M4F instructions of one plan, for every input: the worst-case bound
