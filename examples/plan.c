@@ -17,7 +17,9 @@
  * Memory: everything is static and sized by the header: the workspace (SVIN_WS_TERRAIN_SIZE,
  * aligned to SVIN_ALIGN with _Alignas, as a uint64_t array is not 8-aligned on every ABI),
  * the parsed model (SVIN_MODEL_SIZE), the map layers (2 x 64 x 64 floats) and the route
- * (SVIN_MAX_PATH cells): about 120 KiB of RAM. No heap. Every call returns a svin_status;
+ * (SVIN_MAX_PATH cells): 122 264 B, plus the stack the header states per workspace kind,
+ * within a 128 KiB flight RAM budget (scripts/test-c-api.sh prints this firmware's .bss,
+ * newlib's included). No heap. Every call returns a svin_status;
  * any code but SVIN_STATUS_OK is printed with svin_error_message and ends the program.
  *
  * The tile is computed with +, -, *, / and sqrtf only (IEEE-754 rounds each exactly), so it
@@ -64,7 +66,7 @@ static int plan_route(const float *layers, svin_cell goal, svin_cell start,
 #define CHANNELS 2 /* the terrain model's map layers: orbital image, elevation */
 
 static float layers[CHANNELS * H * W];
-static float height_m[H * W];
+static float *const height_m = layers + H * W; /* channel 1, in metres until made relative */
 
 /* A deterministic hash of a cell in 0..1: texture without a random number generator. */
 static float hash01(int r, int c) {
@@ -110,8 +112,8 @@ static void make_tile(void) {
             float v = (0.42f + 0.10f * hash01(c, r)) * shade / sun_up;
             v = v < 0.0f ? 0.0f : v > 1.0f ? 1.0f : v;
             layers[r * W + c] = (float)(int)(v * 255.0f + 0.5f) / 255.0f; /* 8-bit image */
-            layers[H * W + r * W + c] = (height_m[r * W + c] - mean) / 10.0f;
         }
+    for (int i = 0; i < H * W; i++) height_m[i] = (height_m[i] - mean) / 10.0f;
 }
 
 /* ---- main: version check, boot, plan, print ------------------------------------------- */

@@ -115,6 +115,8 @@ arm-none-eabi-gcc "${m4[@]}" "${excflags[@]}" -ffunction-sections -fdata-section
     --specs=rdimon.specs -nostartfiles -T tests/c/m4f/mps2-an386.ld -Wl,--gc-sections \
     -Wl,-z,noexecstack "${ex[@]}" "$out/startup_m4f.o" "target/$thumb/c-lib/libsvin_ffi.a" -lm \
     -o "$out/plan_m4f.elf"
+log "examples/plan.c on the Cortex-M4F: $(arm-none-eabi-size -A "$out/plan_m4f.elf" |
+    awk '$1 ~ /^\.(data|bss)$/ { printf "%s%s %s B", sep, $1, $2; sep = ", " }')"
 for t in host m4f; do
     rc=0
     if [[ $t == host ]]; then "$out/plan_host" >"$out/plan_$t.txt" || rc=$?
