@@ -2,7 +2,8 @@
 //!
 //! `firmware-sim check` compares svin-core on this host with every golden
 //! file (`weights/` or `--data DIR`); `firmware-sim qemu` builds the Cortex-M4F
-//! firmware, runs it under QEMU and compares its digests with the host. With no
+//! firmware, runs it under QEMU and compares its digests with the host; `firmware-sim rt`
+//! runs the real-time app (control task beside the planner) under QEMU. With no
 //! subcommand (or `sim`) it runs the replanning simulator ([`firmware_sim::sim`]).
 
 use std::process::ExitCode;
@@ -11,7 +12,7 @@ use clap::{Parser, Subcommand};
 
 mod cmd;
 
-use cmd::{check, qemu};
+use cmd::{check, qemu, rt};
 
 #[derive(Parser)]
 #[command(version, about = "Rover SVIN replanning simulator and parity checker")]
@@ -32,6 +33,9 @@ enum Command {
     Check(check::Args),
     /// Build the Cortex-M4F firmware, run it under QEMU mps2-an386, compare.
     Qemu(qemu::Args),
+    /// Build the RTIC app (1 kHz control task beside the planner), run it under QEMU,
+    /// print `rt: N replans, control deadlines missed D of M, ...`.
+    Rt(rt::Args),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +43,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Check(args)) => check::run(args),
         Some(Command::Qemu(args)) => qemu::run(args),
+        Some(Command::Rt(args)) => rt::run(args),
         Some(Command::Sim(args)) => firmware_sim::sim::run(args),
         None => firmware_sim::sim::run(cli.sim),
     };

@@ -60,7 +60,11 @@ impl Drive {
         // Steering: cross product of the heading's direction (small-angle) and the waypoint.
         let (hx, hy) = (1.0 - 0.5 * self.heading * self.heading, self.heading);
         let steer = (hx * wp.drow - hy * wp.dcol).clamp(-1.0, 1.0);
-        let speed = if wp.drow == 0.0 && wp.dcol == 0.0 { 0.0 } else { 0.4 };
+        let speed = if wp.drow == 0.0 && wp.dcol == 0.0 {
+            0.0
+        } else {
+            0.4
+        };
         let target = [speed - 0.2 * steer, speed + 0.2 * steer];
 
         // PI per wheel on a first-order motor (time constant 50 ms).

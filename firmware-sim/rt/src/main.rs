@@ -40,8 +40,8 @@ mod stack;
 
 include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 
-/// Control periods between two new maps: 300 ms.
-pub const MAP_PERIODS: u32 = 300;
+/// Control periods between two new maps: 600 ms (a 32x32 Q16.16 replan takes about 0.5 s).
+pub const MAP_PERIODS: u32 = 600;
 
 /// Replans before the app reports and exits.
 pub const REPLANS: u32 = 12;
@@ -91,7 +91,10 @@ mod app {
             "calibration ticks_small {small} ticks_large {large} instructions {instructions}"
         ));
         let Some(terrain) = Terrain::load(EMBEDDED, crate::TERRAIN_MODEL) else {
-            out.line(format_args!("error {}: model or golden tiles missing", crate::TERRAIN_MODEL));
+            out.line(format_args!(
+                "error {}: model or golden tiles missing",
+                crate::TERRAIN_MODEL
+            ));
             out::exit(false)
         };
         out.line(format_args!(
@@ -155,7 +158,7 @@ mod app {
                 REPLANNING.store(true, Ordering::Relaxed);
             }
             Job::Replan(seq) => {
-                let r = plan::replan(p, cx.local.terrain, seq);
+                let r = plan::replan(p, cx.local.terrain, seq, *cx.local.replans % 2 == 0);
                 cx.shared.waypoint.lock(|w| *w = r.waypoint);
                 *cx.local.replans += u32::from(r.outcome.is_some());
                 out.line(format_args!(

@@ -5,7 +5,7 @@
 //! golden tiles (real terrain: the tiles come from the held-out data set), the window moving
 //! a few cells per map like a rover's, and plans it with the one-shot [`Workspace::plan`]:
 //! reward net, all k value-iteration sweeps, policy map, then a rollout. Replans alternate
-//! the f32 and Q16.16 backends.
+//! the f32 and Q16.16 backends (the caller picks).
 
 use svin_core::{
     Cell, MapInput, Model, PlanOptions, RolloutOutcome, Scalar, TerrainF32, TerrainQ16, Workspace,
@@ -107,7 +107,10 @@ const TILE: usize = 64;
 impl Terrain {
     /// The model named `name` among `embedded` and its golden cases' 64x64 maps; `None` when
     /// it is missing or unreadable.
-    pub fn load(embedded: &'static [(&'static str, &'static [u8], &'static [u8])], name: &str) -> Option<Self> {
+    pub fn load(
+        embedded: &'static [(&'static str, &'static [u8], &'static [u8])],
+        name: &str,
+    ) -> Option<Self> {
         let &(_, model_bytes, golden_bytes) = embedded.iter().find(|e| e.0 == name)?;
         let model = Model::parse(model_bytes).ok()?;
         let file = GoldenFile::parse(golden_bytes).ok()?;
@@ -187,9 +190,9 @@ fn plan_on<S: Scalar, const H: usize, const W: usize>(
     ws.policy().rollout(start, MAX_PATH, path).ok()
 }
 
-/// Replans map `seq`: the rover sits at one corner of its window and heads for the opposite
-/// one (the corner pair turns with each map).
-pub fn replan(p: &mut Planner, terrain: &Terrain, seq: u32) -> Replan {
+/// Replans map `seq` on the f32 backend (`f32_backend`) or Q16.16: the rover sits at one
+/// corner of its window and heads for the opposite one (the corner pair turns with each map).
+pub fn replan(p: &mut Planner, terrain: &Terrain, seq: u32, f32_backend: bool) -> Replan {
     let layers = terrain.model.map_channels();
     let (tile, origin) = cut_window(terrain, seq, &mut p.window);
     let far = (WINDOW - 1) as u16;
@@ -197,17 +200,32 @@ pub fn replan(p: &mut Planner, terrain: &Terrain, seq: u32) -> Replan {
     let (s, g) = (corners[seq as usize % 4], corners[(seq as usize + 2) % 4]);
     let (start, goal) = (Cell::new(s.0, s.1), Cell::new(g.0, g.1));
     let map = MapInput::new(WINDOW, WINDOW, &p.window[..layers * WINDOW * WINDOW]);
-    let f32_backend = seq % 2 == 0;
     let mark = Planner::begin();
     let t0 = hw::now();
     let outcome = if f32_backend {
-        plan_on(&mut p.f32_ws, &terrain.model, &map, (start, goal), &mut p.path)
+        plan_on(
+            &mut p.f32_ws,
+            &terrain.model,
+            &map,
+            (start, goal),
+            &mut p.path,
+        )
     } else {
-        plan_on(&mut p.q16_ws, &terrain.model, &map, (start, goal), &mut p.path)
+        plan_on(
+            &mut p.q16_ws,
+            &terrain.model,
+            &map,
+            (start, goal),
+            &mut p.path,
+        )
     };
     let ticks = hw::now().wrapping_sub(t0);
     let stack = p.end(mark);
-    let ahead = p.path.get(4.min(p.path.len().saturating_sub(1))).copied().unwrap_or(start);
+    let ahead = p
+        .path
+        .get(4.min(p.path.len().saturating_sub(1)))
+        .copied()
+        .unwrap_or(start);
     Replan {
         tile,
         origin,
@@ -242,7 +260,9 @@ pub fn golden_cases(
                 (f, m)
             }
             _ => {
-                out.line(format_args!("error {name}: unreadable, stale or another model's golden file"));
+                out.line(format_args!(
+                    "error {name}: unreadable, stale or another model's golden file"
+                ));
                 total += 1;
                 continue;
             }
@@ -270,7 +290,9 @@ pub fn golden_cases(
                     ));
                 }
                 Err(e) => {
-                    out.line(format_args!("case {i} {backend} digest 0000000000000000 MISMATCH"));
+                    out.line(format_args!(
+                        "case {i} {backend} digest 0000000000000000 MISMATCH"
+                    ));
                     out.line(format_args!("error {name} case {i} ({}): {e}", case.name));
                 }
             }

@@ -1,5 +1,6 @@
-//! Builds the Cortex-M4F parity firmware with a data folder embedded and runs it under QEMU
-//! `mps2-an386` with `-icount shift=0` (deterministic instruction counting).
+//! Builds the Cortex-M4F firmware crates (the parity firmware, the real-time app) with a data
+//! folder embedded and runs them under QEMU `mps2-an386` with `-icount` (deterministic
+//! instruction counting).
 
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
@@ -21,14 +22,30 @@ pub fn qemu_available() -> bool {
         .is_ok_and(|s| s.success())
 }
 
-/// Builds the firmware (release, thumbv7em-none-eabihf, its own target
+/// The real-time app crate folder under the repository root.
+pub fn rt_dir(repo_root: &Path) -> PathBuf {
+    repo_root.join("firmware-sim").join("rt")
+}
+
+/// Builds the parity firmware (release, thumbv7em-none-eabihf, its own target
 /// folder) with `data_dir` embedded; returns the ELF path.
 pub fn build(repo_root: &Path, data_dir: &Path) -> Result<PathBuf, String> {
-    let dir = firmware_dir(repo_root);
+    build_crate(&firmware_dir(repo_root), "svin-firmware", data_dir, &[])
+}
+
+/// Builds the thumb crate in `dir` whose binary is `bin` (release, its own target folder)
+/// with `data_dir` embedded (`SVIN_FW_DATA`) and the extra build variables `env`; returns
+/// the ELF path.
+pub fn build_crate(
+    dir: &Path,
+    bin: &str,
+    data_dir: &Path,
+    env: &[(&str, &str)],
+) -> Result<PathBuf, String> {
     let target_dir = dir.join("target");
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(cargo);
-    cmd.current_dir(&dir)
+    cmd.current_dir(dir)
         .args(["build", "--release", "--target", "thumbv7em-none-eabihf"])
         .stdout(Stdio::null());
     // The outer cargo's settings (host RUSTFLAGS, target folder, build target,
@@ -47,7 +64,8 @@ pub fn build(repo_root: &Path, data_dir: &Path) -> Result<PathBuf, String> {
         }
     }
     cmd.env("CARGO_TARGET_DIR", &target_dir)
-        .env("SVIN_FW_DATA", data_dir);
+        .env("SVIN_FW_DATA", data_dir)
+        .envs(env.iter().copied());
     let t = Instant::now();
     let status = cmd
         .status()
@@ -58,12 +76,23 @@ pub fn build(repo_root: &Path, data_dir: &Path) -> Result<PathBuf, String> {
             dir.display()
         ));
     }
-    eprintln!("firmware built in {:.1} s", t.elapsed().as_secs_f64());
-    Ok(target_dir.join("thumbv7em-none-eabihf/release/svin-firmware"))
+    eprintln!("{bin} built in {:.1} s", t.elapsed().as_secs_f64());
+    Ok(target_dir.join("thumbv7em-none-eabihf/release").join(bin))
 }
 
-/// Runs QEMU on `elf`; returns (exit code, stdout). Killed after `timeout`.
+/// Runs QEMU on `elf` with `-icount shift=0` (one instruction per nanosecond of virtual
+/// time); returns (exit code, stdout). Killed after `timeout`.
 pub fn run_qemu(elf: &Path, timeout: Duration) -> Result<(Option<i32>, String), String> {
+    run_qemu_icount(elf, "shift=0", timeout)
+}
+
+/// Runs QEMU on `elf` with `-icount <icount>`; returns (exit code, stdout). Killed after
+/// `timeout`.
+pub fn run_qemu_icount(
+    elf: &Path,
+    icount: &str,
+    timeout: Duration,
+) -> Result<(Option<i32>, String), String> {
     let mut child = Command::new("qemu-system-arm")
         .args([
             "-cpu",
@@ -76,7 +105,7 @@ pub fn run_qemu(elf: &Path, timeout: Duration) -> Result<(Option<i32>, String), 
             "-semihosting-config",
             "enable=on,target=native",
             "-icount",
-            "shift=0",
+            icount,
             "-kernel",
         ])
         .arg(elf)
