@@ -33,7 +33,7 @@ qemu-riscv64 --version | head -n 1
 step "format"
 cargo fmt --all -- --check
 # Crates outside the workspace (built for thumbv7em-none-eabihf on their own).
-for krate in firmware-sim/firmware firmware-sim/nopanic; do
+for krate in firmware-sim/firmware firmware-sim/rt firmware-sim/nopanic; do
     cargo fmt --manifest-path "$krate/Cargo.toml" -- --check
 done
 
@@ -66,12 +66,17 @@ step "parity: Cortex-M4F firmware under QEMU mps2-an386 (flash, RAM, stack, cost
 # `cargo run --release -p firmware-sim -- qemu`); print its report.
 cat firmware-sim/firmware/target/qemu-report.txt
 
+step "real-time app: RTIC 1 kHz control task beside the planner on the Cortex-M4F (QEMU, every golden case)"
+# Fails unless >= 10 replans, no missed control deadline and every golden case matches.
+cargo run --release -q -p firmware-sim -- rt
+
 step "C API: every golden case from C on the host and on the Cortex-M4F (QEMU), header current"
 bash scripts/test-c-api.sh
 
 step "firmware crate lints (thumbv7em-none-eabihf)"
 [[ -d weights/golden ]] && ls weights/golden/*.golden >/dev/null 2>&1 || export SVIN_FW_DATA="$fixture"
 (cd firmware-sim/firmware && cargo clippy --release -- -D warnings)
+(cd firmware-sim/rt && cargo clippy --release -- -D warnings)
 (cd firmware-sim/nopanic && cargo clippy --release --features locate -- -D warnings)
 unset SVIN_FW_DATA
 

@@ -68,11 +68,12 @@ impl Drive {
         let target = [speed - 0.2 * steer, speed + 0.2 * steer];
 
         // PI per wheel on a first-order motor (time constant 50 ms).
-        for w in 0..2 {
-            let err = target[w] - self.wheel[w];
-            self.integral[w] = (self.integral[w] + err * DT).clamp(-1.0, 1.0);
-            let volts = (4.0 * err + 20.0 * self.integral[w]).clamp(-12.0, 12.0);
-            self.wheel[w] += (volts * 0.1 - self.wheel[w]) * (DT / 0.05);
+        for ((wheel, integral), target) in self.wheel.iter_mut().zip(&mut self.integral).zip(target)
+        {
+            let err = target - *wheel;
+            *integral = (*integral + err * DT).clamp(-1.0, 1.0);
+            let volts = (4.0 * err + 20.0 * *integral).clamp(-12.0, 12.0);
+            *wheel += (volts * 0.1 - *wheel) * (DT / 0.05);
         }
         (self.wheel[0] + self.wheel[1]) * 0.5
     }

@@ -134,7 +134,7 @@ mod app {
         core::hint::black_box(speed);
         let timing = cx.shared.timing.lock(|t| *t);
         let next = timing.periods;
-        if REPLANNING.load(Ordering::Relaxed) && next % MAP_PERIODS == 0 {
+        if REPLANNING.load(Ordering::Relaxed) && next.is_multiple_of(MAP_PERIODS) {
             *cx.local.seq += 1;
             if planner::spawn(Job::Replan(*cx.local.seq)).is_err() {
                 cx.shared.dropped.lock(|d| *d += 1);
@@ -158,7 +158,7 @@ mod app {
                 REPLANNING.store(true, Ordering::Relaxed);
             }
             Job::Replan(seq) => {
-                let r = plan::replan(p, cx.local.terrain, seq, *cx.local.replans % 2 == 0);
+                let r = plan::replan(p, cx.local.terrain, seq, cx.local.replans.is_multiple_of(2));
                 cx.shared.waypoint.lock(|w| *w = r.waypoint);
                 *cx.local.replans += u32::from(r.outcome.is_some());
                 out.line(format_args!(

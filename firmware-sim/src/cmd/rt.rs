@@ -133,7 +133,7 @@ fn print_figures(app: &rt::RtReport, rec: &rt::RtRecord, ipt: f64) {
     println!(
         "maps every {} ms, {} dropped (planner busy); {reached} of {} routes reach the window's \
          far corner; planner stack high-water {} B",
-        app.map_periods.unwrap_or(0),
+        app.map_periods.unwrap_or(0) * period * 1000 / tick_hz as u64,
         rec.maps_dropped,
         app.replans.len(),
         rec.planner_stack
