@@ -48,7 +48,7 @@
  * The model file format version this library reads (byte 4 of a `.svin` file); another
  * one is `SVIN_STATUS_MODEL_UNSUPPORTED_VERSION`.
  */
-#define SVIN_MODEL_FORMAT_VERSION 1
+#define SVIN_MODEL_FORMAT_VERSION 2
 
 /**
  * The arithmetic contract version (svin-core crate docs): outputs are bit for bit those of

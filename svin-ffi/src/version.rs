@@ -14,7 +14,7 @@ pub const SVIN_VERSION_MINOR: u32 = 1;
 pub const SVIN_VERSION_PATCH: u32 = 0;
 /// The model file format version this library reads (byte 4 of a `.svin` file); another
 /// one is `SVIN_STATUS_MODEL_UNSUPPORTED_VERSION`.
-pub const SVIN_MODEL_FORMAT_VERSION: u32 = 1;
+pub const SVIN_MODEL_FORMAT_VERSION: u32 = 2;
 /// The arithmetic contract version (svin-core crate docs): outputs are bit for bit those of
 /// golden vectors and model cards made under the same contract version.
 pub const SVIN_CONTRACT_VERSION: u32 = 4;

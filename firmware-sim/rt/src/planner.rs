@@ -7,10 +7,8 @@
 //! reward net, all k value-iteration sweeps, policy map, then a rollout. Replans alternate
 //! the f32 and Q16.16 backends (the caller picks).
 
-use svin_core::{
-    Cell, MapInput, Model, PlanOptions, RolloutOutcome, Scalar, TerrainF32, TerrainQ16, Workspace,
-    TERRAIN_LINES,
-};
+use svin_core::{Cell, MapInput, Model, PlanOptions, RolloutOutcome, Scalar, Workspace};
+use svin_ffi::kinds::{TerrainF32, TerrainQ16, TERRAIN_LINES};
 use svin_golden::{self as golden, GoldenFile, GoldenRunner};
 
 use crate::control::Waypoint;
