@@ -88,8 +88,9 @@ static float crater(int r, int c, int cr, int cc, float radius, float depth) {
 
 /* Fills `layers` as the terrain models read them: channel 0 the orbital image in 0..1
  * (hillshade, sun from the west-north-west 35 degrees high, times albedo), channel 1 the
- * elevation relative to the tile mean in units of 10 m (1 m cells). */
-static void make_tile(void) {
+ * elevation relative to the tile mean in units of `elevation_unit_m` (the model file states
+ * it: 10 m for the shipped terrain models). The tile's cells are 1 m. */
+static void make_tile(float elevation_unit_m) {
     float mean = 0.0f;
     for (int r = 0; r < H; r++)
         for (int c = 0; c < W; c++) {
@@ -113,7 +114,7 @@ static void make_tile(void) {
             v = v < 0.0f ? 0.0f : v > 1.0f ? 1.0f : v;
             layers[r * W + c] = (float)(int)(v * 255.0f + 0.5f) / 255.0f; /* 8-bit image */
         }
-    for (int i = 0; i < H * W; i++) height_m[i] = (height_m[i] - mean) / 10.0f;
+    for (int i = 0; i < H * W; i++) height_m[i] = (height_m[i] - mean) / elevation_unit_m;
 }
 
 /* ---- main: version check, boot, plan, print ------------------------------------------- */
@@ -140,12 +141,17 @@ int main(void) {
     if (!ok(svin_model_info(&model, &cfg), "svin_model_info")) return 1;
     printf("model: %ux%u grid, %u map layers, k = %u\n", (unsigned)cfg.grid_height,
            (unsigned)cfg.grid_width, (unsigned)cfg.map_channels, (unsigned)cfg.iterations);
-    if (cfg.map_channels != CHANNELS) {
-        printf("the model wants %u map layers, this tile has %d\n", (unsigned)cfg.map_channels,
-               CHANNELS);
+    /* The model file says what its layers mean: this tile is 1 m cells, image then elevation. */
+    if (cfg.map_channels != CHANNELS || cfg.cell_size_m != 1.0f ||
+        cfg.map_channel_kinds[0] != SVIN_MAP_CHANNEL_ORBITAL_IMAGE ||
+        cfg.map_channel_kinds[1] != SVIN_MAP_CHANNEL_ELEVATION || !(cfg.elevation_unit_m > 0.0f)) {
+        printf("the model wants %u map layers of other kinds or %g m cells: not this tile\n",
+               (unsigned)cfg.map_channels, (double)cfg.cell_size_m);
         return 1;
     }
-    make_tile();
+    printf("inputs: %g m cells, image 0..1, elevation (m - tile mean) / %g m\n",
+           (double)cfg.cell_size_m, (double)cfg.elevation_unit_m);
+    make_tile(cfg.elevation_unit_m);
     const svin_cell start = {58, 4}, goal = {6, 58};
     svin_plan_report report;
     svin_rollout_result route;

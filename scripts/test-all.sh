@@ -58,8 +58,12 @@ done
 fixture="$PWD/firmware-sim/firmware/target/fixture"
 cargo run --release -q -p svin-testkit --bin write-fixture -- --out "$fixture"
 
+# The simulator binary the workspace tests built: `cargo run` would rebuild it with the
+# feature set of a plain build (dev-dependencies unify more features), about a minute.
+sim="${CARGO_TARGET_DIR:-target}/release/firmware-sim"
+
 step "parity: host svin-core against the golden files"
-cargo run --release -q -p firmware-sim -- check
+"$sim" check
 
 step "parity: Cortex-M4F firmware under QEMU mps2-an386 (flash, RAM, stack, cost)"
 # firmware-sim/tests/parity_qemu.rs ran it during the workspace tests (same as
@@ -68,16 +72,19 @@ cat firmware-sim/firmware/target/qemu-report.txt
 
 step "real-time app: RTIC 1 kHz control task beside the planner on the Cortex-M4F (QEMU, every golden case)"
 # Fails unless >= 10 replans, no missed control deadline and every golden case matches.
-cargo run --release -q -p firmware-sim -- rt
+"$sim" rt
 
 step "C API: every golden case from C on the host and on the Cortex-M4F (QEMU), header current"
 bash scripts/test-c-api.sh
 
 step "firmware crate lints (thumbv7em-none-eabihf)"
 [[ -d weights/golden ]] && ls weights/golden/*.golden >/dev/null 2>&1 || export SVIN_FW_DATA="$fixture"
-(cd firmware-sim/firmware && cargo clippy --release -- -D warnings)
-(cd firmware-sim/rt && cargo clippy --release -- -D warnings)
-(cd firmware-sim/nopanic && cargo clippy --release --features locate -- -D warnings)
+# One target folder for the three lints, so that svin-core and the shared crates are
+# checked once (the builds keep their own folders).
+lint_target="$PWD/target/thumb-lint"
+(cd firmware-sim/firmware && CARGO_TARGET_DIR="$lint_target" cargo clippy --release -- -D warnings)
+(cd firmware-sim/rt && CARGO_TARGET_DIR="$lint_target" cargo clippy --release -- -D warnings)
+(cd firmware-sim/nopanic && CARGO_TARGET_DIR="$lint_target" cargo clippy --release --features locate -- -D warnings)
 unset SVIN_FW_DATA
 
 step "no-panic proof: svin-core parse/plan/rollout and the svin-ffi C functions link with an undefined panic handler"

@@ -211,22 +211,24 @@ fn header_crc_and_decode_errors() {
         Model::parse(&b),
         Err(ModelError::BadMagic { found: *b"XVIN" })
     );
-    let mut b = good.clone();
-    b[4] = 2;
-    let b = raw_with_crc(&b[..body_len]);
-    assert_eq!(
-        Model::parse(&b),
-        Err(ModelError::UnsupportedVersion { found: 2 })
-    );
+    for version in [1, MODEL_FORMAT_VERSION + 1] {
+        let mut b = good.clone();
+        b[4] = version;
+        let b = raw_with_crc(&b[..body_len]);
+        assert_eq!(
+            Model::parse(&b),
+            Err(ModelError::UnsupportedVersion { found: version })
+        );
+    }
     // Bad CRC trailer.
     let mut b = good.clone();
     let n = b.len();
     b[n - 1] ^= 0x80;
     assert!(matches!(Model::parse(&b), Err(ModelError::BadCrc { .. })));
     // Correct CRC, garbage body: not a ModelFile.
-    let b = raw_with_crc(b"SVIN\x01\xff\xff\xff\xff");
+    let b = raw_with_crc(b"SVIN\x02\xff\xff\xff\xff");
     assert_eq!(Model::parse(&b), Err(ModelError::Decode));
-    let b = raw_with_crc(b"SVIN\x01");
+    let b = raw_with_crc(b"SVIN\x02");
     assert_eq!(Model::parse(&b), Err(ModelError::Decode));
     // Correct CRC, a valid body followed by an extra byte.
     let mut body = good[..body_len].to_vec();
@@ -267,7 +269,7 @@ fn header_crc_and_decode_errors() {
     assert_eq!(Model::parse(&with_crc(&wide)), Err(ModelError::Decode));
     // Map channels: encode a config by hand with 9 map layers (postcard: varint length, then
     // one varint per enum variant).
-    let mut body = b"SVIN\x01".to_vec();
+    let mut body = b"SVIN\x02".to_vec();
     body.extend_from_slice(&[32, 32, 9]);
     body.extend_from_slice(&[0; 9]);
     assert_eq!(Model::parse(&raw_with_crc(&body)), Err(ModelError::Decode));

@@ -103,7 +103,7 @@ proptest! {
     fn parse_never_panics_on_arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
         let _ = Model::parse(&bytes);
         // With magic and version in place the parser gets past the header checks.
-        let mut b = b"SVIN\x01".to_vec();
+        let mut b = b"SVIN\x02".to_vec();
         b.extend_from_slice(&bytes);
         let _ = Model::parse(&b);
     }

@@ -11,7 +11,7 @@ fn main() {
     // parse: the full model (with CRC), and the body alone (the target appends a CRC).
     std::fs::write("corpus/parse/model", &model).unwrap();
     std::fs::write("corpus/parse/body", &model[..model.len() - 4]).unwrap();
-    std::fs::write("corpus/parse/short", b"SVIN\x01").unwrap();
+    std::fs::write("corpus/parse/short", b"SVIN\x02").unwrap();
     // plan: an 8x8 soft plan on a gradient map, a hard one with early stop, and the
     // model-file mode with the body of the built-in model.
     let mut soft = vec![8u8, 8, 7, 7, 0, 0, 0, 240, 16, 20, 5];
