@@ -27,12 +27,12 @@
  * Bytes of a grid-world workspace buffer (both backends), an upper bound on every target;
  * `svin_workspace_layout` gives this build's exact figure.
  */
-#define SVIN_WS_GRID_WORLD_SIZE 16280
+#define SVIN_WS_GRID_WORLD_SIZE 16824
 
 /**
  * Bytes of a terrain workspace buffer (both backends), an upper bound on every target.
  */
-#define SVIN_WS_TERRAIN_SIZE 84888
+#define SVIN_WS_TERRAIN_SIZE 85432
 
 /**
  * Most cells `svin_rollout` writes into a path (the rollout keeps its path on the stack).
@@ -249,6 +249,14 @@ typedef enum {
    * The plan's goal lies beyond the grid: it has no goal cell.
    */
   SVIN_STATUS_GOAL_BEYOND_GRID = 76,
+  /**
+   * `svin_plan_advance` without a plan begun by `svin_plan_begin` (or after it failed).
+   */
+  SVIN_STATUS_NOT_BEGUN = 77,
+  /**
+   * `svin_plan_advance` with another model or map than `svin_plan_begin` had.
+   */
+  SVIN_STATUS_INPUTS_CHANGED = 78,
 } svin_status;
 
 /**
@@ -468,6 +476,31 @@ typedef struct {
 } svin_rollout_result;
 
 /**
+ * Where a sliced plan stands (`svin_plan_begin`, `svin_plan_advance`, `svin_plan_progress`).
+ * A step is one reward-net row step, the preparation of value iteration, one value-iteration
+ * sweep, or the policy map; `svin_plan_advance` runs at most its budget of them.
+ */
+typedef struct {
+  /**
+   * Steps run since the plan began.
+   */
+  uint32_t steps;
+  /**
+   * The most steps this plan can take: `(layers + 1) * height + k + 2` (fewer when value
+   * iteration stops early).
+   */
+  uint32_t steps_max;
+  /**
+   * 1 when the plan is done (its results are in the workspace and `report` is set), else 0.
+   */
+  uint8_t done;
+  /**
+   * The plan's report once done (zero before).
+   */
+  svin_plan_report report;
+} SvinPlanProgress;
+
+/**
  * Size and alignment, in bytes, of a workspace buffer.
  */
 typedef struct {
@@ -685,6 +718,56 @@ svin_status svin_rollout(const void *ws,
                          svin_cell *path,
                          size_t path_cap,
                          svin_rollout_result *result);
+
+/**
+ * Begins a plan in `ws`: the checks of `svin_plan_border` (same arguments, same errors, in
+ * the same order), no step run yet. The workspace then holds no plan until
+ * `svin_plan_advance` has run every step. `progress` may be NULL. On error no plan is in
+ * progress.
+ *
+ * # Safety
+ * As `svin_plan_border`; `progress`: NULL or valid for one write. `model`, the map's layers
+ * and `border` must stay valid and unchanged until the plan is done: `svin_plan_advance`
+ * reads them again.
+ */
+svin_status svin_plan_begin(void *ws,
+                            const svin_model *model,
+                            const svin_map *map,
+                            const float *border,
+                            size_t border_len,
+                            const svin_cell *goal,
+                            const svin_plan_options *options,
+                            SvinPlanProgress *progress);
+
+/**
+ * Runs up to `budget` more steps of the plan begun in `ws` (a step: one reward-net row
+ * step, the preparation of value iteration, one sweep, or the policy map; the header states
+ * the most instructions each takes) and writes where it stands to `progress` (may be NULL).
+ * `model`, `map`, `border` and `border_len` must be those given to `svin_plan_begin`
+ * (INPUTS_CHANGED otherwise). Errors: those of `svin_plan_border`, NOT_BEGUN,
+ * INPUTS_CHANGED; on error the workspace holds no plan and none is in progress. A done plan
+ * takes no more steps.
+ *
+ * # Safety
+ * As `svin_plan_begin`.
+ */
+svin_status svin_plan_advance(void *ws,
+                              const svin_model *model,
+                              const svin_map *map,
+                              const float *border,
+                              size_t border_len,
+                              uint32_t budget,
+                              SvinPlanProgress *progress);
+
+/**
+ * Where the plan begun in `ws` stands (also after it is done). Errors: NULL_POINTER,
+ * MISALIGNED, BAD_WORKSPACE, NOT_BEGUN (none begun, or the last one failed).
+ *
+ * # Safety
+ * `ws`: NULL or a buffer set up by `svin_workspace_init`, written by no call meanwhile;
+ * `progress`: NULL or valid for one write.
+ */
+svin_status svin_plan_progress(const void *ws, SvinPlanProgress *progress);
 
 /**
  * The static NUL-terminated message of a status code; codes that are no status give

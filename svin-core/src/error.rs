@@ -85,6 +85,10 @@ pub enum PlanError {
     },
     /// An internal invariant failed; unreachable after validation (kept instead of a panic).
     Internal,
+    /// A sliced plan was advanced without one begun (or after it failed).
+    NotBegun,
+    /// A sliced plan was advanced with another model or map than it began with.
+    InputsChanged,
 }
 
 impl From<ModelError> for PlanError {
@@ -127,6 +131,11 @@ impl core::fmt::Display for PlanError {
                 write!(f, "output slice holds {found} values, expected {expected}")
             }
             Internal => write!(f, "internal invariant failed (please report)"),
+            NotBegun => write!(f, "no sliced plan in progress in this workspace"),
+            InputsChanged => write!(
+                f,
+                "plan advanced with another model or map than it began with"
+            ),
         }
     }
 }

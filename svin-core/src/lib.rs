@@ -229,14 +229,15 @@
 //!
 //! # Memory
 //! All working memory is one [`Workspace`]
-//! (`size_of = 4 * W * (LINES + 3 * H) + W * H + 8 * (H + W) + 96` bytes; `8 * (H + W)` holds
-//! the border values), measured by the test `workspace_sizes`:
+//! (`size_of = 4 * W * (LINES + 3 * H) + W * H + 8 * (H + W) + 640` bytes on 64-bit hosts;
+//! `8 * (H + W)` holds the border values, the 640 the last plan's state and a sliced plan's
+//! cursor), measured by the test `workspace_sizes`:
 //!
 //! | type | grid | line rows | size_of |
 //! |---|---|---|---|
-//! | [`GridWorldF32`], `GridWorldQ16` | 32x32 | 18 | 16 224 B |
-//! | [`TerrainF32`], `TerrainQ16` | 64x64 | 119 | 84 832 B (pinned <= 128 KiB for Q16.16) |
-//! | [`BenchF32`], `BenchQ16` | 64x64 | 224 | 111 712 B |
+//! | [`GridWorldF32`], `GridWorldQ16` | 32x32 | 18 | 16 768 B |
+//! | [`TerrainF32`], `TerrainQ16` | 64x64 | 119 | 85 376 B (pinned <= 128 KiB for Q16.16) |
+//! | [`BenchF32`], `BenchQ16` | 64x64 | 224 | 112 256 B |
 //!
 //! [`Model`] itself is 2 456 bytes (it holds the scales and biases, the weights stay borrowed).
 #![no_std]
@@ -253,6 +254,7 @@ mod net;
 mod plan;
 mod rollout;
 pub mod scalar;
+mod slice;
 mod types;
 mod validate;
 mod vi;
@@ -263,6 +265,7 @@ pub use clock::{NoClock, PlanStage, StageClock};
 pub use error::{PlanError, Stage};
 pub use model::{Model, ModelError};
 pub use scalar::Scalar;
+pub use slice::PlanProgress;
 pub use types::{
     border_len, Cell, Goal, MapInput, PlanOptions, PlanReport, QValues, RolloutOutcome,
 };

@@ -8,30 +8,42 @@ use crate::scalar::Scalar;
 use crate::types::{Cell, MapInput};
 use crate::workspace::Workspace;
 
-impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S, H, W, LINES> {
-    /// Streams the reward net over the map rows into `self.reward`.
-    ///
-    /// Layer l keeps a ring of its last `k_l` input rows (all `c_l` channels) in the line pool,
-    /// slot `base_l + (y mod k_l) * c_l + ci` for input row y, channel ci. Schedule: repeat
-    /// { produce one output row of the deepest layer that can, else feed the next map row to
-    /// layer 0 }. Layer l can produce output row o once it has input rows up to
-    /// min(o + k_l/2, h - 1). Deepest-first guarantees a ring slot is overwritten only after
-    /// every output row that reads it was produced. Bound: exactly `h` feeds plus `h` outputs
-    /// per layer, so at most `(layers + 1) * h` steps (checked).
-    pub(crate) fn infer(
-        &mut self,
-        layers: &[LayerSpec<'_>],
-        map: &MapInput<'_>,
-        goal: Option<Cell>,
-        sat: &mut u32,
-    ) -> Result<(), PlanError> {
-        let (h, w) = (map.height, map.width);
-        let n = layers.len();
-        // Per layer: its ring's first line, and (Q16.16 only: f32 needs no bound) the largest
-        // sum |w| of its channels, for the choice of accumulator.
-        let mut base = [(0usize, 0u64); MAX_LAYERS];
+/// Where the streaming reward net stands between two row steps (see [`Workspace::net_step`]).
+///
+/// Layer l keeps a ring of its last `k_l` input rows (all `c_l` channels) in the line pool,
+/// slot `base_l + (y mod k_l) * c_l + ci` for input row y, channel ci. Schedule: each step
+/// produces one output row of the deepest layer that can, else feeds the next map row to
+/// layer 0. Layer l can produce output row o once it has input rows up to
+/// min(o + k_l/2, h - 1). Deepest-first guarantees a ring slot is overwritten only after
+/// every output row that reads it was produced. Bound: exactly `h` feeds plus `h` outputs
+/// per layer, so `(layers + 1) * h` steps (checked).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NetCursor {
+    /// Per layer: its ring's first line, and (Q16.16 only: f32 needs no bound) the largest
+    /// sum |w| of its channels, for the choice of accumulator.
+    base: [(usize, u64); MAX_LAYERS],
+    /// Input rows fed to each layer.
+    received: [usize; MAX_LAYERS],
+    /// Output rows each layer produced.
+    produced: [usize; MAX_LAYERS],
+    /// Steps taken.
+    steps: usize,
+}
+
+impl NetCursor {
+    /// No layer started.
+    pub(crate) const IDLE: Self = Self {
+        base: [(0, 0); MAX_LAYERS],
+        received: [0; MAX_LAYERS],
+        produced: [0; MAX_LAYERS],
+        steps: 0,
+    };
+
+    /// The cursor before the first step of the net `layers` on backend `S`.
+    pub(crate) fn new<S: Scalar>(layers: &[LayerSpec<'_>]) -> Self {
+        let mut cur = Self::IDLE;
         let mut acc = 0usize;
-        for (b, l) in base.iter_mut().zip(layers.iter()) {
+        for (b, l) in cur.base.iter_mut().zip(layers.iter()) {
             let (k, cin) = (usize::from(l.kernel), usize::from(l.in_channels));
             let sum_w = match S::NARROW_LIMIT {
                 Some(_) => layer_weight_bound(l.weights, cin * k * k),
@@ -40,41 +52,57 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             *b = (acc, sum_w);
             acc += k * cin;
         }
-        // received[l]: input rows fed to layer l; produced[l]: output rows it produced.
-        let mut received = [0usize; MAX_LAYERS];
-        let mut produced = [0usize; MAX_LAYERS];
-        let max_steps = (n + 1) * h;
-        let mut steps = 0usize;
-        loop {
-            if steps > max_steps {
-                return Err(PlanError::Internal);
-            }
-            steps += 1;
-            match deepest_ready(layers, &produced, &received, h)? {
-                Some(l) => {
-                    let o = produced.get(l).copied().ok_or(PlanError::Internal)?;
-                    self.conv_row(layers, &base, (l, o), goal, (h, w), sat)?;
-                    if let Some(p) = produced.get_mut(l) {
-                        *p += 1;
-                    }
-                    if let Some(r) = received.get_mut(l + 1) {
-                        *r += 1;
-                    }
-                }
-                None => {
-                    let t = received.first().copied().ok_or(PlanError::Internal)?;
-                    if t >= h {
-                        break; // every layer is done: all outputs produced, all inputs fed
-                    }
-                    self.feed_row(layers, map, goal, t, sat)?;
-                    if let Some(r) = received.first_mut() {
-                        *r += 1;
-                    }
-                }
-            }
-        }
-        if produced.get(n.wrapping_sub(1)).copied() != Some(h) {
+        cur
+    }
+
+    /// Every layer has produced all `h` of its output rows (the last layer's are the reward
+    /// map; it can only finish after every layer before it did).
+    pub(crate) fn finished(&self, layers: usize, h: usize) -> bool {
+        layers
+            .checked_sub(1)
+            .and_then(|l| self.produced.get(l))
+            .is_some_and(|&p| p >= h)
+    }
+}
+
+impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S, H, W, LINES> {
+    /// One step of the streaming reward net into `self.reward` (see [`NetCursor`]): one output
+    /// row of the deepest layer that can produce one, else map row `received[0]` into layer
+    /// 0's ring. [`PlanError::Internal`] past the `(layers + 1) * h` steps of a whole net.
+    pub(crate) fn net_step(
+        &mut self,
+        cur: &mut NetCursor,
+        layers: &[LayerSpec<'_>],
+        map: &MapInput<'_>,
+        goal: Option<Cell>,
+        sat: &mut u32,
+    ) -> Result<(), PlanError> {
+        let (h, w) = (map.height, map.width);
+        if cur.steps >= (layers.len() + 1) * h {
             return Err(PlanError::Internal);
+        }
+        cur.steps += 1;
+        match deepest_ready(layers, &cur.produced, &cur.received, h)? {
+            Some(l) => {
+                let o = cur.produced.get(l).copied().ok_or(PlanError::Internal)?;
+                self.conv_row(layers, &cur.base, (l, o), goal, (h, w), sat)?;
+                if let Some(p) = cur.produced.get_mut(l) {
+                    *p += 1;
+                }
+                if let Some(r) = cur.received.get_mut(l + 1) {
+                    *r += 1;
+                }
+            }
+            None => {
+                let t = cur.received.first().copied().ok_or(PlanError::Internal)?;
+                if t >= h {
+                    return Err(PlanError::Internal); // a finished net takes no step
+                }
+                self.feed_row(layers, map, goal, t, sat)?;
+                if let Some(r) = cur.received.first_mut() {
+                    *r += 1;
+                }
+            }
         }
         Ok(())
     }
@@ -185,7 +213,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     }
 }
 
-/// The deepest layer that can produce its next output row (see [`Workspace::infer`]), or
+/// The deepest layer that can produce its next output row (see [`NetCursor`]), or
 /// `None` when none can and layer 0 needs the next map row.
 fn deepest_ready(
     layers: &[LayerSpec<'_>],

@@ -1,16 +1,12 @@
-//! [`Workspace::plan`]: the planning pipeline, one named step per stage (validate, convert
-//! parameters and border values, infer the reward map, check it, value iteration, policy,
-//! keep the state).
+//! [`Workspace::plan`]: the planning pipeline in one call (validate, convert parameters and
+//! border values, infer the reward map, check it, value iteration, policy, keep the state),
+//! as the steps of a sliced plan ([`crate::slice`]) run to the end.
 
 use crate::clock::{NoClock, PlanStage, StageClock};
-use crate::error::{PlanError, Stage};
-use crate::kernels::vi_fast;
+use crate::error::PlanError;
 use crate::model::Model;
 use crate::scalar::Scalar;
-use crate::types::{Cell, Goal, MapInput, PlanOptions, PlanReport};
-use crate::validate::check_plan_inputs;
-use crate::vi::{ViOutcome, ViParams};
-use crate::view::State;
+use crate::types::{Goal, MapInput, PlanOptions, PlanReport};
 use crate::workspace::Workspace;
 
 impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S, H, W, LINES> {
@@ -22,7 +18,9 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
     /// Checks, in order: model capacity, grid size, map length, finite map values, border
     /// length and finite border values, goal in bounds (a border for [`Goal::Beyond`]),
     /// tolerance. Bounded: at most `(layers + 1) * height` row steps for the net and
-    /// k <= [`crate::MAX_ITERATIONS`] sweeps of `height * width * 9` actions.
+    /// k <= [`crate::MAX_ITERATIONS`] sweeps of `height * width * 9` actions
+    /// ([`crate::PlanBound`]). The same as [`Workspace::plan_begin`] followed by
+    /// [`Workspace::plan_advance`] until the plan is done.
     ///
     /// ```
     /// use svin_core::{Cell, MapInput, Model, PlanError, PlanOptions, Workspace};
@@ -69,99 +67,10 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         opts: &PlanOptions,
         clock: &mut impl StageClock,
     ) -> Result<PlanReport, PlanError> {
-        self.state.planned = false;
-        let goal = goal.into().cell();
-        let target = goal.map_or(Goal::Beyond, Goal::Cell);
-        check_plan_inputs(model, map, target, opts, Self::CAPACITY)?;
-        let (h, w) = (map.height, map.width);
-        let mut sat = 0u32;
-        let params = ViParams::convert(model.config(), opts, h, w, &mut sat);
-        let bordered = self.halo.load(map.border, h, w, &mut sat);
+        self.plan_begin(model, map, goal, opts)?;
         clock.mark(PlanStage::Checked);
-        self.infer(model.layers(), map, goal, &mut sat)?;
-        self.check_reward(h, w)?;
-        clock.mark(PlanStage::RewardNet);
-        // The f32 soft backup runs on values scaled by C (contract v4): l_a, tolerance
-        // and border values scaled here, V_k unscaled after the sweeps.
-        let scaled = params.soft_domain();
-        let sweep_params = scaled.map_or(params, |(_, p)| p);
-        if let (Some((c, _)), true) = (scaled, bordered) {
-            self.halo.scale(c);
-        }
-        let halo = self.halo.view(h, w).filter(|_| bordered);
-        let sweeps = vi_fast::value_iteration(
-            &sweep_params,
-            &self.reward,
-            halo,
-            &mut self.value,
-            &mut self.lines,
-            &mut sat,
-        )?;
-        if let Some((c, _)) = scaled {
-            self.unscale(sweeps.cur, c, (h, w));
-            // Reloaded unscaled for the policy and the queries (f32: nothing to count).
-            self.halo.load(map.border, h, w, &mut 0);
-        }
-        let halo = self.halo.view(h, w).filter(|_| bordered);
-        clock.mark(PlanStage::ValueIteration);
-        let vk = self.value.get(sweeps.cur).ok_or(PlanError::Internal)?;
-        vi_fast::policy_map(
-            &params,
-            &self.reward,
-            halo,
-            vk,
-            &mut self.policy,
-            &mut self.lines,
-            &mut sat,
-        )?;
-        clock.mark(PlanStage::Policy);
-        self.keep_state((h, w, bordered), goal, &params, &sweeps);
-        Ok(PlanReport {
-            iterations: sweeps.done,
-            early_stopped: sweeps.early,
-            saturations: sat,
-        })
-    }
-
-    /// V_k = (scaled V_k) / c in value buffer `cur` (contract v4).
-    fn unscale(&mut self, cur: usize, c: S, (h, w): (usize, usize)) {
-        let mut sat = 0;
-        for row in self.value.get_mut(cur).into_iter().flatten().take(h) {
-            for v in row.iter_mut().take(w) {
-                *v = v.div(c, &mut sat);
-            }
-        }
-    }
-
-    /// The f32 backend refuses a reward map with inf or NaN (Q16.16 values are always finite).
-    fn check_reward(&self, h: usize, w: usize) -> Result<(), PlanError> {
-        for row in self.reward.iter().take(h) {
-            if row.iter().take(w).any(|x| !x.is_finite()) {
-                return Err(PlanError::NonFinite {
-                    stage: Stage::Reward,
-                });
-            }
-        }
-        Ok(())
-    }
-
-    /// Records what the queries and the rollout need from a successful plan.
-    fn keep_state(
-        &mut self,
-        (h, w, border): (usize, usize, bool),
-        goal: Option<Cell>,
-        params: &ViParams<S>,
-        sweeps: &ViOutcome,
-    ) {
-        self.state = State {
-            planned: true,
-            height: h,
-            width: w,
-            border,
-            goal,
-            cur: sweeps.cur,
-            gamma: params.gamma,
-            step: params.step,
-        };
+        // Every step in one slice: the steps of a plan are far fewer than u32::MAX.
+        let done = self.plan_advance_timed(model, map, u32::MAX, clock)?;
+        done.report.ok_or(PlanError::Internal)
     }
 }

@@ -5,7 +5,7 @@
 
 #[cfg(all(test, feature = "fixed"))]
 pub(crate) use crate::kernels::vi_reference::terms_of;
-pub(crate) use crate::kernels::vi_reference::{terms_with, ViOutcome, ViParams};
+pub(crate) use crate::kernels::vi_reference::{terms_with, ViParams};
 use crate::model::{ModelConfig, UpdateRule};
 use crate::scalar::Scalar;
 use crate::types::PlanOptions;

@@ -5,6 +5,7 @@ use crate::border::Halo;
 use crate::error::PlanError;
 use crate::model::Capacity;
 use crate::scalar::Scalar;
+use crate::slice::Job;
 use crate::types::{Cell, QValues};
 use crate::view::{PlanView, PolicyView, State};
 
@@ -18,7 +19,8 @@ use crate::view::{PlanView, PolicyView, State};
 ///   `sum over layers of kernel * in_channels`
 ///   ([`Model::line_rows`](crate::Model::line_rows)); each row holds `W` values.
 ///
-/// Size: `size_of = 4 * W * (LINES + 3 * H) + W * H + 8 * (H + W) + small`, see the crate
+/// Size: `size_of = 4 * W * (LINES + 3 * H) + W * H + 8 * (H + W) + state` (640 bytes of
+/// state on 64-bit hosts: the last plan's and a sliced plan's cursor), see the crate
 /// docs for the shipped instantiations.
 ///
 /// ```
@@ -32,7 +34,7 @@ use crate::view::{PlanView, PolicyView, State};
 /// assert_eq!(IDLE.grid(), Err(PlanError::NotPlanned));
 /// assert_eq!(IDLE.value(Cell::new(0, 0)), Err(PlanError::NotPlanned));
 /// assert_eq!((Ws::CAPACITY.height, Ws::CAPACITY.width, Ws::CAPACITY.lines), (16, 16, 4));
-/// assert!(core::mem::size_of::<Ws>() <= 4 * 16 * (4 + 3 * 16) + 16 * 16 + 8 * (16 + 16) + 96);
+/// assert!(core::mem::size_of::<Ws>() <= 4 * 16 * (4 + 3 * 16) + 16 * 16 + 8 * (16 + 16) + 640);
 /// ```
 pub struct Workspace<S: Scalar, const H: usize, const W: usize, const LINES: usize> {
     pub(crate) lines: [[S; W]; LINES],
@@ -41,6 +43,8 @@ pub struct Workspace<S: Scalar, const H: usize, const W: usize, const LINES: usi
     pub(crate) policy: [[u8; W]; H],
     pub(crate) halo: Halo<S, H, W>,
     pub(crate) state: State<S>,
+    /// The plan in progress (sliced planning), or the last one done.
+    pub(crate) job: Job<S>,
 }
 
 impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Default
@@ -90,6 +94,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
                 gamma: S::ZERO,
                 step: [S::ZERO; 9],
             },
+            job: Job::IDLE,
         }
     }
 

@@ -518,7 +518,8 @@ fn workspace_sizes() {
     }
     // `docs/DESIGN.md` section 7: the flight configuration fits 128 KiB with room for the stack.
     assert!(size_of::<TerrainQ16>() <= 128 * 1024);
-    // Formula from the Workspace docs: 4 * W * (LINES + 3H) + W * H + 8 * (H + W) + state.
+    // Formula from the Workspace docs: 4 * W * (LINES + 3H) + W * H + 8 * (H + W) + state
+    // (the last plan's state and a sliced plan's cursor).
     let formula = 4 * 64 * (TERRAIN_LINES + 3 * 64) + 64 * 64 + 8 * (64 + 64);
-    assert!(size_of::<TerrainQ16>() >= formula && size_of::<TerrainQ16>() < formula + 128);
+    assert!(size_of::<TerrainQ16>() >= formula && size_of::<TerrainQ16>() < formula + 768);
 }

@@ -22,6 +22,8 @@ extern crate std;
 mod memory;
 mod model_api;
 mod plan_api;
+mod plan_inputs;
+mod slice_api;
 mod status;
 mod types;
 mod workspace;
@@ -34,10 +36,11 @@ pub use plan_api::{
     svin_plan_border, svin_q_values_f32, svin_q_values_q16, svin_reward_f32, svin_reward_q16,
     svin_rollout, svin_value_f32, svin_value_q16,
 };
+pub use slice_api::{svin_plan_advance, svin_plan_begin, svin_plan_progress};
 pub use status::{svin_error_message, SvinStatus};
 pub use types::{
-    SvinCell, SvinMap, SvinOutcome, SvinPlanOptions, SvinPlanReport, SvinQF32, SvinQQ16,
-    SvinRolloutResult,
+    SvinCell, SvinMap, SvinOutcome, SvinPlanOptions, SvinPlanProgress, SvinPlanReport, SvinQF32,
+    SvinQQ16, SvinRolloutResult,
 };
 pub use workspace::{
     svin_workspace_init, svin_workspace_layout, SvinLayout, SvinWorkspaceKind, SVIN_MAX_PATH,

@@ -4,9 +4,10 @@
 //! serve both.
 
 use core::ffi::c_void;
-use svin_core::{Cell, Goal, MapInput, PlanError, PlanOptions, PlanView, Scalar, I16F16};
+use svin_core::{Cell, Goal, PlanError, PlanView, Scalar, I16F16};
 
 use crate::memory::{self, SvinModel};
+use crate::plan_inputs;
 use crate::status::{status_of, SvinStatus};
 use crate::types::{
     SvinCell, SvinMap, SvinPlanOptions, SvinPlanReport, SvinQF32, SvinQQ16, SvinRolloutResult,
@@ -60,75 +61,36 @@ pub unsafe extern "C" fn svin_plan_border(
     options: *const SvinPlanOptions,
     report: *mut SvinPlanReport,
 ) -> SvinStatus {
-    let border = (!border.is_null()).then_some((border, border_len));
     // The checks and the call, with `?` (the C function returns their status).
     let r = (|| -> Result<(), SvinStatus> {
-        let goal = if goal.is_null() {
-            Goal::Beyond
-        } else {
-            // SAFETY: non-null, so one readable `svin_cell` (caller contract); read unaligned,
-            // so no alignment is asked of the caller.
-            Goal::Cell(unsafe { goal.read_unaligned() }.into())
-        };
         // SAFETY: forwarded contract (each pointer as documented on `svin_plan`).
-        let (mut ws, model, map) = unsafe {
-            let ws = workspace::workspace_mut(ws)?;
-            let model = memory::model_ref(model)?;
-            let map = *memory::slice_in(map, 1)?
-                .first()
-                .ok_or(SvinStatus::Internal)?;
-            (ws, model, map)
-        };
-        // Never a slice longer than the plan reads: a longer claimed length is MAP_SIZE at once
-        // (svin-core's checks, in its order, see the rest).
-        let needed = model
-            .map_channels()
-            .saturating_mul(map.height)
-            .saturating_mul(map.width);
-        if map.layers_len > needed {
-            return Err(SvinStatus::MapSize);
-        }
+        let (goal, mut ws) = unsafe { (goal_of(goal), workspace::workspace_mut(ws)?) };
         // SAFETY: forwarded contract.
-        let layers = unsafe { memory::slice_in(map.layers, map.layers_len)? };
-        // The same for the border: a wrong length is BORDER_SIZE before any read.
-        let border = match border {
-            Some((_, len)) if len != svin_core::border_len(map.height, map.width) => {
-                return Err(SvinStatus::BorderSize)
-            }
-            // SAFETY: forwarded contract.
-            Some((p, len)) => Some(unsafe { memory::slice_in(p, len)? }),
-            None => None,
-        };
-        let opts = if options.is_null() {
-            PlanOptions::default()
-        } else {
-            // SAFETY: non-null, so one readable `svin_plan_options` (caller contract).
-            let o = unsafe {
-                *memory::slice_in(options, 1)?
-                    .first()
-                    .ok_or(SvinStatus::Internal)?
-            };
-            PlanOptions {
-                early_stop_tol: (o.early_stop != 0).then_some(o.early_stop_tol),
-            }
-        };
-        let mut input = MapInput::new(map.height, map.width, layers);
-        if let Some(b) = border {
-            input = input.with_border(b);
-        }
+        let (model, input) = unsafe { plan_inputs::model_and_map(model, map, border, border_len)? };
+        // SAFETY: forwarded contract.
+        let opts = unsafe { plan_inputs::options(options)? };
         let r = ws.plan(model, &input, goal, opts)?;
         if report.is_null() {
             return Ok(());
         }
-        let value = SvinPlanReport {
-            saturations: r.saturations,
-            iterations: r.iterations,
-            early_stopped: u8::from(r.early_stopped),
-        };
         // SAFETY: non-null, so writable (caller contract).
-        unsafe { memory::write_out(report, value) }
+        unsafe { memory::write_out(report, r.into()) }
     })();
     status_of(r)
+}
+
+/// The goal of a plan call: NULL is a goal beyond the grid.
+///
+/// # Safety
+/// `goal`: NULL or one readable `svin_cell`.
+pub(crate) unsafe fn goal_of(goal: *const SvinCell) -> Goal {
+    if goal.is_null() {
+        Goal::Beyond
+    } else {
+        // SAFETY: non-null, so one readable `svin_cell` (caller contract); read unaligned,
+        // so no alignment is asked of the caller.
+        Goal::Cell(unsafe { goal.read_unaligned() }.into())
+    }
 }
 
 /// Checks `ws` and writes one value read from its last plan to `*out`.

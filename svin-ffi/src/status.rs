@@ -114,11 +114,15 @@ pub enum SvinStatus {
     MissingBorder = 75,
     /// The plan's goal lies beyond the grid: it has no goal cell.
     GoalBeyondGrid = 76,
+    /// `svin_plan_advance` without a plan begun by `svin_plan_begin` (or after it failed).
+    NotBegun = 77,
+    /// `svin_plan_advance` with another model or map than `svin_plan_begin` had.
+    InputsChanged = 78,
 }
 
 impl SvinStatus {
     /// Every status, for code lookup.
-    pub const ALL: [SvinStatus; 51] = {
+    pub const ALL: [SvinStatus; 53] = {
         use SvinStatus::*;
         [
             Ok,
@@ -172,6 +176,8 @@ impl SvinStatus {
             NonFiniteBorder,
             MissingBorder,
             GoalBeyondGrid,
+            NotBegun,
+            InputsChanged,
         ]
     };
 
@@ -235,6 +241,8 @@ impl SvinStatus {
             NonFiniteBorder => c"a border value is NaN or infinite",
             MissingBorder => c"a goal beyond the grid needs border values",
             GoalBeyondGrid => c"the plan's goal lies beyond the grid",
+            NotBegun => c"no sliced plan in progress in this workspace",
+            InputsChanged => c"plan advanced with another model or map than it began with",
         }
     }
 }
@@ -300,6 +308,8 @@ impl From<PlanError> for SvinStatus {
             E::NonFiniteBorder { .. } => Self::NonFiniteBorder,
             E::MissingBorder => Self::MissingBorder,
             E::GoalBeyondGrid => Self::GoalBeyondGrid,
+            E::NotBegun => Self::NotBegun,
+            E::InputsChanged => Self::InputsChanged,
         }
     }
 }

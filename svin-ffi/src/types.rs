@@ -3,7 +3,7 @@
 
 use core::mem::{align_of, size_of};
 
-use svin_core::{Cell, RolloutOutcome, I16F16};
+use svin_core::{Cell, PlanProgress, PlanReport, RolloutOutcome, I16F16};
 
 /// A grid cell; row 0 is the top row.
 #[repr(C)]
@@ -57,6 +57,44 @@ pub struct SvinPlanReport {
     pub iterations: u16,
     /// 1 when early stop ended value iteration before k updates, else 0.
     pub early_stopped: u8,
+}
+
+impl From<PlanReport> for SvinPlanReport {
+    fn from(r: PlanReport) -> Self {
+        Self {
+            saturations: r.saturations,
+            iterations: r.iterations,
+            early_stopped: u8::from(r.early_stopped),
+        }
+    }
+}
+
+/// Where a sliced plan stands (`svin_plan_begin`, `svin_plan_advance`, `svin_plan_progress`).
+/// A step is one reward-net row step, the preparation of value iteration, one value-iteration
+/// sweep, or the policy map; `svin_plan_advance` runs at most its budget of them.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SvinPlanProgress {
+    /// Steps run since the plan began.
+    pub steps: u32,
+    /// The most steps this plan can take: `(layers + 1) * height + k + 2` (fewer when value
+    /// iteration stops early).
+    pub steps_max: u32,
+    /// 1 when the plan is done (its results are in the workspace and `report` is set), else 0.
+    pub done: u8,
+    /// The plan's report once done (zero before).
+    pub report: SvinPlanReport,
+}
+
+impl From<PlanProgress> for SvinPlanProgress {
+    fn from(p: PlanProgress) -> Self {
+        Self {
+            steps: p.steps,
+            steps_max: p.steps_max,
+            done: u8::from(p.is_done()),
+            report: p.report.map(Into::into).unwrap_or_default(),
+        }
+    }
 }
 
 /// Q_k of one cell, f32 kinds.

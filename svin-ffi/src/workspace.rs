@@ -9,7 +9,8 @@ use core::mem::{align_of, size_of};
 
 use svin_core::{
     Goal, GridWorldF32, GridWorldQ16, MapInput, Model, ModelError, PlanError, PlanOptions,
-    PlanReport, PlanView, PolicyView, QValues, Scalar, TerrainF32, TerrainQ16, I16F16,
+    PlanProgress, PlanReport, PlanView, PolicyView, QValues, Scalar, TerrainF32, TerrainQ16,
+    I16F16,
 };
 
 use crate::memory::{self, WsHeader, WsSlot, SVIN_ALIGN};
@@ -32,9 +33,9 @@ pub enum SvinWorkspaceKind {
 
 /// Bytes of a grid-world workspace buffer (both backends), an upper bound on every target;
 /// `svin_workspace_layout` gives this build's exact figure.
-pub const SVIN_WS_GRID_WORLD_SIZE: usize = 16280;
+pub const SVIN_WS_GRID_WORLD_SIZE: usize = 16824;
 /// Bytes of a terrain workspace buffer (both backends), an upper bound on every target.
-pub const SVIN_WS_TERRAIN_SIZE: usize = 84888;
+pub const SVIN_WS_TERRAIN_SIZE: usize = 85432;
 /// Most cells `svin_rollout` writes into a path (the rollout keeps its path on the stack).
 pub const SVIN_MAX_PATH: usize = 512;
 
@@ -188,6 +189,46 @@ impl WsMut<'_> {
                 memory::slot_mut::<T>(self.buf).plan(model, map, goal, &opts))
         }
     }
+
+    /// `Workspace::plan_begin` of the workspace type of this buffer's kind.
+    pub(crate) fn plan_begin(
+        &mut self,
+        model: &Model<'_>,
+        map: &MapInput<'_>,
+        goal: Goal,
+        opts: PlanOptions,
+    ) -> Result<PlanProgress, PlanError> {
+        // SAFETY (all arms): as in `plan`.
+        unsafe {
+            by_kind!(self.kind, T =>
+                memory::slot_mut::<T>(self.buf).plan_begin(model, map, goal, &opts))
+        }
+    }
+
+    /// `Workspace::plan_advance` of the workspace type of this buffer's kind.
+    pub(crate) fn plan_advance(
+        &mut self,
+        model: &Model<'_>,
+        map: &MapInput<'_>,
+        budget: u32,
+    ) -> Result<PlanProgress, PlanError> {
+        // SAFETY (all arms): as in `plan`.
+        unsafe {
+            by_kind!(self.kind, T =>
+                memory::slot_mut::<T>(self.buf).plan_advance(model, map, budget))
+        }
+    }
+}
+
+/// `Workspace::plan_progress` of the workspace in a buffer.
+///
+/// # Safety
+/// As [`workspace_view`].
+pub(crate) unsafe fn plan_progress(buf: *const c_void) -> Result<PlanProgress, SvinStatus> {
+    // SAFETY (all arms): as in `workspace_view`.
+    let p =
+        unsafe { by_kind!(kind_of(buf)?, T => memory::slot_ref::<T>(buf.cast()).plan_progress()) };
+    Ok(p?)
 }
 
 /// The kind of an initialised workspace buffer.

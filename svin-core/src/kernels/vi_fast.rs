@@ -23,7 +23,7 @@ use super::vi_arith::{Counting, Proven, SweepArith};
 use super::vi_backup::RowCtx;
 use super::vi_group_maps::{group_maps, group_row, GroupMaps};
 use super::vi_ops::BetaMul;
-use super::vi_reference::{self as reference, Repeats, ViOutcome, ViParams};
+use super::vi_reference::{self as reference, Repeats, ViParams};
 use super::vi_rows::{padded_row_update, q_valid, row_update, Rows, Sides};
 use crate::border::HaloView;
 use crate::model::UpdateRule;
@@ -327,34 +327,75 @@ fn sweep_padded<S: Scalar, const W: usize>(
     })
 }
 
-/// `V_0 = 0`, then up to k Jacobi sweeps over the two value buffers (early stop per
-/// `PlanOptions::early_stop_tol`), each [`Proven`] where a bound allows, else [`Counting`].
-/// `scratch`: free rows (the reward net's line buffers, free after inference) for the ring
-/// of gamma-scaled value rows.
-pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
+/// A fast value iteration between two sweeps: the run's cursor and the per-plan facts its
+/// sweeps read (the group maps stay in the front of the scratch rows between sweeps).
+#[derive(Clone, Copy)]
+pub(crate) struct FastVi<S> {
+    /// Updates done, buffer of V_n, whether the run has ended.
+    pub(crate) it: reference::ViCursor,
+    prep: Prepared<S>,
+    /// Bound on |V_n| (Q16.16 bits) from the previous sweep's proof, None when not proven.
+    v_bound: Option<u64>,
+    /// Largest |B| of the border values (Q16.16 bits), 0 without them.
+    b_max: u64,
+    /// The scratch is too small for the fast rows: every sweep is the reference's.
+    literal: bool,
+}
+
+/// `V_0 = 0` (the smallest border value with border values) and the per-plan facts of the
+/// fast sweeps: step-weight groups, the `l_a R(s)` bound, the group maps (computed here into
+/// the front of `scratch`, the reward net's line buffers, free after inference).
+pub(crate) fn vi_begin<S: Scalar, const H: usize, const W: usize>(
+    p: &ViParams<S>,
+    reward: &[[S; W]; H],
+    halo: Option<HaloView<'_, S>>,
+    value: &mut [[[S; W]; H]; 2],
+    scratch: &mut [[S; W]],
+) -> FastVi<S> {
+    let literal = WRows::new(p, &value[0], halo, scratch).is_none();
+    let prep = Prepared::new(p, reward);
+    if !literal {
+        let grouped = prep.groups.filter(|_| prep.lr_max.is_some());
+        let _ = group_maps(p, grouped, reward, scratch, true);
+    }
+    FastVi {
+        it: reference::start(p, halo.as_ref(), value),
+        prep,
+        v_bound: Some(0),
+        b_max: halo.map_or(0, |b| b.magnitude()),
+        literal,
+    }
+}
+
+/// One Jacobi sweep of the run `vi` ([`Proven`] where a bound allows, else [`Counting`]),
+/// then early stop per `PlanOptions::early_stop_tol`; nothing once the run has ended.
+/// `scratch` must be what [`vi_begin`] was given, its group maps untouched since.
+pub(crate) fn vi_sweep<S: Scalar, const H: usize, const W: usize>(
+    vi: &mut FastVi<S>,
     p: &ViParams<S>,
     reward: &[[S; W]; H],
     halo: Option<HaloView<'_, S>>,
     value: &mut [[[S; W]; H]; 2],
     scratch: &mut [[S; W]],
     sat: &mut u32,
-) -> Result<ViOutcome, PlanError> {
-    if WRows::new(p, &value[0], halo, scratch).is_none() {
-        return reference::value_iteration(p, reward, halo.as_ref(), value, sat);
+) -> Result<(), PlanError> {
+    if vi.literal {
+        let h = halo.as_ref();
+        return reference::step(p, &mut vi.it, value, sat, Repeats::All, |src, dst, sat| {
+            reference::sweep(p, reward, h, src, dst, sat)
+        });
     }
-    let b_max = halo.map_or(0, |b| b.magnitude());
-    let prep = Prepared::new(p, reward);
+    let (b_max, prep) = (vi.b_max, vi.prep);
     let cx = prep.ctx(p);
     // The maps need every l_a R(s) unsaturated, which `lr_max` proves.
     let grouped = prep.groups.filter(|_| prep.lr_max.is_some());
-    let (maps, scratch) = group_maps(p, grouped, reward, scratch);
+    let (maps, scratch) = group_maps(p, grouped, reward, scratch, false);
     let maps = maps.as_ref();
     let soft = p.rule == UpdateRule::Soft;
-    // Bound on |V_n| (Q16.16 bits) from the previous sweep's proof, None when not proven.
-    let mut v_bound = Some(0u64);
-    reference::iterate(
+    let v_bound = &mut vi.v_bound;
+    reference::step(
         p,
-        halo.as_ref(),
+        &mut vi.it,
         value,
         sat,
         Repeats::SkipSaturatedFixpoint,
@@ -369,10 +410,10 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
                     S::off_grid(lr, wb, p.beta).filter(|_| prep.groups.is_some()),
                 ))
             };
-            let proof = v_bound
+            let proof = (*v_bound)
                 .and_then(proof)
                 .or_else(|| proof(v_max(src, p.height, p.width)));
-            v_bound = proof.map(|(next, _)| next);
+            *v_bound = proof.map(|(next, _)| next);
             if let Some((_, Some(off))) = proof {
                 if let Some(mut rows) = PaddedRows::new(p, src, halo, scratch, off) {
                     return sweep_padded(&cx, (reward, maps), &mut rows, dst);
@@ -387,6 +428,23 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
             }
         },
     )
+}
+
+/// `V_0`, then up to k fast sweeps ([`vi_begin`], then [`vi_sweep`] to the end of the run).
+#[cfg(test)]
+pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
+    p: &ViParams<S>,
+    reward: &[[S; W]; H],
+    halo: Option<HaloView<'_, S>>,
+    value: &mut [[[S; W]; H]; 2],
+    scratch: &mut [[S; W]],
+    sat: &mut u32,
+) -> Result<reference::ViOutcome, PlanError> {
+    let mut vi = vi_begin(p, reward, halo, value, scratch);
+    while !vi.it.finished {
+        vi_sweep(&mut vi, p, reward, halo, value, scratch, sat)?;
+    }
+    Ok(vi.it.out)
 }
 
 /// The greedy policy map: argmax over valid actions of Q_k (lowest index on ties) for every

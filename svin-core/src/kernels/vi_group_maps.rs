@@ -23,12 +23,14 @@ fn sweep_rows(w: usize, width_cap: usize) -> usize {
 /// ([`super::vi_ops::ViOps::GROUP_MAPS`]), `groups` holds the plan's step weights (stay,
 /// straight, diagonal; the caller passes `None` unless they are grouped and no `l_a R(s)`
 /// saturates) and `scratch` has room for them beside [`sweep_rows`]; returns them (or
-/// `None`) and the scratch left for the sweeps.
+/// `None`) and the scratch left for the sweeps. With `fill` false the maps are taken as
+/// computed by an earlier call with the same arguments (a plan's later sweeps).
 pub(super) fn group_maps<'a, S: Scalar, const W: usize>(
     p: &ViParams<S>,
     groups: Option<[S; 3]>,
     reward: &'a [[S; W]],
     scratch: &'a mut [[S; W]],
+    fill: bool,
 ) -> (Option<GroupMaps<'a, S, W>>, &'a mut [[S; W]]) {
     let (h, w) = (p.height, p.width);
     let (Some(l), true) = (groups, S::GROUP_MAPS) else {
@@ -59,7 +61,7 @@ pub(super) fn group_maps<'a, S: Scalar, const W: usize>(
     };
     // Row i * h + y of `front` is row y of map i.
     let mut dst_rows = front.iter_mut();
-    for &lg in weights.iter().take(maps) {
+    for &lg in weights.iter().take(if fill { maps } else { 0 }) {
         for (dst, src) in dst_rows.by_ref().zip(reward).take(h) {
             for (d, &r) in dst.iter_mut().zip(src).take(w) {
                 *d = S::step_times(lg, r);

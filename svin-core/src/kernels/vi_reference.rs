@@ -203,11 +203,91 @@ pub(crate) enum Repeats {
     SkipSaturatedFixpoint,
 }
 
-/// Value iteration, Jacobi: V_0 = 0 in buffer 0 (the smallest border value with border
-/// values); update n reads buffer `cur`, writes the other, until k updates or early stop.
-/// `sweep_fn` is one update (the reference [`sweep`] or a fast kernel with the same
-/// results); `repeats` may skip the updates that cannot change anything. Loop bound:
-/// k <= MAX_ITERATIONS.
+/// Where a value iteration stands between two updates: the [`ViOutcome`] so far and whether
+/// it has ended (k updates, early stop, or a saturated fixpoint).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct ViCursor {
+    /// V_n so far (`cur`, `done`, `early`).
+    pub out: ViOutcome,
+    /// No update is left to run.
+    pub finished: bool,
+}
+
+/// Starts a Jacobi value iteration: V_0 = 0 in buffer 0 (the smallest border value with
+/// border values), no update performed.
+pub(crate) fn start<S: Scalar, const H: usize, const W: usize>(
+    p: &ViParams<S>,
+    halo: Option<&HaloView<'_, S>>,
+    value: &mut [[[S; W]; H]; 2],
+) -> ViCursor {
+    let start = halo.map_or(S::ZERO, |b| b.min());
+    for row in value[0].iter_mut().take(p.height) {
+        for v in row.iter_mut().take(p.width) {
+            *v = start;
+        }
+    }
+    ViCursor {
+        out: ViOutcome {
+            cur: 0,
+            done: 0,
+            early: false,
+        },
+        finished: p.iterations == 0,
+    }
+}
+
+/// One update of a Jacobi value iteration: it reads buffer `cur`, writes the other, then
+/// ends the run on k updates or early stop. `sweep_fn` is one update (the reference [`sweep`]
+/// or a fast kernel with the same results); `repeats` may end the run where the remaining
+/// updates cannot change anything. Nothing happens once the run has ended.
+pub(crate) fn step<S: Scalar, const H: usize, const W: usize>(
+    p: &ViParams<S>,
+    it: &mut ViCursor,
+    value: &mut [[[S; W]; H]; 2],
+    sat: &mut u32,
+    repeats: Repeats,
+    sweep_fn: impl FnOnce(&[[S; W]], &mut [[S; W]], &mut u32) -> Result<S, PlanError>,
+) -> Result<(), PlanError> {
+    if it.finished {
+        return Ok(());
+    }
+    let [v0, v1] = value;
+    let (src, dst) = if it.out.cur == 0 {
+        (&*v0, &mut *v1)
+    } else {
+        (&*v1, &mut *v0)
+    };
+    let before = *sat;
+    let max_diff = sweep_fn(&src[..], &mut dst[..], sat)?;
+    let o = &mut it.out;
+    o.cur = 1 - o.cur;
+    o.done += 1;
+    it.finished = o.done >= p.iterations;
+    if let Some(t) = p.tol {
+        if max_diff <= t {
+            o.early = o.done < p.iterations;
+            it.finished = true;
+            return Ok(());
+        }
+    }
+    let fixpoint = !it.finished
+        && repeats == Repeats::SkipSaturatedFixpoint
+        && *sat != before
+        && same_bits(&src[..], &dst[..], p.height, p.width);
+    if fixpoint {
+        let rest = p.iterations - o.done;
+        // The counter saturates at u32::MAX, as `rest` more increments of it would.
+        *sat = sat.saturating_add((*sat - before).saturating_mul(u32::from(rest)));
+        o.cur ^= usize::from(rest % 2 == 1);
+        o.done = p.iterations;
+        it.finished = true;
+    }
+    Ok(())
+}
+
+/// Value iteration, Jacobi, to the end: [`start`], then [`step`] until the run ends. Loop
+/// bound: k <= MAX_ITERATIONS updates.
+#[cfg(test)]
 pub(crate) fn iterate<S: Scalar, const H: usize, const W: usize>(
     p: &ViParams<S>,
     halo: Option<&HaloView<'_, S>>,
@@ -216,45 +296,11 @@ pub(crate) fn iterate<S: Scalar, const H: usize, const W: usize>(
     repeats: Repeats,
     mut sweep_fn: impl FnMut(&[[S; W]], &mut [[S; W]], &mut u32) -> Result<S, PlanError>,
 ) -> Result<ViOutcome, PlanError> {
-    let [v0, v1] = value;
-    let start = halo.map_or(S::ZERO, |b| b.min());
-    for row in v0.iter_mut().take(p.height) {
-        for v in row.iter_mut().take(p.width) {
-            *v = start;
-        }
-    }
-    let mut cur = 0usize;
-    let mut done = 0u16;
-    let mut early = false;
+    let mut it = start(p, halo, value);
     for _ in 0..p.iterations {
-        let (src, dst) = if cur == 0 {
-            (&*v0, &mut *v1)
-        } else {
-            (&*v1, &mut *v0)
-        };
-        let before = *sat;
-        let max_diff = sweep_fn(&src[..], &mut dst[..], sat)?;
-        cur = 1 - cur;
-        done += 1;
-        if let Some(t) = p.tol {
-            if max_diff <= t {
-                early = done < p.iterations;
-                break;
-            }
-        }
-        let fixpoint = repeats == Repeats::SkipSaturatedFixpoint
-            && *sat != before
-            && same_bits(&src[..], &dst[..], p.height, p.width);
-        if fixpoint {
-            let rest = p.iterations - done;
-            // The counter saturates at u32::MAX, as `rest` more increments of it would.
-            *sat = sat.saturating_add((*sat - before).saturating_mul(u32::from(rest)));
-            cur ^= usize::from(rest % 2 == 1);
-            done = p.iterations;
-            break;
-        }
+        step(p, &mut it, value, sat, repeats, &mut sweep_fn)?;
     }
-    Ok(ViOutcome { cur, done, early })
+    Ok(it.out)
 }
 
 /// Whether the first `h` x `w` cells of two value maps have the same bits.
@@ -265,6 +311,7 @@ fn same_bits<S: Scalar, const W: usize>(a: &[[S; W]], b: &[[S; W]], h: usize, w:
 }
 
 /// The reference value iteration: [`iterate`] with the literal [`sweep`].
+#[cfg(test)]
 pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
     p: &ViParams<S>,
     reward: &[[S; W]; H],
