@@ -246,6 +246,7 @@
 
 pub mod arith;
 mod border;
+mod bound;
 mod clock;
 mod error;
 mod kernels;
@@ -261,6 +262,7 @@ mod vi;
 mod view;
 mod workspace;
 
+pub use bound::{PlanBound, StepCosts};
 pub use clock::{NoClock, PlanStage, StageClock};
 pub use error::{PlanError, Stage};
 pub use model::{Model, ModelError};

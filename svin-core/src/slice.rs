@@ -53,7 +53,7 @@ enum Phase {
     /// Unscaling and the policy map.
     Finish,
     /// The plan is done; its report is kept.
-    Done(PlanReport),
+    Done,
 }
 
 /// Which model and map a plan was begun on: the addresses and lengths of their data (a
@@ -93,9 +93,13 @@ impl Inputs {
 }
 
 /// A plan between two steps: everything a step needs that is not in the workspace's maps.
+/// [`Job::IDLE`] is all zero bytes, so that a `static` workspace lands in `.bss`, not in
+/// flash (no enum with data, no `Option` of a type with a niche).
 #[derive(Clone, Copy)]
 pub(crate) struct Job<S> {
     phase: Phase,
+    /// The report, once `phase` is `Done`.
+    report: PlanReport,
     inputs: Inputs,
     goal: Option<Cell>,
     bordered: bool,
@@ -106,7 +110,7 @@ pub(crate) struct Job<S> {
     scale: Option<S>,
     sat: u32,
     net: NetCursor,
-    vi: Option<FastVi<S>>,
+    vi: FastVi<S>,
     steps: u32,
     steps_max: u32,
 }
@@ -115,6 +119,11 @@ impl<S: Scalar> Job<S> {
     /// No plan.
     pub(crate) const IDLE: Self = Self {
         phase: Phase::Idle,
+        report: PlanReport {
+            iterations: 0,
+            early_stopped: false,
+            saturations: 0,
+        },
         inputs: Inputs::NONE,
         goal: None,
         bordered: false,
@@ -124,14 +133,14 @@ impl<S: Scalar> Job<S> {
             gamma: S::ZERO,
             beta: S::ZERO,
             step: [S::ZERO; 9],
-            rule: UpdateRule::Hard,
+            rule: UpdateRule::Soft,
             iterations: 0,
             tol: None,
         },
         scale: None,
         sat: 0,
         net: NetCursor::IDLE,
-        vi: None,
+        vi: FastVi::IDLE,
         steps: 0,
         steps_max: 0,
     };
@@ -140,10 +149,7 @@ impl<S: Scalar> Job<S> {
         PlanProgress {
             steps: self.steps,
             steps_max: self.steps_max,
-            report: match self.phase {
-                Phase::Done(r) => Some(r),
-                _ => None,
-            },
+            report: (self.phase == Phase::Done).then_some(self.report),
         }
     }
 }
@@ -237,7 +243,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
         let mut job = self.job;
         match job.phase {
             Phase::Idle => return Err(PlanError::NotBegun),
-            Phase::Done(_) => return Ok(job.progress()),
+            Phase::Done => return Ok(job.progress()),
             _ if job.inputs != Inputs::of(model, map) => {
                 self.job = Job::IDLE;
                 return Err(PlanError::InputsChanged);
@@ -245,7 +251,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
             _ => {}
         }
         let mut left = budget;
-        while left > 0 && !matches!(job.phase, Phase::Done(_)) {
+        while left > 0 && job.phase != Phase::Done {
             if let Err(e) = self.step(&mut job, model, map, clock) {
                 self.job = Job::IDLE;
                 self.state.planned = false;
@@ -303,10 +309,10 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
                 } else {
                     Phase::Sweeps
                 };
-                job.vi = Some(vi);
+                job.vi = vi;
             }
             Phase::Sweeps => {
-                let vi = job.vi.as_mut().ok_or(PlanError::Internal)?;
+                let vi = &mut job.vi;
                 let p = job.params.soft_domain().map_or(job.params, |(_, p)| p);
                 let halo = self.halo.view(h, w).filter(|_| job.bordered);
                 let (reward, value) = (&self.reward, &mut self.value);
@@ -316,7 +322,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
                 }
             }
             Phase::Finish => {
-                let out = job.vi.ok_or(PlanError::Internal)?.it.out;
+                let out = job.vi.it.out;
                 if let Some(c) = job.scale {
                     self.unscale(out.cur, c, (h, w));
                     // Reloaded unscaled for the policy and the queries (f32: nothing to count).
@@ -329,13 +335,14 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
                 vi_fast::policy_map(&job.params, reward, halo, vk, policy, lines, &mut job.sat)?;
                 clock.mark(PlanStage::Policy);
                 self.keep_state(job, out.cur);
-                job.phase = Phase::Done(PlanReport {
+                job.report = PlanReport {
                     iterations: out.done,
                     early_stopped: out.early,
                     saturations: job.sat,
-                });
+                };
+                job.phase = Phase::Done;
             }
-            Phase::Idle | Phase::Done(_) => return Err(PlanError::Internal),
+            Phase::Idle | Phase::Done => return Err(PlanError::Internal),
         }
         Ok(())
     }

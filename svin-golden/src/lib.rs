@@ -74,4 +74,4 @@ pub use format::{
 pub use outputs::{outcome_code, Backend, PlanOutputs};
 #[cfg(feature = "std")]
 pub use record::PlanRecord;
-pub use runner::{GoldenRunner, RunError, RunOutputs, Runner};
+pub use runner::{Drive, GoldenRunner, RunError, RunOutputs, Runner, Sliced, Timed};

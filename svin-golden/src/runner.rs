@@ -4,8 +4,8 @@
 use core::fmt;
 
 use svin_core::{
-    Cell, MapInput, Model, NoClock, PlanError, PlanOptions, RolloutOutcome, StageClock, Workspace,
-    I16F16,
+    Cell, Goal, MapInput, Model, NoClock, PlanError, PlanOptions, PlanProgress, PlanReport,
+    RolloutOutcome, Scalar, StageClock, Workspace, I16F16,
 };
 
 use crate::bits::RawBits;
@@ -91,15 +91,75 @@ pub struct RunOutputs<'r, const H: usize, const W: usize, const L: usize> {
     saturations: u32,
 }
 
+/// How a runner plans a case: in one call with its stages marked on a clock ([`Timed`]), or
+/// in slices of a budget of steps ([`Sliced`]): the same outputs either way.
+pub trait Drive {
+    /// Plans `map` toward `goal` into `ws` with default [`PlanOptions`].
+    fn plan<S: Scalar, const H: usize, const W: usize, const L: usize>(
+        &mut self,
+        ws: &mut Workspace<S, H, W, L>,
+        model: &Model<'_>,
+        map: &MapInput<'_>,
+        goal: Goal,
+    ) -> Result<PlanReport, PlanError>;
+}
+
+/// One call ([`Workspace::plan_timed`]) marking the stages on the clock.
+pub struct Timed<'c, C>(pub &'c mut C);
+
+impl<C: StageClock> Drive for Timed<'_, C> {
+    fn plan<S: Scalar, const H: usize, const W: usize, const L: usize>(
+        &mut self,
+        ws: &mut Workspace<S, H, W, L>,
+        model: &Model<'_>,
+        map: &MapInput<'_>,
+        goal: Goal,
+    ) -> Result<PlanReport, PlanError> {
+        ws.plan_timed(model, map, goal, &PlanOptions::default(), self.0)
+    }
+}
+
+/// [`Workspace::plan_begin`], then [`Workspace::plan_advance`] by `budget` steps until done,
+/// calling `on_slice` with the progress after the begin and after every slice (so that a
+/// caller can time each slice).
+pub struct Sliced<F> {
+    /// Steps per slice (at least 1 is run per slice).
+    pub budget: u32,
+    /// Called after the begin and after each slice.
+    pub on_slice: F,
+}
+
+impl<F: FnMut(&PlanProgress)> Drive for Sliced<F> {
+    fn plan<S: Scalar, const H: usize, const W: usize, const L: usize>(
+        &mut self,
+        ws: &mut Workspace<S, H, W, L>,
+        model: &Model<'_>,
+        map: &MapInput<'_>,
+        goal: Goal,
+    ) -> Result<PlanReport, PlanError> {
+        let mut p = ws.plan_begin(model, map, goal, &PlanOptions::default())?;
+        (self.on_slice)(&p);
+        // Bounded: each slice runs at least one of the plan's `steps_max` steps.
+        for _ in 0..=p.steps_max {
+            if let Some(r) = p.report {
+                return Ok(r);
+            }
+            p = ws.plan_advance(model, map, self.budget.max(1))?;
+            (self.on_slice)(&p);
+        }
+        p.report.ok_or(PlanError::Internal)
+    }
+}
+
 fn plan_and_roll<S: RawBits, const H: usize, const W: usize, const L: usize>(
     ws: &mut Workspace<S, H, W, L>,
     model: &Model<'_>,
     map: &MapInput<'_>,
     case: &GoldenCase<'_>,
     path: &mut heapless::Vec<Cell, MAX_GOLDEN_PATH>,
-    clock: &mut impl StageClock,
+    drive: &mut impl Drive,
 ) -> Result<(u32, RolloutOutcome), RunError> {
-    let report = ws.plan_timed(model, map, case.plan_goal(), &PlanOptions::default(), clock)?;
+    let report = drive.plan(ws, model, map, case.plan_goal())?;
     let start = Cell::new(case.start.0, case.start.1);
     let outcome = ws
         .policy()
@@ -138,6 +198,16 @@ impl<const H: usize, const W: usize, const L: usize, const M: usize> Runner<H, W
         case: &GoldenCase<'_>,
         clock: &mut impl StageClock,
     ) -> Result<RunOutputs<'r, H, W, L>, RunError> {
+        self.run_with(model, case, &mut Timed(clock))
+    }
+
+    /// [`Runner::run`] with the plan run as `drive` says (one call or slices).
+    pub fn run_with<'r>(
+        &'r mut self,
+        model: &Model<'_>,
+        case: &GoldenCase<'_>,
+        drive: &mut impl Drive,
+    ) -> Result<RunOutputs<'r, H, W, L>, RunError> {
         if usize::from(case.map_channels) != model.map_channels() {
             return Err(RunError::MapChannels {
                 model: model.map_channels(),
@@ -157,12 +227,12 @@ impl<const H: usize, const W: usize, const L: usize, const M: usize> Runner<H, W
         let (saturations, outcome, ws) = match case.backend {
             Backend::F32 => {
                 let (s, o) =
-                    plan_and_roll(&mut self.f32_ws, model, &map, case, &mut self.path, clock)?;
+                    plan_and_roll(&mut self.f32_ws, model, &map, case, &mut self.path, drive)?;
                 (s, o, Ws::F32(&self.f32_ws))
             }
             Backend::Q16 => {
                 let (s, o) =
-                    plan_and_roll(&mut self.q16_ws, model, &map, case, &mut self.path, clock)?;
+                    plan_and_roll(&mut self.q16_ws, model, &map, case, &mut self.path, drive)?;
                 (s, o, Ws::Q16(&self.q16_ws))
             }
         };

@@ -12,11 +12,19 @@
 //! case <i> <backend> digest <hex> ok|MISMATCH
 //! measure <model> <i> <backend> ticks <t> stack_bytes <s> saturations <n>
 //! stages <model> <i> <backend> net <t> vi <t> rest <t> macs <n> cell_iterations <n> cells <n>
+//! slices <model> <i> <backend> <h> <w> <border> <steps> ok|MISMATCH   (sliced, 1 step each)
+//! adversarial <model> <backend> <case> <h> <w> <border> <steps> saturations <n>
+//! adversarial <model> <backend> <case> <h> <w> <border> refused <error>
 //! error <text>                         (a file or case that could not run)
 //! mismatch <text>                      (after a MISMATCH line)
 //! stack_high_water <bytes>             (from reset: top of RAM - deepest SP)
 //! summary <matched>/<total>
 //! ```
+//!
+//! `<steps>` is `begin <t> net_max <t> net_sum <t> prepare <t> sweep_max <t> sweep_sum <t>
+//! sweeps <n> policy <t> steps <n> total <t>` (ticks of each kind of step of a sliced plan;
+//! a golden case's `begin` includes decoding its maps). A case matches only if its sliced
+//! run matches too.
 //!
 //! and exits with status 0 only if every case matched. SysTick runs from the
 //! core clock with reload 0xFFFFFF and an exception counting wraps; under
@@ -33,7 +41,9 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::{entry, exception};
 use cortex_m_semihosting::{debug, hio};
 
+mod adversarial;
 mod run;
+mod steps;
 
 include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 
@@ -216,6 +226,9 @@ fn main() -> ! {
         let (t, m) = run::run_file(&mut out, name, model_bytes, golden_bytes);
         total += t;
         matched += m;
+        if let Ok(model) = svin_core::Model::parse(model_bytes) {
+            adversarial::run_model(&mut out, name, &model);
+        }
     }
     out.line(format_args!(
         "stack_high_water {}",

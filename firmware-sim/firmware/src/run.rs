@@ -1,8 +1,9 @@
 //! Runs one embedded golden file on the target and prints its records.
 
-use svin_core::{Model, PlanStage, StageClock};
-use svin_golden::{self as golden, CaseMismatch, GoldenCase, GoldenFile, GoldenRunner};
+use svin_core::{Model, PlanProgress, PlanStage, StageClock};
+use svin_golden::{self as golden, CaseMismatch, GoldenCase, GoldenFile, GoldenRunner, Sliced};
 
+use crate::steps::StepClock;
 use crate::{deepest, paint, sp, ticks, Out};
 
 /// Both backends' workspaces, the map buffer and the path, in static RAM.
@@ -130,5 +131,40 @@ pub fn run_file(
             }
         }
     }
-    (file.cases.len(), matched)
+    // The sliced plan must give the same bits: a mismatch fails the case.
+    let mut sliced_ok = 0;
+    for (i, case) in file.cases.iter().enumerate() {
+        if run_sliced(out, (name, i), &model, case, runner) {
+            sliced_ok += 1;
+        }
+    }
+    (file.cases.len(), matched.min(sliced_ok))
+}
+
+/// Runs one golden case again as a sliced plan, one step per slice, and prints its `slices`
+/// record: the ticks of each kind of step and whether the outputs still match the golden
+/// vector bit for bit. Returns that verdict.
+fn run_sliced(
+    out: &mut Out,
+    (name, i): (&str, usize),
+    model: &Model<'_>,
+    case: &GoldenCase<'_>,
+    runner: &mut GoldenRunner,
+) -> bool {
+    let net_steps = (model.layers().len() as u32 + 1) * u32::from(case.height);
+    let mut clock = StepClock::start(net_steps);
+    let mut drive = Sliced {
+        budget: 1,
+        on_slice: |p: &PlanProgress| clock.slice(p),
+    };
+    let ok = match runner.run_with(model, case, &mut drive) {
+        Ok(outputs) => golden::compare(case, &outputs).is_ok(),
+        Err(_) => false,
+    };
+    let (backend, h, w) = (case.backend.name(), case.height, case.width);
+    let border = u8::from(case.border_len() > 0);
+    let verdict = if ok { "ok" } else { "MISMATCH" };
+    let key = format_args!("slices {name} {i} {backend} {h} {w} {border}");
+    clock.t.print(out, key, verdict);
+    ok
 }

@@ -66,6 +66,30 @@ pub fn exercise(model_bytes: &[u8], layers: &[f32]) {
             black_box(&opts),
             &mut report,
         ));
+        // The sliced plan: begin (border values opaque), slices of an opaque budget, progress.
+        let mut progress = SvinPlanProgress::default();
+        let border = black_box(layers.as_ptr());
+        let blen = black_box(260);
+        black_box(svin_plan_begin(
+            ws,
+            model,
+            &map,
+            border,
+            blen,
+            black_box(&cell),
+            black_box(&opts),
+            &mut progress,
+        ));
+        while black_box(progress.done) == 0 {
+            let budget = black_box(3);
+            if svin_plan_advance(ws, model, &map, border, blen, budget, &mut progress)
+                != SvinStatus::Ok
+            {
+                break;
+            }
+        }
+        black_box(svin_plan_progress(ws, &mut progress));
+        black_box(&progress);
         black_box(svin_reward_f32(ws, cell, &mut f));
         black_box(svin_reward_q16(ws, cell, &mut q));
         black_box(svin_value_f32(ws, cell, &mut f));
@@ -131,6 +155,14 @@ fn direct<S: svin_core::Scalar, const H: usize, const W: usize, const L: usize>(
     };
     let at = Cell::new(black_box(3), black_box(7));
     let _ = black_box(ws.plan(model, &map, at, &opts));
+    if ws.plan_begin(model, &map, at, &opts).is_ok() {
+        while let Ok(p) = ws.plan_advance(model, &map, black_box(3)) {
+            if p.is_done() {
+                break;
+            }
+        }
+    }
+    let _ = black_box(ws.plan_progress());
     let _ = black_box((
         ws.reward(at),
         ws.value(at),

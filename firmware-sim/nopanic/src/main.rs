@@ -1,6 +1,7 @@
 //! Link-time proof that svin-core has no panic path.
 //!
-//! This binary calls `Model::parse`, `Workspace::plan` on both backends, the
+//! This binary calls `Model::parse`, `Workspace::plan` and the sliced plan
+//! (`plan_begin`, `plan_advance`, `plan_progress`) on both backends, the
 //! output queries and the rollout (`PolicyView::rollout`), plus the golden-file parser,
 //! runner, digest and comparison, on inputs hidden from the optimizer by
 //! `core::hint::black_box`, and every C function of svin-ffi (`ffi.rs`). Its `#[panic_handler]` calls
@@ -18,7 +19,7 @@ use core::hint::black_box;
 use cortex_m_rt::entry;
 
 mod ffi;
-use svin_core::{Cell, MapInput, Model, PlanOptions, TerrainF32, TerrainQ16};
+use svin_core::{Cell, MapInput, Model, PlanBound, PlanOptions, TerrainF32, TerrainQ16};
 use svin_golden::{self as golden, GoldenFile, GoldenRunner};
 
 #[cfg(not(feature = "locate"))]
@@ -54,6 +55,17 @@ fn exercise<S: svin_core::Scalar, const H: usize, const W: usize, const L: usize
         early_stop_tol: black_box(Some(0.001)),
     };
     let _ = black_box(ws.plan(model, &map, goal, &opts));
+    // The sliced plan, with border values and slices of an opaque budget.
+    let border = MAPS.get(..black_box(260)).unwrap_or(&[]);
+    let bordered = map.with_border(border);
+    if ws.plan_begin(model, &bordered, goal, &opts).is_ok() {
+        while let Ok(p) = ws.plan_advance(model, &bordered, black_box(5)) {
+            if p.is_done() {
+                break;
+            }
+        }
+    }
+    let _ = black_box(ws.plan_progress());
     let at = Cell::new(black_box(63), black_box(0));
     let _ = black_box(ws.reward(at));
     let _ = black_box(ws.value(at));
@@ -61,6 +73,17 @@ fn exercise<S: svin_core::Scalar, const H: usize, const W: usize, const L: usize
     let _ = black_box(ws.greedy_action(at));
     let _ = black_box(ws.grid());
     let _ = black_box(ws.goal());
+    // The worst-case bound of an opaque grid and opaque costs.
+    let b = model.plan_bound(black_box(64), black_box(64), black_box(true));
+    let c = black_box(svin_core::StepCosts {
+        begin: (1, 2, 3),
+        net: (3, 4, 5),
+        prepare: (5, 6, 7),
+        sweep: (7, 8, 9),
+        policy: (9, 10, 11),
+    });
+    black_box((b.plan_cost(&c), b.slice_cost(&c, black_box(4)), b.step_costs(&c)));
+    let _ = black_box(PlanBound::new(&[(3, 16, 5)], 2, black_box(150), (64, 64), false));
     let mut path: heapless::Vec<Cell, 512> = heapless::Vec::new();
     let _ = black_box(ws.policy().rollout(at, black_box(400), &mut path));
     black_box(&path);

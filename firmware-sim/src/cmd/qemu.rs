@@ -6,7 +6,7 @@
 use std::time::Duration;
 
 use anyhow::{anyhow, Result};
-use firmware_sim::parity::{measure, qemu, report};
+use firmware_sim::parity::{measure, qemu, report, slices};
 
 use super::golden_source::{repo_root, GoldenSource};
 
@@ -48,6 +48,12 @@ pub fn run(args: Args) -> Result<bool> {
         println!("{l}");
     }
     print!("{}", measure::measurements(&fw, &sizes));
+    let records = slices::parse(&output).map_err(|e| anyhow!(e))?;
+    let f = fw
+        .instructions_per_tick
+        .ok_or_else(|| anyhow!("the firmware printed no calibration line"))?;
+    let (text, bound_ok) = slices::report(&records, &data_dir, f);
+    print!("{text}");
     println!("{}/{} golden cases match", cmp.matched, cmp.total);
-    Ok(cmp.ok)
+    Ok(cmp.ok && bound_ok)
 }

@@ -5,3 +5,4 @@
 pub mod measure;
 pub mod qemu;
 pub mod report;
+pub mod slices;

@@ -342,6 +342,28 @@ pub(crate) struct FastVi<S> {
     literal: bool,
 }
 
+impl<S: Scalar> FastVi<S> {
+    /// No run (all zero bytes, see the sliced plan's job).
+    pub(crate) const IDLE: Self = Self {
+        it: reference::ViCursor {
+            out: reference::ViOutcome {
+                cur: 0,
+                done: 0,
+                early: false,
+            },
+            finished: false,
+        },
+        prep: Prepared {
+            groups: None,
+            lr_max: None,
+            beta: None,
+        },
+        v_bound: None,
+        b_max: 0,
+        literal: false,
+    };
+}
+
 /// `V_0 = 0` (the smallest border value with border values) and the per-plan facts of the
 /// fast sweeps: step-weight groups, the `l_a R(s)` bound, the group maps (computed here into
 /// the front of `scratch`, the reward net's line buffers, free after inference).
