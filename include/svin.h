@@ -748,6 +748,18 @@ svin_status svin_plan_begin(void *ws,
  * INPUTS_CHANGED; on error the workspace holds no plan and none is in progress. A done plan
  * takes no more steps.
  *
+ * Worst case on the Cortex-M4F, shipped models on their full grid (instructions; derived
+ * from trip counts and per-step costs measured under QEMU, checked against every golden
+ * and adversarial plan by `firmware-sim -- qemu`; svin-core README, "Worst case"):
+ * - one step: terrain SVIN <= 1 361 007 (f32) / 3 818 302 (Q16.16), terrain VIN
+ *   <= 1 344 704 / 3 818 302, grid world SVIN <= 347 477 / 938 768 (the largest step is the
+ *   policy map; a reward-net row <= 514 481 / 760 846, a sweep <= 781 179 / 2 679 749 for
+ *   terrain SVIN);
+ * - a whole plan (the begin included): terrain SVIN <= 1.744e8 / 4.012e8, terrain VIN
+ *   <= 9.19e7 / 1.978e8, grid world SVIN <= 1.470e7 / 4.148e7, grid world VIN
+ *   <= 5.88e6 / 2.250e7. The Q16.16 worst case is a map that saturates somewhere yet keeps
+ *   changing: every sweep then counts saturations, for all k sweeps.
+ *
  * # Safety
  * As `svin_plan_begin`.
  */

@@ -119,7 +119,10 @@ pub fn parse(text: &str) -> Result<Vec<SliceRecord>, String> {
 /// Per kind of step (begin, net, prepare, sweep, policy): the plan's (steps, edge units,
 /// bulk units) and one step's (edge units, bulk units), see [`PlanBound`].
 fn units(b: &PlanBound, r: &SliceRecord) -> [((u64, u64, u64), (u64, u64)); 5] {
-    let (e, n, k) = (b.edge, b.cells, r.t[6]);
+    // A plan's sweeps count as the k it may run: value iteration that ends early (a
+    // saturated fixpoint, with slower sweeps) is charged over all k.
+    let (e, n, k) = (b.edge, b.cells, b.sweeps);
+    let _ = r;
     [
         ((1, 1, b.input_values), (1, b.input_values)),
         (
