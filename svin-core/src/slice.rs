@@ -6,6 +6,7 @@
 use crate::clock::{PlanStage, StageClock};
 use crate::error::{PlanError, Stage};
 use crate::kernels::vi_fast::{self, FastVi};
+use crate::kernels::vi_policy;
 use crate::model::{Model, UpdateRule};
 use crate::net::NetCursor;
 use crate::scalar::Scalar;
@@ -332,7 +333,7 @@ impl<S: Scalar, const H: usize, const W: usize, const LINES: usize> Workspace<S,
                 clock.mark(PlanStage::ValueIteration);
                 let vk = self.value.get(out.cur).ok_or(PlanError::Internal)?;
                 let (reward, policy, lines) = (&self.reward, &mut self.policy, &mut self.lines);
-                vi_fast::policy_map(&job.params, reward, halo, vk, policy, lines, &mut job.sat)?;
+                vi_policy::policy_map(&job.params, reward, halo, vk, policy, lines, &mut job.sat)?;
                 clock.mark(PlanStage::Policy);
                 self.keep_state(job, out.cur);
                 job.report = PlanReport {

@@ -2,7 +2,7 @@
 //! each model and backend, the worst-case bound derived from them ([`svin_core::PlanBound`]
 //! trip counts times per-trip costs), and its check against every measured plan.
 //!
-//! Derivation, per model and backend ([`derive`]), from the calibration plans
+//! Derivation, per model and backend ([`derive()`]), from the calibration plans
 //! ([`CALIBRATION`]) and the 1x1 grids; every other plan (the other adversarial inputs and
 //! the golden cases, sliced) only checks it.
 
@@ -118,11 +118,13 @@ pub fn parse(text: &str) -> Result<Vec<SliceRecord>, String> {
 
 /// Per kind of step (begin, net, prepare, sweep, policy): the plan's (steps, edge units,
 /// bulk units) and one step's (edge units, bulk units), see [`PlanBound`].
-fn units(b: &PlanBound, r: &SliceRecord) -> [((u64, u64, u64), (u64, u64)); 5] {
+/// A plan's (steps, edge units, bulk units) and one step's (edge units, bulk units).
+type Units = ((u64, u64, u64), (u64, u64));
+
+fn units(b: &PlanBound) -> [Units; 5] {
     // A plan's sweeps count as the k it may run: value iteration that ends early (a
     // saturated fixpoint, with slower sweeps) is charged over all k.
     let (e, n, k) = (b.edge, b.cells, b.sweeps);
-    let _ = r;
     [
         ((1, 1, b.input_values), (1, b.input_values)),
         (
@@ -150,7 +152,7 @@ fn measured(r: &SliceRecord) -> [(u64, u64); 5] {
 /// The step costs of one model and backend from its adversarial records (`f`: instructions
 /// per tick), in thousandths of an instruction, for `full` the model's grid: per edge and
 /// per bulk unit the pair that covers every calibration plan on every grid but 1x1 with the
-/// least bound on the full grid ([`tightest`]), per step what the 1x1 grids need on top
+/// least bound on the full grid (a two-unknown linear program), per step what the 1x1 grids need on top
 /// (plus one tick of timer resolution).
 ///
 /// `steps` false: the plan costs (from each calibration plan's sums, [`CALIBRATION`]);
@@ -171,7 +173,7 @@ pub fn derive(
     // (kind, sum or step) -> (steps, edge, bulk, measured ticks)
     let samples = |r: &SliceRecord| {
         let b = model.plan_bound(r.grid.0, r.grid.1, r.border);
-        let u = units(&b, r);
+        let u = units(&b);
         let m = measured(r);
         let mut v = Vec::new();
         for k in 0..5 {

@@ -11,6 +11,7 @@ mod vi_group_maps;
 mod vi_group_rewards;
 mod vi_interior;
 pub(crate) mod vi_ops;
+pub(crate) mod vi_policy;
 pub(crate) mod vi_reference;
 pub(crate) mod vi_rows;
 #[cfg(all(test, feature = "fixed"))]

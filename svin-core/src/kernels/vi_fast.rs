@@ -24,7 +24,7 @@ use super::vi_backup::RowCtx;
 use super::vi_group_maps::{group_maps, group_row, GroupMaps};
 use super::vi_ops::BetaMul;
 use super::vi_reference::{self as reference, Repeats, ViParams};
-use super::vi_rows::{padded_row_update, q_valid, row_update, Rows, Sides};
+use super::vi_rows::{padded_row_update, row_update, Rows, Sides};
 use crate::border::HaloView;
 use crate::model::UpdateRule;
 use crate::scalar::Scalar;
@@ -32,18 +32,18 @@ use crate::{PlanError, Stage};
 
 /// Per-plan facts the fast kernels need.
 #[derive(Clone, Copy)]
-struct Prepared<S> {
+pub(super) struct Prepared<S> {
     /// Step weights (stay, straight, diagonal) when all straight ones and all diagonal ones
     /// have the same bits; `None` sends every cell through the generic path.
     groups: Option<[S; 3]>,
     /// Bound on every |l_a R(s)| (Q16.16 bits), `None` when one of them saturates.
-    lr_max: Option<u64>,
+    pub(super) lr_max: Option<u64>,
     /// `None` when beta is 1 (then beta * d = d exactly).
     beta: Option<S>,
 }
 
 impl<S: Scalar> Prepared<S> {
-    fn new<const W: usize>(p: &ViParams<S>, reward: &[[S; W]]) -> Self {
+    pub(super) fn new<const W: usize>(p: &ViParams<S>, reward: &[[S; W]]) -> Self {
         let l = &p.step;
         let grouped = [3, 5, 7].iter().all(|&a| l[a].same_bits(l[1]))
             && [4, 6, 8].iter().all(|&a| l[a].same_bits(l[2]));
@@ -76,7 +76,7 @@ impl<S: Scalar> Prepared<S> {
 /// The W = gamma * V rows of a sweep: V itself when gamma is 1, else a 3-row ring filled
 /// one row ahead (row i in slot i mod 3); with border values, the W rows just outside the
 /// grid (`edges`: above, below) and the border's W values beside each row.
-struct WRows<'a, S, const W: usize> {
+pub(super) struct WRows<'a, S, const W: usize> {
     v: &'a [[S; W]],
     ring: Option<&'a mut [[S; W]]>,
     edges: [Option<&'a [S]>; 2],
@@ -88,7 +88,7 @@ struct WRows<'a, S, const W: usize> {
 
 impl<'a, S: Scalar, const W: usize> WRows<'a, S, W> {
     /// `None` when gamma is not 1 and `scratch` holds fewer than 3 rows (5 with a border).
-    fn new(
+    pub(super) fn new(
         p: &ViParams<S>,
         v: &'a [[S; W]],
         halo: Option<HaloView<'a, S>>,
@@ -122,7 +122,7 @@ impl<'a, S: Scalar, const W: usize> WRows<'a, S, W> {
     }
 
     /// Rows r - 1, r, r + 1 of W (rows are visited in increasing order).
-    fn around(&mut self, r: usize) -> Rows<'_, S> {
+    pub(super) fn around(&mut self, r: usize) -> Rows<'_, S> {
         let (v, gamma, w, h, edges) = (self.v, self.gamma, self.w, self.h, self.edges);
         let Some(ring) = self.ring.as_deref_mut() else {
             return rows3(r, h, edges, |i| v.get(i).map(|x| &x[..]));
@@ -139,7 +139,7 @@ impl<'a, S: Scalar, const W: usize> WRows<'a, S, W> {
     }
 
     /// W = gamma * B left and right of rows r - 1, r, r + 1 (`None` without a border).
-    fn sides(&self, r: usize) -> Sides<S> {
+    pub(super) fn sides(&self, r: usize) -> Sides<S> {
         let b = self.halo?;
         let side = |col: isize| {
             [0, 1, 2].map(|i| {
@@ -263,7 +263,7 @@ fn pad_fn<S: Scalar>(
 }
 
 /// Largest |V(s)| over the grid (Q16.16 bits; 0 for f32).
-fn v_max<S: Scalar, const W: usize>(v: &[[S; W]], h: usize, w: usize) -> u64 {
+pub(super) fn v_max<S: Scalar, const W: usize>(v: &[[S; W]], h: usize, w: usize) -> u64 {
     let cells = v.iter().take(h).flat_map(|row| row.iter().take(w));
     cells.map(|x| x.magnitude()).max().unwrap_or(0)
 }
@@ -467,50 +467,4 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
         vi_sweep(&mut vi, p, reward, halo, value, scratch, sat)?;
     }
     Ok(vi.it.out)
-}
-
-/// The greedy policy map: argmax over valid actions of Q_k (lowest index on ties) for every
-/// cell, from the final value map `vk`, counting saturations as the reference does; the f32
-/// backend refuses any non-finite Q value.
-pub(crate) fn policy_map<S: Scalar, const H: usize, const W: usize>(
-    p: &ViParams<S>,
-    reward: &[[S; W]; H],
-    halo: Option<HaloView<'_, S>>,
-    vk: &[[S; W]; H],
-    policy: &mut [[u8; W]; H],
-    scratch: &mut [[S; W]],
-    sat: &mut u32,
-) -> Result<(), PlanError> {
-    let prep = Prepared::new(p, reward);
-    let vb = v_max(vk, p.height, p.width).max(halo.map_or(0, |b| b.magnitude()));
-    let proven = prep
-        .lr_max
-        .and_then(|lr| S::proven_bound(lr, vb, p.gamma, p.beta, false));
-    let Some(mut rows) = WRows::new(p, vk, halo, scratch) else {
-        return reference::policy_map(p, reward, halo.as_ref(), vk, policy, sat);
-    };
-    match proven {
-        Some(_) => greedy_rows(&mut Proven, p, reward, &mut rows, policy),
-        None => greedy_rows(&mut Counting { sat }, p, reward, &mut rows, policy),
-    }
-}
-
-/// The greedy action of every cell from the W rows of V_k.
-fn greedy_rows<S: Scalar, const H: usize, const W: usize>(
-    ar: &mut impl SweepArith<S>,
-    p: &ViParams<S>,
-    reward: &[[S; W]; H],
-    rows: &mut WRows<'_, S, W>,
-    policy: &mut [[u8; W]; H],
-) -> Result<(), PlanError> {
-    let rows_iter = policy.iter_mut().zip(reward.iter()).take(p.height);
-    for (r, (p_row, r_row)) in rows_iter.enumerate() {
-        let sides = rows.sides(r);
-        let around = rows.around(r);
-        for (c, (a, &r_s)) in p_row.iter_mut().zip(r_row.iter()).take(p.width).enumerate() {
-            let (q, valid, _) = q_valid(ar, &around, &sides, c, p.width, r_s, &p.step);
-            *a = reference::greedy_of(q, valid)?;
-        }
-    }
-    Ok(())
 }

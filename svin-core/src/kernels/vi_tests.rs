@@ -52,7 +52,7 @@ fn run<S: Bits>(
     };
     let vk = value.get(vi.cur).ok_or(PlanError::Internal)?;
     if fast {
-        vi_fast::policy_map(p, reward, halo, vk, &mut policy, &mut scratch, &mut sat)?;
+        super::vi_policy::policy_map(p, reward, halo, vk, &mut policy, &mut scratch, &mut sat)?;
     } else {
         reference::policy_map(p, reward, halo.as_ref(), vk, &mut policy, &mut sat)?;
     }
