@@ -9,7 +9,7 @@
 use std::path::Path;
 use std::time::Duration;
 
-use firmware_sim::parity::{measure, qemu, report};
+use firmware_sim::parity::{measure, qemu, report, slices};
 use svin_golden::host;
 use svin_testkit::fixture;
 
@@ -24,6 +24,7 @@ fn firmware_under_qemu_matches_host_digests() {
         .expect("firmware-sim lies in the repository root");
     let weights = root.join("weights");
     let shipped = host::discover(&weights).expect("reading weights/");
+    let is_shipped = !shipped.is_empty();
     let data_dir = if shipped.is_empty() {
         let dir = qemu::firmware_dir(root).join("target").join("fixture");
         fixture::write_dir(&dir).expect("writing fixture");
@@ -40,6 +41,12 @@ fn firmware_under_qemu_matches_host_digests() {
     let mut report = cmp.lines.join("\n");
     report.push('\n');
     report.push_str(&measure::measurements(&fw, &sizes));
+    // The sliced plans and the worst-case bound (checked on the shipped models, whose
+    // figures the docs state).
+    let records = slices::parse(&output).expect("slice records");
+    let f = fw.instructions_per_tick.expect("calibration line");
+    let (bound, bound_ok) = slices::report(&records, &data_dir, f);
+    report.push_str(&bound);
     report.push_str(&format!(
         "{}/{} golden cases match\n",
         cmp.matched, cmp.total
@@ -51,4 +58,8 @@ fn firmware_under_qemu_matches_host_digests() {
         .join("qemu-report.txt");
     std::fs::write(&path, &report).expect("writing qemu-report.txt");
     assert!(cmp.ok, "firmware output:\n{output}");
+    assert!(
+        !is_shipped || bound_ok,
+        "a plan measured above its bound:\n{bound}"
+    );
 }
