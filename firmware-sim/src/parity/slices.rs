@@ -331,8 +331,8 @@ pub fn report(records: &[SliceRecord], data_dir: &Path, f: f64) -> (String, bool
         let _ = writeln!(
             out,
             "slices {name} {backend}: {matched}/{} golden cases sliced 1 step per slice bit-identical; \
-             largest net row step {:.0} instr (bound {}), prepare {:.0} ({}), sweep {:.0} ({}), policy {:.0} ({}) on {}x{}",
-            golden.len(), max(1), s[1], max(2), s[2], max(3), s[3], max(4), s[4], full.0, full.1
+             largest step on any grid (bound on {}x{}): net row {:.0} instr ({}), prepare {:.0} ({}), sweep {:.0} ({}), policy {:.0} ({})",
+            golden.len(), full.0, full.1, max(1), s[1], max(2), s[2], max(3), s[3], max(4), s[4]
         );
         let (mut worst, mut worst_case, mut above) = (0f64, String::new(), 0usize);
         for r in &recs {
