@@ -230,14 +230,15 @@
 //!
 //! # Memory
 //! All working memory is one [`Workspace`]
-//! (`size_of = 4 * W * (LINES + 3 * H) + W * H + 8 * (H + W) + 96` bytes; `8 * (H + W)` holds
-//! the border values), measured by the test `workspace_sizes`:
+//! (`size_of = 4 * W * (LINES + 3 * H) + W * H + 8 * (H + W) + 640` bytes on 64-bit hosts;
+//! `8 * (H + W)` holds the border values, the 640 the last plan's state and a sliced plan's
+//! cursor), measured by the test `workspace_sizes`:
 //!
 //! | `Workspace<S, H, W, LINES>` | line rows | size_of |
 //! |---|---|---|
-//! | 32x32, the shipped grid-world nets | 18 | 16 224 B |
-//! | 64x64, the shipped terrain nets | 119 | 84 832 B (the flight configuration: <= 128 KiB) |
-//! | 64x64, a 32-channel net (the host's widest) | 224 | 111 712 B |
+//! | 32x32, the shipped grid-world nets | 18 | 16 768 B |
+//! | 64x64, the shipped terrain nets | 119 | 85 376 B (the flight configuration: <= 128 KiB) |
+//! | 64x64, a 32-channel net (the host's widest) | 224 | 112 256 B |
 //!
 //! The shipped configurations are named in `svin-ffi` (`svin_ffi::kinds`), which the C API and
 //! the firmware use.
@@ -249,6 +250,7 @@
 
 pub mod arith;
 mod border;
+mod bound;
 mod clock;
 mod error;
 mod kernels;
@@ -257,16 +259,19 @@ mod net;
 mod plan;
 mod rollout;
 pub mod scalar;
+mod slice;
 mod types;
 mod validate;
 mod vi;
 mod view;
 mod workspace;
 
+pub use bound::{PlanBound, StepCosts};
 pub use clock::{NoClock, PlanStage, StageClock};
 pub use error::{PlanError, Stage};
 pub use model::{Model, ModelError};
 pub use scalar::Scalar;
+pub use slice::PlanProgress;
 pub use types::{
     border_len, Cell, Goal, MapInput, PlanOptions, PlanReport, QValues, RolloutOutcome,
 };

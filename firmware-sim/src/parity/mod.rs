@@ -6,3 +6,4 @@ pub mod doc_figures;
 pub mod measure;
 pub mod qemu;
 pub mod report;
+pub mod slices;

@@ -23,8 +23,8 @@ use super::vi_arith::{Counting, Proven, SweepArith};
 use super::vi_backup::RowCtx;
 use super::vi_group_maps::{group_maps, group_row, GroupMaps};
 use super::vi_ops::BetaMul;
-use super::vi_reference::{self as reference, Repeats, ViOutcome, ViParams};
-use super::vi_rows::{padded_row_update, q_valid, row_update, Rows, Sides};
+use super::vi_reference::{self as reference, Repeats, ViParams};
+use super::vi_rows::{padded_row_update, row_update, Rows, Sides};
 use crate::border::HaloView;
 use crate::model::UpdateRule;
 use crate::scalar::Scalar;
@@ -32,18 +32,18 @@ use crate::{PlanError, Stage};
 
 /// Per-plan facts the fast kernels need.
 #[derive(Clone, Copy)]
-struct Prepared<S> {
+pub(super) struct Prepared<S> {
     /// Step weights (stay, straight, diagonal) when all straight ones and all diagonal ones
     /// have the same bits; `None` sends every cell through the generic path.
     groups: Option<[S; 3]>,
     /// Bound on every |l_a R(s)| (Q16.16 bits), `None` when one of them saturates.
-    lr_max: Option<u64>,
+    pub(super) lr_max: Option<u64>,
     /// `None` when beta is 1 (then beta * d = d exactly).
     beta: Option<S>,
 }
 
 impl<S: Scalar> Prepared<S> {
-    fn new<const W: usize>(p: &ViParams<S>, reward: &[[S; W]]) -> Self {
+    pub(super) fn new<const W: usize>(p: &ViParams<S>, reward: &[[S; W]]) -> Self {
         let l = &p.step;
         let grouped = [3, 5, 7].iter().all(|&a| l[a].same_bits(l[1]))
             && [4, 6, 8].iter().all(|&a| l[a].same_bits(l[2]));
@@ -76,7 +76,7 @@ impl<S: Scalar> Prepared<S> {
 /// The W = gamma * V rows of a sweep: V itself when gamma is 1, else a 3-row ring filled
 /// one row ahead (row i in slot i mod 3); with border values, the W rows just outside the
 /// grid (`edges`: above, below) and the border's W values beside each row.
-struct WRows<'a, S, const W: usize> {
+pub(super) struct WRows<'a, S, const W: usize> {
     v: &'a [[S; W]],
     ring: Option<&'a mut [[S; W]]>,
     edges: [Option<&'a [S]>; 2],
@@ -88,7 +88,7 @@ struct WRows<'a, S, const W: usize> {
 
 impl<'a, S: Scalar, const W: usize> WRows<'a, S, W> {
     /// `None` when gamma is not 1 and `scratch` holds fewer than 3 rows (5 with a border).
-    fn new(
+    pub(super) fn new(
         p: &ViParams<S>,
         v: &'a [[S; W]],
         halo: Option<HaloView<'a, S>>,
@@ -122,7 +122,7 @@ impl<'a, S: Scalar, const W: usize> WRows<'a, S, W> {
     }
 
     /// Rows r - 1, r, r + 1 of W (rows are visited in increasing order).
-    fn around(&mut self, r: usize) -> Rows<'_, S> {
+    pub(super) fn around(&mut self, r: usize) -> Rows<'_, S> {
         let (v, gamma, w, h, edges) = (self.v, self.gamma, self.w, self.h, self.edges);
         let Some(ring) = self.ring.as_deref_mut() else {
             return rows3(r, h, edges, |i| v.get(i).map(|x| &x[..]));
@@ -139,7 +139,7 @@ impl<'a, S: Scalar, const W: usize> WRows<'a, S, W> {
     }
 
     /// W = gamma * B left and right of rows r - 1, r, r + 1 (`None` without a border).
-    fn sides(&self, r: usize) -> Sides<S> {
+    pub(super) fn sides(&self, r: usize) -> Sides<S> {
         let b = self.halo?;
         let side = |col: isize| {
             [0, 1, 2].map(|i| {
@@ -263,7 +263,7 @@ fn pad_fn<S: Scalar>(
 }
 
 /// Largest |V(s)| over the grid (Q16.16 bits; 0 for f32).
-fn v_max<S: Scalar, const W: usize>(v: &[[S; W]], h: usize, w: usize) -> u64 {
+pub(super) fn v_max<S: Scalar, const W: usize>(v: &[[S; W]], h: usize, w: usize) -> u64 {
     let cells = v.iter().take(h).flat_map(|row| row.iter().take(w));
     cells.map(|x| x.magnitude()).max().unwrap_or(0)
 }
@@ -327,34 +327,97 @@ fn sweep_padded<S: Scalar, const W: usize>(
     })
 }
 
-/// `V_0 = 0`, then up to k Jacobi sweeps over the two value buffers (early stop per
-/// `PlanOptions::early_stop_tol`), each [`Proven`] where a bound allows, else [`Counting`].
-/// `scratch`: free rows (the reward net's line buffers, free after inference) for the ring
-/// of gamma-scaled value rows.
-pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
+/// A fast value iteration between two sweeps: the run's cursor and the per-plan facts its
+/// sweeps read (the group maps stay in the front of the scratch rows between sweeps).
+#[derive(Clone, Copy)]
+pub(crate) struct FastVi<S> {
+    /// Updates done, buffer of V_n, whether the run has ended.
+    pub(crate) it: reference::ViCursor,
+    prep: Prepared<S>,
+    /// Bound on |V_n| (Q16.16 bits) from the previous sweep's proof, None when not proven.
+    v_bound: Option<u64>,
+    /// Largest |B| of the border values (Q16.16 bits), 0 without them.
+    b_max: u64,
+    /// The scratch is too small for the fast rows: every sweep is the reference's.
+    literal: bool,
+}
+
+impl<S: Scalar> FastVi<S> {
+    /// No run (all zero bytes, see the sliced plan's job).
+    pub(crate) const IDLE: Self = Self {
+        it: reference::ViCursor {
+            out: reference::ViOutcome {
+                cur: 0,
+                done: 0,
+                early: false,
+            },
+            finished: false,
+        },
+        prep: Prepared {
+            groups: None,
+            lr_max: None,
+            beta: None,
+        },
+        v_bound: None,
+        b_max: 0,
+        literal: false,
+    };
+}
+
+/// `V_0 = 0` (the smallest border value with border values) and the per-plan facts of the
+/// fast sweeps: step-weight groups, the `l_a R(s)` bound, the group maps (computed here into
+/// the front of `scratch`, the reward net's line buffers, free after inference).
+pub(crate) fn vi_begin<S: Scalar, const H: usize, const W: usize>(
+    p: &ViParams<S>,
+    reward: &[[S; W]; H],
+    halo: Option<HaloView<'_, S>>,
+    value: &mut [[[S; W]; H]; 2],
+    scratch: &mut [[S; W]],
+) -> FastVi<S> {
+    let literal = WRows::new(p, &value[0], halo, scratch).is_none();
+    let prep = Prepared::new(p, reward);
+    if !literal {
+        let grouped = prep.groups.filter(|_| prep.lr_max.is_some());
+        let _ = group_maps(p, grouped, reward, scratch, true);
+    }
+    FastVi {
+        it: reference::start(p, halo.as_ref(), value),
+        prep,
+        v_bound: Some(0),
+        b_max: halo.map_or(0, |b| b.magnitude()),
+        literal,
+    }
+}
+
+/// One Jacobi sweep of the run `vi` ([`Proven`] where a bound allows, else [`Counting`]),
+/// then early stop per `PlanOptions::early_stop_tol`; nothing once the run has ended.
+/// `scratch` must be what [`vi_begin`] was given, its group maps untouched since.
+pub(crate) fn vi_sweep<S: Scalar, const H: usize, const W: usize>(
+    vi: &mut FastVi<S>,
     p: &ViParams<S>,
     reward: &[[S; W]; H],
     halo: Option<HaloView<'_, S>>,
     value: &mut [[[S; W]; H]; 2],
     scratch: &mut [[S; W]],
     sat: &mut u32,
-) -> Result<ViOutcome, PlanError> {
-    if WRows::new(p, &value[0], halo, scratch).is_none() {
-        return reference::value_iteration(p, reward, halo.as_ref(), value, sat);
+) -> Result<(), PlanError> {
+    if vi.literal {
+        let h = halo.as_ref();
+        return reference::step(p, &mut vi.it, value, sat, Repeats::All, |src, dst, sat| {
+            reference::sweep(p, reward, h, src, dst, sat)
+        });
     }
-    let b_max = halo.map_or(0, |b| b.magnitude());
-    let prep = Prepared::new(p, reward);
+    let (b_max, prep) = (vi.b_max, vi.prep);
     let cx = prep.ctx(p);
     // The maps need every l_a R(s) unsaturated, which `lr_max` proves.
     let grouped = prep.groups.filter(|_| prep.lr_max.is_some());
-    let (maps, scratch) = group_maps(p, grouped, reward, scratch);
+    let (maps, scratch) = group_maps(p, grouped, reward, scratch, false);
     let maps = maps.as_ref();
     let soft = p.rule == UpdateRule::Soft;
-    // Bound on |V_n| (Q16.16 bits) from the previous sweep's proof, None when not proven.
-    let mut v_bound = Some(0u64);
-    reference::iterate(
+    let v_bound = &mut vi.v_bound;
+    reference::step(
         p,
-        halo.as_ref(),
+        &mut vi.it,
         value,
         sat,
         Repeats::SkipSaturatedFixpoint,
@@ -369,10 +432,10 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
                     S::off_grid(lr, wb, p.beta).filter(|_| prep.groups.is_some()),
                 ))
             };
-            let proof = v_bound
+            let proof = (*v_bound)
                 .and_then(proof)
                 .or_else(|| proof(v_max(src, p.height, p.width)));
-            v_bound = proof.map(|(next, _)| next);
+            *v_bound = proof.map(|(next, _)| next);
             if let Some((_, Some(off))) = proof {
                 if let Some(mut rows) = PaddedRows::new(p, src, halo, scratch, off) {
                     return sweep_padded(&cx, (reward, maps), &mut rows, dst);
@@ -389,48 +452,19 @@ pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
     )
 }
 
-/// The greedy policy map: argmax over valid actions of Q_k (lowest index on ties) for every
-/// cell, from the final value map `vk`, counting saturations as the reference does; the f32
-/// backend refuses any non-finite Q value.
-pub(crate) fn policy_map<S: Scalar, const H: usize, const W: usize>(
+/// `V_0`, then up to k fast sweeps ([`vi_begin`], then [`vi_sweep`] to the end of the run).
+#[cfg(test)]
+pub(crate) fn value_iteration<S: Scalar, const H: usize, const W: usize>(
     p: &ViParams<S>,
     reward: &[[S; W]; H],
     halo: Option<HaloView<'_, S>>,
-    vk: &[[S; W]; H],
-    policy: &mut [[u8; W]; H],
+    value: &mut [[[S; W]; H]; 2],
     scratch: &mut [[S; W]],
     sat: &mut u32,
-) -> Result<(), PlanError> {
-    let prep = Prepared::new(p, reward);
-    let vb = v_max(vk, p.height, p.width).max(halo.map_or(0, |b| b.magnitude()));
-    let proven = prep
-        .lr_max
-        .and_then(|lr| S::proven_bound(lr, vb, p.gamma, p.beta, false));
-    let Some(mut rows) = WRows::new(p, vk, halo, scratch) else {
-        return reference::policy_map(p, reward, halo.as_ref(), vk, policy, sat);
-    };
-    match proven {
-        Some(_) => greedy_rows(&mut Proven, p, reward, &mut rows, policy),
-        None => greedy_rows(&mut Counting { sat }, p, reward, &mut rows, policy),
+) -> Result<reference::ViOutcome, PlanError> {
+    let mut vi = vi_begin(p, reward, halo, value, scratch);
+    while !vi.it.finished {
+        vi_sweep(&mut vi, p, reward, halo, value, scratch, sat)?;
     }
-}
-
-/// The greedy action of every cell from the W rows of V_k.
-fn greedy_rows<S: Scalar, const H: usize, const W: usize>(
-    ar: &mut impl SweepArith<S>,
-    p: &ViParams<S>,
-    reward: &[[S; W]; H],
-    rows: &mut WRows<'_, S, W>,
-    policy: &mut [[u8; W]; H],
-) -> Result<(), PlanError> {
-    let rows_iter = policy.iter_mut().zip(reward.iter()).take(p.height);
-    for (r, (p_row, r_row)) in rows_iter.enumerate() {
-        let sides = rows.sides(r);
-        let around = rows.around(r);
-        for (c, (a, &r_s)) in p_row.iter_mut().zip(r_row.iter()).take(p.width).enumerate() {
-            let (q, valid, _) = q_valid(ar, &around, &sides, c, p.width, r_s, &p.step);
-            *a = reference::greedy_of(q, valid)?;
-        }
-    }
-    Ok(())
+    Ok(vi.it.out)
 }
