@@ -12,6 +12,7 @@ mod labels;
 mod maps;
 mod panel;
 mod plan;
+mod route;
 mod style;
 pub mod xy;
 
@@ -21,4 +22,5 @@ pub use labels::labelled;
 pub use maps::{render_dataset_map, render_expert_figure, render_world};
 pub use panel::{finite_range, render_heatmap, render_panels, write_png, FieldSpec, Panel};
 pub use plan::{render_plan_figure, PlanFigure};
+pub use route::{render_route_figure, RouteFigure};
 pub use style::{channel_title, init_font, Colormap, PathKind, FONT, NON_FINITE};

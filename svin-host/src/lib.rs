@@ -2,11 +2,15 @@
 //!
 //! - [`deployed`]: the one std-side adapter of svin-core, the deployed planner, that the
 //!   evaluator, the exporter, the parity tests and the simulator all plan through;
+//! - [`conventions`]: what a model's input channels mean in physical units;
 //! - [`global`]: the ground-side global value map of a whole orbital world and its
 //!   `.svgl` file;
+//! - [`route`]: a route from a start to a goal on a terrain model under a slope limit;
 //! - [`progress`]: progress of the long host commands, a bar on a terminal and plain
 //!   lines otherwise.
 
+pub mod conventions;
 pub mod deployed;
 pub mod global;
 pub mod progress;
+pub mod route;

@@ -21,6 +21,8 @@ enum Command {
     Render(cli::render::Args),
     /// Run value iteration on a reward map, or a model on a map, and write value/policy.
     Plan(cli::plan::Args),
+    /// Plan a route from a start to a goal on a terrain model (GeoTIFF, PDS3 DTM).
+    Route(cli::route::Args),
     /// Measure milliseconds per training step.
     Bench(cli::bench::Args),
     /// Quantize a trained model into a .svin file with its card and golden vectors.
@@ -37,6 +39,7 @@ fn main() {
         Command::Eval(a) => cli::eval::run(a),
         Command::Render(a) => cli::render::run(a),
         Command::Plan(a) => cli::plan::run(a),
+        Command::Route(a) => cli::route::run(a),
         Command::Bench(a) => cli::bench::run(a),
         Command::Export(a) => cli::export::run(a),
         Command::Golden(a) => cli::golden::run(a),

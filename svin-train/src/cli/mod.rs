@@ -15,5 +15,8 @@ pub mod outputs;
 pub mod plan;
 pub mod plan_global;
 pub mod render;
+pub mod route;
+pub mod route_input;
+pub mod route_output;
 pub mod train;
 pub mod train_log;

@@ -27,7 +27,9 @@ mod visible;
 mod world;
 
 pub use noise::Noise;
-pub use tiles::{relative_elevation, sample_demos, tile_layers, tile_map, ExpertNoise};
+pub use tiles::{
+    relative_elevation, sample_demos, tile_layers, tile_map, ExpertNoise, ELEVATION_SCALE_M,
+};
 pub use visible::visible_cost;
 pub use world::{generate_world, traversal_cost};
 

@@ -50,14 +50,18 @@ pub fn tile_layers(
     out
 }
 
+/// The elevation unit of the terrain models' input layer: metres per unit of
+/// [`relative_elevation`].
+pub const ELEVATION_SCALE_M: f64 = 10.0;
+
 /// The elevation input layer of a window from its absolute elevations
-/// (metres, row-major): relative to the window mean, in units of 10 m, on
-/// 1 cm steps. Shared by [`tile_layers`] and the global reward mosaic so both
+/// (metres, row-major): relative to the window mean, in units of
+/// [`ELEVATION_SCALE_M`] (10 m), on 1 cm steps. Shared by [`tile_layers`] and the global reward mosaic so both
 /// see exactly the same inputs.
 pub fn relative_elevation(e: &[f32]) -> Vec<f32> {
     let mean = e.iter().map(|&v| v as f64).sum::<f64>() / e.len() as f64;
     e.iter()
-        .map(|&v| quantize_milli(((v as f64 - mean) / 10.0) as f32))
+        .map(|&v| quantize_milli(((v as f64 - mean) / ELEVATION_SCALE_M) as f32))
         .collect()
 }
 

@@ -1,0 +1,42 @@
+//! The one place that states what a model's input channels mean in physical
+//! units: the cell size, which channel is the orbital image (0..1) and which
+//! the elevation (metres relative to the window mean, divided by a scale),
+//! and the body its maps are of. Every command that turns a DTM or an image
+//! into model input reads these conventions instead of hard-wiring them.
+
+use svin_core::model::MapChannel;
+use svin_nn::model::FloatModel;
+use svin_worlds::terrain::{TerrainParams, ELEVATION_SCALE_M};
+
+/// A model's input conventions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputConventions {
+    /// Side of a model cell on the ground (metres).
+    pub cell_size_m: f32,
+    /// Index of the orbital-image channel (reflectance 0..1), if the model reads one.
+    pub image_channel: Option<usize>,
+    /// Index of the elevation channel, if any: the model reads
+    /// `(metres - window mean) / elevation_scale_m`.
+    pub elevation_channel: Option<usize>,
+    /// Metres per unit of the elevation channel.
+    pub elevation_scale_m: f32,
+    /// The body the model's terrain is of.
+    pub body: &'static str,
+    /// That body's equatorial radius (metres), to recognise its maps' CRS.
+    pub body_radius_m: f64,
+}
+
+/// The conventions of `model`: today those of the terrain generator every
+/// terrain model was trained on (1 m cells of Mars-like terrain, image as is,
+/// elevation as `svin_worlds::terrain::relative_elevation` makes it).
+pub fn input_conventions(model: &FloatModel) -> InputConventions {
+    let find = |c: MapChannel| model.map_channels.iter().position(|&m| m == c);
+    InputConventions {
+        cell_size_m: TerrainParams::default().cell_m,
+        image_channel: find(MapChannel::OrbitalImage),
+        elevation_channel: find(MapChannel::Elevation),
+        elevation_scale_m: ELEVATION_SCALE_M as f32,
+        body: "Mars",
+        body_radius_m: 3_396_190.0,
+    }
+}
