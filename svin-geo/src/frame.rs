@@ -163,3 +163,27 @@ impl MapFrame {
         2.0 * self.radius_m * h.sqrt().min(1.0).asin()
     }
 }
+
+/// WKT of the equidistant cylindrical projection on `body`'s sphere, central
+/// meridian 0, standard parallel 0 (easting = R * lon, northing = R * lat in
+/// radians): the CRS HiRISE and CTX DTMs near the equator come in.
+pub fn equirectangular_wkt(body: &Body) -> Result<String, GeoError> {
+    crate::raster::quiet_gdal();
+    let proj = format!(
+        "+proj=eqc +lat_ts=0 +lat_0=0 +lon_0=0 +x_0=0 +y_0=0 +R={} +units=m +no_defs",
+        body.radius_m
+    );
+    let err = |e: gdal::errors::GdalError| GeoError::Coordinates {
+        path: PathBuf::from(&proj),
+        msg: e.to_string(),
+    };
+    let mut srs = SpatialRef::from_proj4(&proj).map_err(err)?;
+    srs.set_attr_value(
+        "PROJCS",
+        Some(&format!("{} equidistant cylindrical", body.name)),
+    )
+    .map_err(err)?;
+    srs.set_attr_value("PROJCS|GEOGCS", Some(&format!("{} sphere", body.name)))
+        .map_err(err)?;
+    srs.to_wkt().map_err(err)
+}

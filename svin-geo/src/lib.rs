@@ -20,7 +20,7 @@ mod warp;
 mod write_tif;
 
 pub use error::GeoError;
-pub use frame::{Body, MapFrame};
+pub use frame::{equirectangular_wkt, Body, MapFrame};
 pub use raster::{read_raster, GeoRaster, Grid};
 pub use route_out::{route_geojson, write_csv, write_geojson, Waypoint, CSV_HEADER};
 pub use warp::{covers, grid_with_cell, resample, warp_onto};

@@ -71,6 +71,8 @@ pub struct Route {
     pub elevations: Vec<f32>,
     /// Whether the image layer is a hillshade (no orthoimage given).
     pub hillshade: bool,
+    /// Wall-clock seconds of each phase (checks, reward, planner).
+    pub phases: Vec<(&'static str, f64)>,
 }
 
 /// Why no route was planned.
@@ -193,6 +195,12 @@ pub fn plan_route(
     on_block: &(dyn Fn() + Sync),
 ) -> Result<Route, RouteError> {
     let conv = crate::conventions::input_conventions(model);
+    let mut clock = std::time::Instant::now();
+    let mut phases = Vec::new();
+    let mut lap = |name: &'static str| {
+        phases.push((name, clock.elapsed().as_secs_f64()));
+        clock = std::time::Instant::now();
+    };
     let (h, w) = (input.dtm.height, input.dtm.width);
     let (start, goal, limit) = (input.start, input.goal, input.max_slope_deg);
     check_end(&input.dtm, "start", start, limit)?;
@@ -204,6 +212,7 @@ pub fn plan_route(
     let cell_m = input.dtm.cell_m;
     let nodata: Vec<bool> = input.dtm.elevation.iter().map(|v| !v.is_finite()).collect();
     let (layers, hillshade) = model_layers(model, &conv, input, &passable)?;
+    lap("checks_s");
     let fits = h <= model.grid_height && w <= model.grid_width;
     let mut reward = Vec::new();
     let mut tile_plan = None;
@@ -232,6 +241,7 @@ pub fn plan_route(
         )
         .map_err(|e| RouteError::Model(format!("{e:#}")))?;
     }
+    lap("reward_s");
     // The step cost: -R floored positive (as the global value map), blocked cells impassable.
     let floor = cost_floor(&reward);
     let mut cost = reward;
@@ -260,6 +270,7 @@ pub fn plan_route(
         }
     };
     let route_cost = grid.path_cost(&path);
+    lap("planner_s");
     let mut value = value;
     for (v, c) in value.iter_mut().zip(&cost) {
         if !c.is_finite() {
@@ -288,6 +299,7 @@ pub fn plan_route(
         slopes,
         elevations,
         hillshade,
+        phases,
     })
 }
 

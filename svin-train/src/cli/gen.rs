@@ -39,6 +39,7 @@ pub enum Kind {
     svin-train gen gridworld --seed 1 --out data/grid.svds            # 1000 maps x 50 demos\n  \
     svin-train gen terrain --seed 1 --tiles 500 --out data/t500.svds  # small terrain set\n  \
     svin-train gen terrain-world --size 4096 --seed 1 --out world.npy # for plan --global\n  \
+    svin-train gen terrain-world --size 20000 --height 6000 --out w.tif # DTM + w.image.tif for route\n  \
     svin-train gen --import-npz gridworld_8x8.npz --out data/vin8.svds")]
 pub struct Args {
     /// Generator: `gridworld`, `terrain`, `world` or `terrain-world` (omit with --import-npz).
@@ -69,6 +70,9 @@ pub struct Args {
     /// Grid side in cells [default: 32 grid world, 64 terrain, 256 world].
     #[arg(long)]
     pub size: Option<usize>,
+    /// terrain-world with a GeoTIFF --out: rows (--size is then the columns) [default: --size].
+    #[arg(long)]
+    pub height: Option<usize>,
     /// Share of maps/tiles held out for the test split.
     #[arg(long, default_value_t = 0.1)]
     pub test_fraction: f64,
@@ -119,6 +123,10 @@ fn check_outputs(args: &Args) -> anyhow::Result<()> {
         return outputs::check_new_in_dir(&args.out, &WORLD_FILES, "--out", args.force);
     }
     outputs::check_new_file(&args.out, "--out", args.force)?;
+    if args.kind == Some(Kind::TerrainWorld) && super::gen_world_tif::is_geotiff(&args.out) {
+        let img = super::gen_world_tif::image_path(&args.out);
+        outputs::check_new_file(&img, "--out", args.force)?;
+    }
     if let Some(npz) = &args.export_npz {
         outputs::check_new_file(npz, "--export-npz", args.force)?;
     }
@@ -283,23 +291,44 @@ fn gen_world(args: &Args) -> anyhow::Result<()> {
 
 /// `gen terrain-world`: the world of `gen world` (same seed, same size, same
 /// stream) as one C x H x W file of the terrain models' layers with absolute
-/// elevation, for `plan --global`. Same seed, same bytes.
+/// elevation, for `plan --global`, or with `--out X.tif` as a georeferenced
+/// DTM and orthoimage for `route` ([`super::gen_world_tif`]). Same seed, same bytes.
 fn gen_terrain_world(args: &Args) -> anyhow::Result<()> {
+    use super::gen_world_tif::{image_path, is_geotiff, write_world_geotiff};
     use svin_core::model::MapChannel;
     use svin_host::global::WorldLayers;
     let t0 = Instant::now();
-    let size = args.size.unwrap_or(512);
-    if !(16..=8192).contains(&size) {
-        bail!("--size must be in 16..=8192 for a world, got {size}");
+    let tif = is_geotiff(&args.out);
+    let width = args.size.unwrap_or(512);
+    let height = args.height.unwrap_or(width);
+    let max = if tif { 32768 } else { 8192 };
+    for (name, v) in [("--size", width), ("--height", height)] {
+        if !(16..=max).contains(&v) {
+            bail!("{name} must be in 16..={max} for a world, got {v}");
+        }
+    }
+    if !tif && height != width {
+        bail!("--height needs a GeoTIFF --out (X.tif); the .npy world is square");
     }
     let mut rng = gridworld::item_rng(args.seed, 0);
-    let w = terrain::generate_world(size, size, &terrain::TerrainParams::default(), &mut rng);
+    let w = terrain::generate_world(height, width, &terrain::TerrainParams::default(), &mut rng);
+    if tif {
+        write_world_geotiff(&args.out, &w)?;
+        eprintln!(
+            "wrote {} (DTM, m) and {} (image 0..1): {height}x{width} terrain world, seed {}, {:.1} s",
+            args.out.display(),
+            image_path(&args.out).display(),
+            args.seed,
+            t0.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
     let chans = [MapChannel::OrbitalImage, MapChannel::Elevation];
     let layers = WorldLayers::from_terrain(&w, &chans);
     drop(w);
-    svin_worlds::npy::write_layers_f32(&args.out, 2, size, size, &layers.data)?;
+    svin_worlds::npy::write_layers_f32(&args.out, 2, width, width, &layers.data)?;
     eprintln!(
-        "wrote {}: {size}x{size} terrain world (image, elevation in m), seed {}, {:.1} s",
+        "wrote {}: {width}x{width} terrain world (image, elevation in m), seed {}, {:.1} s",
         args.out.display(),
         args.seed,
         t0.elapsed().as_secs_f64()

@@ -9,6 +9,7 @@ pub mod eval_model;
 pub mod eval_svin;
 pub mod export;
 pub mod gen;
+pub mod gen_world_tif;
 pub mod golden;
 pub mod names;
 pub mod outputs;

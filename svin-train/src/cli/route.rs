@@ -111,6 +111,7 @@ pub fn run(args: Args) -> Result<()> {
     let (model, core, model_name) = load_model(args.model.as_deref())?;
     let conv = input_conventions(&model);
     let terrain = read_terrain(&args.dem, args.image.as_deref(), &conv)?;
+    let t_read = t0.elapsed().as_secs_f64();
     let g = &terrain.dtm.grid;
     let (h, w) = (g.height, g.width);
     let dtm = Dtm {
@@ -174,7 +175,17 @@ pub fn run(args: Args) -> Result<()> {
         route.planner.name()
     );
     let (cells, cost, planner) = (route.path.len(), route.cost, route.planner.name());
+    let mut phases = serde_json::Map::new();
+    phases.insert("read_s".into(), round(t_read, 2).into());
+    for &(k, v) in &route.phases {
+        phases.insert(k.into(), round(v, 2).into());
+    }
+    let t_write = Instant::now();
     write_all(&args.out, &terrain, route, &s, props, title)?;
+    phases.insert(
+        "write_s".into(),
+        round(t_write.elapsed().as_secs_f64(), 2).into(),
+    );
     let secs = t0.elapsed().as_secs_f64();
     if args.json {
         let j = serde_json::json!({
@@ -193,6 +204,7 @@ pub fn run(args: Args) -> Result<()> {
             "resampled": terrain.resampled,
             "image": if args.image.is_some() { "orthoimage" } else { "hillshade" },
             "out": args.out.display().to_string(),
+            "phases": phases,
         });
         println!("{j}");
     } else {
