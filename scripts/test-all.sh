@@ -13,7 +13,7 @@ for target in thumbv7em-none-eabihf powerpc-unknown-linux-gnu riscv64gc-unknown-
     rustup target list --installed | grep -qx "$target" || rustup target add "$target"
 done
 
-step "set-up: Debian packages (QEMU for Cortex-M4F, PowerPC and RISC-V, their linkers)"
+step "set-up: Debian packages (QEMU for Cortex-M4F, PowerPC and RISC-V, their linkers; GDAL)"
 # command -> package; apt-get update runs once, only when something is missing.
 missing=()
 command -v qemu-system-arm >/dev/null || missing+=(qemu-system-arm)
@@ -21,6 +21,8 @@ command -v powerpc-linux-gnu-gcc >/dev/null || missing+=(gcc-powerpc-linux-gnu)
 command -v riscv64-linux-gnu-gcc >/dev/null || missing+=(gcc-riscv64-linux-gnu)
 command -v qemu-ppc >/dev/null || missing+=(qemu-user)
 command -v qemu-riscv64 >/dev/null || missing+=(qemu-user)
+# svin-geo links the system GDAL (its headers and gdal-config).
+command -v gdal-config >/dev/null || missing+=(libgdal-dev)
 if ((${#missing[@]})); then
     echo "installing: ${missing[*]}"
     apt-get update -qq
@@ -29,12 +31,20 @@ fi
 qemu-system-arm --version | head -n 1
 qemu-ppc --version | head -n 1
 qemu-riscv64 --version | head -n 1
+echo "GDAL $(gdal-config --version)"
 
 step "format"
 cargo fmt --all -- --check
 # Crates outside the workspace (built for thumbv7em-none-eabihf on their own).
 for krate in firmware-sim/firmware firmware-sim/nopanic; do
     cargo fmt --manifest-path "$krate/Cargo.toml" -- --check
+done
+
+step "ground-side only: GDAL stays out of the flight crates, the C API and the simulator"
+for krate in svin-core svin-ffi firmware-sim; do
+    if cargo tree -p "$krate" -e normal --prefix none | grep -q '^gdal'; then
+        echo "$krate depends on gdal"; exit 1
+    fi
 done
 
 step "clippy"

@@ -80,10 +80,17 @@ impl GeoRaster {
 }
 
 /// GDAL prints its errors to stderr by default; a command reports them once, in
-/// its own one-line error, so they are silenced here.
+/// its own one-line error, so they are silenced here. GDAL's block cache (5% of
+/// the RAM by default) is capped at 64 MB: whole bands are read and written
+/// once, so a cache only adds to the peak memory of a large map.
 pub(crate) fn quiet_gdal() {
     static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| gdal::config::set_error_handler(|_, _, _| {}));
+    ONCE.call_once(|| {
+        gdal::config::set_error_handler(|_, _, _| {});
+        if std::env::var_os("GDAL_CACHEMAX").is_none() {
+            let _ = gdal::config::set_config_option("GDAL_CACHEMAX", "64");
+        }
+    });
 }
 
 /// Opens `path` with GDAL (any raster format it reads: GeoTIFF, PDS3 `.IMG`, ...).

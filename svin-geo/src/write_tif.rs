@@ -75,7 +75,8 @@ pub fn write_geotiff(path: &Path, grid: &Grid, data: &[f32]) -> Result<(), GeoEr
             &[
                 "TILED=YES",
                 "BIGTIFF=IF_SAFER",
-                "COMPRESS=LZW",
+                "COMPRESS=ZSTD",
+                "ZSTD_LEVEL=1",
                 "PREDICTOR=3",
             ],
         )?;

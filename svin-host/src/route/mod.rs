@@ -16,7 +16,7 @@ mod plan;
 mod terrain;
 mod tile;
 
-pub use plan::{plan_route, Planner, Route, RouteError, RouteInput, TileModel};
+pub use plan::{plan_route, route_block, Planner, Route, RouteError, RouteInput, TileModel};
 pub use terrain::{fill_nodata, reachable, snap_to_passable, Dtm};
 
 use crate::conventions::InputConventions;

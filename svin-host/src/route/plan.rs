@@ -121,6 +121,17 @@ pub enum RouteError {
     Model(String),
 }
 
+/// Block side of the reward mosaic on maps larger than a tile: the model's
+/// grid side less a 8-cell margin on each side (48 for the 64-cell terrain
+/// models), twice the terrain net's receptive radius, so zero padding never
+/// reaches a kept cell inside the map, with 1.8 times the block's work instead
+/// of the 4 times of `DEFAULT_BLOCK`'s 16-cell margin: what makes a
+/// HiRISE-scale map fit in minutes.
+pub fn route_block(model: &FloatModel) -> usize {
+    let side = model.grid_height.min(model.grid_width);
+    side.saturating_sub(16).clamp(DEFAULT_BLOCK.min(side), side)
+}
+
 /// Checks one end of the route.
 fn check_end(
     dtm: &Dtm,
@@ -187,7 +198,7 @@ fn model_layers(
 /// Plans the route of `input` with `model` (its reward net; `tile` its
 /// deployed build for maps that fit one tile). `on_block` is called once per
 /// reward-mosaic block on larger maps (`crate::global::block_count` of them,
-/// block `DEFAULT_BLOCK`).
+/// block [`route_block`]).
 pub fn plan_route(
     model: &FloatModel,
     tile: Option<TileModel>,
@@ -233,13 +244,8 @@ pub fn plan_route(
         tile_plan = Some((path, v));
     }
     if reward.is_empty() {
-        reward = reward_mosaic(
-            model,
-            &layers,
-            DEFAULT_BLOCK.min(model.grid_height.min(model.grid_width)),
-            on_block,
-        )
-        .map_err(|e| RouteError::Model(format!("{e:#}")))?;
+        reward = reward_mosaic(model, &layers, route_block(model), on_block)
+            .map_err(|e| RouteError::Model(format!("{e:#}")))?;
     }
     lap("reward_s");
     // The step cost: -R floored positive (as the global value map), blocked cells impassable.

@@ -114,7 +114,8 @@ pub fn snap_to_passable(
         for c in (c0 - rc).max(0)..=(c0 + rc).min(dtm.width as isize - 1) {
             let d = ((r as f64 + 0.5 - row) * dy).hypot((c as f64 + 0.5 - col) * dx);
             let inside = r == r0 && c == c0;
-            if (d > radius_m && !inside) || !(dtm.slope_at(r as usize, c as usize) <= limit) {
+            let firm = dtm.slope_at(r as usize, c as usize) <= limit; // false on nodata (NaN)
+            if (d > radius_m && !inside) || !firm {
                 continue;
             }
             let d = if inside { 0.0 } else { d };

@@ -14,9 +14,11 @@ use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use svin_host::conventions::input_conventions;
-use svin_host::global::{block_count, DEFAULT_BLOCK};
+use svin_host::global::block_count;
 use svin_host::progress::Progress;
-use svin_host::route::{plan_route, snap_to_passable, Dtm, RouteError, RouteInput, TileModel};
+use svin_host::route::{
+    plan_route, route_block, snap_to_passable, Dtm, RouteError, RouteInput, TileModel,
+};
 use svin_nn::float_model::{load_float_model_with_crc, parse_float_model};
 use svin_nn::model::FloatModel;
 
@@ -110,7 +112,7 @@ pub fn run(args: Args) -> Result<()> {
     );
     let (model, core, model_name) = load_model(args.model.as_deref())?;
     let conv = input_conventions(&model);
-    let terrain = read_terrain(&args.dem, args.image.as_deref(), &conv)?;
+    let mut terrain = read_terrain(&args.dem, args.image.as_deref(), &conv)?;
     let t_read = t0.elapsed().as_secs_f64();
     let g = &terrain.dtm.grid;
     let (h, w) = (g.height, g.width);
@@ -118,7 +120,8 @@ pub fn run(args: Args) -> Result<()> {
         height: h,
         width: w,
         cell_m: terrain.cell_m,
-        elevation: terrain.dtm.data.clone(),
+        // Moved, not copied: a HiRISE-scale map is gigabytes.
+        elevation: std::mem::take(&mut terrain.dtm.data),
     };
     let end = |which: &str, p| -> Result<((usize, usize), f64)> {
         let pos = terrain.position_of(which, p, args.coords, &args.dem)?;
@@ -129,7 +132,7 @@ pub fn run(args: Args) -> Result<()> {
     let (goal, goal_moved) = end("goal", args.goal)?;
     outputs::check_new_in_dir(&args.out, &FILES, "--out", args.force)?;
     let fits = h <= model.grid_height && w <= model.grid_width;
-    let block = DEFAULT_BLOCK.min(model.grid_height.min(model.grid_width));
+    let block = route_block(&model);
     let pb = Progress::new(
         "route: reward-mosaic block",
         if fits {
@@ -140,13 +143,8 @@ pub fn run(args: Args) -> Result<()> {
         args.quiet || fits,
     );
     let input = RouteInput {
-        dtm: Dtm {
-            height: h,
-            width: w,
-            cell_m: terrain.cell_m,
-            elevation: terrain.dtm.data.clone(),
-        },
-        image: terrain.image.clone(),
+        dtm,
+        image: terrain.image.take(),
         start,
         goal,
         max_slope_deg: args.max_slope,
