@@ -17,7 +17,7 @@ pub enum Kind {
     /// 64x64 Mars-like terrain tiles: orbital image + elevation, hidden traversal-time cost.
     Terrain,
     /// One large terrain world (default 256x256) as .npy files in the --out folder:
-    /// layers.npy (2 x H x W: image, elevation rel. mean / 10 m, the model inputs),
+    /// layers.npy (2 x H x W: image 0..1, elevation in metres, as `plan --map` reads them),
     /// cost.npy (inf = impassable), image.npy, elevation_m.npy, class.npy, rocks.npy,
     /// slope_deg.npy, and world.png.
     World,
@@ -271,7 +271,8 @@ fn gen_world(args: &Args) -> anyhow::Result<()> {
     let mut rng = gridworld::item_rng(args.seed, 0);
     let w = terrain::generate_world(size, size, &terrain::TerrainParams::default(), &mut rng);
     let chans = [MapChannel::OrbitalImage, MapChannel::Elevation];
-    let layers = terrain::tile_layers(&w, 0, 0, size, size, &chans);
+    // Physical units (image 0..1, absolute elevation in metres), as `plan --map` reads them.
+    let layers = svin_host::global::WorldLayers::from_terrain(&w, &chans).data;
     write_layers_f32(&dir.join("layers.npy"), 2, size, size, &layers)?;
     write_map_f32(&dir.join("cost.npy"), size, size, &w.cost)?;
     write_map_f32(&dir.join("image.npy"), size, size, &w.image)?;

@@ -13,8 +13,11 @@ use anyhow::{bail, ensure, Context, Result};
 use std::path::{Path, PathBuf};
 use svin_core::model::MapChannel;
 use svin_figures::{render_plan_figure, PlanFigure};
+use svin_host::conventions::input_conventions;
+use svin_host::global::WorldLayers;
 use svin_nn::float_model::load_float_model;
 use svin_nn::float_plan::{float_value_map, vi_params, Setup};
+use svin_nn::model::FloatModel;
 use svin_nn::net::Net;
 use svin_nn::vi::{greedy_policy, value_iteration, ViParams, DEFAULT_STEP_WEIGHTS};
 use svin_worlds::npy::{read_layers, read_map, write_map_f32, write_map_u8};
@@ -26,11 +29,13 @@ use svin_worlds::npy::{read_layers, read_map, write_map_f32, write_map_u8};
     svin-train gen terrain-world --size 4096 --seed 1 --out world.npy\n  \
     svin-train plan --global --model weights/terrain-svin.float.json --map world.npy \\\n    \
     --goal 3000,3500 --out out/global\n\
-With --global, --map is C x H x W float32 in the model's map-channel order \
-(terrain models: orbital image 0..1, then elevation) with the elevation layer as \
-ABSOLUTE elevation in metres: each block's window makes it relative to the window \
-mean / 10 m, as the training tiles. Writes global.svgl, value.npy, reward.npy and \
-global.png into --out.")]
+--map is C x H x W float32 in the model's map-channel order (terrain models: \
+orbital image 0..1, then elevation) in physical units, with and without --global: \
+the elevation layer is ABSOLUTE elevation in metres, made relative to the window \
+mean and scaled by the model's input conventions inside (svin_host::conventions), \
+as the training tiles. With --global writes global.svgl, value.npy, reward.npy and \
+global.png into --out. A map larger than the model's tile is better planned with \
+--global (or `svin-train route`): k updates reach only k cells from the goal.")]
 pub struct Args {
     /// H x W reward map (.npy, float32 or float64).
     #[arg(long, conflicts_with_all = ["model", "map"])]
@@ -38,8 +43,8 @@ pub struct Args {
     /// Float model file (model.json from `train`).
     #[arg(long, requires = "map")]
     pub model: Option<PathBuf>,
-    /// Map layers for --model: C x H x W (or H x W for one layer) .npy; with
-    /// --global the whole world, elevation in absolute metres (see below).
+    /// Map layers for --model: C x H x W (or H x W for one layer) .npy, image
+    /// 0..1 and elevation in absolute metres (see below).
     #[arg(long)]
     pub map: Option<PathBuf>,
     /// Global value map of the whole --map world toward --goal: the reward net
@@ -139,6 +144,32 @@ fn reward_source(args: &Args, path: &Path) -> Result<Planned> {
     })
 }
 
+/// `--map`'s layers (physical units) as the model reads them, by its input
+/// conventions: the image checked to be 0..1, the elevation relative to the map
+/// mean and scaled (exactly as a window of the global mosaic).
+fn model_input(
+    m: &FloatModel,
+    map: &Path,
+    h: usize,
+    w: usize,
+    layers: Vec<f32>,
+) -> Result<Vec<f32>> {
+    let conv = input_conventions(m);
+    if let Some(i) = conv.image_channel {
+        let n = h * w;
+        let img = layers.get(i * n..(i + 1) * n).unwrap_or(&[]);
+        if let Some(v) = img.iter().find(|v| !(0.0..=1.0).contains(*v)) {
+            bail!(
+                "{}: layer {i} is the orbital image, reflectance 0..1, but holds {v}",
+                map.display()
+            );
+        }
+    }
+    let world = WorldLayers::new(h, w, m.map_channels.clone(), layers)
+        .with_context(|| format!("{}", map.display()))?;
+    Ok(world.window(0, 0, h, w))
+}
+
 /// The float planner on `--map` with the model's VI settings, overridden by the
 /// command line.
 fn model_source(args: &Args, mpath: &Path, map: &Path) -> Result<Planned> {
@@ -159,6 +190,17 @@ fn model_source(args: &Args, mpath: &Path, map: &Path) -> Result<Planned> {
         args.goal.1,
         map.display()
     );
+    let layers = model_input(&m, map, h, w, layers)?;
+    if h > m.grid_height || w > m.grid_width {
+        eprintln!(
+            "note: {}: the {h}x{w} map is larger than the model's {}x{} tile; k = {} updates \
+             reach only that far from the goal: --global (or `svin-train route`) plans the whole map",
+            map.display(),
+            m.grid_height,
+            m.grid_width,
+            args.k.unwrap_or(m.iterations)
+        );
+    }
     let mut p = vi_params(&m, h, w);
     if let Some(k) = args.k {
         p.k = k;
