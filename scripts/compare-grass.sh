@@ -31,15 +31,15 @@ gdal_translate -q -of ENVI "$d/r/cost.tif" "$d/cost.bin"
 grass -c "$d/r/cost.tif" -e "$d/loc"
 cat > "$d/grass.sh" <<G
 set -e
-r.in.gdal -q input=$d/r/cost.tif output=cost
+r.in.gdal --q input=$d/r/cost.tif output=cost
 g.region raster=cost
 s=\$(date +%s.%N)
-r.cost -q input=cost output=cum outdir=dir start_coordinates=$sx,$sy stop_coordinates=$gx,$gy --o
+r.cost --q input=cost output=cum outdir=dir start_coordinates=$sx,$sy stop_coordinates=$gx,$gy --o
 m=\$(date +%s.%N)
-r.drain -q -d input=cum direction=dir start_coordinates=$gx,$gy output=drain drain=drainv --o
+r.drain --q -d input=cum direction=dir start_coordinates=$gx,$gy output=drain drain=drainv --o
 e=\$(date +%s.%N)
 echo "\$s \$m \$e" > $d/grass_times
-v.out.ascii -q input=drainv type=line format=wkt > $d/grass_path.wkt
+v.out.ascii --q input=drainv type=line format=wkt > $d/grass_path.wkt
 G
 grass "$d/loc/PERMANENT" --exec bash "$d/grass.sh" >/dev/null 2>"$d/grass.err" || { cat "$d/grass.err"; exit 1; }
 python3 - "$d" "$name" <<'PY'
