@@ -8,7 +8,7 @@
 
 use super::outputs;
 use super::route_input::{parse_pair, read_terrain, Coords};
-use super::route_output::{properties, round, summarise, write_all, FILES};
+use super::route_output::{properties, round, summarise, write_all};
 use crate::quant::{quantize, ScaleRule};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
@@ -130,7 +130,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     let (start, start_moved) = end("start", args.start)?;
     let (goal, goal_moved) = end("goal", args.goal)?;
-    outputs::check_new_in_dir(&args.out, &FILES, "--out", args.force)?;
+    outputs::check_new_dir(&args.out, "--out", "files", args.force)?;
     let fits = h <= model.grid_height && w <= model.grid_width;
     let block = route_block(&model);
     let pb = Progress::new(

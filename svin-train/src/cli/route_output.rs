@@ -10,15 +10,6 @@ use svin_figures::{render_route_figure, RouteFigure};
 use svin_geo::{warp_onto, write_csv, write_geojson, write_geotiff, GeoRaster, Waypoint};
 use svin_host::route::Route;
 
-/// The files `route` writes into `--out`.
-pub const FILES: [&str; 5] = [
-    "route.geojson",
-    "route.csv",
-    "value.tif",
-    "cost.tif",
-    "route.png",
-];
-
 /// The route's figures of merit.
 pub struct Summary {
     /// Waypoints, start first.
