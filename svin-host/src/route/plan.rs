@@ -198,12 +198,14 @@ fn model_layers(
 /// Plans the route of `input` with `model` (its reward net; `tile` its
 /// deployed build for maps that fit one tile). `on_block` is called once per
 /// reward-mosaic block on larger maps (`crate::global::block_count` of them,
-/// block [`route_block`]).
+/// block [`route_block`]); `on_phase` names each phase as it starts (for
+/// a command's progress lines: the planner phase of a large map takes a minute).
 pub fn plan_route(
     model: &FloatModel,
     tile: Option<TileModel>,
     input: RouteInput,
     on_block: &(dyn Fn() + Sync),
+    on_phase: &dyn Fn(&'static str),
 ) -> Result<Route, RouteError> {
     let conv = crate::conventions::input_conventions(model);
     let mut clock = std::time::Instant::now();
@@ -213,6 +215,7 @@ pub fn plan_route(
         clock = std::time::Instant::now();
     };
     let (h, w) = (input.dtm.height, input.dtm.width);
+    on_phase("slopes, passable cells and reachability");
     let (start, goal, limit) = (input.start, input.goal, input.max_slope_deg);
     check_end(&input.dtm, "start", start, limit)?;
     check_end(&input.dtm, "goal", goal, limit)?;
@@ -224,6 +227,7 @@ pub fn plan_route(
     let nodata: Vec<bool> = input.dtm.elevation.iter().map(|v| !v.is_finite()).collect();
     let (layers, hillshade) = model_layers(model, &conv, input, &passable)?;
     lap("checks_s");
+    on_phase("the learned reward");
     let fits = h <= model.grid_height && w <= model.grid_width;
     let mut reward = Vec::new();
     let mut tile_plan = None;
@@ -248,6 +252,7 @@ pub fn plan_route(
             .map_err(|e| RouteError::Model(format!("{e:#}")))?;
     }
     lap("reward_s");
+    on_phase("the planner");
     // The step cost: -R floored positive (as the global value map), blocked cells impassable.
     let floor = cost_floor(&reward);
     let mut cost = reward;

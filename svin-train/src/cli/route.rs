@@ -149,7 +149,18 @@ pub fn run(args: Args) -> Result<()> {
         goal,
         max_slope_deg: args.max_slope,
     };
-    let route = plan_route(&model, Some(TileModel(&core)), input, &|| pb.inc(1)).map_err(|e| {
+    let route = plan_route(
+        &model,
+        Some(TileModel(&core)),
+        input,
+        &|| pb.inc(1),
+        &|phase| {
+            if !args.quiet && !fits {
+                pb.println(format!("route: {phase} ({h}x{w} cells)"));
+            }
+        },
+    )
+    .map_err(|e| {
         let hint = match e {
             RouteError::TooSteep { .. } | RouteError::Nodata { .. } => {
                 format!(
