@@ -51,7 +51,8 @@ fn paint(buf: &mut [u8], stride: usize, x: usize, y: usize, c: RGBColor) {
     buf[i..i + 3].copy_from_slice(&[c.0, c.1, c.2]);
 }
 
-/// Samples `field` (nearest cell) into the panel at `p`.
+/// Draws `field` into the panel at `p`: each pixel the mean of the finite cells
+/// it covers (up to 4 x 4 of them sampled evenly), so large maps do not alias.
 fn raster(
     buf: &mut [u8],
     stride: usize,
@@ -62,12 +63,24 @@ fn raster(
     range: (f32, f32),
 ) {
     let span = (range.1 - range.0).max(f32::MIN_POSITIVE);
+    let cells =
+        |i: usize, n: usize, len: usize| (i * len / n, ((i + 1) * len / n).max(i * len / n + 1));
     for py in 0..p.h {
-        let r = py * f.height / p.h;
+        let (r0, r1) = cells(py, p.h, f.height);
         for px in 0..p.w {
-            let v = field[r * f.width + px * f.width / p.w];
-            let c = if v.is_finite() {
-                cm.color((v - range.0) / span)
+            let (c0, c1) = cells(px, p.w, f.width);
+            let (mut sum, mut n) = (0f64, 0u32);
+            for r in (r0..r1).step_by((r1 - r0).div_ceil(4)) {
+                for c in (c0..c1).step_by((c1 - c0).div_ceil(4)) {
+                    let v = field[r * f.width + c];
+                    if v.is_finite() {
+                        sum += v as f64;
+                        n += 1;
+                    }
+                }
+            }
+            let c = if n > 0 {
+                cm.color(((sum / n as f64) as f32 - range.0) / span)
             } else {
                 NON_FINITE
             };
