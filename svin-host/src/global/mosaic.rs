@@ -100,8 +100,16 @@ impl WorldLayers {
     }
 
     /// The model input layers of the `h` x `w` window at (`row0`, `col0`),
-    /// as [`svin_worlds::terrain::tile_layers`] computes them.
-    pub fn window(&self, row0: usize, col0: usize, h: usize, w: usize) -> Vec<f32> {
+    /// as [`svin_worlds::terrain::tile_layers`] computes them, elevation in units of
+    /// `elevation_unit_m` (the model's, `FloatModel::units`).
+    pub fn window(
+        &self,
+        row0: usize,
+        col0: usize,
+        h: usize,
+        w: usize,
+        elevation_unit_m: f32,
+    ) -> Vec<f32> {
         assert!(
             row0 + h <= self.height && col0 + w <= self.width,
             "window outside the world"
@@ -114,7 +122,7 @@ impl WorldLayers {
             match ch {
                 MapChannel::Elevation => {
                     let e: Vec<f32> = cut.copied().collect();
-                    out.extend(relative_elevation(&e));
+                    out.extend(relative_elevation(&e, elevation_unit_m));
                 }
                 MapChannel::OrbitalImage | MapChannel::Obstacle => out.extend(cut),
             }
@@ -149,6 +157,8 @@ struct Runner {
     setup: Setup,
     params: Vec<f32>,
     win: (usize, usize),
+    /// The model's elevation unit (metres).
+    elevation_unit_m: f32,
 }
 
 impl Runner {
@@ -164,7 +174,7 @@ impl Runner {
         let (wh, ww) = self.win;
         let center = (r0 + bh / 2, c0 + bw / 2);
         let (wr0, wc0) = window_around(center, wh, ww, world.height, world.width);
-        let layers = world.window(wr0, wc0, wh, ww);
+        let layers = world.window(wr0, wc0, wh, ww, self.elevation_unit_m);
         let r = float_reward_opt(&self.setup, &self.params, &layers, None, scratch);
         for dr in 0..bh {
             let src = &r[(r0 + dr - wr0) * ww + (c0 - wc0)..][..bw];
@@ -205,6 +215,7 @@ pub fn reward_mosaic(
         setup: Setup { net, vi },
         params,
         win,
+        elevation_unit_m: model.units().elevation_unit_m,
     };
     let (h, w) = (world.height, world.width);
     let mut reward = vec![0.0f32; h * w];
@@ -253,7 +264,10 @@ mod tests {
     fn global_window_matches_tile_layers() {
         let tw = world(40, 50);
         let wl = WorldLayers::from_terrain(&tw, &CH);
-        assert_eq!(wl.window(5, 7, 16, 20), tile_layers(&tw, 5, 7, 16, 20, &CH));
+        assert_eq!(
+            wl.window(5, 7, 16, 20, svin_worlds::units::ELEVATION_UNIT_M),
+            tile_layers(&tw, 5, 7, 16, 20, &CH)
+        );
     }
 
     #[test]

@@ -38,7 +38,9 @@ pub fn tile_layers(
     for ch in channels {
         match ch {
             MapChannel::OrbitalImage => out.extend(cut(&world.image)),
-            MapChannel::Elevation => out.extend(relative_elevation(&cut(&world.elevation))),
+            MapChannel::Elevation => {
+                out.extend(relative_elevation(&cut(&world.elevation), ELEVATION_UNIT_M))
+            }
             MapChannel::Obstacle => {
                 out.extend(
                     cut(&world.cost)
@@ -52,14 +54,14 @@ pub fn tile_layers(
 }
 
 /// The elevation input layer of a window from its absolute elevations
-/// (metres, row-major): relative to the window mean, in units of
-/// [`ELEVATION_UNIT_M`] (10 m), on
+/// (metres, row-major): relative to the window mean, in units of `unit_m` metres
+/// (the generators' [`ELEVATION_UNIT_M`], 10 m, or what a model file states), on
 /// 1 cm steps. Shared by [`tile_layers`] and the global reward mosaic so both
 /// see exactly the same inputs.
-pub fn relative_elevation(e: &[f32]) -> Vec<f32> {
+pub fn relative_elevation(e: &[f32], unit_m: f32) -> Vec<f32> {
     let mean = e.iter().map(|&v| v as f64).sum::<f64>() / e.len() as f64;
     e.iter()
-        .map(|&v| quantize_milli(((v as f64 - mean) / f64::from(ELEVATION_UNIT_M)) as f32))
+        .map(|&v| quantize_milli(((v as f64 - mean) / f64::from(unit_m)) as f32))
         .collect()
 }
 
