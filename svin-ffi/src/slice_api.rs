@@ -72,14 +72,16 @@ pub unsafe extern "C" fn svin_plan_begin(
 /// Worst case on the Cortex-M4F, shipped models on their full grid (instructions; derived
 /// from trip counts and per-step costs measured under QEMU, checked against every golden
 /// and adversarial plan by `firmware-sim -- qemu`; svin-core README, "Worst case"):
-/// - one step: terrain SVIN <= 1 361 007 (f32) / 3 818 302 (Q16.16), terrain VIN
-///   <= 1 344 704 / 3 818 302, grid world SVIN <= 347 477 / 938 768 (the largest step is the
-///   policy map; a reward-net row <= 514 481 / 760 846, a sweep <= 781 179 / 2 679 749 for
+/// - one step: terrain SVIN <= 1 361 007 (f32) / 3 818 262 (Q16.16), terrain VIN
+///   <= 1 344 704 / 3 818 262, grid world SVIN <= 347 558 / 938 784 (the largest step is the
+///   policy map; a reward-net row <= 514 481 / 736 483, a sweep <= 781 056 / 2 719 763 for
 ///   terrain SVIN);
-/// - a whole plan (the begin included): terrain SVIN <= 1.744e8 / 4.012e8, terrain VIN
-///   <= 9.19e7 / 1.978e8, grid world SVIN <= 1.470e7 / 4.148e7, grid world VIN
-///   <= 5.88e6 / 2.250e7. The Q16.16 worst case is a map that saturates somewhere yet keeps
-///   changing: every sweep then counts saturations, for all k sweeps.
+/// - a whole plan (the begin included): terrain SVIN <= 1.744e8 / 4.067e8, terrain VIN
+///   <= 9.19e7 / 1.993e8, grid world SVIN <= 1.470e7 / 4.158e7, grid world VIN
+///   <= 5.89e6 / 2.283e7. The Q16.16 worst case is a map that saturates somewhere yet keeps
+///   changing: every sweep then counts saturations, for all k sweeps. The per-step costs are
+///   fitted to measurements of one build (an empirical bound): re-derive them for your
+///   flight image with `firmware-sim -- qemu`.
 ///
 /// # Safety
 /// As `svin_plan_begin`.

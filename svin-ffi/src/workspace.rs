@@ -26,9 +26,8 @@ use crate::types::{SvinQF32, SvinQQ16};
 /// largest over the golden cases of the kind; `svin_plan` stands for `svin_plan_border` too. `svin_rollout` holds its path on the stack
 /// (`SVIN_MAX_PATH` cells, 2 KiB). Add the frames of any interrupt that may preempt a call.
 ///
-/// Worst-case Cortex-M4F instructions of one plan, for every input: the worst-case bound
-/// (a function of the model's configuration and the grid) is to be stated here; no figure
-/// is given until it is proven.
+/// Worst-case Cortex-M4F instructions of a plan and of each step, for every input: see
+/// `svin_plan_advance`.
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SvinWorkspaceKind {

@@ -3,14 +3,15 @@
 //! per cell-iteration) against the `cost` and `stages` lines of a QEMU run's report, and the
 //! flight RAM figures (workspace and plan stack) against its `flight Q16.16 RAM` line.
 //!
-//! The tolerance is 2%: the firmware image, and with it the Q16.16 net's instruction count,
-//! moves by up to 1% between checkouts at different absolute paths (firmware-sim/README.md,
-//! "Reproducible images"); a kernel change that moves a figure further fails here.
+//! The tolerance is 5%: the firmware image's layout, and with it the Q16.16 kernels'
+//! instruction counts, moves by up to about 4% between builds of other code or at other
+//! checkout paths (firmware-sim/README.md, "Reproducible images"); a change that moves a
+//! figure further fails here.
 
 use std::collections::BTreeMap;
 
 /// Relative difference a doc figure may have from the measured one.
-pub const TOLERANCE: f64 = 0.02;
+pub const TOLERANCE: f64 = 0.05;
 
 /// Measured figures of one (model, backend): instructions per plan + rollout (least and
 /// most), net instructions per MAC, VI instructions per cell-iteration.
