@@ -1,10 +1,9 @@
 //! Puts memory.x and device.x on the linker path and embeds the golden files of the data
 //! folder (`$SVIN_FW_DATA`, default `weights/`) and their models, with the parity firmware's
-//! build code (`../firmware/embed.rs`): all of them, or those named in `$SVIN_RT_MODELS`
+//! build code (`svin-fw-embed`): all of them, or those named in `$SVIN_RT_MODELS`
 //! (comma-separated).
 
-#[path = "../firmware/embed.rs"]
-mod embed;
+use svin_fw_embed as embed;
 
 fn main() {
     println!("cargo:rerun-if-env-changed=SVIN_RT_MODELS");
