@@ -32,16 +32,16 @@ use crate::types::{SvinQF32, SvinQQ16};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SvinWorkspaceKind {
     /// Grid world: grids up to 32x32, the shipped grid-world nets (18 line rows), f32.
-    /// Stack on the Cortex-M4F: `svin_plan` 2 412 B, `svin_rollout` 2 308 B.
+    /// Stack on the Cortex-M4F: `svin_plan` 2 508 B, `svin_rollout` 2 308 B.
     GridWorldF32 = 1,
     /// Grid world, Q16.16 fixed point.
-    /// Stack on the Cortex-M4F: `svin_plan` 1 792 B, `svin_rollout` 2 308 B.
+    /// Stack on the Cortex-M4F: `svin_plan` 2 368 B, `svin_rollout` 2 308 B.
     GridWorldQ16 = 2,
     /// Terrain: grids up to 64x64, the shipped terrain nets (119 line rows), f32.
-    /// Stack on the Cortex-M4F: `svin_plan` 2 580 B, `svin_rollout` 2 308 B.
+    /// Stack on the Cortex-M4F: `svin_plan` 2 556 B, `svin_rollout` 2 308 B.
     TerrainF32 = 3,
     /// Terrain, Q16.16 fixed point: the flight configuration.
-    /// Stack on the Cortex-M4F: `svin_plan` 1 800 B, `svin_rollout` 2 308 B.
+    /// Stack on the Cortex-M4F: `svin_plan` 2 672 B, `svin_rollout` 2 308 B.
     TerrainQ16 = 4,
 }
 
