@@ -149,11 +149,15 @@ fn measured(r: &SliceRecord) -> [(u64, u64); 5] {
     ]
 }
 
+/// Least per-step cost in ticks: the timer's resolution on both sides of a measured step.
+const TICK_MARGIN: f64 = 2.0;
+
 /// The step costs of one model and backend from its adversarial records (`f`: instructions
 /// per tick), in thousandths of an instruction, for `full` the model's grid: per edge and
 /// per bulk unit the pair that covers every calibration plan on every grid but 1x1 with the
 /// least bound on the full grid (a two-unknown linear program), per step what the 1x1 grids need on top
-/// (plus one tick of timer resolution).
+/// (plus one tick of timer resolution), and at least two ticks per step: a step is timed in
+/// whole ticks, so another input's step of the same size may read one tick more.
 ///
 /// `steps` false: the plan costs (from each calibration plan's sums, [`CALIBRATION`]);
 /// true: the step costs (from its largest steps, [`STEP_CALIBRATION`]).
@@ -209,6 +213,9 @@ pub fn derive(
                 a[k] = a[k].max(rest / n as f64 + 1.0);
             }
         }
+    }
+    for ak in a.iter_mut() {
+        *ak = ak.max(TICK_MARGIN);
     }
     let milli = |ticks: f64| (ticks.max(0.0) * f * 1000.0).ceil() as u64;
     let c = |k: usize| (milli(a[k]), milli(e[k]), milli(y[k]));
