@@ -4,21 +4,19 @@
 //! and the body its maps are of. Every command that turns a DTM or an image
 //! into model input reads these conventions instead of hard-wiring them.
 
-use svin_core::model::MapChannel;
+use svin_core::model::{InputUnits, MapChannel};
 use svin_nn::model::FloatModel;
 
 /// A model's input conventions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputConventions {
-    /// Side of a model cell on the ground (metres).
-    pub cell_size_m: f32,
+    /// The cell size and elevation unit the model's file states.
+    pub units: InputUnits,
     /// Index of the orbital-image channel (reflectance 0..1), if the model reads one.
     pub image_channel: Option<usize>,
     /// Index of the elevation channel, if any: the model reads
-    /// `(metres - window mean) / elevation_scale_m`.
+    /// `(metres - window mean) / units.elevation_unit_m`.
     pub elevation_channel: Option<usize>,
-    /// Metres per unit of the elevation channel.
-    pub elevation_scale_m: f32,
     /// The body the model's terrain is of.
     pub body: &'static str,
     /// That body's equatorial radius (metres), to recognise its maps' CRS.
@@ -30,12 +28,10 @@ pub struct InputConventions {
 /// every model was trained on (Mars-like terrain).
 pub fn input_conventions(model: &FloatModel) -> InputConventions {
     let find = |c: MapChannel| model.map_channels.iter().position(|&m| m == c);
-    let units = model.units();
     InputConventions {
-        cell_size_m: units.cell_size_m,
+        units: model.units(),
         image_channel: find(MapChannel::OrbitalImage),
         elevation_channel: find(MapChannel::Elevation),
-        elevation_scale_m: units.elevation_unit_m,
         body: "Mars",
         body_radius_m: 3_396_190.0,
     }

@@ -113,7 +113,7 @@ pub fn run(args: Args) -> Result<()> {
     let (model, core, model_name) = load_model(args.model.as_deref())?;
     let conv = input_conventions(&model);
     anyhow::ensure!(
-        conv.cell_size_m > 0.0 && conv.elevation_channel.is_some(),
+        conv.units.cell_size_m > 0.0 && conv.elevation_channel.is_some(),
         "{model_name}: the model plans on an abstract grid or without elevation; a route needs \
          a terrain model (cell size and elevation layer in its file)"
     );

@@ -93,7 +93,7 @@ pub fn read_terrain(dem: &Path, image: Option<&Path>, conv: &InputConventions) -
         bail!("{}: every cell is nodata", dem.display());
     }
     let (cx, cy) = source_frame.cell_size_m();
-    let want = conv.cell_size_m as f64;
+    let want = conv.units.cell_size_m as f64;
     let off = |c: f64| (c - want).abs() > 0.01 * want;
     let resampled = off(cx) || off(cy);
     let dtm = if resampled {
