@@ -13,20 +13,27 @@ for target in thumbv7em-none-eabihf powerpc-unknown-linux-gnu riscv64gc-unknown-
     rustup target list --installed | grep -qx "$target" || rustup target add "$target"
 done
 
-step "set-up: Debian packages (QEMU for Cortex-M4F, PowerPC and RISC-V, their linkers; GDAL)"
-# command -> package; apt-get update runs once, only when something is missing.
+step "set-up: Debian packages (QEMU, cross compilers and their C libraries, GDAL)"
+# command or file -> package, every package of the run in one apt pass (scripts/test-c-api.sh
+# names its own for when it runs alone); apt-get update runs only when something is missing,
+# recommended packages (GUIs, firmware images, documentation) are left out.
 missing=()
 command -v qemu-system-arm >/dev/null || missing+=(qemu-system-arm)
-command -v powerpc-linux-gnu-gcc >/dev/null || missing+=(gcc-powerpc-linux-gnu)
-command -v riscv64-linux-gnu-gcc >/dev/null || missing+=(gcc-riscv64-linux-gnu)
 command -v qemu-ppc >/dev/null || missing+=(qemu-user)
 command -v qemu-riscv64 >/dev/null || missing+=(qemu-user)
-# svin-geo links the system GDAL (its headers and gdal-config).
+command -v powerpc-linux-gnu-gcc >/dev/null || missing+=(gcc-powerpc-linux-gnu libc6-dev-powerpc-cross)
+command -v riscv64-linux-gnu-gcc >/dev/null || missing+=(gcc-riscv64-linux-gnu libc6-dev-riscv64-cross)
+# The C API's Cortex-M4F test: the bare-metal compiler and newlib's semihosting library.
+command -v arm-none-eabi-gcc >/dev/null || missing+=(gcc-arm-none-eabi)
+[[ -f /usr/lib/arm-none-eabi/newlib/thumb/v7e-m+fp/hard/librdimon.a ]] || missing+=(libnewlib-arm-none-eabi)
+# svin-geo links the system GDAL (its headers, gdal-config and pkg-config).
 command -v gdal-config >/dev/null || missing+=(libgdal-dev)
+command -v pkg-config >/dev/null || missing+=(pkgconf)
 if ((${#missing[@]})); then
+    mapfile -t missing < <(printf '%s\n' "${missing[@]}" | sort -u)
     echo "installing: ${missing[*]}"
     apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 qemu-system-arm --version | head -n 1
 qemu-ppc --version | head -n 1
@@ -47,19 +54,43 @@ for krate in svin-core svin-ffi firmware-sim; do
     fi
 done
 
+# Lints and docs in the release profile, the tests' profile: the build scripts and proc
+# macros they compile are the ones the test build then reuses.
 step "clippy"
-cargo clippy --workspace --all-targets -- -D warnings
+cargo clippy --release --workspace --all-targets -- -D warnings
 
 step "API docs build without warnings (broken links, stray HTML)"
-RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
+RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps
 
 step "tests (workspace)"
+cargo test --workspace --release --no-run
+
+# The emulated targets' test builds share nothing with the host's but build scripts; they
+# build in the background, in a target folder of their own (cargo locks the folder it
+# builds in), on the core that the host steps below leave idle while QEMU runs and
+# single-unit LTO links. Their tests run at the end.
+ppc=powerpc-unknown-linux-gnu
+riscv=riscv64gc-unknown-linux-gnu
+cross_target="$PWD/target/cross"
+mkdir -p "$cross_target"
+(
+    export CARGO_TARGET_DIR="$cross_target"
+    cargo test --release --no-run --target "$ppc" -p svin-core --features fixed
+    for target in "$ppc" "$riscv"; do
+        cargo test --release --no-run --target "$target" -p rover-svin --test parity_golden
+    done
+) >"$cross_target/build.log" 2>&1 &
+cross_build=$!
+trap 'kill "$cross_build" 2>/dev/null || true' EXIT
+
 cargo test --workspace --release
 
-step "svin-core no_std builds for thumbv7em-none-eabihf"
+step "svin-core is no_std for thumbv7em-none-eabihf with every feature set"
+# A library is not linked, so checking it shows all that building it would; the firmware,
+# the real-time app, the C library and the no-panic proof build it for real below.
 for features in "" "fixed" "defmt" "fixed,defmt"; do
     echo "features: [${features}]"
-    cargo build -p svin-core --release --target thumbv7em-none-eabihf --no-default-features ${features:+--features "$features"}
+    cargo check -p svin-core --release --target thumbv7em-none-eabihf --no-default-features ${features:+--features "$features"}
 done
 
 # --- Parity on emulated targets, the no-panic proof ---
@@ -98,29 +129,30 @@ lint_target="$PWD/target/thumb-lint"
 unset SVIN_FW_DATA
 
 step "no-panic proof: svin-core parse/plan/rollout and the svin-ffi C functions link with an undefined panic handler"
-(cd firmware-sim/nopanic && cargo build --release) || {
+# In the thumb crates' shared target folder (firmware-sim/target), on the svin-core,
+# svin-golden and svin-ffi the firmware build compiled there.
+(cd firmware-sim/nopanic && CARGO_TARGET_DIR="$PWD/../target" cargo build --release) || {
     echo "no-panic build failed: a panic path remains; list it with scripts/nopanic-locate.sh (see firmware-sim/nopanic/README.md)" >&2
     exit 1
 }
 
-# On the emulated targets (about 50x slower per case) the property tests run 64 cases
-# each, and the 64x64 k=150 cost-map bound test is left to the host: what an emulated
-# target must show is its own bits, which the golden parity test after each checks whole.
-emulated_core_tests() {
-    PROPTEST_CASES=64 cargo test --release --target "$1" -p svin-core --features fixed \
-        -- --skip q16_vs_f32_within_bound_cost_maps
-}
+step "emulated targets: the test builds begun in the background"
+wait "$cross_build" || { cat "$cross_target/build.log"; echo "emulated-target test build failed" >&2; exit 1; }
+cat "$cross_target/build.log"
+export CARGO_TARGET_DIR="$cross_target"
 
+# Emulated targets (about 50x slower per case). Big-endian 32-bit PowerPC runs svin-core's
+# own tests (64 cases per property test; the 64x64 k=150 cost-map bound test is left to the
+# host) and the golden parity; little-endian RISC-V 64 runs the golden parity, which checks
+# its bits whole.
 step "big-endian PowerPC (qemu-ppc): svin-core tests"
-emulated_core_tests powerpc-unknown-linux-gnu
+PROPTEST_CASES=64 cargo test --release --target "$ppc" -p svin-core --features fixed \
+    -- --skip q16_vs_f32_within_bound_cost_maps
 
-step "big-endian PowerPC (qemu-ppc): golden parity, x86-64-written fixture and shipped files"
-SVIN_GOLDEN_DIRS="$fixture" cargo test --release --target powerpc-unknown-linux-gnu -p rover-svin --test parity_golden
-
-step "RISC-V 64 (qemu-riscv64): svin-core tests"
-emulated_core_tests riscv64gc-unknown-linux-gnu
-
-step "RISC-V 64 (qemu-riscv64): golden parity, x86-64-written fixture and shipped files"
-SVIN_GOLDEN_DIRS="$fixture" cargo test --release --target riscv64gc-unknown-linux-gnu -p rover-svin --test parity_golden
+for target in "$ppc" "$riscv"; do
+    step "$target (QEMU user mode): golden parity, x86-64-written fixture and shipped files"
+    SVIN_GOLDEN_DIRS="$fixture" cargo test --release --target "$target" -p rover-svin --test parity_golden
+done
+unset CARGO_TARGET_DIR
 
 step "all tests passed"

@@ -17,7 +17,7 @@ out=target/c-api
 mkdir -p "$out"
 thumb=thumbv7em-none-eabihf
 
-# --- set-up: Rust target, Debian packages, cbindgen (each only when missing) ---
+# --- set-up: Rust target, Debian packages (each only when missing) ---
 rustup target list --installed | grep -qx "$thumb" || rustup target add "$thumb" >&2
 missing=()
 command -v cc >/dev/null || missing+=(gcc)
@@ -27,18 +27,11 @@ command -v qemu-system-arm >/dev/null || missing+=(qemu-system-arm)
 if ((${#missing[@]})); then
     log "installing: ${missing[*]}"
     apt-get update -qq >&2
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >&2
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
 fi
-command -v cbindgen >/dev/null || cargo install -q cbindgen >&2
 
-# --- the header must be what cbindgen makes of svin-ffi today ---
-cbindgen -q --config svin-ffi/cbindgen.toml --crate svin-ffi --output "$out/svin.h" 2>/dev/null
-if ! cmp -s "$out/svin.h" include/svin.h; then
-    diff -u include/svin.h "$out/svin.h" >&2 || true
-    log "include/svin.h is stale: regenerate it with"
-    log "  cbindgen --config svin-ffi/cbindgen.toml --crate svin-ffi --output include/svin.h"
-    exit 1
-fi
+# --- the header must be what cbindgen makes of svin-ffi today (svin-ffi/tests/header.rs) ---
+cargo test --release -q -p svin-ffi --test header >&2
 
 # --- the golden cases as a flat, C-friendly file ---
 cargo run --release -q -p svin-ffi --example c_cases -- weights "$out/cases.bin" >&2

@@ -54,6 +54,7 @@ pub fn run(args: Args) -> Result<bool> {
     let names: Vec<&str> = entries.iter().map(|e| e.name.as_str()).collect();
     let models = names.join(",");
     let elf = qemu::build_crate(
+        &root,
         &qemu::rt_dir(&root),
         "svin-rt",
         &weights,

@@ -27,22 +27,36 @@ pub fn rt_dir(repo_root: &Path) -> PathBuf {
     repo_root.join("firmware-sim").join("rt")
 }
 
-/// Builds the parity firmware (release, thumbv7em-none-eabihf, its own target
-/// folder) with `data_dir` embedded; returns the ELF path.
-pub fn build(repo_root: &Path, data_dir: &Path) -> Result<PathBuf, String> {
-    build_crate(&firmware_dir(repo_root), "svin-firmware", data_dir, &[])
+/// The target folder the thumb crates share: the parity firmware and the real-time app have
+/// the same profile and build svin-core, svin-golden and svin-ffi with the same features, so
+/// one folder compiles those once for both.
+pub fn thumb_target_dir(repo_root: &Path) -> PathBuf {
+    repo_root.join("firmware-sim").join("target")
 }
 
-/// Builds the thumb crate in `dir` whose binary is `bin` (release, its own target folder)
-/// with `data_dir` embedded (`SVIN_FW_DATA`) and the extra build variables `env`; returns
-/// the ELF path.
+/// Builds the parity firmware (release, thumbv7em-none-eabihf, in the shared thumb target
+/// folder) with `data_dir` embedded; returns the ELF path.
+pub fn build(repo_root: &Path, data_dir: &Path) -> Result<PathBuf, String> {
+    build_crate(
+        repo_root,
+        &firmware_dir(repo_root),
+        "svin-firmware",
+        data_dir,
+        &[],
+    )
+}
+
+/// Builds the thumb crate in `dir` of the repository at `repo_root` whose binary is `bin`
+/// (release, in [`thumb_target_dir`]) with `data_dir` embedded (`SVIN_FW_DATA`) and the
+/// extra build variables `env`; returns the ELF path.
 pub fn build_crate(
+    repo_root: &Path,
     dir: &Path,
     bin: &str,
     data_dir: &Path,
     env: &[(&str, &str)],
 ) -> Result<PathBuf, String> {
-    let target_dir = dir.join("target");
+    let target_dir = thumb_target_dir(repo_root);
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(cargo);
     cmd.current_dir(dir)

@@ -1,6 +1,6 @@
 //! Soft value iteration on 64x64 with k = 150 (the paper's terrain setting), f32 and Q16.16,
 //! reported as cell updates per second (criterion "elements/s" = 64 * 64 * 150 per plan).
-//! Run: `cargo bench -p svin-core --features fixed --bench vi`.
+//! Run: `cargo bench -p svin-core-bench --bench vi`.
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
 use svin_core::model::UpdateRule;

@@ -1,7 +1,7 @@
 //! Per-stage host cost of one 64x64 plan with the shipped terrain models (the split that
 //! `firmware-sim -- qemu` prints for the Cortex-M4F): wall time of the reward net, of value
 //! iteration and of the rest, the median of several plans, per MAC and per cell-iteration.
-//! Run: `cargo bench -p svin-core --features fixed --bench stages`.
+//! Run: `cargo bench -p svin-core-bench --bench stages`.
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 use svin_core::{
@@ -90,11 +90,11 @@ fn main() {
     for (name, bytes) in [
         (
             "terrain-svin",
-            &include_bytes!("../../weights/terrain-svin.svin")[..],
+            &include_bytes!("../../../weights/terrain-svin.svin")[..],
         ),
         (
             "terrain-vin",
-            &include_bytes!("../../weights/terrain-vin.svin")[..],
+            &include_bytes!("../../../weights/terrain-vin.svin")[..],
         ),
     ] {
         stages(name, bytes, &mut *f32_ws);
