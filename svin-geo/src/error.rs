@@ -48,6 +48,14 @@ pub enum GeoError {
         /// What failed.
         msg: String,
     },
+    /// A traverse file is not GeoJSON or holds no drive.
+    #[error("{}: {msg}", path.display())]
+    Traverse {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        msg: String,
+    },
     /// Writing an output failed.
     #[error("{}: cannot be written: {msg}", path.display())]
     Write {
