@@ -24,12 +24,18 @@ pub struct InputConventions {
 }
 
 /// The conventions of `model`: the cell size and elevation unit its file states
-/// (`FloatModel::units`), its layers' order, and the body of the terrain generator
-/// every model was trained on (Mars-like terrain).
+/// (`FloatModel::units`) and its layers' order ([`conventions_of`]).
 pub fn input_conventions(model: &FloatModel) -> InputConventions {
-    let find = |c: MapChannel| model.map_channels.iter().position(|&m| m == c);
+    conventions_of(&model.map_channels, model.units())
+}
+
+/// The conventions of maps with `channels` in `units`, on the body of the terrain
+/// generator every model was trained on (Mars-like terrain): what a command that
+/// makes model inputs without a model (`svin-train gen drives`) reads.
+pub fn conventions_of(channels: &[MapChannel], units: InputUnits) -> InputConventions {
+    let find = |c: MapChannel| channels.iter().position(|&m| m == c);
     InputConventions {
-        units: model.units(),
+        units,
         image_channel: find(MapChannel::OrbitalImage),
         elevation_channel: find(MapChannel::Elevation),
         body: "Mars",

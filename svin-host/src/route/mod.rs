@@ -2,7 +2,7 @@
 //! learned model, that never enters a cell steeper than a slope limit or
 //! without data.
 //!
-//! The map is turned into the model's inputs by its [`InputConventions`]
+//! The map is turned into the model's inputs by its [`InputConventions`](crate::conventions::InputConventions)
 //! (image 0..1, absolute elevation in metres: each model window makes it
 //! relative); the cells the rover may enter are the passable ones of
 //! [`Dtm::passable`]. A map no larger than the model's tile is planned by
@@ -16,7 +16,10 @@ mod plan;
 mod terrain;
 mod tile;
 
-pub use plan::{plan_route, route_block, Planner, Route, RouteError, RouteInput, TileModel};
-pub use terrain::{fill_nodata, reachable, snap_to_passable, Dtm};
-
-use crate::conventions::InputConventions;
+pub use plan::{
+    map_layers, plan_route, route_block, Planner, Route, RouteError, RouteInput, TileModel,
+};
+pub use terrain::{
+    fill_nodata, reachable, slope_cost, snap_to_passable, Dtm, DEFAULT_MAX_SLOPE_DEG,
+    SLOPE_COST_SCALE_DEG,
+};

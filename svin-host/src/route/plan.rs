@@ -2,7 +2,7 @@
 
 use super::terrain::{fill_nodata, reachable, Dtm};
 use super::tile::{core_plan, greedy_rollout};
-use super::InputConventions;
+
 use crate::global::{cost_floor, reward_mosaic, WorldLayers, DEFAULT_BLOCK};
 use svin_core::model::MapChannel;
 use svin_nn::model::FloatModel;
@@ -158,25 +158,30 @@ fn check_end(
     Ok(())
 }
 
-/// The model's input layers in its channel order, physical units, nodata filled.
-fn model_layers(
-    model: &FloatModel,
-    conv: &InputConventions,
-    input: RouteInput,
+/// A map's input layers in `channels`' order, in physical units (image 0..1,
+/// ABSOLUTE elevation in metres, obstacles 1 where not `passable`), nodata
+/// filled with the map's mean (image: 0.5 when it has none); without an image a
+/// hillshade of the DTM stands in (the flag says so). Routes and the
+/// demonstrations of real drives (`svin-train gen drives`) both cut their
+/// model windows from these ([`WorldLayers::window`]).
+pub fn map_layers(
+    channels: &[MapChannel],
+    dtm: Dtm,
+    image: Option<Vec<f32>>,
     passable: &[bool],
 ) -> Result<(WorldLayers, bool), RouteError> {
-    let RouteInput { dtm, image, .. } = input;
     let (h, w) = (dtm.height, dtm.width);
-    let hillshade = image.is_none() && conv.image_channel.is_some();
-    let mut image = match (image, conv.image_channel) {
-        (Some(i), _) => Some(i),
-        (None, Some(_)) => Some(dtm.hillshade()),
-        (None, None) => None,
+    let wants_image = channels.contains(&MapChannel::OrbitalImage);
+    let hillshade = image.is_none() && wants_image;
+    let mut image = match image {
+        Some(i) => Some(i),
+        None if wants_image => Some(dtm.hillshade()),
+        None => None,
     };
     let mut elevation = dtm.elevation;
     fill_nodata(&mut elevation, 0.0);
-    let mut data = Vec::with_capacity(model.map_channels.len() * h * w);
-    for ch in &model.map_channels {
+    let mut data = Vec::with_capacity(channels.len() * h * w);
+    for ch in channels {
         match ch {
             MapChannel::OrbitalImage => {
                 let mut i = image.take().unwrap_or_else(|| vec![0.5; h * w]);
@@ -190,7 +195,7 @@ fn model_layers(
         }
     }
     drop(elevation);
-    let layers = WorldLayers::new(h, w, model.map_channels.clone(), data)
+    let layers = WorldLayers::new(h, w, channels.to_vec(), data)
         .map_err(|e| RouteError::Model(format!("{e:#}")))?;
     Ok((layers, hillshade))
 }
@@ -225,7 +230,8 @@ pub fn plan_route(
     }
     let cell_m = input.dtm.cell_m;
     let nodata: Vec<bool> = input.dtm.elevation.iter().map(|v| !v.is_finite()).collect();
-    let (layers, hillshade) = model_layers(model, &conv, input, &passable)?;
+    let RouteInput { dtm, image, .. } = input;
+    let (layers, hillshade) = map_layers(&model.map_channels, dtm, image, &passable)?;
     lap("checks_s");
     on_phase("the learned reward");
     let fits = h <= model.grid_height && w <= model.grid_width;

@@ -4,6 +4,23 @@
 
 use rayon::prelude::*;
 
+/// The slope (degrees) at which [`Dtm::slope_cost`] doubles a flat cell's cost.
+pub const SLOPE_COST_SCALE_DEG: f32 = 15.0;
+
+/// The step cost of a cell of slope `slope_deg` for a planner without learning:
+/// `1 + (slope / SLOPE_COST_SCALE_DEG)^2`, infinite (impassable) where steeper than
+/// `max_slope_deg` or without data (NaN).
+pub fn slope_cost(slope_deg: f32, max_slope_deg: f32) -> f32 {
+    if slope_deg <= max_slope_deg {
+        1.0 + (slope_deg / SLOPE_COST_SCALE_DEG).powi(2)
+    } else {
+        f32::INFINITY
+    }
+}
+
+/// The steepest slope a route enters by default (degrees): the terrain expert's limit.
+pub const DEFAULT_MAX_SLOPE_DEG: f32 = 25.0;
+
 /// A DTM on a grid of `height` x `width` cells of `cell_m` (x, y) metres;
 /// `elevation` in metres, `row * width + col`, NaN for nodata.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,6 +96,15 @@ impl Dtm {
             }
         });
         out
+    }
+
+    /// The cost a planner without learning would use, from the DTM alone
+    /// ([`slope_cost`] of each cell's slope).
+    pub fn slope_cost(&self, max_slope_deg: f32) -> Vec<f32> {
+        self.slope_deg()
+            .into_iter()
+            .map(|s| slope_cost(s, max_slope_deg))
+            .collect()
     }
 
     fn per_cell(&self, f: impl Fn(usize, usize) -> f32 + Sync) -> Vec<f32> {
@@ -206,6 +232,16 @@ mod tests {
         let steep = d.passable(30.0);
         assert!(!steep[2 * 6 + 3]);
         assert!(d.passable(46.0)[2 * 6 + 3]);
+    }
+
+    #[test]
+    fn slope_cost_doubles_at_the_scale_and_stops_at_the_limit() {
+        let flat = plane(4, 4, 0.0).slope_cost(DEFAULT_MAX_SLOPE_DEG);
+        assert!(flat.iter().all(|&c| c == 1.0));
+        let tan15 = 15f32.to_radians().tan();
+        let c = plane(4, 4, tan15).slope_cost(DEFAULT_MAX_SLOPE_DEG);
+        assert!((c[5] - 2.0).abs() < 1e-4, "{}", c[5]);
+        assert!(plane(4, 4, 1.0).slope_cost(DEFAULT_MAX_SLOPE_DEG)[5].is_infinite());
     }
 
     #[test]

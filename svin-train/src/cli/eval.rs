@@ -2,10 +2,15 @@
 //!
 //! Float models (`model.json` from `train`) run the trainer's own forward
 //! pass and VI. Exported `.svin` files (recognized by their magic) run
-//! svin-core's f32 or Q16.16 backend ([`super::eval_model`]).
+//! svin-core's f32 or Q16.16 backend ([`super::eval_model`]). Beside the
+//! model, two planners without learning are scored on the same demos
+//! ([`crate::metrics::baselines`]: straight line, exact planner on the slope
+//! cost), with 95% intervals over demos ([`crate::metrics::bootstrap`]).
 
 use super::eval_model::EvalModel;
 use super::names;
+use crate::metrics::baselines::{baselines, BaselineReport, Baselines};
+use crate::metrics::bootstrap::{intervals, Intervals};
 use crate::metrics::{EvalResult, TieBreakdown};
 use crate::selection::ValidationSplit;
 use anyhow::{ensure, Context, Result};
@@ -108,8 +113,11 @@ struct Report<'a> {
     dataset: String,
     split: Split,
     backend: &'a str,
+    demos: usize,
     #[serde(flatten)]
     result: &'a EvalResult,
+    ci95: Intervals,
+    baselines: &'a Baselines,
 }
 
 impl Split {
@@ -132,13 +140,22 @@ pub fn run(args: Args) -> Result<()> {
     let result = model
         .evaluate(&data, &demos)
         .with_context(|| format!("evaluating on {}", args.dataset.display()))?;
+    let mut base = baselines(&data, &demos)
+        .with_context(|| format!("baselines on {}", args.dataset.display()))?;
+    base.straight_line.compare(&result.per_demo);
+    if let Some(b) = base.slope_cost.as_mut() {
+        b.compare(&result.per_demo);
+    }
     if args.json {
         let rep = Report {
             model: args.model.display().to_string(),
             dataset: args.dataset.display().to_string(),
             split: args.demos.split,
             backend,
+            demos: result.n,
             result: &result,
+            ci95: intervals(&result.per_demo),
+            baselines: &base,
         };
         println!("{}", serde_json::to_string(&rep)?);
     } else {
@@ -161,9 +178,22 @@ pub fn run(args: Args) -> Result<()> {
             f.blocked, f.looped, f.impassable
         );
         println!("cost_ratio          {:.4}", result.cost_ratio);
+        println!("mean_deviation_m    {:.2}", result.mean_deviation_m);
         print_ties(&result.ties);
+        print_baseline("straight_line", &base.straight_line);
+        if let Some(b) = &base.slope_cost {
+            print_baseline("slope_cost", b);
+        }
     }
     Ok(())
+}
+
+/// One baseline's line of the table.
+fn print_baseline(name: &str, b: &BaselineReport) {
+    println!(
+        "baseline {name:<10} accuracy {:.4}, rollout_success {:.4}, mean_deviation_m {:.2}",
+        b.accuracy, b.rollout_success, b.mean_deviation_m
+    );
 }
 
 /// The tie analysis lines of the table (see [`crate::metrics::ties`]).

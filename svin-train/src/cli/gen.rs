@@ -5,6 +5,7 @@ use super::outputs;
 use anyhow::{bail, Context};
 use std::path::PathBuf;
 use std::time::Instant;
+use svin_core::model::MapChannel;
 use svin_host::progress::Progress;
 use svin_worlds::planner::TieRule;
 use svin_worlds::{gridworld, terrain, Dataset};
@@ -26,6 +27,10 @@ pub enum Kind {
     /// then ABSOLUTE elevation in metres. Same world as `world` with the same
     /// --seed and --size.
     TerrainWorld,
+    /// A rover's real drives as demonstrations (--dem, --traverse, optional --image):
+    /// one model-sized tile (--tile) per drive on the DTM, the drive its demonstration;
+    /// every drive in the test split unless --test-fraction says otherwise.
+    Drives,
 }
 
 /// Options of `svin-train gen`.
@@ -40,9 +45,11 @@ pub enum Kind {
     svin-train gen terrain --seed 1 --tiles 500 --out data/t500.svds  # small terrain set\n  \
     svin-train gen terrain-world --size 4096 --seed 1 --out world.npy # for plan --global\n  \
     svin-train gen terrain-world --size 20000 --height 6000 --out w.tif # DTM + w.image.tif for route\n  \
+    svin-train gen drives --dem dtm.tif --image ortho.tif --traverse drives.geojson --out d.svds\n  \
     svin-train gen --import-npz gridworld_8x8.npz --out data/vin8.svds")]
 pub struct Args {
-    /// Generator: `gridworld`, `terrain`, `world` or `terrain-world` (omit with --import-npz).
+    /// Generator: `gridworld`, `terrain`, `world`, `terrain-world` or `drives` (omit with
+    /// --import-npz).
     #[arg(value_enum, required_unless_present = "import_npz")]
     pub kind: Option<Kind>,
     /// Seed of the whole dataset.
@@ -73,12 +80,32 @@ pub struct Args {
     /// terrain-world with a GeoTIFF --out: rows (--size is then the columns) [default: --size].
     #[arg(long)]
     pub height: Option<usize>,
-    /// Share of maps/tiles held out for the test split.
-    #[arg(long, default_value_t = 0.1)]
-    pub test_fraction: f64,
-    /// Terrain: omit the elevation layer (the learner then sees only the image).
+    /// Share of maps/tiles held out for the test split [default: 0.1; drives: 1, all].
+    #[arg(long)]
+    pub test_fraction: Option<f64>,
+    /// Terrain, drives: omit the elevation layer (the learner then sees only the image).
     #[arg(long)]
     pub no_elevation: bool,
+    /// Terrain, drives: omit the image layer (the learner then sees only the elevation).
+    #[arg(long, conflicts_with = "no_elevation")]
+    pub no_image: bool,
+    /// Drives: the DTM (GeoTIFF, PDS3 .IMG or any raster GDAL reads, with a CRS),
+    /// resampled to the terrain models' 1 m cells when it has others.
+    #[arg(long, value_name = "DTM")]
+    pub dem: Option<PathBuf>,
+    /// Drives: the orthoimage covering the DTM (a hillshade stands in without it).
+    #[arg(long, value_name = "ORTHO")]
+    pub image: Option<PathBuf>,
+    /// Drives: the traverse file (GeoJSON; each LineString or MultiLineString one drive).
+    #[arg(long, value_name = "T.geojson")]
+    pub traverse: Option<PathBuf>,
+    /// Drives: the traverse's coordinates, `lonlat` (degrees on the map's body, as
+    /// MMGIS traverse files) or `map` (the DTM CRS's easting, northing).
+    #[arg(long, value_enum, default_value = "lonlat")]
+    pub coords: super::route_input::Coords,
+    /// Drives: tile side in cells [default: 64, the terrain models' grid].
+    #[arg(long)]
+    pub tile: Option<usize>,
     /// Terrain: an imperfect expert. Each demonstration is planned on the cost
     /// times exp(SIGMA * n), n a smooth noise field of its own (about -1..1), so
     /// demonstrations are near-optimal, not exact minima; metrics still score
@@ -149,11 +176,15 @@ fn summary(ds: &Dataset) -> String {
 /// Runs `svin-train gen`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let t0 = Instant::now();
-    if !(0.0..1.0).contains(&args.test_fraction) {
-        bail!(
-            "--test-fraction must be in [0, 1), got {}",
-            args.test_fraction
-        );
+    let drives = args.kind == Some(Kind::Drives);
+    let test_fraction = args.test_fraction.unwrap_or(if drives { 1.0 } else { 0.1 });
+    let ok = (0.0..1.0).contains(&test_fraction) || (drives && test_fraction == 1.0);
+    if !ok {
+        bail!("--test-fraction must be in [0, 1) (drives: [0, 1]), got {test_fraction}");
+    }
+    let drive_opts = args.dem.is_some() || args.traverse.is_some() || args.image.is_some();
+    if drive_opts != drives || (args.tile.is_some() && !drives) {
+        bail!("--dem, --image, --traverse and --tile are the options of gen drives (and it needs --dem and --traverse)");
     }
     let steps = if args.unit_steps {
         [1.0f32; 9]
@@ -170,12 +201,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.kind == Some(Kind::TerrainWorld) {
         return gen_terrain_world(&args);
     }
-    let ds = if let Some(npz) = &args.import_npz {
+    let mut drives_line = None;
+    let ds = if drives {
+        let mut channels = vec![MapChannel::OrbitalImage, MapChannel::Elevation];
+        channels.retain(|&c| {
+            !(args.no_image && c == MapChannel::OrbitalImage
+                || args.no_elevation && c == MapChannel::Elevation)
+        });
+        let d = super::gen_drives::build(&super::gen_drives::input_of(
+            &args,
+            channels,
+            test_fraction,
+        )?)?;
+        drives_line = Some(d.summary());
+        d.dataset
+    } else if let Some(npz) = &args.import_npz {
         svin_worlds::vin::import_npz(npz)?
     } else {
         let kind = args.kind.context("give a generator kind or --import-npz")?;
-        generate(&args, kind, steps)?
+        generate(&args, kind, steps, test_fraction)?
     };
+    if let Some(line) = drives_line {
+        eprintln!("gen drives: {line}");
+    }
     svin_worlds::dataset_file::save_dataset(&ds, &args.out)?;
     if let Some(npz) = &args.export_npz {
         svin_worlds::vin::export_npz(&ds, npz)?;
@@ -193,19 +241,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// The dataset of a grid-world or terrain `gen` (`World` is [`gen_world`]'s).
-fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<svin_worlds::Dataset> {
+fn generate(
+    args: &Args,
+    kind: Kind,
+    steps: [f32; 9],
+    test_fraction: f64,
+) -> anyhow::Result<svin_worlds::Dataset> {
     Ok(match kind {
         Kind::Gridworld => {
-            if args.tiles.is_some() || args.no_elevation || args.expert_noise.is_some() {
+            if args.tiles.is_some()
+                || args.no_elevation
+                || args.no_image
+                || args.expert_noise.is_some()
+            {
                 bail!(
-                    "--tiles, --no-elevation and --expert-noise are terrain options; use --maps for the grid world"
+                    "--tiles, --no-elevation, --no-image and --expert-noise are terrain options; use --maps for the grid world"
                 );
             }
             let p = gridworld::GridParams {
                 maps: args.maps.unwrap_or(1000),
                 demos_per_map: args.demos_per_map.unwrap_or(50),
                 size: args.size.unwrap_or(32),
-                test_fraction: args.test_fraction,
+                test_fraction,
                 step_weights: steps,
                 ties: args.ties.unwrap_or(gridworld::DEFAULT_TIE_RULE),
                 ..Default::default()
@@ -218,7 +275,7 @@ fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<svin_wor
             pb.finish();
             ds
         }
-        Kind::World | Kind::TerrainWorld => {
+        Kind::World | Kind::TerrainWorld | Kind::Drives => {
             bail!("a world is map layers, not a dataset: see gen world --help")
         }
         Kind::Terrain => {
@@ -229,7 +286,8 @@ fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<svin_wor
                 tiles: args.tiles.unwrap_or(9000),
                 demos_per_tile: args.demos_per_map.unwrap_or(6),
                 size: args.size.unwrap_or(64),
-                test_fraction: args.test_fraction,
+                test_fraction,
+                image_layer: !args.no_image,
                 elevation_layer: !args.no_elevation,
                 step_weights: steps,
                 expert_noise: terrain::ExpertNoise {
@@ -260,7 +318,6 @@ fn generate(args: &Args, kind: Kind, steps: [f32; 9]) -> anyhow::Result<svin_wor
 }
 
 fn gen_world(args: &Args) -> anyhow::Result<()> {
-    use svin_core::model::MapChannel;
     use svin_worlds::npy::{write_layers_f32, write_map_f32, write_map_u8};
     let size = args.size.unwrap_or(256);
     if !(16..=8192).contains(&size) {
@@ -296,7 +353,6 @@ fn gen_world(args: &Args) -> anyhow::Result<()> {
 /// DTM and orthoimage for `route` ([`super::gen_world_tif`]). Same seed, same bytes.
 fn gen_terrain_world(args: &Args) -> anyhow::Result<()> {
     use super::gen_world_tif::{image_path, is_geotiff, write_world_geotiff};
-    use svin_core::model::MapChannel;
     use svin_host::global::WorldLayers;
     let t0 = Instant::now();
     let tif = is_geotiff(&args.out);

@@ -77,6 +77,25 @@ enum What {
         #[arg(long)]
         out: PathBuf,
     },
+    /// One test demo with every planner's greedy route over the map's image layer:
+    /// each --model, then the straight-line and slope-cost baselines of `eval`.
+    ///
+    /// Example: render routes --dataset drives.svds --model weights/terrain-svin.svin
+    /// --demo 3 --out drive3.png
+    Routes {
+        /// Dataset file (.svds, e.g. from `gen drives`).
+        #[arg(long)]
+        dataset: PathBuf,
+        /// Model file (float JSON or .svin, f32); repeat for several.
+        #[arg(long = "model")]
+        models: Vec<PathBuf>,
+        /// Demonstration index within the test split.
+        #[arg(long, default_value_t = 0)]
+        demo: usize,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// A generated terrain world: image, elevation, classes, rocks, slope, cost.
     World {
         /// Seed (the world is item 0 of this seed's stream).
@@ -170,6 +189,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         } => {
             render_expert(&dataset, demo, &split, &out, force)?;
         }
+        What::Routes {
+            dataset,
+            models,
+            demo,
+            out,
+        } => super::render_routes::run(&super::render_routes::RoutesFigure {
+            dataset: &dataset,
+            models: &models,
+            demo,
+            out: &out,
+            force,
+        })?,
         What::World { seed, size, out } => {
             if !(8..=4096).contains(&size) {
                 bail!("--size must be in 8..=4096, got {size}");

@@ -18,6 +18,7 @@ use svin_host::global::block_count;
 use svin_host::progress::Progress;
 use svin_host::route::{
     plan_route, route_block, snap_to_passable, Dtm, RouteError, RouteInput, TileModel,
+    DEFAULT_MAX_SLOPE_DEG,
 };
 use svin_nn::float_model::{load_float_model_with_crc, parse_float_model};
 use svin_nn::model::FloatModel;
@@ -61,7 +62,7 @@ pub struct Args {
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Steepest slope the route may enter, degrees (the expert's limit).
-    #[arg(long, default_value_t = 25.0)]
+    #[arg(long, default_value_t = DEFAULT_MAX_SLOPE_DEG)]
     pub max_slope: f32,
     /// A start or goal on a cell steeper than --max-slope or without data moves to
     /// the nearest passable cell at most this far (metres); 0 refuses such ends.

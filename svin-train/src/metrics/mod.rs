@@ -15,11 +15,17 @@
 //! - *cost ratio*: mean over successful rollouts of true path cost of the
 //!   rollout over that of the demo (>= 1 up to float error, since the expert
 //!   is optimal); `null` in JSON (NaN) when no rollout succeeds.
+//! - *mean deviation*: mean over demos of [`deviation::mean_deviation`], the
+//!   mean distance (metres; cells on a grid world) from each demonstrated cell
+//!   to the nearest cell of the greedy rollout (the cells it reached if it failed).
 //! - *ties*: accuracy on labels where the expert had a choice and where it
 //!   had none, and the exact planner's score ([`ties`]).
 //! - *rollout failures*: the failed rollouts by how they ended ([`RolloutFailure`]);
 //!   where each one ended: [`trace`].
 
+pub mod baselines;
+pub mod bootstrap;
+pub mod deviation;
 pub mod ties;
 pub mod trace;
 
@@ -51,10 +57,28 @@ pub struct EvalResult {
     pub rollout_success: f64,
     /// Mean rollout/demo true cost over successful rollouts (NaN if none).
     pub cost_ratio: f64,
+    /// Mean over demos of the mean distance from a demo cell to the rollout (m).
+    pub mean_deviation_m: f64,
     /// Accuracy on tie and non-tie labels, and the exact planner's score.
     pub ties: TieBreakdown,
     /// Failed rollouts by how they ended.
     pub rollout_failures: FailureCounts,
+    /// Each demo's own figures, in order (for confidence intervals over demos).
+    #[serde(skip)]
+    pub per_demo: Vec<DemoScore>,
+}
+
+/// One demo's figures in an [`EvalResult`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DemoScore {
+    /// Labelled states.
+    pub states: usize,
+    /// States where the planner's action is the demonstrated one.
+    pub correct: usize,
+    /// Whether the rollout reached the goal.
+    pub success: bool,
+    /// Mean distance from a demo cell to the rollout (m).
+    pub deviation_m: f64,
 }
 
 /// How a greedy rollout failed (the module docs' three ways).
@@ -101,6 +125,7 @@ struct DemoStats {
     success: bool,
     failure: Option<RolloutFailure>,
     ratio: f64,
+    deviation_m: f64,
 }
 
 /// One plan that [`evaluate_with`] asks for: a map of the dataset and a goal.
@@ -160,6 +185,8 @@ fn demo_stats(data: &Dataset, demo: &Demo, labels: &[Label], out: &PlanOut) -> D
         st.ties.add(opt, a as usize, best);
     }
     let r = demo_rollout(data, demo, &out.policy);
+    st.deviation_m =
+        deviation::mean_deviation(&demo.path, &r.trace.path, deviation::cell_size_m(data));
     st.failure = r.trace.failure.map(|f| f.kind);
     if let Some(ratio) = r.cost_ratio {
         st.success = true;
@@ -202,6 +229,15 @@ where
         }
     }
     let ns = states.max(1) as f64;
+    let per_demo: Vec<DemoScore> = stats
+        .iter()
+        .map(|s| DemoScore {
+            states: s.states,
+            correct: s.correct,
+            success: s.success,
+            deviation_m: s.deviation_m,
+        })
+        .collect();
     Ok(EvalResult {
         n: demos.len(),
         states,
@@ -214,8 +250,10 @@ where
         } else {
             f64::NAN
         },
+        mean_deviation_m: bootstrap::mean_deviation(per_demo.iter()),
         ties: ties.breakdown(),
         rollout_failures: failures,
+        per_demo,
     })
 }
 

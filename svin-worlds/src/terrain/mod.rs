@@ -146,7 +146,9 @@ pub struct TerrainDatasetParams {
     pub min_dist_fraction: f64,
     /// Share of tiles held out.
     pub test_fraction: f64,
-    /// Include the elevation layer after the image.
+    /// Include the orbital-image layer.
+    pub image_layer: bool,
+    /// Include the elevation layer (after the image, if any).
     pub elevation_layer: bool,
     /// Expert step weights.
     pub step_weights: [f32; 9],
@@ -164,6 +166,7 @@ impl Default for TerrainDatasetParams {
             demos_per_tile: 6,
             min_dist_fraction: 0.4,
             test_fraction: 0.1,
+            image_layer: true,
             elevation_layer: true,
             step_weights: DEFAULT_STEP_WEIGHTS,
             expert_noise: ExpertNoise::default(),
@@ -175,11 +178,11 @@ impl Default for TerrainDatasetParams {
 impl TerrainDatasetParams {
     /// The learner's input channels, in order.
     pub fn channels(&self) -> Vec<MapChannel> {
-        if self.elevation_layer {
-            vec![MapChannel::OrbitalImage, MapChannel::Elevation]
-        } else {
-            vec![MapChannel::OrbitalImage]
-        }
+        let layers = [
+            (self.image_layer, MapChannel::OrbitalImage),
+            (self.elevation_layer, MapChannel::Elevation),
+        ];
+        layers.iter().filter(|l| l.0).map(|l| l.1).collect()
     }
 }
 
