@@ -2,7 +2,7 @@ use clap::{Parser, Subcommand};
 use svin_lab::cli;
 
 /// Research tools of Rover SVIN: ceilings of a terrain dataset, on-policy demonstrations,
-/// how a reward net uses its ReLUs, and the figures of failed rollouts and of the
+/// how a reward net uses its ReLUs, datasets' input statistics, and the figures of failed rollouts and of the
 /// accuracy-rollout frontier.
 #[derive(Parser)]
 #[command(name = "svin-lab", version, about, long_about = None)]
@@ -30,6 +30,11 @@ enum Command {
     /// Example: svin-lab failures --model weights/terrain-vin.svin --dataset terrain.svds
     /// --kind impassable:4 --kind blocked:2 --out failures.png
     Failures(cli::failures::Args),
+    /// Input statistics of datasets' maps side by side (image histogram, slope,
+    /// roughness, relief, slope under the demos): synthetic terrain against real tiles.
+    ///
+    /// Example: svin-lab stats --dataset terrain.svds --dataset drives.svds
+    Stats(cli::stats::Args),
     /// The accuracy-rollout frontier of `ceiling --json --mix-model` outputs.
     Frontier(cli::frontier::Args),
 }
@@ -42,6 +47,7 @@ fn main() {
         Command::Inspect(a) => cli::inspect::run(a),
         Command::Failures(a) => cli::failures::run(a),
         Command::Frontier(a) => cli::frontier::run(a),
+        Command::Stats(a) => cli::stats::run(a),
     };
     if let Err(e) = result {
         // One line: the context chain joined, e.g. "reading data/x.bin: unexpected end of file".

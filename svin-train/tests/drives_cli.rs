@@ -214,6 +214,24 @@ fn drives_become_demonstrations_and_are_scored() {
     run(gen(&dem, &ortho, &ll, &split).args(["--test-fraction", "0.34"]));
     let s = load_dataset(&split).unwrap();
     assert_eq!((s.train.len(), s.test.len()), (2, 1));
+    let run_dir = d.path().join("run");
+    run(bin()
+        .args([
+            "train",
+            "--steps",
+            "2",
+            "--k",
+            "10",
+            "--batch",
+            "2",
+            "--eval-every",
+            "2",
+        ])
+        .args(["--val-fraction", "0", "--quiet", "--dataset"])
+        .arg(&split)
+        .arg("--out")
+        .arg(&run_dir));
+    assert!(run_dir.join("model.json").is_file());
 }
 
 #[test]

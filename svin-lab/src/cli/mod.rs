@@ -7,3 +7,4 @@ pub mod ceiling_regress;
 pub mod failures;
 pub mod frontier;
 pub mod inspect;
+pub mod stats;

@@ -79,22 +79,28 @@ impl Drives {
     }
 }
 
-/// The drive's vertices as fractional cell positions (row, col) of `grid`.
+/// The drive's vertices as fractional cell positions (row, col) of the
+/// planning grid; `None` when they cannot be placed on the map at all (lon,
+/// lat out of range: e.g. map coordinates read as degrees), which counts as off it.
 fn positions(
     d: &Drive,
     terrain: &super::route_input::Terrain,
     coords: Coords,
-) -> Result<Vec<(f64, f64)>> {
+) -> Option<Vec<(f64, f64)>> {
     let (mut xs, mut ys): (Vec<f64>, Vec<f64>) = d.points.iter().copied().unzip();
     if coords == Coords::Lonlat {
-        terrain.frame.lonlat_to_map(&mut xs, &mut ys)?;
+        let degrees = xs.iter().all(|x| x.abs() <= 360.0) && ys.iter().all(|y| y.abs() <= 90.0);
+        if !degrees || terrain.frame.lonlat_to_map(&mut xs, &mut ys).is_err() {
+            return None;
+        }
     }
     let g = terrain.dtm.grid.geotransform;
-    Ok(xs
-        .iter()
-        .zip(&ys)
-        .map(|(&x, &y)| ((y - g[3]) / g[5], (x - g[0]) / g[1]))
-        .collect())
+    Some(
+        xs.iter()
+            .zip(&ys)
+            .map(|(&x, &y)| ((y - g[3]) / g[5], (x - g[0]) / g[1]))
+            .collect(),
+    )
 }
 
 /// Builds the dataset of the drives of `input`.
@@ -133,7 +139,10 @@ pub fn build(input: &DrivesInput) -> Result<Drives> {
     let (mut maps, mut demos, mut features, mut steep_cells) = (vec![], vec![], vec![], 0);
     let mut any_on_map = false;
     for d in &drives {
-        let pos = positions(d, &terrain, input.coords)?;
+        let Some(pos) = positions(d, &terrain, input.coords) else {
+            skipped.off_map += 1;
+            continue;
+        };
         let on = |&(r, c): &(f64, f64)| r >= 0.0 && c >= 0.0 && r < h as f64 && c < w as f64;
         any_on_map |= pos.iter().any(on);
         if !pos.iter().all(on) {
