@@ -214,6 +214,16 @@ fn drives_become_demonstrations_and_are_scored() {
     run(gen(&dem, &ortho, &ll, &split).args(["--test-fraction", "0.34"]));
     let s = load_dataset(&split).unwrap();
     assert_eq!((s.train.len(), s.test.len()), (2, 1));
+    // Folds: every drive in exactly one fold's test split.
+    let mut tested = 0;
+    for k in 0..3 {
+        let f = d.path().join(format!("fold{k}.svds"));
+        run(gen(&dem, &ortho, &ll, &f).args(["--fold", &format!("{k}/3")]));
+        let f = load_dataset(&f).unwrap();
+        assert_eq!((f.test.len(), f.train.len()), (1, 2));
+        tested += f.test.len();
+    }
+    assert_eq!(tested, 3);
     let run_dir = d.path().join("run");
     run(bin()
         .args([

@@ -103,6 +103,10 @@ pub struct Args {
     /// MMGIS traverse files) or `map` (the DTM CRS's easting, northing).
     #[arg(long, value_enum, default_value = "lonlat")]
     pub coords: super::route_input::Coords,
+    /// Drives: cross-validation, fold K/N (e.g. 0/4) in the test split and the other
+    /// folds in train (drives dealt to folds round a shuffle seeded by --seed).
+    #[arg(long, value_name = "K/N")]
+    pub fold: Option<String>,
     /// Drives: tile side in cells [default: 64, the terrain models' grid].
     #[arg(long)]
     pub tile: Option<usize>,
@@ -183,8 +187,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("--test-fraction must be in [0, 1) (drives: [0, 1]), got {test_fraction}");
     }
     let drive_opts = args.dem.is_some() || args.traverse.is_some() || args.image.is_some();
-    if drive_opts != drives || (args.tile.is_some() && !drives) {
-        bail!("--dem, --image, --traverse and --tile are the options of gen drives (and it needs --dem and --traverse)");
+    if drive_opts != drives || ((args.tile.is_some() || args.fold.is_some()) && !drives) {
+        bail!("--dem, --image, --traverse, --tile and --fold are the options of gen drives (and it needs --dem and --traverse)");
     }
     let steps = if args.unit_steps {
         [1.0f32; 9]

@@ -41,6 +41,10 @@ pub struct DrivesInput<'a> {
     pub channels: Vec<MapChannel>,
     /// Share of drives in the test split (1 = all).
     pub test_fraction: f64,
+    /// Cross-validation: `(k, n)` puts fold k of n (drives dealt round a seeded
+    /// shuffle) in the test split and the other folds in train, instead of
+    /// `test_fraction`.
+    pub fold: Option<(usize, usize)>,
     /// Seed of the split.
     pub seed: u64,
 }
@@ -231,7 +235,13 @@ pub fn build(input: &DrivesInput) -> Result<Drives> {
         train: vec![],
         test: vec![],
     };
-    split(&mut dataset, demos, input.test_fraction, input.seed);
+    split(
+        &mut dataset,
+        demos,
+        input.test_fraction,
+        input.fold,
+        input.seed,
+    );
     Ok(Drives {
         dataset,
         features,
@@ -256,14 +266,31 @@ fn file_name(p: &Path) -> String {
 }
 
 /// Puts `round(test_fraction * n)` demos (at least one when the fraction is
-/// positive) into the test split, the rest into train, by a seeded shuffle.
-fn split(ds: &mut Dataset, demos: Vec<Demo>, test_fraction: f64, seed: u64) {
+/// positive) into the test split, the rest into train, by a seeded shuffle;
+/// with `fold` (k, n) the demos at shuffled positions k, k + n, k + 2n, ...
+fn split(
+    ds: &mut Dataset,
+    demos: Vec<Demo>,
+    test_fraction: f64,
+    fold: Option<(usize, usize)>,
+    seed: u64,
+) {
     let n = demos.len();
     let mut order: Vec<usize> = (0..n).collect();
     order.shuffle(&mut svin_worlds::gridworld::item_rng(seed, 0));
-    let k = ((test_fraction * n as f64).round() as usize).clamp((test_fraction > 0.0) as usize, n);
     let mut is_test = vec![false; n];
-    order[..k].iter().for_each(|&i| is_test[i] = true);
+    match fold {
+        Some((k, folds)) => order
+            .iter()
+            .enumerate()
+            .filter(|(pos, _)| pos % folds == k)
+            .for_each(|(_, &i)| is_test[i] = true),
+        None => {
+            let k = ((test_fraction * n as f64).round() as usize)
+                .clamp((test_fraction > 0.0) as usize, n);
+            order[..k].iter().for_each(|&i| is_test[i] = true);
+        }
+    }
     for (i, d) in demos.into_iter().enumerate() {
         if is_test[i] {
             ds.test.push(d);
@@ -287,7 +314,15 @@ pub fn input_of<'a>(
     if !(16..=1024).contains(&tile) {
         bail!("--tile must be in 16..=1024 cells, got {tile}");
     }
+    let fold = match args.fold.as_deref() {
+        None => None,
+        Some(f) => Some(parse_fold(f)?),
+    };
+    if fold.is_some() && args.test_fraction.is_some() {
+        bail!("--fold and --test-fraction both choose the test split: give one");
+    }
     Ok(DrivesInput {
+        fold,
         dem: need(&args.dem, "--dem DTM")?,
         image: args.image.as_deref(),
         traverse: need(&args.traverse, "--traverse T.geojson")?,
@@ -297,4 +332,15 @@ pub fn input_of<'a>(
         test_fraction,
         seed: args.seed,
     })
+}
+
+/// `K/N`: fold K (0-based) of N.
+fn parse_fold(s: &str) -> Result<(usize, usize)> {
+    let parsed = s
+        .split_once('/')
+        .and_then(|(k, n)| Some((k.trim().parse().ok()?, n.trim().parse().ok()?)));
+    match parsed {
+        Some((k, n)) if n >= 2 && k < n => Ok((k, n)),
+        _ => bail!("--fold {s:?}: expected K/N with N >= 2 and 0 <= K < N (e.g. 0/4)"),
+    }
 }
