@@ -84,6 +84,10 @@ fn drives() -> Vec<Vec<Vec<(f64, f64)>>> {
         vec![(0..=110)
             .map(|i| (45.5 + 0.3 * ((i as f64) / 5.0).sin(), 5.5 + 0.1 * i as f64))
             .collect()],
+        // 64 cells wide, as wide as a tile: kept, the tile holding all of it.
+        vec![vec![(60.5, 10.5), (60.5, 73.5)]],
+        // 66 cells wide: larger than a tile.
+        vec![vec![(65.5, 5.5), (65.5, 70.5)]],
     ]
 }
 
@@ -149,13 +153,13 @@ fn drives_become_demonstrations_and_are_scored() {
     let (a, b) = (d.path().join("ll.svds"), d.path().join("map.svds"));
     let (_, err) = run(&mut gen(&dem, &ortho, &ll, &a));
     assert!(
-        err.contains("3 of 6 drives kept; skipped: 1 leave the DTM, 1 touch nodata, 1 shorter than 3 cells, 0 larger than a tile"),
+        err.contains("4 of 8 drives kept; skipped: 1 leave the DTM, 1 touch nodata, 1 shorter than 3 cells, 1 larger than a tile"),
         "{err}"
     );
     run(gen(&dem, &ortho, &mp, &b).args(["--coords", "map"]));
     let (ds, dm) = (load_dataset(&a).unwrap(), load_dataset(&b).unwrap());
     assert_eq!((ds.maps.clone(), ds.test.clone()), (dm.maps, dm.test));
-    assert!(ds.train.is_empty() && ds.test.len() == 3 && ds.maps.len() == 3);
+    assert!(ds.train.is_empty() && ds.test.len() == 4 && ds.maps.len() == 4);
     assert_eq!((ds.meta.height, ds.meta.width), (64, 64));
     // The diagonal: ten diagonal moves' worth of cells, start and goal its ends.
     let diag = &ds.test[0].path;
@@ -168,6 +172,8 @@ fn drives_become_demonstrations_and_are_scored() {
     assert_eq!(multi.len(), 10, "{multi:?}");
     let wiggle = &ds.test[2].path;
     assert_eq!(wiggle.len(), 12, "{wiggle:?}");
+    let wide = &ds.test[3].path;
+    assert_eq!((wide.len(), wide[0].1, wide[63].1), (64, 0, 63));
     // Layers: the image as is, the elevation relative to the tile mean in 10 m.
     let n = 64 * 64;
     let elev = &ds.maps[0].layers[n..];
@@ -185,7 +191,7 @@ fn drives_become_demonstrations_and_are_scored() {
         .arg("--dataset")
         .arg(&a));
     let j: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
-    assert_eq!(j["demos"], 3);
+    assert_eq!(j["demos"], 4);
     for o in [
         &j,
         &j["baselines"]["straight_line"],
@@ -213,17 +219,20 @@ fn drives_become_demonstrations_and_are_scored() {
     let split = d.path().join("split.svds");
     run(gen(&dem, &ortho, &ll, &split).args(["--test-fraction", "0.34"]));
     let s = load_dataset(&split).unwrap();
-    assert_eq!((s.train.len(), s.test.len()), (2, 1));
+    assert_eq!((s.train.len(), s.test.len()), (3, 1));
     // Folds: every drive in exactly one fold's test split.
-    let mut tested = 0;
+    let mut tested = vec![];
     for k in 0..3 {
         let f = d.path().join(format!("fold{k}.svds"));
         run(gen(&dem, &ortho, &ll, &f).args(["--fold", &format!("{k}/3")]));
         let f = load_dataset(&f).unwrap();
-        assert_eq!((f.test.len(), f.train.len()), (1, 2));
-        tested += f.test.len();
+        assert_eq!(f.test.len() + f.train.len(), 4);
+        tested.extend(f.test.iter().map(|d| d.path.clone()));
     }
-    assert_eq!(tested, 3);
+    tested.sort();
+    let mut all: Vec<_> = ds.test.iter().map(|d| d.path.clone()).collect();
+    all.sort();
+    assert_eq!(tested, all);
     let run_dir = d.path().join("run");
     run(bin()
         .args([

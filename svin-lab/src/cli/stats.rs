@@ -232,7 +232,7 @@ mod tests {
                 cost: vec![1.0; n * n],
             }],
             train: vec![],
-            test: vec![Demo::from_cells(0, (0, 2), &[(0, 0), (0, 1), (0, 2)])],
+            test: vec![Demo::from_cells(0, (3, 4), &[(3, 2), (3, 3), (3, 4)])],
         };
         let s = map_stats(&ds, "t".into(), &[0]).unwrap();
         assert!((s.slope_median_deg - 10.0).abs() < 0.01, "{s:?}");

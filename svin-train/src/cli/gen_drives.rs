@@ -79,7 +79,14 @@ pub struct Drives {
 impl Drives {
     /// The one summary line of what was kept and left out.
     pub fn summary(&self) -> String {
-        summary(self.features.len(), self.total, self.skipped)
+        let mut line = summary(self.features.len(), self.total, self.skipped);
+        if self.steep_cells > 0 {
+            line += &format!(
+                "; {} drive cells steeper than {DEFAULT_MAX_SLOPE_DEG} deg kept passable",
+                self.steep_cells
+            );
+        }
+        line
     }
 }
 
@@ -174,7 +181,12 @@ pub fn build(input: &DrivesInput) -> Result<Drives> {
             skipped.too_long += 1;
             continue;
         }
+        // Centred on the drive, inside the DTM, and holding the whole drive.
         let (tr, tc) = window_around(((r0 + r1) / 2, (c0 + c1) / 2), n, n, h, w);
+        let hold = |t: usize, lo: usize, hi: usize, side: usize| {
+            t.clamp((hi + 1).saturating_sub(n), lo.min(side - n))
+        };
+        let (tr, tc) = (hold(tr, r0, r1, h), hold(tc, c0, c1, w));
         let mut tile_cost: Vec<f32> = (0..n)
             .flat_map(|r| cost[(tr + r) * w + tc..][..n].iter().copied())
             .collect();

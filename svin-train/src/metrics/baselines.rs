@@ -2,12 +2,14 @@
 //! ([`super::evaluate_with`] on their greedy policies), the bar a learned
 //! planner must clear:
 //!
-//! - *straight line*: at every cell the king move closest to the direction of
-//!   the goal: one step along the major axis of (goal - cell), plus one along
-//!   the minor axis when the minor offset is at least half the major one. Its
-//!   route from the start is a digital straight line to the goal (within one
-//!   cell of the segment), blind to the terrain; it never stalls, so its rollout
-//!   fails only by entering a cell the dataset's cost makes impassable.
+//! - *straight line*: at every cell the first move of the straight line from
+//!   that cell to the goal, the king move nearest the goal's direction: one step
+//!   along the major axis of (goal - cell), plus one along the minor axis when
+//!   the minor offset is at least half the major one. Blind to the terrain, it
+//!   heads for the goal from wherever it is (its route from the start re-aims at
+//!   every cell, so it bows off the start-goal segment by up to about an eighth
+//!   of its length); it never stalls, so its rollout fails only by entering a cell
+//!   the dataset's cost makes impassable.
 //! - *slope cost*: the exact planner ([`svin_worlds::planner::CostGrid`]) on
 //!   the cost a planner would use from the DTM alone, [`svin_host::route::slope_cost`]
 //!   (`1 + (slope / 15 deg)^2`, impassable past the route's slope limit),
@@ -159,43 +161,36 @@ pub fn baselines(data: &Dataset, demos: &[Demo]) -> Result<Baselines> {
 mod tests {
     use super::*;
 
-    /// Distance (cells) from `p` to the segment `a`-`b`.
-    fn to_segment(p: (usize, usize), a: (usize, usize), b: (usize, usize)) -> f64 {
-        let f = |q: (usize, usize)| (q.0 as f64, q.1 as f64);
-        let (p, a, b) = (f(p), f(a), f(b));
-        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-        let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
-        (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
+    /// The straight-line planner's route from `start` on an open 20x20 grid.
+    fn route(start: (usize, usize), goal: (usize, usize)) -> Vec<(usize, usize)> {
+        let (h, w) = (20, 20);
+        let policy = straight_line_policy(h, w, goal);
+        let mut cur = start;
+        let mut path = vec![cur];
+        while cur != goal {
+            let a = policy[cur.0 * w + cur.1] as usize;
+            cur = svin_worlds::planner::step(h, w, cur.0, cur.1, a).unwrap();
+            path.push(cur);
+        }
+        path
     }
 
     #[test]
-    fn straight_line_routes_stay_within_a_cell_of_the_segment() {
-        let (h, w) = (20, 20);
-        for &(start, goal) in &[
-            ((0, 0), (19, 7)),
-            ((18, 2), (3, 15)),
-            ((5, 5), (5, 17)),
-            ((0, 19), (19, 0)),
-        ] {
-            let policy = straight_line_policy(h, w, goal);
-            let mut cur = start;
-            let mut path = vec![cur];
-            while cur != goal {
-                let a = policy[cur.0 * w + cur.1] as usize;
-                cur = svin_worlds::planner::step(h, w, cur.0, cur.1, a).unwrap();
-                path.push(cur);
-            }
+    fn straight_line_heads_for_the_goal() {
+        assert_eq!(
+            route((0, 0), (4, 2)),
+            [(0, 0), (1, 1), (2, 1), (3, 2), (4, 2)]
+        );
+        assert_eq!(route((5, 5), (2, 2)), [(5, 5), (4, 4), (3, 3), (2, 2)]);
+        assert_eq!(route((7, 3), (7, 0)), [(7, 3), (7, 2), (7, 1), (7, 0)]);
+        for &(start, goal) in &[((0, 0), (19, 7)), ((18, 2), (3, 15)), ((0, 19), (19, 0))] {
             let cheb = (goal.0 as i64 - start.0 as i64)
                 .abs()
                 .max((goal.1 as i64 - start.1 as i64).abs());
             assert_eq!(
-                path.len() as i64,
+                route(start, goal).len() as i64,
                 cheb + 1,
-                "one move per cell of the major axis"
-            );
-            assert!(
-                path.iter().all(|&p| to_segment(p, start, goal) < 1.0),
-                "{path:?}"
+                "one move per major-axis cell"
             );
         }
         assert_eq!(straight_line_action((3, 3), (3, 3)), 0);
