@@ -11,7 +11,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Generate a seeded grid-world or Mars-like terrain dataset.
+    /// Generate a dataset: seeded grid worlds or Mars-like terrain, or a rover's real drives.
     Gen(cli::gen::Args),
     /// Train an SVIN or VIN reward network on a dataset.
     Train(cli::train::Args),
