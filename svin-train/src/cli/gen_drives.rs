@@ -4,7 +4,7 @@
 //! the DTM becomes one map and one demonstration: the model-sized tile around
 //! the drive, its layers made as `route` makes them ([`map_layers`] on the DTM
 //! brought to the model's cell size by [`read_terrain`], then
-//! [`WorldLayers::window`]), and the drive as an 8-connected cell path
+//! [`svin_host::global::WorldLayers::window`]), and the drive as an 8-connected cell path
 //! ([`rasterise_polyline`]) from its first to its last cell.
 //!
 //! The stored cost of a tile (what tie-aware accuracy, the exact-planner score
