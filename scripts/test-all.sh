@@ -96,7 +96,7 @@ done
 # --- Parity on emulated targets, the no-panic proof ---
 # The self-made fixture (svin-testkit's test code, host-computed expectations) is
 # written by x86-64; the other targets check their own bits against it.
-fixture="$PWD/firmware-sim/firmware/target/fixture"
+fixture="$PWD/firmware-sim/target/fixture"
 cargo run --release -q -p svin-testkit --bin write-fixture -- --out "$fixture"
 
 # The simulator binary the workspace tests built: `cargo run` would rebuild it with the
@@ -109,7 +109,7 @@ step "parity: host svin-core against the golden files"
 step "parity: Cortex-M4F firmware under QEMU mps2-an386 (flash, RAM, stack, cost)"
 # firmware-sim/tests/parity_qemu.rs ran it during the workspace tests (same as
 # `cargo run --release -p firmware-sim -- qemu`); print its report.
-cat firmware-sim/firmware/target/qemu-report.txt
+cat firmware-sim/target/qemu-report.txt
 
 step "real-time app: RTIC 1 kHz control task beside the planner on the Cortex-M4F (QEMU, every golden case)"
 # Fails unless >= 10 replans, no missed control deadline and every golden case matches.

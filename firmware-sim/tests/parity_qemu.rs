@@ -4,7 +4,7 @@
 //! prints must equal this host's own run. Skipped, with a message, only when
 //! `qemu-system-arm` is missing (`scripts/test-all.sh` installs it). Writes
 //! the case table and measurements to
-//! `firmware-sim/firmware/target/qemu-report.txt`.
+//! `firmware-sim/target/qemu-report.txt` (the thumb crates' target folder).
 
 use std::path::Path;
 use std::time::Duration;
@@ -26,7 +26,7 @@ fn firmware_under_qemu_matches_host_digests() {
     let shipped = host::discover(&weights).expect("reading weights/");
     let is_shipped = !shipped.is_empty();
     let data_dir = if shipped.is_empty() {
-        let dir = qemu::firmware_dir(root).join("target").join("fixture");
+        let dir = qemu::thumb_target_dir(root).join("fixture");
         fixture::write_dir(&dir).expect("writing fixture");
         dir
     } else {
@@ -53,9 +53,7 @@ fn firmware_under_qemu_matches_host_digests() {
     ));
     eprint!("{report}");
     // Kept for scripts/test-all.sh, which prints it instead of running QEMU twice.
-    let path = qemu::firmware_dir(root)
-        .join("target")
-        .join("qemu-report.txt");
+    let path = qemu::thumb_target_dir(root).join("qemu-report.txt");
     std::fs::write(&path, &report).expect("writing qemu-report.txt");
     assert!(cmp.ok, "firmware output:\n{output}");
     assert!(
