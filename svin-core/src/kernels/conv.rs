@@ -42,6 +42,56 @@ const FLOAT_TILE: usize = 16;
 const I32_TILE: usize = 8;
 /// Q16.16 with i64 sums (which partly spill): 8, faster than 2, 4, 12 or 16.
 const I64_TILE: usize = 8;
+// Which rows go a tile at a time depends on the backend only, never on the values (the
+// accumulator a Q16.16 row takes does): the worst-case bound counts on it.
+const _: () = assert!(I32_TILE == I64_TILE);
+
+/// Output columns of one tile on backend `S`.
+pub(crate) const fn tile_columns<S: Scalar>() -> usize {
+    if S::EXACT_SUMS {
+        I32_TILE
+    } else {
+        FLOAT_TILE
+    }
+}
+
+/// Whether a row `width` columns wide goes a tile of `tile` columns at a time with an odd
+/// kernel side `kernel` (else column by column): a tile and the kernel's margins must fit.
+pub(crate) const fn tiled(width: usize, kernel: usize, tile: usize) -> bool {
+    width >= tile + 2 * (kernel / 2)
+}
+
+/// The tile [`RowTiler::row`] computes after the columns before `next` are done: its first
+/// column and which of its taps may fall outside the grid ([`LEFT`], [`INTERIOR`],
+/// [`RIGHT`]), for a row [`tiled`] with tiles of `tile` columns, kernel margin `p`.
+const fn next_tile(next: usize, width: usize, tile: usize, p: usize) -> (usize, u8) {
+    if next == 0 {
+        (0, LEFT)
+    } else if next + tile + p <= width {
+        (next, INTERIOR)
+    } else if next + tile < width {
+        // More than a tile left, but its last taps would leave the grid: end p early.
+        (width - tile - p, INTERIOR)
+    } else {
+        (width - tile, RIGHT)
+    }
+}
+
+/// Output columns one row of `width` columns computes, kernel side `kernel`, tiles of
+/// `tile` columns: each tile's (overlapping tiles computed in full), or each column once
+/// when the row is not [`tiled`]. The same schedule as [`RowTiler::row`].
+pub(crate) const fn row_columns(width: usize, kernel: usize, tile: usize) -> usize {
+    if !tiled(width, kernel, tile) {
+        return width;
+    }
+    let (mut next, mut columns) = (0, 0);
+    while next < width {
+        let (start, _) = next_tile(next, width, tile, kernel / 2);
+        columns += tile;
+        next = start + tile;
+    }
+    columns
+}
 
 /// The inputs of one output row of a layer.
 pub(crate) struct ConvRows<'a, S, const W: usize> {
@@ -326,7 +376,7 @@ impl<
         sat: &mut u32,
     ) -> Result<(), PlanError> {
         let (w, p) = (self.input.rows.width.min(W), K / 2);
-        if w < T + 2 * p {
+        if !tiled(w, K, T) {
             for (x, d) in dst.iter_mut().enumerate().take(w) {
                 let mut acc = [self.column(x).ok_or(PlanError::Internal)?];
                 if let Some(g) = &self.input.goal {
@@ -338,16 +388,11 @@ impl<
         }
         let mut next = 0;
         while next < w {
-            let (start, acc) = if next == 0 {
-                (0, self.tile::<LEFT>(0))
-            } else if next + T + p <= w {
-                (next, self.tile::<INTERIOR>(next))
-            } else if next + T < w {
-                // More than a tile left, but its last taps would leave the grid: end p early.
-                let start = w - T - p;
-                (start, self.tile::<INTERIOR>(start))
-            } else {
-                (w - T, self.tile::<RIGHT>(w - T))
+            let (start, edge) = next_tile(next, w, T, p);
+            let acc = match edge {
+                LEFT => self.tile::<LEFT>(start),
+                RIGHT => self.tile::<RIGHT>(start),
+                _ => self.tile::<INTERIOR>(start),
             };
             let mut acc = acc.ok_or(PlanError::Internal)?;
             if let Some(g) = &self.input.goal {
