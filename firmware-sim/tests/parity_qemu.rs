@@ -41,12 +41,12 @@ fn firmware_under_qemu_matches_host_digests() {
     let mut report = cmp.lines.join("\n");
     report.push('\n');
     report.push_str(&measure::measurements(&fw, &sizes));
-    // The sliced plans and the worst-case bound (checked on the shipped models, whose
-    // figures the docs state).
+    // The sliced plans and the worst-case bound, fitted and the table's (checked on the
+    // shipped models, whose figures the docs state).
     let records = slices::parse(&output).expect("slice records");
     let f = fw.instructions_per_tick.expect("calibration line");
-    let (bound, bound_ok) = slices::report(&records, &data_dir, f);
-    report.push_str(&bound);
+    let sliced = slices::report(&records, &data_dir, f);
+    report.push_str(&sliced.text);
     report.push_str(&format!(
         "{}/{} golden cases match\n",
         cmp.matched, cmp.total
@@ -59,8 +59,10 @@ fn firmware_under_qemu_matches_host_digests() {
     std::fs::write(&path, &report).expect("writing qemu-report.txt");
     assert!(cmp.ok, "firmware output:\n{output}");
     assert!(
-        !is_shipped || bound_ok,
-        "a plan measured above its bound:\n{bound}"
+        !is_shipped || (sliced.ok && sliced.missing == 0),
+        "a plan measured above its bound, or the worst-case table (svin_host::m4f) lacks a \
+         shipped model or is stale:\n{}",
+        sliced.text
     );
     // The shipped models' flight figures in weights/RESULTS.md are this run's.
     if !shipped.is_empty() {

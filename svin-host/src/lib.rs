@@ -5,6 +5,8 @@
 //! - [`conventions`]: what a model's input channels mean in physical units;
 //! - [`global`]: the ground-side global value map of a whole orbital world and its
 //!   `.svgl` file;
+//! - [`m4f`]: the worst case of a plan on the Cortex-M4F, the per-trip costs fitted under
+//!   QEMU and the bounds they give;
 //! - [`route`]: a route from a start to a goal on a terrain model under a slope limit;
 //! - [`progress`]: progress of the long host commands, a bar on a terminal and plain
 //!   lines otherwise.
@@ -12,5 +14,6 @@
 pub mod conventions;
 pub mod deployed;
 pub mod global;
+pub mod m4f;
 pub mod progress;
 pub mod route;

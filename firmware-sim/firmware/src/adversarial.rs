@@ -25,7 +25,7 @@ type MapFn = fn(usize, usize, usize, (usize, usize)) -> f32;
 type BorderFn = Option<fn(usize) -> f32>;
 type GoalFn = fn(usize, usize) -> Goal;
 
-const CASES: [(&str, MapFn, BorderFn, GoalFn); 14] = [
+const CASES: [(&str, MapFn, BorderFn, GoalFn); 15] = [
     (
         "scaled-1e5",
         |l, r, c, g| wavy(l, r, c, g) * 1.0e5,
@@ -39,6 +39,7 @@ const CASES: [(&str, MapFn, BorderFn, GoalFn); 14] = [
         top_left,
     ),
     ("one-saturated-cell", one_huge, None, bottom_right),
+    ("saturated-column", huge_column, None, bottom_right),
     (
         "one-saturated-cell-border",
         one_huge,
@@ -97,6 +98,18 @@ fn sparse(l: usize, r: usize, c: usize, _: (usize, usize)) -> f32 {
 /// saturations (no bound proves it cannot), yet the values keep changing for all k sweeps.
 fn one_huge(l: usize, r: usize, c: usize, (h, w): (usize, usize)) -> f32 {
     if l == 0 && r == h / 3 && c == w / 3 {
+        HUGE
+    } else {
+        wavy(l, r, c, (h, w))
+    }
+}
+
+/// One cell of every row far beyond the Q16.16 range: every row of every Q16.16 net layer
+/// then sums in i64 (its input rows are not proven small), as on a saturated map, yet the
+/// values away from the column keep changing for all k sweeps, which take the counting
+/// path: the slowest net and the slowest value iteration in one plan.
+fn huge_column(l: usize, r: usize, c: usize, (h, w): (usize, usize)) -> f32 {
+    if l == 0 && c == w / 3 {
         HUGE
     } else {
         wavy(l, r, c, (h, w))

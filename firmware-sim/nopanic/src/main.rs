@@ -19,7 +19,7 @@ use core::hint::black_box;
 use cortex_m_rt::entry;
 
 mod ffi;
-use svin_core::{Cell, MapInput, Model, PlanBound, PlanOptions};
+use svin_core::{Cell, MapInput, Model, PlanBound, PlanOptions, I16F16};
 use svin_ffi::kinds::{TerrainF32, TerrainQ16};
 use svin_golden::{self as golden, GoldenFile, GoldenRunner};
 
@@ -75,10 +75,11 @@ fn exercise<S: svin_core::Scalar, const H: usize, const W: usize, const L: usize
     let _ = black_box(ws.grid());
     let _ = black_box(ws.goal());
     // The worst-case bound of an opaque grid and opaque costs.
-    let b = model.plan_bound(black_box(64), black_box(64), black_box(true));
+    let b = model.plan_bound::<I16F16>(black_box(64), black_box(64), black_box(true));
     let c = black_box(svin_core::StepCosts {
         begin: (1, 2, 3),
         net: (3, 4, 5),
+        net_column: 6,
         prepare: (5, 6, 7),
         sweep: (7, 8, 9),
         policy: (9, 10, 11),
@@ -94,6 +95,7 @@ fn exercise<S: svin_core::Scalar, const H: usize, const W: usize, const L: usize
         black_box(150),
         (64, 64),
         false,
+        black_box(8),
     ));
     let mut path: heapless::Vec<Cell, 512> = heapless::Vec::new();
     let _ = black_box(ws.policy().rollout(at, black_box(400), &mut path));

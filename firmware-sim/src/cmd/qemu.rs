@@ -21,6 +21,11 @@ pub struct Args {
     /// Print the firmware's raw output.
     #[arg(long, short)]
     pub verbose: bool,
+    /// Write the per-trip costs fitted on this run, plus the margin, as the worst-case table
+    /// `svin_host::m4f` compiles in (`svin-host/src/m4f/costs.rs`); then rebuild and run
+    /// again to check the docs and model cards against it.
+    #[arg(long, value_name = "FILE")]
+    pub write_costs: Option<std::path::PathBuf>,
 }
 
 /// `firmware-sim qemu`.
@@ -52,8 +57,15 @@ pub fn run(args: Args) -> Result<bool> {
     let f = fw
         .instructions_per_tick
         .ok_or_else(|| anyhow!("the firmware printed no calibration line"))?;
-    let (text, bound_ok) = slices::report(&records, &data_dir, f);
-    print!("{text}");
+    let sliced = slices::report(&records, &data_dir, f);
+    print!("{}", sliced.text);
     println!("{}/{} golden cases match", cmp.matched, cmp.total);
-    Ok(cmp.ok && bound_ok)
+    if let Some(path) = &args.write_costs {
+        let text = svin_host::m4f::table_source(&sliced.fitted);
+        svin_worlds::fs::atomic_write_bytes(path, text.as_bytes())?;
+        println!("wrote {} ({} entries)", path.display(), sliced.fitted.len());
+        // The table written here is checked by the next build's run.
+        return Ok(cmp.ok);
+    }
+    Ok(cmp.ok && sliced.ok)
 }

@@ -2,6 +2,7 @@
 //! of the same golden files (`firmware-sim qemu`, `tests/parity_qemu.rs`). The host check
 //! itself is `svin_golden::host`.
 
+pub mod bound_table;
 pub mod doc_figures;
 pub mod measure;
 pub mod qemu;

@@ -10,27 +10,35 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use svin_core::{Model, PlanBound, StepCosts};
+use svin_core::{Model, PlanBound, StepCosts, I16F16};
+
+use super::bound_table;
 
 /// The adversarial inputs the plan costs are derived from: an ordinary map scaled by 1e5 (or
-/// obstacles of 1e5), or a single saturated cell, keeps every Q16.16 sweep on the counting
-/// path for all k sweeps (the slowest plans), with and without border values; the
-/// terrain-like map is the ordinary f32 path.
-pub const CALIBRATION: [&str; 5] = [
+/// obstacles of 1e5: every Q16.16 net row sums in i64), a single saturated cell (every
+/// Q16.16 sweep on the counting path for all k sweeps), a saturated column (both in one
+/// plan, the slowest Q16.16 plan), with and without border values; the terrain-like map is
+/// the ordinary f32 path, and border values with goals beyond the grid or in a corner keep
+/// the bounds-checked edge paths busiest (the slowest f32 plans).
+pub const CALIBRATION: [&str; 8] = [
     "scaled-1e5",
     "obstacles-1e5",
     "one-saturated-cell",
     "one-saturated-cell-border",
+    "saturated-column",
     "terrain-like",
+    "border-extreme-beyond",
+    "border-equal-corner",
 ];
 
 /// The step costs also see a saturated map: there each Q16.16 step is at its slowest (every
 /// operation counted), though a plan of them ends early at the saturated fixpoint.
-pub const STEP_CALIBRATION: [&str; 8] = [
+pub const STEP_CALIBRATION: [&str; 9] = [
     "scaled-1e5",
     "obstacles-1e5",
     "one-saturated-cell",
     "one-saturated-cell-border",
+    "saturated-column",
     "terrain-like",
     "all-equal-high",
     "border-extreme-beyond",
@@ -116,24 +124,38 @@ pub fn parse(text: &str) -> Result<Vec<SliceRecord>, String> {
     Ok(out)
 }
 
+/// The trip counts of a plan of `model` on backend `backend` (`f32` or `q16`).
+pub fn plan_bound(
+    model: &Model<'_>,
+    backend: &str,
+    (h, w): (usize, usize),
+    border: bool,
+) -> PlanBound {
+    match backend {
+        "q16" => model.plan_bound::<I16F16>(h, w, border),
+        _ => model.plan_bound::<f32>(h, w, border),
+    }
+}
+
 /// Per kind of step (begin, net, prepare, sweep, policy): the plan's (steps, edge units,
-/// bulk units) and one step's (edge units, bulk units), see [`PlanBound`].
-/// A plan's (steps, edge units, bulk units) and one step's (edge units, bulk units).
-type Units = ((u64, u64, u64), (u64, u64));
+/// bulk units, column units) and one step's (edge units, bulk units, column units), see
+/// [`PlanBound`] (only net steps have column units: multiply-adds of rows computed column
+/// by column).
+type Units = ((u64, u64, u64, u64), (u64, u64, u64));
 
 fn units(b: &PlanBound) -> [Units; 5] {
     // A plan's sweeps count as the k it may run: value iteration that ends early (a
     // saturated fixpoint, with slower sweeps) is charged over all k.
     let (e, n, k) = (b.edge, b.cells, b.sweeps);
     [
-        ((1, 1, b.input_values), (1, b.input_values)),
+        ((1, 1, b.input_values, 0), (1, b.input_values, 0)),
         (
-            (b.net_steps, b.net_taps, b.net_values),
-            (b.net_step_taps, b.width * b.net_step_taps),
+            (b.net_steps, b.net_taps, b.net_values, b.net_column_values),
+            (b.net_step_taps, b.net_step_values, b.net_step_column_values),
         ),
-        ((1, e, n), (e, n)),
-        ((k, k * e, k * n), (e, n)),
-        ((1, e, n), (e, n)),
+        ((1, e, n, 0), (e, n, 0)),
+        ((k, k * e, k * n, 0), (e, n, 0)),
+        ((1, e, n, 0), (e, n, 0)),
     ]
 }
 
@@ -152,12 +174,17 @@ fn measured(r: &SliceRecord) -> [(u64, u64); 5] {
 /// Least per-step cost in ticks: the timer's resolution on both sides of a measured step.
 const TICK_MARGIN: f64 = 2.0;
 
+/// One calibration sample of one kind of step: (kind, steps, edge units, bulk units,
+/// column units, measured ticks).
+type Sample = (usize, u64, u64, u64, u64, f64);
+
 /// The step costs of one model and backend from its adversarial records (`f`: instructions
 /// per tick), in thousandths of an instruction, for `full` the model's grid: per edge and
-/// per bulk unit the pair that covers every calibration plan on every grid but 1x1 with the
-/// least bound on the full grid (a two-unknown linear program), per step what the 1x1 grids need on top
-/// (plus one tick of timer resolution), and at least two ticks per step: a step is timed in
-/// whole ticks, so another input's step of the same size may read one tick more.
+/// per bulk unit the pair that covers every calibration plan with no column units on every
+/// grid but 1x1 with the least bound on the full grid (a two-unknown linear program), per
+/// column unit what the other grids but 1x1 need on top, per step what the 1x1 grids need on
+/// top (plus one tick of timer resolution), and at least two ticks per step: a step is timed
+/// in whole ticks, so another input's step of the same size may read one tick more.
 ///
 /// `steps` false: the plan costs (from each calibration plan's sums, [`CALIBRATION`]);
 /// true: the step costs (from its largest steps, [`STEP_CALIBRATION`]).
@@ -174,29 +201,34 @@ pub fn derive(
         &CALIBRATION
     };
     let calib = |r: &&&SliceRecord| set.contains(&r.case.as_str());
-    // (kind, sum or step) -> (steps, edge, bulk, measured ticks)
-    let samples = |r: &SliceRecord| {
-        let b = model.plan_bound(r.grid.0, r.grid.1, r.border);
+    let samples = |r: &SliceRecord| -> Vec<Sample> {
+        let b = plan_bound(model, &r.backend, r.grid, r.border);
         let u = units(&b);
         let m = measured(r);
-        let mut v = Vec::new();
-        for k in 0..5 {
-            let ((n, e, x), (es, xs)) = u[k];
-            if steps {
-                v.push((k, 1, es, xs, m[k].0 as f64));
-            } else {
-                v.push((k, n, e, x, m[k].1 as f64));
-            }
-        }
-        v
+        (0..5)
+            .map(|k| {
+                let ((n, e, x, z), (es, xs, zs)) = u[k];
+                if steps {
+                    (k, 1, es, xs, zs, m[k].0 as f64)
+                } else {
+                    (k, n, e, x, z, m[k].1 as f64)
+                }
+            })
+            .collect()
     };
-    let (mut a, mut e, mut y) = ([0f64; 5], [0f64; 5], [0f64; 5]);
-    // Per kind: the constraints `edge * E + bulk * Y >= ticks` of the calibration plans on
-    // every grid but 1x1, and the objective, the bound on the full grid.
+    let (mut a, mut e, mut y, mut z) = ([0f64; 5], [0f64; 5], [0f64; 5], [0f64; 5]);
+    // Per kind: the constraints `edge * E + bulk * Y >= ticks` of the calibration plans
+    // without column units on every grid but 1x1, and the objective, the bound on the full
+    // grid.
     let mut rows: [Vec<(f64, f64, f64)>; 5] = Default::default();
+    let mut columns: [Vec<Sample>; 5] = Default::default();
     let mut goal = [(0f64, 0f64); 5];
     for r in adv.iter().filter(calib).filter(|r| r.grid != (1, 1)) {
-        for (k, _, ed, x, t) in samples(r) {
+        for sample @ (k, _, ed, x, col, t) in samples(r) {
+            if col > 0 {
+                columns[k].push(sample);
+                continue;
+            }
             rows[k].push((ed as f64, x as f64, t));
             if r.grid == full {
                 goal[k] = (goal[k].0.max(ed as f64), goal[k].1.max(x as f64));
@@ -205,11 +237,15 @@ pub fn derive(
     }
     for k in 0..5 {
         (e[k], y[k]) = tightest(&rows[k], goal[k]);
+        for &(_, _, ed, x, col, t) in &columns[k] {
+            let rest = t - y[k] * x as f64 - e[k] * ed as f64;
+            z[k] = z[k].max(rest / col as f64);
+        }
     }
     for r in adv.iter().filter(|r| r.grid == (1, 1)) {
-        for (k, n, ed, x, t) in samples(r) {
+        for (k, n, ed, x, col, t) in samples(r) {
             if n > 0 {
-                let rest = t - y[k] * x as f64 - e[k] * ed as f64;
+                let rest = t - y[k] * x as f64 - e[k] * ed as f64 - z[k] * col as f64;
                 a[k] = a[k].max(rest / n as f64 + 1.0);
             }
         }
@@ -222,6 +258,7 @@ pub fn derive(
     StepCosts {
         begin: c(0),
         net: c(1),
+        net_column: milli(z[1]),
         prepare: c(2),
         sweep: c(3),
         policy: c(4),
@@ -295,12 +332,65 @@ fn check(
     )
 }
 
+/// How every plan of a group measured against one cost set's bound.
+pub struct Checked {
+    /// The largest (measured / bound) of a whole plan on the full grid (adversarial plans).
+    pub worst: f64,
+    /// That plan's case and instructions.
+    pub worst_case: String,
+    /// Plans with the plan or a step above the bound, one line each.
+    pub above: Vec<String>,
+}
+
+/// Checks every record of a group against the costs `(plan, step)`.
+pub fn check_all(
+    recs: &[&SliceRecord],
+    model: &Model<'_>,
+    full: (usize, usize),
+    costs: (&StepCosts, &StepCosts),
+    f: f64,
+) -> Checked {
+    let mut c = Checked {
+        worst: 0.0,
+        worst_case: String::new(),
+        above: Vec::new(),
+    };
+    for r in recs {
+        let b = plan_bound(model, &r.backend, r.grid, r.border);
+        let (m, bound, steps_above) = check(r, &b, costs, f);
+        if m > bound || !steps_above.is_empty() {
+            c.above.push(format!(
+                "{} {}x{}: plan {m:.0} (bound {bound:.0}), steps above: {steps_above:?}",
+                r.case, r.grid.0, r.grid.1
+            ));
+        }
+        if r.grid == full && !r.golden && m / bound > c.worst {
+            c.worst = m / bound;
+            c.worst_case = format!("{} ({:.4e} instr)", r.case, m);
+        }
+    }
+    c
+}
+
+/// The sliced plans' report.
+pub struct Report {
+    /// Its lines.
+    pub text: String,
+    /// Every golden case sliced matched, no plan or step measured above the fitted bound,
+    /// nor above the bound of [`svin_host::m4f`]'s table where it has the model's shape, and
+    /// that bound is within [`bound_table::WITHIN`] of the worst plan measured.
+    pub ok: bool,
+    /// Models and backends whose shape the table lacks.
+    pub missing: usize,
+    /// The fitted costs plus the margin, per shape and backend, for the table.
+    pub fitted: Vec<(String, &'static str, StepCosts, StepCosts)>,
+}
+
 /// The report: per model and backend, the per-step figures, the derived bound, and its check
-/// over every sliced plan; `ok` is false when a golden case sliced did not match or any plan
-/// or step measured above its bound.
-pub fn report(records: &[SliceRecord], data_dir: &Path, f: f64) -> (String, bool) {
+/// over every sliced plan, then the same check of the table's bound ([`bound_table`]).
+pub fn report(records: &[SliceRecord], data_dir: &Path, f: f64) -> Report {
     let mut out = String::new();
-    let mut ok = true;
+    let (mut ok, mut missing, mut fitted) = (true, 0, Vec::new());
     let mut groups: BTreeMap<(&str, &str), Vec<&SliceRecord>> = BTreeMap::new();
     for r in records {
         groups.entry((&r.model, &r.backend)).or_default().push(r);
@@ -332,48 +422,54 @@ pub fn report(records: &[SliceRecord], data_dir: &Path, f: f64) -> (String, bool
         let golden: Vec<_> = recs.iter().filter(|r| r.golden).collect();
         let matched = golden.iter().filter(|r| r.ok).count();
         ok &= matched == golden.len();
-        let max = |k: usize| recs.iter().map(|r| measured(r)[k].0).max().unwrap_or(0) as f64 * f;
-        let fb = model.plan_bound(full.0, full.1, true);
+        let on_full = recs.iter().filter(|r| r.grid == full);
+        let max =
+            |k: usize| on_full.clone().map(|r| measured(r)[k].0).max().unwrap_or(0) as f64 * f;
+        let fb = plan_bound(&model, backend, full, true);
         let s = fb.step_costs(&cs);
         let _ = writeln!(
             out,
             "slices {name} {backend}: {matched}/{} golden cases sliced 1 step per slice bit-identical; \
-             largest step on any grid (bound on {}x{}): net row {:.0} instr ({}), prepare {:.0} ({}), sweep {:.0} ({}), policy {:.0} ({})",
+             largest step on {}x{} (its bound): net row {:.0} instr ({}), prepare {:.0} ({}), sweep {:.0} ({}), policy {:.0} ({})",
             golden.len(), full.0, full.1, max(1), s[1], max(2), s[2], max(3), s[3], max(4), s[4]
         );
-        let (mut worst, mut worst_case, mut above) = (0f64, String::new(), 0usize);
-        for r in &recs {
-            let b = model.plan_bound(r.grid.0, r.grid.1, r.border);
-            let (m, bound, steps_above) = check(r, &b, (&c, &cs), f);
-            if m > bound || !steps_above.is_empty() {
-                above += 1;
-                let _ = writeln!(
-                    out,
-                    "ABOVE BOUND {name} {backend} {} {}x{}: plan {m:.0} (bound {bound:.0}), steps above: {steps_above:?}",
-                    r.case, r.grid.0, r.grid.1
-                );
-            }
-            if r.grid == full && !r.golden && m / bound > worst {
-                worst = m / bound;
-                worst_case = format!("{} ({:.4e} instr)", r.case, m);
-            }
+        let checked = check_all(&recs, &model, full, (&c, &cs), f);
+        for line in &checked.above {
+            let _ = writeln!(out, "ABOVE BOUND {name} {backend} {line}");
         }
-        ok &= above == 0;
-        let nb = model.plan_bound(full.0, full.1, false);
-        let _ = writeln!(
+        ok &= checked.above.is_empty();
+        let nb = plan_bound(&model, backend, full, false);
+        let _ =
+            writeln!(
             out,
             "bound {name} {backend}: plan <= {:.4e} instr on {}x{} ({:.4e} with border values), \
-             one-step slice <= {:.4e}; worst measured {:.1}% of it: {worst_case}; {} plans checked, {above} above",
+             one-step slice <= {:.4e}; worst measured {:.1}% of it: {}; {} plans checked, {} above",
             nb.plan_cost(&c) as f64, full.0, full.1, fb.plan_cost(&c) as f64,
-            fb.slice_cost(&cs, 1) as f64, worst * 100.0, recs.len()
+            fb.slice_cost(&cs, 1) as f64, checked.worst * 100.0, checked.worst_case, recs.len(),
+            checked.above.len()
         );
         for (what, c) in [("plan", &c), ("step", &cs)] {
             let _ = writeln!(
                 out,
-                "costs {name} {backend} {what} (milli-instr per step, edge unit, bulk unit): begin {:?}, net {:?}, prepare {:?}, sweep {:?}, policy {:?}",
-                c.begin, c.net, c.prepare, c.sweep, c.policy
+                "costs {name} {backend} {what} (milli-instr per step, edge unit, bulk unit): begin {:?}, net {:?} (+{} per column unit), prepare {:?}, sweep {:?}, policy {:?}",
+                c.begin, c.net, c.net_column, c.prepare, c.sweep, c.policy
             );
         }
+        let backend: &'static str = if backend == "q16" { "q16" } else { "f32" };
+        let t = bound_table::check(&recs, &model, (name, backend, full), f);
+        out += &t.text;
+        ok &= t.ok;
+        missing += usize::from(t.missing);
+        let (pm, sm) = (
+            svin_host::m4f::with_margin(&c),
+            svin_host::m4f::with_margin(&cs),
+        );
+        fitted.push((svin_host::m4f::shape(&model), backend, pm, sm));
     }
-    (out, ok)
+    Report {
+        text: out,
+        ok,
+        missing,
+        fitted,
+    }
 }
