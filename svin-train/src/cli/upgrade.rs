@@ -4,11 +4,13 @@
 //! the elevation unit), taken from `--cell-size-m` / `--elevation-unit-m` or, by default, the
 //! generators' units for the model's layers (every format-1 model was trained on them).
 //!
-//! Beside the model it updates the card (`NAME.json` and `NAME.md`: file size, CRC, units)
+//! Beside the model it updates the card (`NAME.json` and `NAME.md`: file size, CRC, units,
+//! the worst case of a plan, [`super::export::card_bound`])
 //! and rebuilds the golden file (`svin-train golden`: the golden file names the model's
 //! CRC), all checked before anything is written; existing files need `--force`.
 
 use super::export::card::{file_line, units_line};
+use super::export::card_bound;
 use super::{golden, outputs};
 use anyhow::{bail, Context, Result};
 use serde::Deserialize;
@@ -150,7 +152,7 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 /// The card beside the model (`NAME.json`, `NAME.md`, each when present) with the upgraded
-/// file's size, CRC and units; everything else in it is kept as it is.
+/// file's size, CRC, units and worst case; everything else in it is kept as it is.
 fn upgraded_card(dir: &Path, name: &str, bytes: &[u8]) -> Result<Vec<(PathBuf, String)>> {
     let file = ModelFile::decode(bytes).map_err(|e| anyhow::anyhow!("{e}"))?;
     let units = file.config.units;
@@ -165,6 +167,8 @@ fn upgraded_card(dir: &Path, name: &str, bytes: &[u8]) -> Result<Vec<(PathBuf, S
     card["file_bytes"] = bytes.len().into();
     card["model_crc"] = crc.clone().into();
     card["units"] = serde_json::to_value(units)?;
+    let worst = card_bound::worst_case(bytes)?;
+    card = with_worst_case(card, serde_json::to_value(&worst)?);
     let mut json = serde_json::to_string_pretty(&card)?;
     json.push('\n');
     out.push((json_path.clone(), json));
@@ -197,9 +201,34 @@ fn upgraded_card(dir: &Path, name: &str, bytes: &[u8]) -> Result<Vec<(PathBuf, S
         if !found {
             bail!("{}: no '- File:' line", md_path.display());
         }
+        let md = card_bound::replace_section(&md, &card_bound::markdown(&worst));
         out.push((md_path, md));
     }
     Ok(out)
+}
+
+/// `card` with its `worst_case` set to `w`, where export puts it: before the metrics.
+fn with_worst_case(card: serde_json::Value, w: serde_json::Value) -> serde_json::Value {
+    let serde_json::Value::Object(fields) = card else {
+        return card;
+    };
+    let mut out = serde_json::Map::new();
+    let mut w = Some(w);
+    for (key, value) in fields {
+        if key == "worst_case" {
+            continue;
+        }
+        if key == "metrics" {
+            if let Some(w) = w.take() {
+                out.insert("worst_case".into(), w);
+            }
+        }
+        out.insert(key, value);
+    }
+    if let Some(w) = w {
+        out.insert("worst_case".into(), w);
+    }
+    serde_json::Value::Object(out)
 }
 
 #[cfg(test)]

@@ -166,6 +166,9 @@ pub struct Card {
     /// svin-core's arithmetic contract version (`svin_core::CONTRACT_VERSION`) that made
     /// the golden vectors and the deployed-backend metrics.
     pub contract_version: u32,
+    /// The worst case of a plan on the model's grid: trip counts and Cortex-M4F bounds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub worst_case: Option<super::card_bound::WorstCase>,
     /// Held-out metrics: float model, f32 backend, Q16.16 backend.
     pub metrics: Option<BTreeMap<String, CardMetrics>>,
     /// Golden cases.
@@ -285,6 +288,9 @@ pub fn card_markdown(c: &Card) -> String {
         c.contract_version
     );
     s += &metrics_markdown(c);
+    if let Some(w) = &c.worst_case {
+        s += &super::card_bound::markdown(w);
+    }
     s += &golden_markdown(c);
     s
 }

@@ -16,6 +16,7 @@
 //! shipped models).
 
 pub mod card;
+pub mod card_bound;
 mod card_metrics;
 mod figure;
 mod golden_check;
@@ -226,6 +227,7 @@ fn card_of(name: &str, args: &Args, m: &FloatModel, data: &Dataset, bytes: &[u8]
         scales: args.scales.name().to_string(),
         bias_correction_demos: args.bias_correction,
         contract_version: svin_core::CONTRACT_VERSION,
+        worst_case: card_bound::worst_case(bytes).ok(),
         metrics: None,
         golden: Vec::new(),
     }
