@@ -61,7 +61,8 @@ pub(crate) const fn tiled(width: usize, kernel: usize, tile: usize) -> bool {
     width >= tile + 2 * (kernel / 2)
 }
 
-/// The tile [`RowTiler::row`] computes after the columns before `next` are done: its first
+/// The tile [`RowTiler::row`] computes after the columns before `next` are done (the same
+/// branches; there each calls its own tile; `bound`'s tests pin the tile counts): its first
 /// column and which of its taps may fall outside the grid ([`LEFT`], [`INTERIOR`],
 /// [`RIGHT`]), for a row [`tiled`] with tiles of `tile` columns, kernel margin `p`.
 const fn next_tile(next: usize, width: usize, tile: usize, p: usize) -> (usize, u8) {
@@ -388,11 +389,17 @@ impl<
         }
         let mut next = 0;
         while next < w {
-            let (start, edge) = next_tile(next, w, T, p);
-            let acc = match edge {
-                LEFT => self.tile::<LEFT>(start),
-                RIGHT => self.tile::<RIGHT>(start),
-                _ => self.tile::<INTERIOR>(start),
+            // The schedule of `next_tile`, written out so that each branch calls its own tile.
+            let (start, acc) = if next == 0 {
+                (0, self.tile::<LEFT>(0))
+            } else if next + T + p <= w {
+                (next, self.tile::<INTERIOR>(next))
+            } else if next + T < w {
+                // More than a tile left, but its last taps would leave the grid: end p early.
+                let start = w - T - p;
+                (start, self.tile::<INTERIOR>(start))
+            } else {
+                (w - T, self.tile::<RIGHT>(w - T))
             };
             let mut acc = acc.ok_or(PlanError::Internal)?;
             if let Some(g) = &self.input.goal {
