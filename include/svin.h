@@ -880,19 +880,22 @@ svin_status svin_plan_begin(void *ws,
  * INPUTS_CHANGED; on error the workspace holds no plan and none is in progress. A done plan
  * takes no more steps.
  *
- * Worst case on the Cortex-M4F, shipped models on their full grid (instructions; derived
- * from trip counts and per-step costs measured under QEMU, checked against every golden
- * and adversarial plan by `firmware-sim -- qemu`; svin-core README, "Worst case"):
- * - one step: terrain SVIN <= 1 361 007 (f32) / 3 818 262 (Q16.16), terrain VIN
- *   <= 1 344 704 / 3 818 262, grid world SVIN <= 347 558 / 938 784 (the largest step is the
- *   policy map; a reward-net row <= 514 481 / 736 483, a sweep <= 781 056 / 2 719 763 for
- *   terrain SVIN);
- * - a whole plan (the begin included): terrain SVIN <= 1.744e8 / 4.067e8, terrain VIN
- *   <= 9.19e7 / 1.993e8, grid world SVIN <= 1.470e7 / 4.158e7, grid world VIN
- *   <= 5.89e6 / 2.283e7. The Q16.16 worst case is a map that saturates somewhere yet keeps
- *   changing: every sweep then counts saturations, for all k sweeps. The per-step costs are
- *   fitted to measurements of one build (an empirical bound): re-derive them for your
- *   flight image with `firmware-sim -- qemu`.
+ * Worst case on the Cortex-M4F for every input, shipped models on their full grid
+ * (instructions, f32 / Q16.16; a plan with border values or not, the begin included; one
+ * step is the most any `budget` of 1 runs; the model cards state the same): the exact trip
+ * counts of `Model::plan_bound` times per-trip costs fitted under QEMU plus a 4% margin for
+ * the build-to-build spread (`svin_host::m4f`), checked against every golden and adversarial
+ * plan by `firmware-sim -- qemu`, the worst measured 92-96% of it:
+ * - terrain SVIN 64x64: plan <= 1.644e8 / 4.400e8, one step <= 1 415 448 / 3 970 996 (net row 336 283 / 818 612, sweep 812 300 / 2 828 555, policy 1 415 448 / 3 970 996)
+ * - terrain VIN 64x64: plan <= 7.860e7 / 2.205e8, one step <= 1 398 494 / 3 971 013 (net row 336 283 / 818 612, sweep 240 557 / 1 178 230, policy 1 398 494 / 3 971 013)
+ * - grid world SVIN 32x32: plan <= 1.500e7 / 4.323e7, one step <= 361 436 / 976 336 (net row 24 878 / 60 405, sweep 211 102 / 640 404, policy 361 436 / 976 336)
+ * - grid world VIN 32x32: plan <= 5.831e6 / 2.373e7, one step <= 356 273 / 976 294 (net row 24 864 / 60 029, sweep 67 902 / 334 720, policy 356 273 / 976 294)
+ *
+ * The Q16.16 worst case is a map beyond the Q16.16 range in every row that keeps changing
+ * elsewhere: every reward-net row then sums in i64 and every one of the k sweeps counts
+ * saturations. In f32 the cost hardly depends on the values; border values add the
+ * bounds-checked edge path. The costs are fitted to one build's measurements (an
+ * empirical bound): re-derive them for your flight image with `firmware-sim -- qemu`.
  *
  * # Safety
  * As `svin_plan_begin`.

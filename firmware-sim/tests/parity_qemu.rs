@@ -67,7 +67,14 @@ fn firmware_under_qemu_matches_host_digests() {
     // The shipped models' flight figures in weights/RESULTS.md are this run's.
     if !shipped.is_empty() {
         let doc = std::fs::read_to_string(root.join("weights/RESULTS.md")).expect("RESULTS.md");
-        let problems = doc_figures::check(&report, &doc);
+        let mut problems = doc_figures::check(&report, &doc);
+        problems.extend(doc_figures::check_worst_shares(&report, &doc));
+        let core = std::fs::read_to_string(root.join("svin-core/README.md")).expect("README");
+        problems.extend(
+            doc_figures::check_worst_shares(&report, &core)
+                .into_iter()
+                .map(|p| format!("svin-core/README.md: {p}")),
+        );
         assert!(
             problems.is_empty(),
             "weights/RESULTS.md, \"Cortex-M4F\": {}",

@@ -1,7 +1,9 @@
 //! The Cortex-M4F figures the docs state are the ones the firmware measures: every row of the
 //! flight-figures table in `weights/RESULTS.md` (instructions per plan + rollout, per MAC and
 //! per cell-iteration) against the `cost` and `stages` lines of a QEMU run's report, and the
-//! flight RAM figures (workspace and plan stack) against its `flight Q16.16 RAM` line.
+//! flight RAM figures (workspace and plan stack) against its `flight Q16.16 RAM` line, and the
+//! worst plan measured as a share of the worst-case table's bound that svin-core's README and
+//! `weights/RESULTS.md` state against its `table` lines.
 //!
 //! The tolerance is 5%: the firmware image's layout, and with it the Q16.16 kernels'
 //! instruction counts, moves by up to about 4% between builds of other code or at other
@@ -167,6 +169,64 @@ pub fn check(report: &str, doc: &str) -> Vec<String> {
     problems
 }
 
+/// The shipped models' labels in the docs' worst-case lines.
+const LABELS: [(&str, &str); 4] = [
+    ("terrain-svin", "terrain SVIN"),
+    ("terrain-vin", "terrain VIN"),
+    ("gridworld-svin", "grid world SVIN"),
+    ("gridworld-vin", "grid world VIN"),
+];
+
+/// The worst plan measured as a share of the table's bound, in percent, by (model,
+/// backend), from the report's `table M B: ... worst measured X% of it` lines.
+fn worst_shares(report: &str) -> BTreeMap<(String, String), f64> {
+    let mut out = BTreeMap::new();
+    for line in report.lines() {
+        let Some(rest) = line.strip_prefix("table ") else {
+            continue;
+        };
+        let Some((key, body)) = rest.split_once(": ") else {
+            continue;
+        };
+        let Some((model, backend)) = key.split_once(' ') else {
+            continue;
+        };
+        let share = number_before(body, "% of it");
+        if share.is_finite() {
+            out.insert((model.to_string(), backend.to_string()), share);
+        }
+    }
+    out
+}
+
+/// Every disagreement between the worst-case shares a doc states, `LABEL F% / Q%` (f32 /
+/// Q16.16) for each shipped model, and those of the report's table check, one message each.
+pub fn check_worst_shares(report: &str, doc: &str) -> Vec<String> {
+    let measured = worst_shares(report);
+    let mut problems = Vec::new();
+    for (model, label) in LABELS {
+        let stated = doc.find(&format!("{label} ")).and_then(|at| {
+            let rest = &doc[at + label.len() + 1..];
+            let (f, rest) = rest.split_once("% / ")?;
+            let q = rest.split('%').next()?;
+            Some((f.parse::<f64>().ok()?, q.parse::<f64>().ok()?))
+        });
+        let Some((f, q)) = stated else {
+            problems.push(format!("{label}: no \"{label} F% / Q%\" worst-case share"));
+            continue;
+        };
+        for (backend, share) in [("f32", f), ("q16", q)] {
+            match measured.get(&(model.to_string(), backend.to_string())) {
+                Some(&got) if (share - got).abs() <= TOLERANCE * got => {}
+                got => problems.push(format!(
+                    "{label} {backend} worst plan: the doc says {share}% of the bound, measured {got:?}"
+                )),
+            }
+        }
+    }
+    problems
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -207,6 +267,29 @@ stages terrain-svin q16: net 67702800 instr (3.54 per MAC), vi 166362720 instr (
         let doc =
             format!("| terrain SVIN | Q16.16 | 9.673e7-2.360e8 | | 3.54 | 270.8 |\n{drifted}");
         assert!(check(REPORT, &doc)[0].contains("plan stack"));
+    }
+
+    #[test]
+    fn worst_shares_are_read_and_checked() {
+        let mut report = String::new();
+        for m in [
+            "terrain-svin",
+            "terrain-vin",
+            "gridworld-svin",
+            "gridworld-vin",
+        ] {
+            for (b, x) in [("f32", 96.4), ("q16", 95.0)] {
+                report += &format!(
+                    "table {m} {b}: plan <= 1e8 instr; worst measured {x}% of it; 3 plans\n"
+                );
+            }
+        }
+        let doc = "terrain SVIN 96.4% / 95.0%, terrain VIN 96% / 95%, grid world SVIN 96.4% / \
+                   95.0%, grid world VIN 96.4% / 95.0%.";
+        assert_eq!(check_worst_shares(&report, doc), Vec::<String>::new());
+        let p = check_worst_shares(&report, &doc.replace("VIN 96% / 95%", "VIN 80% / 95%"));
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert_eq!(check_worst_shares(&report, "").len(), 4);
     }
 
     #[test]
