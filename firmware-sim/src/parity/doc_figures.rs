@@ -205,7 +205,8 @@ pub fn check_worst_shares(report: &str, doc: &str) -> Vec<String> {
     let measured = worst_shares(report);
     let mut problems = Vec::new();
     for (model, label) in LABELS {
-        let stated = doc.find(&format!("{label} ")).and_then(|at| {
+        // The first mention of the label followed by `F% / Q%`.
+        let stated = doc.match_indices(&format!("{label} ")).find_map(|(at, _)| {
             let rest = &doc[at + label.len() + 1..];
             let (f, rest) = rest.split_once("% / ")?;
             let q = rest.split('%').next()?;
@@ -284,7 +285,7 @@ stages terrain-svin q16: net 67702800 instr (3.54 per MAC), vi 166362720 instr (
                 );
             }
         }
-        let doc = "terrain SVIN 96.4% / 95.0%, terrain VIN 96% / 95%, grid world SVIN 96.4% / \
+        let doc = "terrain SVIN 64x64: plan <= 1e8; terrain SVIN 96.4% / 95.0%, terrain VIN 96% / 95%, grid world SVIN 96.4% / \
                    95.0%, grid world VIN 96.4% / 95.0%.";
         assert_eq!(check_worst_shares(&report, doc), Vec::<String>::new());
         let p = check_worst_shares(&report, &doc.replace("VIN 96% / 95%", "VIN 80% / 95%"));
