@@ -33,6 +33,10 @@ use core::marker::PhantomData;
 
 #[cfg(test)]
 mod reference;
+mod tiles;
+
+pub(crate) use tiles::{row_columns, tile_columns, tiled};
+use tiles::{INTERIOR, LEFT, RIGHT};
 
 /// Output columns computed together, measured on the M4F (terrain net, instructions per
 /// MAC): f32 16 (2.16; 8: 2.77, 12: 2.68, 20: 2.69, 24: 2.52, 32: 2.44), its accumulators
@@ -42,58 +46,6 @@ const FLOAT_TILE: usize = 16;
 const I32_TILE: usize = 8;
 /// Q16.16 with i64 sums (which partly spill): 8, faster than 2, 4, 12 or 16.
 const I64_TILE: usize = 8;
-// Which rows go a tile at a time depends on the backend only, never on the values (the
-// accumulator a Q16.16 row takes does): the worst-case bound counts on it.
-const _: () = assert!(I32_TILE == I64_TILE);
-
-/// Output columns of one tile on backend `S`.
-pub(crate) const fn tile_columns<S: Scalar>() -> usize {
-    if S::EXACT_SUMS {
-        I32_TILE
-    } else {
-        FLOAT_TILE
-    }
-}
-
-/// Whether a row `width` columns wide goes a tile of `tile` columns at a time with an odd
-/// kernel side `kernel` (else column by column): a tile and the kernel's margins must fit.
-pub(crate) const fn tiled(width: usize, kernel: usize, tile: usize) -> bool {
-    width >= tile + 2 * (kernel / 2)
-}
-
-/// The tile [`RowTiler::row`] computes after the columns before `next` are done (the same
-/// branches; there each calls its own tile; `bound`'s tests pin the tile counts): its first
-/// column and which of its taps may fall outside the grid ([`LEFT`], [`INTERIOR`],
-/// [`RIGHT`]), for a row [`tiled`] with tiles of `tile` columns, kernel margin `p`.
-const fn next_tile(next: usize, width: usize, tile: usize, p: usize) -> (usize, u8) {
-    if next == 0 {
-        (0, LEFT)
-    } else if next + tile + p <= width {
-        (next, INTERIOR)
-    } else if next + tile < width {
-        // More than a tile left, but its last taps would leave the grid: end p early.
-        (width - tile - p, INTERIOR)
-    } else {
-        (width - tile, RIGHT)
-    }
-}
-
-/// Output columns one row of `width` columns computes, kernel side `kernel`, tiles of
-/// `tile` columns: each tile's (overlapping tiles computed in full), or each column once
-/// when the row is not [`tiled`]. The same schedule as [`RowTiler::row`].
-pub(crate) const fn row_columns(width: usize, kernel: usize, tile: usize) -> usize {
-    if !tiled(width, kernel, tile) {
-        return width;
-    }
-    let (mut next, mut columns) = (0, 0);
-    while next < width {
-        let (start, _) = next_tile(next, width, tile, kernel / 2);
-        columns += tile;
-        next = start + tile;
-    }
-    columns
-}
-
 /// The inputs of one output row of a layer.
 pub(crate) struct ConvRows<'a, S, const W: usize> {
     /// The layer's ring of input rows: row `y`, channel `ci` at `((y % kernel) * in + ci)`.
@@ -281,13 +233,6 @@ impl<S: Scalar> Accumulate<S> for Narrow {
         S::mac_narrow(a, w, x)
     }
 }
-
-/// Which taps of a tile fall outside the grid (compile-time, so the tile loop has no tests).
-const INTERIOR: u8 = 0;
-/// The tile starts at column 0: taps left of the grid are skipped.
-const LEFT: u8 = 1;
-/// The tile ends at the last column: taps right of the grid are skipped.
-const RIGHT: u8 = 2;
 
 /// What one output channel's row reads: the input rows, the kernel rows that fall on the
 /// grid, the channel's `in * k * k` int8 weights (layout `[ci][ky][kx]`), how many input
