@@ -41,12 +41,12 @@ fn firmware_under_qemu_matches_host_digests() {
     let mut report = cmp.lines.join("\n");
     report.push('\n');
     report.push_str(&measure::measurements(&fw, &sizes));
-    // The sliced plans and the worst-case bound (checked on the shipped models, whose
-    // figures the docs state).
+    // The sliced plans and the worst-case bound, fitted and the table's (checked on the
+    // shipped models, whose figures the docs state).
     let records = slices::parse(&output).expect("slice records");
     let f = fw.instructions_per_tick.expect("calibration line");
-    let (bound, bound_ok) = slices::report(&records, &data_dir, f);
-    report.push_str(&bound);
+    let sliced = slices::report(&records, &data_dir, f);
+    report.push_str(&sliced.text);
     report.push_str(&format!(
         "{}/{} golden cases match\n",
         cmp.matched, cmp.total
@@ -57,13 +57,22 @@ fn firmware_under_qemu_matches_host_digests() {
     std::fs::write(&path, &report).expect("writing qemu-report.txt");
     assert!(cmp.ok, "firmware output:\n{output}");
     assert!(
-        !is_shipped || bound_ok,
-        "a plan measured above its bound:\n{bound}"
+        !is_shipped || (sliced.ok && sliced.missing == 0),
+        "a plan measured above its bound, or the worst-case table (svin_host::m4f) lacks a \
+         shipped model or is stale:\n{}",
+        sliced.text
     );
     // The shipped models' flight figures in weights/RESULTS.md are this run's.
     if !shipped.is_empty() {
         let doc = std::fs::read_to_string(root.join("weights/RESULTS.md")).expect("RESULTS.md");
-        let problems = doc_figures::check(&report, &doc);
+        let mut problems = doc_figures::check(&report, &doc);
+        problems.extend(doc_figures::check_worst_shares(&report, &doc));
+        let core = std::fs::read_to_string(root.join("svin-core/README.md")).expect("README");
+        problems.extend(
+            doc_figures::check_worst_shares(&report, &core)
+                .into_iter()
+                .map(|p| format!("svin-core/README.md: {p}")),
+        );
         assert!(
             problems.is_empty(),
             "weights/RESULTS.md, \"Cortex-M4F\": {}",

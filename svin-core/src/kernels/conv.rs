@@ -33,6 +33,10 @@ use core::marker::PhantomData;
 
 #[cfg(test)]
 mod reference;
+mod tiles;
+
+pub(crate) use tiles::{row_columns, tile_columns, tiled};
+use tiles::{INTERIOR, LEFT, RIGHT};
 
 /// Output columns computed together, measured on the M4F (terrain net, instructions per
 /// MAC): f32 16 (2.16; 8: 2.77, 12: 2.68, 20: 2.69, 24: 2.52, 32: 2.44), its accumulators
@@ -42,7 +46,6 @@ const FLOAT_TILE: usize = 16;
 const I32_TILE: usize = 8;
 /// Q16.16 with i64 sums (which partly spill): 8, faster than 2, 4, 12 or 16.
 const I64_TILE: usize = 8;
-
 /// The inputs of one output row of a layer.
 pub(crate) struct ConvRows<'a, S, const W: usize> {
     /// The layer's ring of input rows: row `y`, channel `ci` at `((y % kernel) * in + ci)`.
@@ -231,13 +234,6 @@ impl<S: Scalar> Accumulate<S> for Narrow {
     }
 }
 
-/// Which taps of a tile fall outside the grid (compile-time, so the tile loop has no tests).
-const INTERIOR: u8 = 0;
-/// The tile starts at column 0: taps left of the grid are skipped.
-const LEFT: u8 = 1;
-/// The tile ends at the last column: taps right of the grid are skipped.
-const RIGHT: u8 = 2;
-
 /// What one output channel's row reads: the input rows, the kernel rows that fall on the
 /// grid, the channel's `in * k * k` int8 weights (layout `[ci][ky][kx]`), how many input
 /// channels are summed tap by tap, and the goal layer's one tap ([`LastChannel::OneHot`]).
@@ -326,7 +322,7 @@ impl<
         sat: &mut u32,
     ) -> Result<(), PlanError> {
         let (w, p) = (self.input.rows.width.min(W), K / 2);
-        if w < T + 2 * p {
+        if !tiled(w, K, T) {
             for (x, d) in dst.iter_mut().enumerate().take(w) {
                 let mut acc = [self.column(x).ok_or(PlanError::Internal)?];
                 if let Some(g) = &self.input.goal {
@@ -338,6 +334,7 @@ impl<
         }
         let mut next = 0;
         while next < w {
+            // The schedule of `next_tile`, written out so that each branch calls its own tile.
             let (start, acc) = if next == 0 {
                 (0, self.tile::<LEFT>(0))
             } else if next + T + p <= w {
