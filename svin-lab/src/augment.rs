@@ -12,7 +12,7 @@
 //! demonstration on the same map. The new demos carry the expert's correction at the
 //! state the model reached and the expert's choices from there on.
 
-use svin_train::metrics::{DemoRollout, RolloutFailure};
+use svin_metrics::{DemoRollout, RolloutFailure};
 use svin_worlds::planner::CostGrid;
 use svin_worlds::{action_between, Dataset, Demo};
 
@@ -89,7 +89,7 @@ pub fn on_policy_demos(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use svin_train::metrics::trace::demo_rollout;
+    use svin_metrics::trace::demo_rollout;
     use svin_worlds::{DatasetKind, DatasetMeta, Map, DEFAULT_STEP_WEIGHTS};
 
     /// One 3x5 map, a wall of impassable cells in row 1 but for column 4.

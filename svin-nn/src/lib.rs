@@ -10,6 +10,7 @@
 
 pub mod float_model;
 pub mod float_plan;
+pub mod loss;
 pub mod model;
 pub mod net;
 mod plan_out;

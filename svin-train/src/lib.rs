@@ -7,7 +7,7 @@ pub mod batch_order;
 pub mod bench;
 pub mod checkpoint;
 pub mod cli;
-pub mod metrics;
+
 pub mod quant;
 pub mod quant_bias;
 pub mod schedule;

@@ -34,6 +34,7 @@ use std::borrow::Cow;
 use std::cell::RefCell;
 use svin_core::model::UpdateRule;
 use svin_nn::float_plan::{float_reward, FloatScratch, Setup};
+use svin_nn::loss::cross_entropy;
 use svin_nn::model::FloatModel;
 use svin_nn::net::presets::{new_model, NetPreset, PlanSettings};
 use svin_nn::net::Net;
@@ -52,26 +53,6 @@ pub struct Sample<'a> {
     /// The map's true cost (`+inf` impassable), read by the wall term only; `None`
     /// where it is unknown (the benchmark's synthetic batches).
     pub cost: Option<&'a [f32]>,
-}
-
-/// Softmax cross-entropy of `q` (-inf = invalid) against `label`: (loss, dloss/dq).
-pub fn cross_entropy(q: &[f32; 9], label: usize) -> (f64, [f32; 9]) {
-    let m = q.iter().cloned().fold(f32::NEG_INFINITY, f32::max) as f64;
-    let mut z = 0.0f64;
-    for &v in q {
-        if v > f32::NEG_INFINITY {
-            z += (v as f64 - m).exp();
-        }
-    }
-    let lse = m + z.ln();
-    let mut g = [0.0f32; 9];
-    for a in 0..9 {
-        if q[a] > f32::NEG_INFINITY {
-            g[a] = ((q[a] as f64 - lse).exp()) as f32;
-        }
-    }
-    g[label] -= 1.0;
-    (lse - q[label] as f64, g)
 }
 
 #[derive(Default)]
@@ -439,16 +420,6 @@ fn pick(demos: &[Demo], idx: &[usize], limit: usize) -> Vec<Demo> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn cross_entropy_gradient_sums_to_zero_and_masks() {
-        let q = [0.5, 1.0, f32::NEG_INFINITY, -0.3, 2.0, 0.0, 0.1, 0.2, 0.3];
-        let (l, g) = cross_entropy(&q, 4);
-        assert!(l > 0.0);
-        assert_eq!(g[2], 0.0);
-        assert!(g.iter().sum::<f32>().abs() < 1e-6);
-        assert!(g[4] < 0.0);
-    }
 
     #[test]
     fn adam_moves_against_gradient() {

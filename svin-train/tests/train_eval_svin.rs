@@ -5,9 +5,9 @@ mod train_support;
 
 use svin_core::model::*;
 use svin_host::deployed::Arithmetic;
+use svin_metrics::evaluate_float;
 use svin_nn::net::presets::NetPreset;
 use svin_train::cli::eval_svin::evaluate_svin;
-use svin_train::metrics::evaluate_float;
 use svin_train::train::{TrainConfig, Trainer};
 use train_support::tiny_gridworld;
 

@@ -4,9 +4,9 @@
 
 mod train_support;
 
+use svin_metrics::evaluate_float;
 use svin_nn::net::presets::NetPreset;
 use svin_train::checkpoint::Checkpoint;
-use svin_train::metrics::evaluate_float;
 use svin_train::train::{TrainConfig, Trainer};
 use train_support::tiny_gridworld;
 

@@ -21,8 +21,8 @@ use serde::Serialize;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use svin_host::deployed::Arithmetic;
+use svin_metrics::{request, EvalResult, PlanRequest};
 use svin_train::cli::eval_model::EvalModel;
-use svin_train::metrics::{request, EvalResult, PlanRequest};
 use svin_worlds::{Dataset, Demo};
 
 /// The smallest cost the model's reward is turned into.

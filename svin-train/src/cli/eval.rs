@@ -4,20 +4,20 @@
 //! pass and VI. Exported `.svin` files (recognized by their magic) run
 //! svin-core's f32 or Q16.16 backend ([`super::eval_model`]). Beside the
 //! model, two planners without learning are scored on the same demos
-//! ([`crate::metrics::baselines`]: straight line, exact planner on the slope
-//! cost), with 95% intervals over demos ([`crate::metrics::bootstrap`]).
+//! ([`svin_metrics::baselines`]: straight line, exact planner on the slope
+//! cost), with 95% intervals over demos ([`svin_metrics::bootstrap`]).
 
 use super::eval_model::EvalModel;
 use super::names;
-use crate::metrics::baselines::{baselines, BaselineReport, Baselines};
-use crate::metrics::bootstrap::{intervals, Intervals};
-use crate::metrics::{EvalResult, TieBreakdown};
 use crate::selection::ValidationSplit;
 use anyhow::{ensure, Context, Result};
 use serde::Serialize;
 use std::borrow::Cow;
 use std::path::PathBuf;
 use svin_host::deployed::Arithmetic;
+use svin_metrics::baselines::{baselines, BaselineReport, Baselines};
+use svin_metrics::bootstrap::{intervals, Intervals};
+use svin_metrics::{EvalResult, TieBreakdown};
 use svin_worlds::dataset_file::load_dataset;
 use svin_worlds::{Dataset, Demo};
 
@@ -196,7 +196,7 @@ fn print_baseline(name: &str, b: &BaselineReport) {
     );
 }
 
-/// The tie analysis lines of the table (see [`crate::metrics::ties`]).
+/// The tie analysis lines of the table (see [`svin_metrics::ties`]).
 fn print_ties(t: &TieBreakdown) {
     println!(
         "tie_share           {:.4} ({} labels with more than one optimal action)",

@@ -3,13 +3,13 @@
 //! forward pass and VI, or an exported `.svin` (recognized by its magic)
 //! running svin-core's f32 or Q16.16 backend.
 
-use crate::metrics::{
-    evaluate_with, float_setup, rollouts_with, with_float_planner, DemoRollout, EvalResult,
-    PlanRequest, Planner,
-};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use svin_host::deployed::Arithmetic;
+use svin_metrics::{
+    evaluate_with, float_setup, rollouts_with, with_float_planner, DemoRollout, EvalResult,
+    PlanRequest, Planner,
+};
 use svin_nn::float_model::load_float_model;
 use svin_nn::float_plan::float_value_map;
 use svin_nn::model::FloatModel;

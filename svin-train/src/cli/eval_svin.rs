@@ -5,10 +5,10 @@
 //! use svin-core's own greedy policy, so Q16.16 ties break exactly as on
 //! the rover.
 
-use crate::metrics::{evaluate_with, EvalResult, PlanOut, PlanRequest, Planner};
 use anyhow::{anyhow, ensure, Result};
 use svin_core::{Model, I16F16};
 use svin_host::deployed::{self, Arithmetic, Query, RawBits, CAP};
+use svin_metrics::{evaluate_with, EvalResult, PlanOut, PlanRequest, Planner};
 use svin_worlds::{Dataset, Demo};
 
 /// Metrics of an exported model on `demos`.

@@ -1,18 +1,18 @@
 //! `svin-train render routes`: one demonstration with every planner's greedy
 //! route over the map's image layer (the orthoimage of a real drive's tile):
 //! one panel per model given, then the straight-line and slope-cost
-//! baselines ([`crate::metrics::baselines`]), each titled with its accuracy
+//! baselines ([`svin_metrics::baselines`]), each titled with its accuracy
 //! and mean deviation on this demo, as `eval` scores them.
 
 use super::eval_model::EvalModel;
 use super::outputs;
-use crate::metrics::baselines::{slope_cost_plan, straight_line_plan};
-use crate::metrics::{evaluate_with, rollouts_with, DemoRollout, EvalResult, PlanRequest};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use svin_core::model::MapChannel;
 use svin_figures::{render_panels, Colormap, Panel, PathKind};
 use svin_host::deployed::Arithmetic;
+use svin_metrics::baselines::{slope_cost_plan, straight_line_plan};
+use svin_metrics::{evaluate_with, rollouts_with, DemoRollout, EvalResult, PlanRequest};
 use svin_worlds::{Dataset, Demo};
 
 /// What `render routes` draws.

@@ -7,13 +7,13 @@
 //! split chooses `best-model.json`; the test split is logged for the
 //! figures and never read back.
 
-use crate::metrics::{evaluate_float, EvalResult};
 use crate::selection::best_step;
 use crate::train::Trainer;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use svin_core::model::UpdateRule;
+use svin_metrics::{evaluate_float, EvalResult};
 use svin_nn::float_model::save_float_model;
 use svin_nn::model::FloatModel;
 use svin_worlds::{Dataset, Demo};

@@ -6,8 +6,8 @@ use super::select::failure_name;
 use crate::figures::{render_failure_figure, FailureCase, FailureFigure};
 use anyhow::{Context, Result};
 use std::path::Path;
+use svin_metrics::{DemoRollout, Failed, PlanRequest};
 use svin_train::cli::eval_model::{EvalModel, PlanFields};
-use svin_train::metrics::{DemoRollout, Failed, PlanRequest};
 use svin_worlds::{Dataset, Demo};
 
 /// A failed rollout to draw: its demo's index in the split, the demo, the rollout.

@@ -10,11 +10,11 @@ use anyhow::{Context, Result};
 use select::{parse_kind, select_failures, KindFilter, KindRequest, Order};
 use std::path::{Path, PathBuf};
 use svin_host::deployed::Arithmetic;
+use svin_metrics::{DemoRollout, FailureCounts};
 use svin_train::cli::eval::DemoArgs;
 use svin_train::cli::eval_model::EvalModel;
 use svin_train::cli::names;
 use svin_train::cli::outputs;
-use svin_train::metrics::{DemoRollout, FailureCounts};
 use svin_worlds::dataset_file::load_dataset;
 
 /// Options of `svin-lab failures`.

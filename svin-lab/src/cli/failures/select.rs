@@ -3,7 +3,7 @@
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use svin_train::metrics::{DemoRollout, RolloutFailure};
+use svin_metrics::{DemoRollout, RolloutFailure};
 
 /// A kind of failure to show.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

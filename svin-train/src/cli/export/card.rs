@@ -1,10 +1,10 @@
 //! The model card (`weights/NAME.json` and `NAME.md`): what it holds and its Markdown.
 
 use crate::cli::train_log::WarmStart;
-use crate::metrics::EvalResult;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use svin_core::model::InputUnits;
+use svin_metrics::EvalResult;
 use svin_nn::model::FloatModel;
 
 /// Training facts for the card, from the checkpoint.

@@ -3,13 +3,13 @@
 //! backend's agreement with the float policy.
 
 use super::card::CardMetrics;
-use crate::metrics::{evaluate_float, evaluate_with, PlanOut};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 use svin_core::{Model, I16F16};
 use svin_host::deployed::{self, Query};
 use svin_host::progress::Progress;
+use svin_metrics::{evaluate_float, evaluate_with, PlanOut};
 use svin_nn::float_plan::{float_value_map, Setup};
 use svin_nn::model::FloatModel;
 use svin_nn::vi::argmax9;

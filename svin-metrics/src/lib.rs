@@ -29,11 +29,11 @@ pub mod deviation;
 pub mod ties;
 pub mod trace;
 
-use crate::train::cross_entropy;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 use svin_nn::float_plan::{float_value_map, Setup};
+use svin_nn::loss::cross_entropy;
 use svin_nn::model::FloatModel;
 pub use svin_nn::PlanOut;
 use svin_worlds::{Dataset, Demo, Label, Map};
