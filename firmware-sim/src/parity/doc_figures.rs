@@ -71,6 +71,23 @@ const RAM_FIGURES: [(&str, &str); 2] = [
     ("plan stack ", "plan stack "),
 ];
 
+/// Bytes a SysTick exception adds to the painted plan stack when it lands at the plan's
+/// deepest call (the exception frame and the handler's own): whether one does differs from
+/// build to build, so the docs state the stack with it.
+pub const EXCEPTION_STACK_B: f64 = 96.0;
+
+/// The stated RAM figure agrees with the measured one: the workspace within [`TOLERANCE`];
+/// the plan stack, stated with an exception at its deepest call, no more than the tolerance
+/// above that and no more than one exception frame (and the tolerance) below it.
+fn ram_figure_holds(in_report: &str, stated: f64, got: f64) -> bool {
+    let slack = TOLERANCE * got.abs();
+    if in_report.starts_with("plan stack") {
+        got <= stated + slack && got >= stated - EXCEPTION_STACK_B - slack
+    } else {
+        (stated - got).abs() <= slack
+    }
+}
+
 /// The first whole number after the first `prefix` in `text` ("84,812" reads 84812).
 fn number_after(text: &str, prefix: &str) -> Option<f64> {
     let rest = &text[text.find(prefix)? + prefix.len()..];
@@ -159,7 +176,7 @@ pub fn check(report: &str, doc: &str) -> Vec<String> {
     }
     for (in_doc, in_report) in RAM_FIGURES {
         match (number_after(doc, in_doc), number_after(report, in_report)) {
-            (Some(stated), Some(got)) if (stated - got).abs() <= TOLERANCE * got => {}
+            (Some(stated), Some(got)) if ram_figure_holds(in_report, stated, got) => {}
             (stated, got) => problems.push(format!(
                 "{}: the doc says {stated:?} B, measured {got:?} B",
                 in_report.trim()
@@ -264,6 +281,16 @@ stages terrain-svin q16: net 67702800 instr (3.54 per MAC), vi 166362720 instr (
             "| terrain SVIN | Q16.16 | 9.673e7-2.360e8 | | 3.54 | 270.8 |",
         );
         assert_eq!(p.len(), 2, "no RAM figures in the doc: {p:?}");
+        // The stack may read one exception frame below the stated figure, not more, and
+        // never above it beyond the tolerance.
+        let frame_below = "`TerrainQ16` workspace 84,812 B + plan stack 1,856 B";
+        let doc =
+            format!("| terrain SVIN | Q16.16 | 9.673e7-2.360e8 | | 3.54 | 270.8 |\n{frame_below}");
+        assert_eq!(check(REPORT, &doc), Vec::<String>::new());
+        let too_low = ram.replace("1,760", "1,640");
+        let doc =
+            format!("| terrain SVIN | Q16.16 | 9.673e7-2.360e8 | | 3.54 | 270.8 |\n{too_low}");
+        assert!(check(REPORT, &doc)[0].contains("plan stack"));
         let drifted = ram.replace("1,760", "2,000");
         let doc =
             format!("| terrain SVIN | Q16.16 | 9.673e7-2.360e8 | | 3.54 | 270.8 |\n{drifted}");
