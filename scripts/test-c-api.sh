@@ -31,10 +31,13 @@ if ((${#missing[@]})); then
 fi
 
 # --- the header must be what cbindgen makes of svin-ffi today (svin-ffi/tests/header.rs) ---
-cargo test --release -q -p svin-ffi --test header >&2
+# `--workspace` (not `-p svin-ffi`): the workspace's feature set, so scripts/test-all.sh's
+# test build is reused instead of rebuilding svin-ffi's dependencies with its own features.
+cargo test --release -q --workspace --test header >&2
 
 # --- the golden cases as a flat, C-friendly file ---
-cargo run --release -q -p svin-ffi --example c_cases -- weights "$out/cases.bin" >&2
+cargo build --release -q --workspace --example c_cases >&2
+"${CARGO_TARGET_DIR:-target}/release/examples/c_cases" weights "$out/cases.bin" >&2
 
 # --- the static library: only the staticlib crate type, so the c-lib profile's LTO applies ---
 cargo rustc -q -p svin-ffi --lib --profile c-lib --crate-type staticlib >&2
