@@ -81,9 +81,19 @@ mkdir -p "$cross_target"
     done
 ) >"$cross_target/build.log" 2>&1 &
 cross_build=$!
-trap 'kill "$cross_build" 2>/dev/null || true' EXIT
 
-cargo test --workspace --release
+# The Cortex-M4F parity test (firmware-sim/tests/parity_qemu.rs: the firmware's build, a
+# single-unit LTO link, then QEMU on one core for minutes) runs on its own beside the other
+# tests and the steps up to its report; cargo would hold the target folder meanwhile.
+qemu_test=$(cargo test --workspace --release --test parity_qemu --no-run --message-format=json |
+    python3 -c 'import json, sys
+print(next(m["executable"] for m in map(json.loads, sys.stdin) if m.get("executable")))')
+qemu_log="$PWD/target/parity-qemu.log"
+(cd firmware-sim && "$qemu_test") >"$qemu_log" 2>&1 &
+qemu_run=$!
+trap 'kill "$cross_build" "$qemu_run" 2>/dev/null || true' EXIT
+
+cargo test --workspace --release -- --skip firmware_under_qemu_matches_host_digests
 
 step "svin-core is no_std for thumbv7em-none-eabihf with every feature set"
 # A library is not linked, so checking it shows all that building it would; the firmware,
@@ -107,8 +117,10 @@ step "parity: host svin-core against the golden files"
 "$sim" check
 
 step "parity: Cortex-M4F firmware under QEMU mps2-an386 (flash, RAM, stack, cost)"
-# firmware-sim/tests/parity_qemu.rs ran it during the workspace tests (same as
-# `cargo run --release -p firmware-sim -- qemu`); print its report.
+# firmware-sim/tests/parity_qemu.rs, begun beside the workspace tests (the same run as
+# `cargo run --release -p firmware-sim -- qemu`): its output, then its report.
+wait "$qemu_run" || { cat "$qemu_log"; echo "Cortex-M4F parity test failed" >&2; exit 1; }
+cat "$qemu_log"
 cat firmware-sim/target/qemu-report.txt
 
 step "real-time app: RTIC 1 kHz control task beside the planner on the Cortex-M4F (QEMU, every golden case)"
