@@ -87,7 +87,8 @@ cross_build=$!
 # tests and the steps up to its report; cargo would hold the target folder meanwhile.
 qemu_test=$(cargo test --workspace --release --test parity_qemu --no-run --message-format=json |
     python3 -c 'import json, sys
-print(next(m["executable"] for m in map(json.loads, sys.stdin) if m.get("executable")))')
+print(next(m["executable"] for m in map(json.loads, sys.stdin)
+           if m.get("target", {}).get("kind") == ["test"] and m["target"]["name"] == "parity_qemu"))')
 qemu_log="$PWD/target/parity-qemu.log"
 (cd firmware-sim && "$qemu_test") >"$qemu_log" 2>&1 &
 qemu_run=$!
