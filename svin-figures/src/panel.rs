@@ -3,6 +3,8 @@
 
 use super::style::{init_font, Colormap, PathKind, FONT, NON_FINITE};
 use anyhow::Context;
+
+use crate::png_file::write_png;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -342,16 +344,6 @@ pub fn finite_range(data: &[f32]) -> (f32, f32) {
     } else {
         (0.0, 1.0)
     }
-}
-
-/// Encodes an RGB buffer as PNG and writes it atomically.
-pub fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> anyhow::Result<()> {
-    use image::ImageEncoder;
-    svin_worlds::fs::atomic_write(path, |w| {
-        image::codecs::png::PngEncoder::new(w)
-            .write_image(rgb, width, height, image::ExtendedColorType::Rgb8)
-            .context("encoding PNG")
-    })
 }
 
 /// Draws `panels` of an `h` x `w` grid in rows of `ncols`, with an overall

@@ -3,7 +3,8 @@
 //! and a north arrow. Rasters are sampled to at most 640 px a side, so any map
 //! size gives a figure of about 1,400 x 800 px.
 
-use super::panel::{finite_range, write_png};
+use super::panel::finite_range;
+use super::png_file::write_png;
 use super::style::{init_font, Colormap, FONT, NON_FINITE};
 use plotters::prelude::*;
 use std::path::Path;
@@ -238,8 +239,8 @@ mod tests {
             };
             let p = dir.path().join(format!("r{h}.png"));
             render_route_figure(&p, &fig).unwrap();
-            let im = image::open(&p).unwrap();
-            assert!(im.width() > 2 * 20 && im.height() > 20);
+            let im = crate::read_png(&p).unwrap();
+            assert!(im.width > 2 * 20 && im.height > 20);
         }
         assert_eq!(nice_length(348.0), 50.0);
         assert_eq!(nice_length(20000.0), 5000.0);

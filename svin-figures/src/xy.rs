@@ -2,7 +2,7 @@
 //! accuracy-rollout frontier share: caption, axes with their descriptions,
 //! the caller's series, a legend.
 
-use super::panel::write_png;
+use super::png_file::write_png;
 use super::style::{init_font, FONT};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;

@@ -34,10 +34,10 @@ fn plan_figure_with_every_panel() {
         goal: Some((3, 3)),
     };
     render_plan_figure(&out, &f).unwrap();
-    let img = image::open(&out).unwrap().to_rgb8();
-    assert!(img.width() > 1000);
+    let img = svin_figures::read_png(&out).unwrap();
+    assert!(img.width > 1000);
     // Path colours appear in the picture.
-    let has = |c: [u8; 3]| img.pixels().any(|p| p.0 == c);
+    let has = |c: [u8; 3]| img.pixels().any(|p| p == c);
     for k in [PathKind::Demonstrated, PathKind::RolledOut] {
         let c = k.color();
         assert!(has([c.0, c.1, c.2]), "{k:?} path not drawn");

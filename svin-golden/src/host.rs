@@ -11,9 +11,13 @@ use std::path::{Path, PathBuf};
 use std::string::{String, ToString};
 use std::vec::Vec;
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use svin_core::RolloutOutcome;
 
-use crate::{digest, file_crc, Backend, CaseMismatch, GoldenFile, GoldenRunner, PlanOutputs as _};
+use crate::{
+    digest, file_crc, Backend, CaseMismatch, GoldenCase, GoldenFile, GoldenRunner, PlanOutputs as _,
+};
 
 /// One model and its golden file, loaded.
 #[derive(Clone)]
@@ -97,44 +101,79 @@ pub fn check_entry(entry: &Entry) -> Result<Vec<CaseResult>, String> {
             file.model_crc
         ));
     }
-    let mut runner = Box::new(GoldenRunner::new());
     let model =
         svin_core::Model::parse(&entry.model).map_err(|e| format!("{}.svin: {e}", entry.name))?;
-    let mut results = Vec::new();
-    for (index, case) in file.cases.iter().enumerate() {
-        let mut res = CaseResult {
-            model: entry.name.clone(),
-            index,
-            name: case.name.to_string(),
-            backend: case.backend,
-            digest: None,
-            rollout: None,
-            result: Ok(()),
-        };
-        match runner.run(&model, case) {
-            Ok(out) => {
-                res.digest = Some(digest(&out));
-                res.rollout = Some((out.outcome(), out.path_len(), out.saturations()));
-                if let Err(mismatch) = crate::compare(case, &out) {
-                    res.result = Err(CaseMismatch {
-                        model: &entry.name,
-                        case: index,
-                        case_name: case.name,
-                        mismatch,
+    // The cases are independent: one lane per core, each with its own runner, takes the
+    // next case off a shared counter (a 64x64 soft-VI case costs a hundred 8x8 ones), so
+    // that the emulated targets, tens of times slower, use every core of the machine.
+    let next = AtomicUsize::new(0);
+    let lanes = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, file.cases.len().max(1));
+    let mut results: Vec<CaseResult> = std::thread::scope(|scope| {
+        let lanes: Vec<_> = (0..lanes)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut runner = Box::new(GoldenRunner::new());
+                    let mut done = Vec::new();
+                    loop {
+                        let index = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(case) = file.cases.get(index) else {
+                            return done;
+                        };
+                        done.push(check_case(&mut runner, &model, entry, index, case));
                     }
-                    .to_string());
+                })
+            })
+            .collect();
+        lanes
+            .into_iter()
+            .flat_map(|lane| lane.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    });
+    results.sort_by_key(|r| r.index);
+    Ok(results)
+}
+
+/// Runs one case and compares its outputs with the file's.
+fn check_case(
+    runner: &mut GoldenRunner,
+    model: &svin_core::Model<'_>,
+    entry: &Entry,
+    index: usize,
+    case: &GoldenCase<'_>,
+) -> CaseResult {
+    let mut res = CaseResult {
+        model: entry.name.clone(),
+        index,
+        name: case.name.to_string(),
+        backend: case.backend,
+        digest: None,
+        rollout: None,
+        result: Ok(()),
+    };
+    match runner.run(model, case) {
+        Ok(out) => {
+            res.digest = Some(digest(&out));
+            res.rollout = Some((out.outcome(), out.path_len(), out.saturations()));
+            if let Err(mismatch) = crate::compare(case, &out) {
+                res.result = Err(CaseMismatch {
+                    model: &entry.name,
+                    case: index,
+                    case_name: case.name,
+                    mismatch,
                 }
-            }
-            Err(e) => {
-                res.result = Err(format!(
-                    "model {} case {index} ({}): run failed: {e}",
-                    entry.name, case.name
-                ))
+                .to_string());
             }
         }
-        results.push(res);
+        Err(e) => {
+            res.result = Err(format!(
+                "model {} case {index} ({}): run failed: {e}",
+                entry.name, case.name
+            ))
+        }
     }
-    Ok(results)
+    res
 }
 
 /// A golden file that could not be checked at all.

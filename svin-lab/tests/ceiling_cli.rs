@@ -185,8 +185,8 @@ fn mixed_ceiling_rows_and_errors() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let img = image::open(&png).unwrap();
-    assert_eq!((img.width(), img.height()), (900, 600));
+    let img = svin_figures::read_png(&png).unwrap();
+    assert_eq!((img.width, img.height), (900, 600));
     let mut c = bin();
     c.args(["frontier", "--label", "A", "--label", "B", "--ceiling"])
         .arg(&fa);

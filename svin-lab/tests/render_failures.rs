@@ -149,9 +149,9 @@ fn check_command(dir: &Path, ds: &Path, mp: &Path, rollouts: &[DemoRollout]) {
     let out = dir.join("f.png");
     let o = render(ds, mp, &out, "any:3");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let img = image::open(&out).unwrap().to_rgb8();
+    let img = svin_figures::read_png(&out).unwrap();
     // Panels are 424 px wide; rows 30 + 320 + 24 px, a 36 px title, a 30 px legend.
-    assert_eq!((img.width(), img.height()), (3 * 424, 36 + 3 * 374 + 30));
+    assert_eq!((img.width, img.height), (3 * 424, 36 + 3 * 374 + 30));
     let leftovers = std::fs::read_dir(dir)
         .unwrap()
         .filter(|e| {
@@ -175,7 +175,7 @@ fn check_command(dir: &Path, ds: &Path, mp: &Path, rollouts: &[DemoRollout]) {
         assert_eq!(out.exists(), have > 0, "{k}: {err}");
         if have > 0 {
             assert!(err.contains(&format!("{have} of {}", have + 1)), "{err}");
-            let w = image::open(&out).unwrap().width();
+            let w = svin_figures::read_png(&out).unwrap().width;
             assert_eq!(w, have as u32 * 424);
         } else {
             assert!(err.contains("nothing written"), "{err}");
@@ -202,7 +202,7 @@ fn check_command(dir: &Path, ds: &Path, mp: &Path, rollouts: &[DemoRollout]) {
         .arg(&out);
     let o = c.output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(image::open(&out).unwrap().width(), 424);
+    assert_eq!(svin_figures::read_png(&out).unwrap().width, 424);
     let missing = dir.join("nope.json");
     let o = render(ds, &missing, &out, "any");
     let err = String::from_utf8_lossy(&o.stderr);

@@ -179,8 +179,8 @@ fn render_dataset_and_curves_write_pngs() {
         "{}",
         String::from_utf8_lossy(&st.stderr)
     );
-    let img = image::open(out.join("map2.png")).unwrap();
-    assert!(img.width() > 600 && img.height() > 300);
+    let img = svin_figures::read_png(&out.join("map2.png")).unwrap();
+    assert!(img.width > 600 && img.height > 300);
 
     let log_a = dir.path().join("a.jsonl");
     let log_b = dir.path().join("b.jsonl");
@@ -219,7 +219,7 @@ fn render_dataset_and_curves_write_pngs() {
         "{}",
         String::from_utf8_lossy(&st.stderr)
     );
-    assert_eq!(image::open(&png).unwrap().width(), 900);
+    assert_eq!(svin_figures::read_png(&png).unwrap().width, 900);
 
     // A malformed log line is named.
     std::fs::write(&log_b, "{\"step\":1}\nnot json\n").unwrap();

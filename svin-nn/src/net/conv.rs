@@ -34,28 +34,36 @@ pub(crate) fn matmul(
         b.len() > (k - 1) * b_rs + (n - 1) * b_cs,
         "matmul: rhs too small"
     );
+    // What the `gemm` facade does before its kernel, so that the kernel gets the same
+    // arguments and gives the same bits: a row-major destination goes in transposed
+    // (c^T = b^T a^T), the layout its microkernels prefer.
+    let (m, n, dst_cs, dst_rs, lhs, lhs_cs, lhs_rs, rhs, rhs_cs, rhs_rs) = if 1 < n {
+        (n, m, n, 1, b.as_ptr(), b_rs, b_cs, a.as_ptr(), a_rs, a_cs)
+    } else {
+        (m, n, 1, n, a.as_ptr(), a_cs, a_rs, b.as_ptr(), b_cs, b_rs)
+    };
     // SAFETY: the asserts above keep every index the strides reach in bounds.
     unsafe {
-        gemm::gemm(
+        gemm_f32::gemm::f32::get_gemm_fn()(
             m,
             n,
             k,
             c.as_mut_ptr(),
-            1,
-            n as isize,
+            dst_cs as isize,
+            dst_rs as isize,
             accumulate,
-            a.as_ptr(),
-            a_cs as isize,
-            a_rs as isize,
-            b.as_ptr(),
-            b_cs as isize,
-            b_rs as isize,
+            lhs,
+            lhs_cs as isize,
+            lhs_rs as isize,
+            rhs,
+            rhs_cs as isize,
+            rhs_rs as isize,
             1.0f32,
             1.0f32,
             false,
             false,
             false,
-            gemm::Parallelism::None,
+            gemm_common::Parallelism::None,
         )
     }
 }
