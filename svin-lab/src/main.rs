@@ -37,6 +37,14 @@ enum Command {
     Stats(cli::stats::Args),
     /// The accuracy-rollout frontier of `ceiling --json --mix-model` outputs.
     Frontier(cli::frontier::Args),
+    /// What bounds planners on real drives: the drives' ties under a uniform and the
+    /// slope cost, the exact planner with lowest-index and bearing tie-breaks, the best
+    /// DTM-slope cost fitted on the drives (an upper bound), and learned planners read
+    /// out with the bearing tie-break at an eps chosen on synthetic tiles.
+    ///
+    /// Example: svin-lab drives-ceiling --drives drives.svds --synthetic terrain500.svds
+    /// --model weights/terrain-svin.svin --model weights/terrain-vin.svin
+    DrivesCeiling(cli::drives_ceiling::Args),
 }
 
 fn main() {
@@ -48,6 +56,7 @@ fn main() {
         Command::Failures(a) => cli::failures::run(a),
         Command::Frontier(a) => cli::frontier::run(a),
         Command::Stats(a) => cli::stats::run(a),
+        Command::DrivesCeiling(a) => cli::drives_ceiling::run(a),
     };
     if let Err(e) = result {
         // One line: the context chain joined, e.g. "reading data/x.bin: unexpected end of file".
