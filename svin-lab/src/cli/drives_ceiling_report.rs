@@ -124,10 +124,11 @@ pub struct Report {
     pub ties_slope_cost: TieStructure,
     /// The exact planner on every cost of the grid under both tie rules.
     pub exact: Vec<Row>,
-    /// The most accurate exact planner of the grid, lowest-index ties then any bearing
-    /// readout (fitted on the scored drives: an upper bound).
+    /// The most accurate exact planner of the grid (then the least deviation), with
+    /// lowest-index ties and with any bearing readout (fitted on the scored drives: an
+    /// upper bound).
     pub best_fitted_accuracy: Vec<Row>,
-    /// The same for the lowest mean deviation.
+    /// The same for the lowest mean deviation (then the highest accuracy).
     pub best_fitted_deviation: Vec<Row>,
     /// Exact planners of the grid ahead of both baselines on both figures (in-sample).
     pub fitted_beating_both: Vec<String>,
@@ -167,10 +168,13 @@ impl Report {
                 })
                 .collect()
         };
-        let best_fitted_accuracy = pick("most accurate", &|a, b| a.accuracy > b.accuracy);
-        let best_fitted_deviation = pick("least deviation", &|a, b| {
-            a.mean_deviation_m < b.mean_deviation_m
-        });
+        // Lexicographic: the other figure breaks ties (several costs reach one accuracy).
+        let (acc, dev) = (|r: &Row| r.accuracy, |r: &Row| -r.mean_deviation_m);
+        let before = |first: fn(&Row) -> f64, then: fn(&Row) -> f64| {
+            move |a: &Row, b: &Row| (first(a), then(a)) > (first(b), then(b))
+        };
+        let best_fitted_accuracy = pick("most accurate", &before(acc, dev));
+        let best_fitted_deviation = pick("least deviation", &before(dev, acc));
         let bars = [&straight_line, &slope_cost];
         let fitted_beating_both = exact
             .iter()
