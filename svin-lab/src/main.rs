@@ -1,7 +1,7 @@
 use clap::{Parser, Subcommand};
 use svin_lab::cli;
 
-/// Research tools of Rover SVIN: ceilings of a terrain dataset, on-policy demonstrations,
+/// Research tools of Rover SVIN: ceilings of a terrain dataset and of real drives, on-policy demonstrations,
 /// how a reward net uses its ReLUs, datasets' input statistics, and the figures of failed rollouts and of the
 /// accuracy-rollout frontier.
 #[derive(Parser)]
