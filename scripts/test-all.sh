@@ -65,68 +65,95 @@ RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps
 step "tests (workspace)"
 cargo test --workspace --release --no-run
 
-# The emulated targets' test builds share nothing with the host's but build scripts; they
-# build in the background, in a target folder of their own (cargo locks the folder it
-# builds in), on the core that the host steps below leave idle while QEMU runs and
-# single-unit LTO links. Their tests run at the end.
+# From here three jobs run in the background beside the host's tests, each in a target
+# folder of its own (cargo locks the folder it builds in) and with its own log, printed
+# where the job is joined. Most of their time is single-threaded (QEMU, single-unit LTO
+# links), so together with the host steps they keep both cores busy.
+jobs_dir="$PWD/target/ci-jobs"
+mkdir -p "$jobs_dir"
+declare -A job_pid job_begun job_title
+begin_job() { # KEY TITLE FUNCTION: runs FUNCTION in the background, output to KEY's log
+    job_title[$1]=$2
+    job_begun[$1]=$SECONDS
+    ("$3") >"$jobs_dir/$1.log" 2>&1 &
+    job_pid[$1]=$!
+}
+join_job() { # KEY: waits for the job, prints its log, fails the run if the job failed
+    local rc=0
+    step "${job_title[$1]} (begun at ${job_begun[$1]}s in the background)"
+    wait "${job_pid[$1]}" || rc=$?
+    cat "$jobs_dir/$1.log"
+    ((rc == 0)) || { echo "${job_title[$1]}: failed" >&2; exit 1; }
+}
+trap 'kill "${job_pid[@]}" 2>/dev/null || true' EXIT
+
+# The simulator binary the workspace tests built: `cargo run` would rebuild it with the
+# feature set of a plain build (dev-dependencies unify more features), about a minute.
+sim="${CARGO_TARGET_DIR:-target}/release/firmware-sim"
 ppc=powerpc-unknown-linux-gnu
 riscv=riscv64gc-unknown-linux-gnu
 cross_target="$PWD/target/cross"
-mkdir -p "$cross_target"
-(
-    export CARGO_TARGET_DIR="$cross_target"
-    cargo test --release --no-run --target "$ppc" -p svin-core --features fixed
-    for target in "$ppc" "$riscv"; do
-        cargo test --release --no-run --target "$target" -p rover-svin --test parity_golden
-    done
-) >"$cross_target/build.log" 2>&1 &
-cross_build=$!
 
-# The Cortex-M4F parity test (firmware-sim/tests/parity_qemu.rs: the firmware's build, a
-# single-unit LTO link, then QEMU on one core for minutes) runs on its own beside the other
-# tests and the steps up to its report; cargo would hold the target folder meanwhile.
-qemu_test=$(cargo test --workspace --release --test parity_qemu --no-run --message-format=json |
-    python3 -c 'import json, sys
-print(next(m["executable"] for m in map(json.loads, sys.stdin)
-           if m.get("target", {}).get("kind") == ["test"] and m["target"]["name"] == "parity_qemu"))')
-qemu_log="$PWD/target/parity-qemu.log"
-(cd firmware-sim && "$qemu_test") >"$qemu_log" 2>&1 &
-qemu_run=$!
-trap 'kill "$cross_build" "$qemu_run" 2>/dev/null || true' EXIT
-
-cargo test --workspace --release -- --skip firmware_under_qemu_matches_host_digests
-
-step "svin-core is no_std for thumbv7em-none-eabihf with every feature set"
-# A library is not linked, so checking it shows all that building it would; the firmware,
-# the real-time app, the C library and the no-panic proof build it for real below.
-for features in "" "fixed" "defmt" "fixed,defmt"; do
-    echo "features: [${features}]"
-    cargo check -p svin-core --release --target thumbv7em-none-eabihf --no-default-features ${features:+--features "$features"}
-done
-
-# --- Parity on emulated targets, the no-panic proof ---
 # The self-made fixture (svin-testkit's test code, host-computed expectations) is
 # written by x86-64; the other targets check their own bits against it.
 fixture="$PWD/firmware-sim/target/fixture"
 cargo run --release -q -p svin-testkit --bin write-fixture -- --out "$fixture"
 
-# The simulator binary the workspace tests built: `cargo run` would rebuild it with the
-# feature set of a plain build (dev-dependencies unify more features), about a minute.
-sim="${CARGO_TARGET_DIR:-target}/release/firmware-sim"
+# The Cortex-M4F parity test (firmware-sim/tests/parity_qemu.rs, the same run as `cargo run
+# --release -p firmware-sim -- qemu`: the firmware's build in the thumb crates' folder
+# firmware-sim/target, then QEMU for minutes); its report is kept in that folder.
+qemu_test=$(cargo test --workspace --release --test parity_qemu --no-run --message-format=json |
+    python3 -c 'import json, sys
+print(next(m["executable"] for m in map(json.loads, sys.stdin)
+           if m.get("target", {}).get("kind") == ["test"] and m["target"]["name"] == "parity_qemu"))')
+m4f_parity() {
+    (cd firmware-sim && "$qemu_test")
+    cat firmware-sim/target/qemu-report.txt
+}
+begin_job m4f-parity "parity: Cortex-M4F firmware under QEMU mps2-an386 (flash, RAM, stack, cost)" m4f_parity
+
+# The real-time app and the no-panic proof build in the same folder, on the svin-core,
+# svin-golden and svin-ffi the firmware build compiles there (cargo waits for its lock).
+m4f_rt() {
+    step "real-time app: RTIC 1 kHz control task beside the planner on the Cortex-M4F (QEMU, every golden case)"
+    # Fails unless >= 10 replans, no missed control deadline and every golden case matches.
+    "$sim" rt
+    step "no-panic proof: svin-core parse/plan/rollout and the svin-ffi C functions link with an undefined panic handler"
+    (cd firmware-sim/nopanic && CARGO_TARGET_DIR="$PWD/../target" cargo build --release) || {
+        echo "no-panic build failed: a panic path remains; list it with scripts/nopanic-locate.sh (see firmware-sim/nopanic/README.md)"
+        return 1
+    }
+}
+begin_job m4f-rt "real-time app and no-panic proof on the Cortex-M4F" m4f_rt
+
+# svin-core for thumbv7em-none-eabihf with every feature set (a library is not linked, so
+# checking it shows all that building it would; the jobs above and the C library build it
+# for real), then the emulated targets, in a folder of their own: their test builds share
+# nothing with the host's but build scripts.
+# Emulated targets run about 50x slower per case. Big-endian 32-bit PowerPC runs svin-core's
+# own tests (64 cases per property test; the 64x64 k=150 cost-map bound test is left to the
+# host) and the golden parity; little-endian RISC-V 64 runs the golden parity, which checks
+# its bits whole.
+other_targets() {
+    export CARGO_TARGET_DIR="$cross_target"
+    for features in "" "fixed" "defmt" "fixed,defmt"; do
+        step "svin-core is no_std for thumbv7em-none-eabihf, features: [${features}]"
+        cargo check -p svin-core --release --target thumbv7em-none-eabihf --no-default-features ${features:+--features "$features"}
+    done
+    step "big-endian PowerPC (qemu-ppc): svin-core tests"
+    PROPTEST_CASES=64 cargo test --release --target "$ppc" -p svin-core --features fixed \
+        -- --skip q16_vs_f32_within_bound_cost_maps
+    for target in "$ppc" "$riscv"; do
+        step "$target (QEMU user mode): golden parity, x86-64-written fixture and shipped files"
+        SVIN_GOLDEN_DIRS="$fixture" cargo test --release --target "$target" -p rover-svin --test parity_golden
+    done
+}
+begin_job other-targets "svin-core no_std on thumbv7em-none-eabihf; PowerPC and RISC-V under QEMU user mode" other_targets
+
+cargo test --workspace --release -- --skip firmware_under_qemu_matches_host_digests
 
 step "parity: host svin-core against the golden files"
 "$sim" check
-
-step "parity: Cortex-M4F firmware under QEMU mps2-an386 (flash, RAM, stack, cost)"
-# firmware-sim/tests/parity_qemu.rs, begun beside the workspace tests (the same run as
-# `cargo run --release -p firmware-sim -- qemu`): its output, then its report.
-wait "$qemu_run" || { cat "$qemu_log"; echo "Cortex-M4F parity test failed" >&2; exit 1; }
-cat "$qemu_log"
-cat firmware-sim/target/qemu-report.txt
-
-step "real-time app: RTIC 1 kHz control task beside the planner on the Cortex-M4F (QEMU, every golden case)"
-# Fails unless >= 10 replans, no missed control deadline and every golden case matches.
-"$sim" rt
 
 step "C API: every golden case from C on the host and on the Cortex-M4F (QEMU), header current"
 bash scripts/test-c-api.sh
@@ -141,31 +168,8 @@ lint_target="$PWD/target/thumb-lint"
 (cd firmware-sim/nopanic && CARGO_TARGET_DIR="$lint_target" cargo clippy --release --features locate -- -D warnings)
 unset SVIN_FW_DATA
 
-step "no-panic proof: svin-core parse/plan/rollout and the svin-ffi C functions link with an undefined panic handler"
-# In the thumb crates' shared target folder (firmware-sim/target), on the svin-core,
-# svin-golden and svin-ffi the firmware build compiled there.
-(cd firmware-sim/nopanic && CARGO_TARGET_DIR="$PWD/../target" cargo build --release) || {
-    echo "no-panic build failed: a panic path remains; list it with scripts/nopanic-locate.sh (see firmware-sim/nopanic/README.md)" >&2
-    exit 1
-}
-
-step "emulated targets: the test builds begun in the background"
-wait "$cross_build" || { cat "$cross_target/build.log"; echo "emulated-target test build failed" >&2; exit 1; }
-cat "$cross_target/build.log"
-export CARGO_TARGET_DIR="$cross_target"
-
-# Emulated targets (about 50x slower per case). Big-endian 32-bit PowerPC runs svin-core's
-# own tests (64 cases per property test; the 64x64 k=150 cost-map bound test is left to the
-# host) and the golden parity; little-endian RISC-V 64 runs the golden parity, which checks
-# its bits whole.
-step "big-endian PowerPC (qemu-ppc): svin-core tests"
-PROPTEST_CASES=64 cargo test --release --target "$ppc" -p svin-core --features fixed \
-    -- --skip q16_vs_f32_within_bound_cost_maps
-
-for target in "$ppc" "$riscv"; do
-    step "$target (QEMU user mode): golden parity, x86-64-written fixture and shipped files"
-    SVIN_GOLDEN_DIRS="$fixture" cargo test --release --target "$target" -p rover-svin --test parity_golden
-done
-unset CARGO_TARGET_DIR
+join_job m4f-parity
+join_job m4f-rt
+join_job other-targets
 
 step "all tests passed"
