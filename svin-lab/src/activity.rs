@@ -114,31 +114,11 @@ pub fn net_activity(m: &FloatModel, data: &Dataset, demos: &[Demo]) -> Result<Ne
 #[cfg(test)]
 mod tests {
     use super::*;
-    use svin_core::model::MapChannel;
     use svin_nn::net::presets::small_terrain_test_model;
-    use svin_worlds::{DatasetKind, DatasetMeta, Map, DEFAULT_STEP_WEIGHTS};
-
-    const CHANNELS: [MapChannel; 2] = [MapChannel::OrbitalImage, MapChannel::Elevation];
 
     fn one_map_dataset(h: usize, w: usize) -> (Dataset, Vec<Demo>) {
         let layers: Vec<f32> = (0..2 * h * w).map(|i| (i % 7) as f32 / 7.0).collect();
-        let data = Dataset {
-            meta: DatasetMeta {
-                kind: DatasetKind::Terrain,
-                height: h,
-                width: w,
-                map_channels: CHANNELS.to_vec(),
-                step_weights: DEFAULT_STEP_WEIGHTS,
-                seed: 0,
-                generator: "test".into(),
-            },
-            maps: vec![Map {
-                layers,
-                cost: vec![1.0; h * w],
-            }],
-            train: vec![],
-            test: vec![],
-        };
+        let data = Dataset::one_terrain_map(h, w, layers, vec![]);
         let demo = Demo {
             map: 0,
             goal: (1, 2),

@@ -161,7 +161,6 @@ pub fn tie_structure(data: &Dataset, demos: &[Demo], cost: DtmCost) -> Result<Ti
 #[cfg(test)]
 mod tests {
     use super::*;
-    use svin_worlds::{DatasetKind, DatasetMeta, DEFAULT_STEP_WEIGHTS};
 
     /// A flat 8x8 tile and the rasterised straight drive from (0, 0) to (4, 2).
     fn flat() -> Dataset {
@@ -169,23 +168,7 @@ mod tests {
         let mut layers = vec![0.5f32; n * n];
         layers.extend(vec![0.0f32; n * n]);
         let path = [(0, 0), (1, 1), (2, 1), (3, 2), (4, 2)];
-        Dataset {
-            meta: DatasetMeta {
-                kind: DatasetKind::Terrain,
-                height: n,
-                width: n,
-                map_channels: vec![MapChannel::OrbitalImage, MapChannel::Elevation],
-                step_weights: DEFAULT_STEP_WEIGHTS,
-                seed: 0,
-                generator: "test".into(),
-            },
-            maps: vec![Map {
-                layers,
-                cost: vec![1.0; n * n],
-            }],
-            train: vec![],
-            test: vec![Demo::from_cells(0, (4, 2), &path)],
-        }
+        Dataset::one_terrain_map(n, n, layers, vec![Demo::from_cells(0, (4, 2), &path)])
     }
 
     #[test]

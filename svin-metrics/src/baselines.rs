@@ -199,7 +199,6 @@ mod tests {
     /// A 9x9 terrain map, flat but for a steep 5 m hill in the middle, and a demo
     /// straight across it from west to east; the stored cost is uniform.
     fn hill_dataset() -> Dataset {
-        use svin_worlds::{DatasetKind, DatasetMeta};
         let n = 9;
         let mut layers = vec![0.5f32; n * n];
         layers.extend((0..n * n).map(|i| {
@@ -211,23 +210,7 @@ mod tests {
             }
         }));
         let path: Vec<(usize, usize)> = (0..n).map(|c| (4, c)).collect();
-        Dataset {
-            meta: DatasetMeta {
-                kind: DatasetKind::Terrain,
-                height: n,
-                width: n,
-                map_channels: vec![MapChannel::OrbitalImage, MapChannel::Elevation],
-                step_weights: svin_worlds::DEFAULT_STEP_WEIGHTS,
-                seed: 0,
-                generator: "test".into(),
-            },
-            maps: vec![Map {
-                layers,
-                cost: vec![1.0; n * n],
-            }],
-            train: vec![],
-            test: vec![Demo::from_cells(0, (4, 8), &path)],
-        }
+        Dataset::one_terrain_map(n, n, layers, vec![Demo::from_cells(0, (4, 8), &path)])
     }
 
     #[test]

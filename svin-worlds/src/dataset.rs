@@ -154,6 +154,32 @@ impl Map {
 }
 
 impl Dataset {
+    /// A terrain dataset of one `height` x `width` map (`layers`: orbital image then
+    /// elevation, `row * W + col` each; unit expert cost) with `test` as its test split:
+    /// the small worlds that tests of metrics and statistics score.
+    pub fn one_terrain_map(height: usize, width: usize, layers: Vec<f32>, test: Vec<Demo>) -> Self {
+        Dataset {
+            meta: DatasetMeta {
+                kind: DatasetKind::Terrain,
+                height,
+                width,
+                map_channels: vec![
+                    svin_core::model::MapChannel::OrbitalImage,
+                    svin_core::model::MapChannel::Elevation,
+                ],
+                step_weights: DEFAULT_STEP_WEIGHTS,
+                seed: 0,
+                generator: "test".into(),
+            },
+            maps: vec![Map {
+                layers,
+                cost: vec![1.0; height * width],
+            }],
+            train: vec![],
+            test,
+        }
+    }
+
     /// Number of map input layers (the goal layer not counted).
     pub fn channels(&self) -> usize {
         self.meta.map_channels.len()

@@ -208,7 +208,7 @@ pub fn run(args: Args) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use svin_worlds::{DatasetKind, DatasetMeta, Demo, Map};
+    use svin_worlds::Demo;
 
     #[test]
     fn a_plane_has_its_slope_and_no_roughness() {
@@ -217,23 +217,8 @@ mod tests {
         // Elevation layer in units of 10 m: a plane rising `tan` m per 1 m cell eastward.
         let mut layers = vec![0.25f32; n * n];
         layers.extend((0..n * n).map(|i| (i % n) as f32 * tan / 10.0));
-        let ds = Dataset {
-            meta: DatasetMeta {
-                kind: DatasetKind::Terrain,
-                height: n,
-                width: n,
-                map_channels: vec![MapChannel::OrbitalImage, MapChannel::Elevation],
-                step_weights: svin_worlds::DEFAULT_STEP_WEIGHTS,
-                seed: 0,
-                generator: "test".into(),
-            },
-            maps: vec![Map {
-                layers,
-                cost: vec![1.0; n * n],
-            }],
-            train: vec![],
-            test: vec![Demo::from_cells(0, (3, 4), &[(3, 2), (3, 3), (3, 4)])],
-        };
+        let demo = Demo::from_cells(0, (3, 4), &[(3, 2), (3, 3), (3, 4)]);
+        let ds = Dataset::one_terrain_map(n, n, layers, vec![demo]);
         let s = map_stats(&ds, "t".into(), &[0]).unwrap();
         assert!((s.slope_median_deg - 10.0).abs() < 0.01, "{s:?}");
         assert!(s.roughness_rms_m < 1e-4 && (s.demo_slope_mean_deg - 10.0).abs() < 0.01);
