@@ -128,8 +128,8 @@ begin_job m4f-rt "real-time app and no-panic proof on the Cortex-M4F" m4f_rt
 
 # svin-core for thumbv7em-none-eabihf with every feature set (a library is not linked, so
 # checking it shows all that building it would; the jobs above and the C library build it
-# for real), then the emulated targets, in a folder of their own: their test builds share
-# nothing with the host's but build scripts.
+# for real) and the thumb crates' lints, checked in one folder with the emulated targets'
+# test builds, which share nothing with the host's but build scripts and proc macros.
 # Emulated targets run about 50x slower per case. Big-endian 32-bit PowerPC runs svin-core's
 # own tests (64 cases per property test; the 64x64 k=150 cost-map bound test is left to the
 # host) and the golden parity; little-endian RISC-V 64 runs the golden parity, which checks
@@ -140,6 +140,12 @@ other_targets() {
         step "svin-core is no_std for thumbv7em-none-eabihf, features: [${features}]"
         cargo check -p svin-core --release --target thumbv7em-none-eabihf --no-default-features ${features:+--features "$features"}
     done
+    step "firmware crate lints (thumbv7em-none-eabihf)"
+    [[ -d weights/golden ]] && ls weights/golden/*.golden >/dev/null 2>&1 || export SVIN_FW_DATA="$fixture"
+    (cd firmware-sim/firmware && cargo clippy --release -- -D warnings)
+    (cd firmware-sim/rt && cargo clippy --release -- -D warnings)
+    (cd firmware-sim/nopanic && cargo clippy --release --features locate -- -D warnings)
+    unset SVIN_FW_DATA
     step "big-endian PowerPC (qemu-ppc): svin-core tests"
     PROPTEST_CASES=64 cargo test --release --target "$ppc" -p svin-core --features fixed \
         -- --skip q16_vs_f32_within_bound_cost_maps
@@ -148,7 +154,7 @@ other_targets() {
         SVIN_GOLDEN_DIRS="$fixture" cargo test --release --target "$target" -p rover-svin --test parity_golden
     done
 }
-begin_job other-targets "svin-core no_std on thumbv7em-none-eabihf; PowerPC and RISC-V under QEMU user mode" other_targets
+begin_job other-targets "svin-core no_std and the firmware crates' lints on thumbv7em-none-eabihf; PowerPC and RISC-V under QEMU user mode" other_targets
 
 cargo test --workspace --release -- --skip firmware_under_qemu_matches_host_digests
 
@@ -157,16 +163,6 @@ step "parity: host svin-core against the golden files"
 
 step "C API: every golden case from C on the host and on the Cortex-M4F (QEMU), header current"
 bash scripts/test-c-api.sh
-
-step "firmware crate lints (thumbv7em-none-eabihf)"
-[[ -d weights/golden ]] && ls weights/golden/*.golden >/dev/null 2>&1 || export SVIN_FW_DATA="$fixture"
-# One target folder for the three lints, so that svin-core and the shared crates are
-# checked once (the builds keep their own folders).
-lint_target="$PWD/target/thumb-lint"
-(cd firmware-sim/firmware && CARGO_TARGET_DIR="$lint_target" cargo clippy --release -- -D warnings)
-(cd firmware-sim/rt && CARGO_TARGET_DIR="$lint_target" cargo clippy --release -- -D warnings)
-(cd firmware-sim/nopanic && CARGO_TARGET_DIR="$lint_target" cargo clippy --release --features locate -- -D warnings)
-unset SVIN_FW_DATA
 
 join_job m4f-parity
 join_job m4f-rt
