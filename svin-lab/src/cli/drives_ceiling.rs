@@ -12,13 +12,15 @@
 
 use super::drives_ceiling_report::{print_table, Bars, ModelReport, Report, Row, Synthetic};
 use crate::bearing::TieRule;
-use crate::cached_plans::{with_channels, LabModel};
+use crate::cached_plans::{plan_all, with_channels};
 use crate::slope_fit::{score, tie_structure, DtmCost};
 use anyhow::{ensure, Context, Result};
 use std::path::PathBuf;
 use svin_core::model::MapChannel;
+use svin_host::deployed::Arithmetic;
 use svin_host::route::DEFAULT_MAX_SLOPE_DEG;
 use svin_metrics::baselines::baselines;
+use svin_train::cli::eval_model::EvalModel;
 use svin_worlds::dataset_file::load_dataset;
 use svin_worlds::Dataset;
 
@@ -211,11 +213,12 @@ fn model_report(
     (syn, syn_name): (&Dataset, &str),
     bars: Bars,
 ) -> Result<ModelReport> {
-    let model = LabModel::load(path)?;
+    let model = EvalModel::load(path, Arithmetic::F32)?;
+    let channels = model.channels()?;
     let label = path.display().to_string();
-    let syn = with_channels(syn, &model.channels, syn_name)?;
+    let syn = with_channels(syn, &channels, syn_name)?;
     let syn_demos = &syn.test[..args.synthetic_limit.min(syn.test.len())];
-    let plans = model.plan_all(&syn, syn_demos, "synthetic: plan", args.quiet)?;
+    let plans = plan_all(&model, &syn, syn_demos, "synthetic: plan", args.quiet)?;
     let own_syn = plans.evaluate(&syn, syn_demos, TieRule::Lowest)?.accuracy;
     let mut curve = Vec::new();
     for &eps in &args.eps {
@@ -230,9 +233,9 @@ fn model_report(
         .filter(|(_, acc)| *acc >= own_syn - args.max_drop)
         .map(|&(eps, _)| eps)
         .fold(None, |m: Option<f32>, e| Some(m.map_or(e, |m| m.max(e))));
-    let drv = with_channels(drives, &model.channels, drives_name)?;
+    let drv = with_channels(drives, &channels, drives_name)?;
     let demos = &drv.test[..];
-    let plans = model.plan_all(&drv, demos, "drives: plan", args.quiet)?;
+    let plans = plan_all(&model, &drv, demos, "drives: plan", args.quiet)?;
     let own = plans.evaluate(&drv, demos, TieRule::Lowest)?;
     let own_row = Row::new(format!("{label}, own argmax"), &own.per_demo, Some(bars));
     let bearing_row = match chosen {

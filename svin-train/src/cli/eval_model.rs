@@ -3,8 +3,9 @@
 //! forward pass and VI, or an exported `.svin` (recognized by its magic)
 //! running svin-core's f32 or Q16.16 backend.
 
-use anyhow::{Context, Result};
+use anyhow::{anyhow, Context, Result};
 use std::path::{Path, PathBuf};
+use svin_core::model::MapChannel;
 use svin_host::deployed::Arithmetic;
 use svin_metrics::{
     evaluate_with, float_setup, rollouts_with, with_float_planner, DemoRollout, EvalResult,
@@ -60,8 +61,27 @@ impl EvalModel {
         }
     }
 
+    /// The file it was read from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The map layers the model reads, in order (a dataset scored by it must have them
+    /// in that order).
+    pub fn channels(&self) -> Result<Vec<MapChannel>> {
+        Ok(match &self.kind {
+            Kind::Svin(bytes, _) => svin_core::Model::parse(bytes)
+                .map_err(|e| anyhow!("{}: invalid model file: {e}", self.path.display()))?
+                .file()
+                .config
+                .map_channels
+                .to_vec(),
+            Kind::Float(m) => m.map_channels.clone(),
+        })
+    }
+
     /// Runs `run` with this model's planner on `data`'s maps.
-    fn with_planner<R>(
+    pub fn with_planner<R>(
         &self,
         data: &Dataset,
         run: impl FnOnce(&Planner) -> Result<R>,
