@@ -9,7 +9,8 @@
 //!   QEMU and the bounds they give;
 //! - [`route`]: a route from a start to a goal on a terrain model under a slope limit;
 //! - [`progress`]: progress of the long host commands, a bar on a terminal and plain
-//!   lines otherwise.
+//!   lines otherwise;
+//! - [`threads`]: the worker pool of a command's `--threads`.
 
 pub mod conventions;
 pub mod deployed;
@@ -17,3 +18,4 @@ pub mod global;
 pub mod m4f;
 pub mod progress;
 pub mod route;
+pub mod threads;

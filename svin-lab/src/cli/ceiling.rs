@@ -78,11 +78,7 @@ fn score(
 
 /// Runs `svin-lab ceiling`.
 pub fn run(args: Args) -> Result<()> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .context("starting worker threads")?;
-    pool.install(|| run_inner(args))
+    svin_host::threads::with_threads(args.threads, || run_inner(args))
 }
 
 /// Ceiling (b)'s result and report, and its cost of every map a scored demo uses.

@@ -121,11 +121,7 @@ impl Args {
 /// Runs `svin-lab drives-ceiling`.
 pub fn run(args: Args) -> Result<()> {
     args.validate()?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .context("starting worker threads")?;
-    pool.install(|| run_inner(&args))
+    svin_host::threads::with_threads(args.threads, || run_inner(&args))
 }
 
 fn run_inner(args: &Args) -> Result<()> {
