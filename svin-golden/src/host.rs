@@ -107,11 +107,11 @@ pub fn check_entry(entry: &Entry) -> Result<Vec<CaseResult>, String> {
     // next case off a shared counter (a 64x64 soft-VI case costs a hundred 8x8 ones), so
     // that the emulated targets, tens of times slower, use every core of the machine.
     let next = AtomicUsize::new(0);
-    let lanes = std::thread::available_parallelism()
+    let lane_count = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .clamp(1, file.cases.len().max(1));
     let mut results: Vec<CaseResult> = std::thread::scope(|scope| {
-        let lanes: Vec<_> = (0..lanes)
+        let lanes: Vec<_> = (0..lane_count)
             .map(|_| {
                 scope.spawn(|| {
                     let mut runner = Box::new(GoldenRunner::new());
