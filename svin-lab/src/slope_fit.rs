@@ -9,8 +9,7 @@
 use crate::bearing::{exact_policy, TieRule};
 use anyhow::{Context, Result};
 use serde::Serialize;
-use svin_core::model::MapChannel;
-use svin_host::route::Dtm;
+use svin_metrics::baselines::map_dtm;
 use svin_metrics::{evaluate_with, EvalResult, PlanOut};
 use svin_worlds::planner::CostGrid;
 use svin_worlds::{Dataset, Demo, Map};
@@ -70,26 +69,9 @@ impl DtmCost {
 
 /// The slope (degrees, Horn's method, NaN without data) of `map`'s elevation layer.
 pub fn slope_deg(data: &Dataset, map: &Map) -> Result<Vec<f32>> {
-    let ch = data
-        .meta
-        .map_channels
-        .iter()
-        .position(|&c| c == MapChannel::Elevation)
-        .context("the maps have no elevation layer")?;
-    let (h, w) = (data.meta.height, data.meta.width);
-    let units = svin_worlds::units::input_units(&data.meta.map_channels);
-    let cell = svin_metrics::deviation::cell_size_m(data);
-    let dtm = Dtm {
-        height: h,
-        width: w,
-        cell_m: (cell, cell),
-        elevation: map
-            .layer(ch, h, w)
-            .iter()
-            .map(|&v| v * units.elevation_unit_m)
-            .collect(),
-    };
-    Ok(dtm.slope_deg())
+    Ok(map_dtm(data, map)
+        .context("the maps have no elevation layer")?
+        .slope_deg())
 }
 
 /// The exact planner on `cost` over `demos`, ties broken by `rule`.

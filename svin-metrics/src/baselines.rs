@@ -48,8 +48,9 @@ pub fn straight_line_policy(h: usize, w: usize, goal: (usize, usize)) -> Vec<u8>
         .collect()
 }
 
-/// The slope-cost map of `map` (its elevation layer), `None` without one.
-pub fn slope_cost_map(data: &Dataset, map: &Map) -> Option<Vec<f32>> {
+/// `map`'s elevation layer as a DTM in metres on the dataset's cells (the units its
+/// channels state), `None` without an elevation layer.
+pub fn map_dtm(data: &Dataset, map: &Map) -> Option<Dtm> {
     let ch = data
         .meta
         .map_channels
@@ -63,13 +64,17 @@ pub fn slope_cost_map(data: &Dataset, map: &Map) -> Option<Vec<f32>> {
         .iter()
         .map(|&v| v * units.elevation_unit_m)
         .collect();
-    let dtm = Dtm {
+    Some(Dtm {
         height: h,
         width: w,
         cell_m: (cell, cell),
         elevation,
-    };
-    Some(dtm.slope_cost(DEFAULT_MAX_SLOPE_DEG))
+    })
+}
+
+/// The slope-cost map of `map` (its elevation layer), `None` without one.
+pub fn slope_cost_map(data: &Dataset, map: &Map) -> Option<Vec<f32>> {
+    map_dtm(data, map).map(|dtm| dtm.slope_cost(DEFAULT_MAX_SLOPE_DEG))
 }
 
 /// A baseline's figures, as `eval --json` prints them.

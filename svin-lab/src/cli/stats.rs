@@ -10,7 +10,7 @@ use anyhow::{ensure, Result};
 use serde::Serialize;
 use std::path::PathBuf;
 use svin_core::model::MapChannel;
-use svin_host::route::Dtm;
+use svin_metrics::baselines::map_dtm;
 use svin_worlds::dataset_file::load_dataset;
 use svin_worlds::Dataset;
 
@@ -82,7 +82,6 @@ pub fn map_stats(data: &Dataset, name: String, picked: &[usize]) -> Result<MapSt
         elev.is_none() || units.cell_size_m > 0.0,
         "{name}: an elevation layer without a cell size"
     );
-    let cell = units.cell_size_m as f64;
     let (mut hist, mut img_sum, mut img_n, mut img_std) = (vec![0usize; BINS], 0.0, 0usize, vec![]);
     let (mut slopes, mut rough2, mut relief, mut demo_slope) = (vec![], vec![], vec![], vec![]);
     let mut slope_of = vec![None; data.maps.len()];
@@ -98,12 +97,8 @@ pub fn map_stats(data: &Dataset, name: String, picked: &[usize]) -> Result<MapSt
             img_n += n;
             img_std.push(mean(v.iter().map(|&x| (x as f64 - mu).powi(2))).sqrt());
         }
-        if let Some(e) = elev {
-            let z: Vec<f32> = map
-                .layer(e, h, w)
-                .iter()
-                .map(|&v| v * units.elevation_unit_m)
-                .collect();
+        if let Some(dtm) = map_dtm(data, map) {
+            let z = &dtm.elevation;
             let (lo, hi) = z
                 .iter()
                 .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
@@ -117,12 +112,6 @@ pub fn map_stats(data: &Dataset, name: String, picked: &[usize]) -> Result<MapSt
                     rough2.push((z[r * w + c] as f64 - m3).powi(2));
                 }
             }
-            let dtm = Dtm {
-                height: h,
-                width: w,
-                cell_m: (cell, cell),
-                elevation: z,
-            };
             let s = dtm.slope_deg();
             slopes.extend_from_slice(&s);
             slope_of[m] = Some(s);
